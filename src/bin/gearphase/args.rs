@@ -1,0 +1,207 @@
+//! Command-line model flags shared by every subcommand, and their application to a Config.
+
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+use gearphase::params::{DampingBasis, DampingWhen, GearKind, Method, SubPair};
+use gearphase::{Config, ConfigError};
+
+/// Gear kinds as flags.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum GearFlag {
+    /// One full-width pair with rectangular stiffness.
+    Normal,
+    /// Two half-width pairs phased by half a base pitch (Eq. 1).
+    Phasing,
+}
+
+/// Solvers as flags.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SolverFlag {
+    /// Fixed-step RK5 at --dt (the paper's method).
+    Rk5,
+    /// RK5 sub-steps cut at every stiffness switch and backlash crossing (for checking).
+    Reference,
+}
+
+/// Damping bases as flags.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum DampingBasisFlag {
+    /// Eq. 5 as printed: gear inertias only.
+    GearInertias,
+    /// Inertias of the equations of motion (I1 + Ii, I2 + Io).
+    SystemInertias,
+}
+
+/// When damping acts, as flags.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum DampingWhenFlag {
+    /// Always (Eq. 3 as printed).
+    Always,
+    /// Only while the teeth touch.
+    InContact,
+}
+
+/// Model flags: each overrides the same setting of --config (or of the paper's defaults).
+#[derive(Debug, Clone, Args)]
+#[command(next_help_heading = "Model (defaults: the paper's reference case)")]
+pub struct ModelArgs {
+    /// TOML file with any of the tables [gear] [mesh] [load] [solver] [sweep] (SI units;
+    /// `gearphase params --format toml` prints a complete one). Flags override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Gear: one normal pair, or the half-pitch phasing gear.
+    #[arg(long, value_enum)]
+    pub gear: Option<GearFlag>,
+    /// A sub-pair of a general phasing gear, WIDTH_SHARE:CR:PHASE (phase as a fraction of the
+    /// base pitch); repeat for each, e.g. --sub-pair 0.5:1.4:0 --sub-pair 0.5:1.6:0.6.
+    #[arg(long, value_name = "W:CR:PHASE", conflicts_with = "gear")]
+    pub sub_pair: Vec<String>,
+    /// Contact ratio CR, in [1, 2] (paper: 1.75).
+    #[arg(long)]
+    pub cr: Option<f64>,
+    /// Mesh damping ratio zeta (paper: 0.07).
+    #[arg(long)]
+    pub zeta: Option<f64>,
+    /// Which inertias turn zeta into a damping coefficient (Eq. 5 uses the gears').
+    #[arg(long, value_enum)]
+    pub damping_basis: Option<DampingBasisFlag>,
+    /// When the damping force acts.
+    #[arg(long, value_enum)]
+    pub damping_when: Option<DampingWhenFlag>,
+    /// Total backlash 2b, µm (paper: 400).
+    #[arg(long, value_name = "UM")]
+    pub backlash_um: Option<f64>,
+    /// Input torque Ti, N m; the load torque follows as (r2/r1) Ti (paper: 150).
+    #[arg(long, value_name = "N_M")]
+    pub torque: Option<f64>,
+    /// Mean mesh stiffness k0, N/m (paper: 462.1e6).
+    #[arg(long, value_name = "N_PER_M")]
+    pub k0: Option<f64>,
+    /// Terms L of the Fourier series of s(t) (Eq. 6), or `exact` for the true sawtooth
+    /// (paper: 30).
+    #[arg(long, value_name = "L|exact")]
+    pub fourier_terms: Option<String>,
+    /// Time step and sample interval, s (paper: 1e-5).
+    #[arg(long, value_name = "S")]
+    pub dt: Option<f64>,
+    /// Integrator.
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverFlag>,
+    /// Samples discarded after each speed change (paper: 100000).
+    #[arg(long)]
+    pub discard: Option<u64>,
+    /// Samples averaged at each speed (paper: 20000).
+    #[arg(long)]
+    pub average: Option<u64>,
+}
+
+impl ModelArgs {
+    /// The configuration: paper defaults, then --config, then the flags; validated.
+    pub fn config(&self) -> anyhow::Result<Config> {
+        let mut cfg = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    anyhow::anyhow!("cannot read config {}: {e}", path.display())
+                })?;
+                Config::from_toml_str(&text, &path.display().to_string())?
+            }
+            None => Config::default(),
+        };
+        if let Some(g) = self.gear {
+            cfg.mesh.gear = match g {
+                GearFlag::Normal => GearKind::Normal,
+                GearFlag::Phasing => GearKind::Phasing,
+            };
+        }
+        if !self.sub_pair.is_empty() {
+            cfg.mesh.gear = GearKind::SubPairs;
+            cfg.mesh.sub_pairs = self
+                .sub_pair
+                .iter()
+                .map(|s| parse_sub_pair(s))
+                .collect::<Result<_, _>>()?;
+        }
+        if let Some(v) = self.cr {
+            cfg.mesh.contact_ratio = v;
+        }
+        if let Some(v) = self.zeta {
+            cfg.mesh.damping_ratio = v;
+        }
+        if let Some(v) = self.damping_basis {
+            cfg.mesh.damping_basis = match v {
+                DampingBasisFlag::GearInertias => DampingBasis::GearInertias,
+                DampingBasisFlag::SystemInertias => DampingBasis::SystemInertias,
+            };
+        }
+        if let Some(v) = self.damping_when {
+            cfg.mesh.damping_when = match v {
+                DampingWhenFlag::Always => DampingWhen::Always,
+                DampingWhenFlag::InContact => DampingWhen::InContact,
+            };
+        }
+        if let Some(v) = self.backlash_um {
+            if !v.is_finite() {
+                return Err(ConfigError::out_of_range("--backlash-um", v, "[0, 1e5] µm").into());
+            }
+            cfg.gear.backlash_m = v * 1e-6;
+        }
+        if let Some(v) = self.torque {
+            cfg.load.input_torque_n_m = v;
+            cfg.load.load_torque_n_m = None;
+        }
+        if let Some(v) = self.k0 {
+            cfg.mesh.mean_stiffness_n_m = v;
+        }
+        if let Some(s) = &self.fourier_terms {
+            cfg.mesh.fourier_terms = if s == "exact" {
+                0
+            } else {
+                match s.parse::<u32>() {
+                    Ok(n) if n > 0 => n,
+                    _ => {
+                        return Err(ConfigError::out_of_range(
+                            "--fourier-terms",
+                            s,
+                            format!("an integer in 1..={} or `exact`", gearphase::params::MAX_FOURIER_TERMS),
+                        )
+                        .into())
+                    }
+                }
+            };
+        }
+        if let Some(v) = self.dt {
+            cfg.solver.step_s = v;
+        }
+        if let Some(v) = self.solver {
+            cfg.solver.method = match v {
+                SolverFlag::Rk5 => Method::Rk5,
+                SolverFlag::Reference => Method::Reference,
+            };
+        }
+        if let Some(v) = self.discard {
+            cfg.sweep.discard = v;
+        }
+        if let Some(v) = self.average {
+            cfg.sweep.average = v;
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+fn parse_sub_pair(s: &str) -> Result<SubPair, ConfigError> {
+    let bad = || ConfigError::out_of_range("--sub-pair", format!("{s:?}"), "WIDTH_SHARE:CR:PHASE, e.g. 0.5:1.4:0");
+    let parts: Vec<f64> = s
+        .split(':')
+        .map(|p| p.trim().parse::<f64>().map_err(|_| bad()))
+        .collect::<Result<_, _>>()?;
+    match parts.as_slice() {
+        [w, cr, ph] => Ok(SubPair {
+            width_share: *w,
+            contact_ratio: *cr,
+            phase: *ph,
+        }),
+        _ => Err(bad()),
+    }
+}

@@ -1,0 +1,404 @@
+//! `gearphase`: spur-gear-pair vibration with time-varying mesh stiffness, backlash and
+//! phasing gears, from the command line.
+
+mod args;
+mod output;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use args::ModelArgs;
+use gearphase::sweep::{sweep_with, Direction, SpeedGrid, POINT_COLUMNS};
+use gearphase::trace::{trace, Approach, TRACE_COLUMNS};
+use gearphase::{spectrum::Window, ConfigError, Simulation};
+use output::Output;
+
+const ABOUT: &str = "Spur-gear-pair vibration: time-varying mesh stiffness, backlash and phasing gears";
+
+const LONG_ABOUT: &str = "\
+Simulates the torsional vibration of a spur gear pair with a rectangular time-varying mesh
+stiffness, backlash and mesh damping, and of the \"phasing gear\": two half-width pairs phased by
+half a base pitch, which cancels most of the stiffness variation.
+
+Every default is the paper's reference case (50 + 50 teeth, module 3 mm, k0 = 462.1e6 N/m,
+CR 1.75, zeta 0.07, 2b = 400 µm, Ti = 150 N m, RK5 at 1e-5 s, 1e5 samples discarded and 2e4
+averaged per speed). Speeds are given in rpm and backlash in µm on the command line; files are
+in SI units.";
+
+const AFTER_HELP: &str = "\
+Examples:
+  gearphase params                                   derived quantities of the reference case
+  gearphase sweep --rpm 500:6500:50 --direction both --out normal.csv
+  gearphase sweep --gear phasing --cr 1.25 --rpm 1000:4000:50 --format json --out p.json
+  gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approach up --out trace.csv \\
+                  --spectrum spectrum.csv
+  gearphase bench                                    time one 121-point sweep";
+
+#[derive(Debug, Parser)]
+#[command(name = "gearphase", version, about = ABOUT, long_about = LONG_ABOUT, after_help = AFTER_HELP)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Format {
+    /// Comma-separated values with a header row.
+    Csv,
+    /// One JSON document with the configuration, derived quantities and results.
+    Json,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ParamsFormat {
+    /// An aligned table for people.
+    Text,
+    /// JSON with the configuration and the derived quantities.
+    Json,
+    /// The full configuration as a TOML file for --config.
+    Toml,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum DirectionFlag {
+    Up,
+    Down,
+    Both,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ApproachFlag {
+    /// Start at the speed from static equilibrium.
+    Direct,
+    /// Sweep up through the grid's lower speeds first (the paper's Figs. 11 and 12).
+    Up,
+    /// Sweep down through the grid's higher speeds first.
+    Down,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Sweep the input speed up and/or down, carrying the state from speed to speed, and
+    /// write RDTE, ODTE and the other metrics per speed.
+    #[command(after_help = "\
+Columns (SI units): direction,rpm,rdte_m,odte_m,odte_rate_m_s,dte_rms_ac_m,dte_p2p_m,dte_min_m,
+dte_max_m,dte_mean_m,mean_stiffness_n_m,contact_mean_stiffness_n_m,separated_fraction,
+back_side_fraction,dominant_order. RDTE and ODTE are Eq. 7; DTE carries the backlash offset b,
+so the vibration is in dte_rms_ac_m and dte_p2p_m; dominant_order is the strongest spectral
+line over the mesh frequency.
+
+Example: gearphase sweep --gear phasing --rpm 500:6500:50 --direction both --out phasing.csv")]
+    Sweep {
+        /// Speed grid FROM:TO:STEP in rpm, both ends included, listed low to high (a single
+        /// number is one speed).
+        #[arg(long, default_value = "500:6500:50", value_name = "FROM:TO:STEP")]
+        rpm: String,
+        /// Visiting order: up, down, or up then down (exposes jumps).
+        #[arg(long, value_enum, default_value = "both")]
+        direction: DirectionFlag,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: Format,
+        /// Output file (written atomically); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Record the DTE time series at one speed (phase plane x, x'), with its amplitude spectrum
+    /// on a mesh-order axis.
+    #[command(after_help = "\
+Trace columns: t_s,dte_m,dte_velocity_m_s,mesh_force_n,mesh_stiffness_n_m,contact_state,
+mesh_phase (contact_state 1 drive side, 0 separated, -1 back side; mesh_phase in cycles).
+Spectrum columns: frequency_hz,mesh_order,amplitude_m.
+
+Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approach up \\
+                   --out fig11.csv --spectrum fig11-spectrum.csv")]
+    Trace {
+        /// Speed, rpm.
+        #[arg(long, value_name = "RPM")]
+        rpm: f64,
+        /// How the speed is reached: directly, or by sweeping up or down the --grid first.
+        #[arg(long, value_enum, default_value = "direct")]
+        approach: ApproachFlag,
+        /// Grid swept by --approach up|down, FROM:TO:STEP rpm.
+        #[arg(long, default_value = "500:6500:50", value_name = "FROM:TO:STEP")]
+        grid: String,
+        /// Samples to record after the discarded transient (default: --average).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Output format of the trace.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: Format,
+        /// Trace output file; standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Also write the amplitude spectrum (CSV) to this file.
+        #[arg(long, value_name = "FILE")]
+        spectrum: Option<PathBuf>,
+        /// No progress messages.
+        #[arg(long)]
+        quiet: bool,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Print the parameters and every derived quantity (p_b, s1, s2, s_b, s_c, s_d, k_min,
+    /// k_max, k_m, c, m_e, f_n, resonance speeds, ...).
+    Params {
+        /// Output format.
+        #[arg(long, value_enum, default_value = "text")]
+        format: ParamsFormat,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Time one sweep on one core (default: 121 points, 500..6500 rpm step 50, paper defaults:
+    /// 1.45e7 RK5 steps) and report ns per step and peak memory.
+    Bench {
+        /// Speed grid, rpm.
+        #[arg(long, default_value = "500:6500:50", value_name = "FROM:TO:STEP")]
+        rpm: String,
+        /// Repetitions (the best is reported).
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut msg = format!("gearphase: error: {e}");
+            for cause in e.chain().skip(1) {
+                msg.push_str(&format!(": {cause}"));
+            }
+            eprintln!("{msg}");
+            // A bad value is a usage error (2); a failure to compute or write is 1.
+            if e.chain().any(|c| c.downcast_ref::<ConfigError>().is_some())
+                || e.downcast_ref::<gearphase::SimError>()
+                    .is_some_and(|s| matches!(s, gearphase::SimError::Config(_)))
+            {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn progress(total: u64, quiet: bool) -> ProgressBar {
+    let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    if quiet || !std::io::stderr().is_terminal() {
+        pb.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} {msg} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Sweep {
+            rpm,
+            direction,
+            format,
+            out,
+            quiet,
+            model,
+        } => {
+            let cfg = model.config()?;
+            let grid: SpeedGrid = rpm.parse()?;
+            let direction = match direction {
+                DirectionFlag::Up => Direction::Up,
+                DirectionFlag::Down => Direction::Down,
+                DirectionFlag::Both => Direction::Both,
+            };
+            gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
+            let total = grid.schedule(direction).len() as u64;
+            let pb = progress(total, quiet);
+            let mut sim = Simulation::new(&cfg)?;
+            let mut sink = Output::create(out.as_deref())?;
+            match format {
+                Format::Csv => {
+                    let mut w = csv::Writer::from_writer(sink.writer());
+                    w.write_record(POINT_COLUMNS)?;
+                    let res = sweep_with(&mut sim, &grid, direction, |p| -> anyhow::Result<()> {
+                        pb.set_message(format!("{} {:.0} rpm", p.direction.as_str(), p.rpm));
+                        w.serialize(&p)?;
+                        w.flush()?;
+                        pb.inc(1);
+                        Ok(())
+                    });
+                    drop(w);
+                    pb.finish_and_clear();
+                    sink.finish(res)?;
+                }
+                Format::Json => {
+                    let mut points = Vec::new();
+                    let res = sweep_with(&mut sim, &grid, direction, |p| -> anyhow::Result<()> {
+                        pb.set_message(format!("{} {:.0} rpm", p.direction.as_str(), p.rpm));
+                        points.push(p);
+                        pb.inc(1);
+                        Ok(())
+                    });
+                    pb.finish_and_clear();
+                    let res = res.and_then(|()| {
+                        let doc = serde_json::json!({
+                            "config": cfg,
+                            "derived": cfg.derived(),
+                            "rpm": grid.rpm(),
+                            "direction": direction,
+                            "points": points,
+                        });
+                        serde_json::to_writer_pretty(sink.writer(), &doc)?;
+                        writeln!(sink.writer())?;
+                        Ok(())
+                    });
+                    sink.finish(res)?;
+                }
+            }
+            Ok(())
+        }
+        Command::Trace {
+            rpm,
+            approach,
+            grid,
+            samples,
+            format,
+            out,
+            spectrum,
+            quiet,
+            model,
+        } => {
+            let cfg = model.config()?;
+            let g: SpeedGrid = grid.parse()?;
+            SpeedGrid::from_points(vec![rpm])?;
+            let approach = match approach {
+                ApproachFlag::Direct => Approach::Direct,
+                ApproachFlag::Up => Approach::Up(g),
+                ApproachFlag::Down => Approach::Down(g),
+            };
+            let n = samples.unwrap_or(cfg.sweep.average as usize);
+            if n < 2 || n > 100_000_000 {
+                return Err(ConfigError::out_of_range("--samples", n, "2..=1e8").into());
+            }
+            if !quiet && std::io::stderr().is_terminal() {
+                eprintln!("gearphase: tracing {rpm} rpm ...");
+            }
+            let tr = trace(&cfg, rpm, &approach, n)?;
+            let mut sink = Output::create(out.as_deref())?;
+            let res = (|| -> anyhow::Result<()> {
+                match format {
+                    Format::Csv => {
+                        let mut w = csv::Writer::from_writer(sink.writer());
+                        w.write_record(TRACE_COLUMNS)?;
+                        for s in &tr.samples {
+                            w.serialize(s)?;
+                        }
+                        w.flush()?;
+                    }
+                    Format::Json => {
+                        let doc = serde_json::json!({
+                            "config": cfg,
+                            "derived": cfg.derived(),
+                            "trace": tr,
+                        });
+                        serde_json::to_writer(sink.writer(), &doc)?;
+                        writeln!(sink.writer())?;
+                    }
+                }
+                Ok(())
+            })();
+            sink.finish(res)?;
+            if let Some(path) = spectrum {
+                let sp = tr.spectrum(Window::Hann);
+                let orders = sp.mesh_orders(tr.mesh_frequency_hz);
+                let mut sink = Output::create(Some(&path))?;
+                let res = (|| -> anyhow::Result<()> {
+                    let mut w = csv::Writer::from_writer(sink.writer());
+                    w.write_record(["frequency_hz", "mesh_order", "amplitude_m"])?;
+                    for i in 0..sp.amplitude.len() {
+                        w.write_record(&[
+                            sp.frequency_hz[i].to_string(),
+                            orders[i].to_string(),
+                            sp.amplitude[i].to_string(),
+                        ])?;
+                    }
+                    w.flush()?;
+                    Ok(())
+                })();
+                sink.finish(res)?;
+            }
+            Ok(())
+        }
+        Command::Params { format, model } => {
+            let cfg = model.config()?;
+            let d = cfg.derived();
+            let stdout = std::io::stdout();
+            let mut o = stdout.lock();
+            match format {
+                ParamsFormat::Json => {
+                    let k = gearphase::stiffness::MeshStiffness::new(&cfg);
+                    let doc = serde_json::json!({
+                        "config": cfg,
+                        "derived": d,
+                        "stiffness_segments": k.segments(),
+                    });
+                    serde_json::to_writer_pretty(&mut o, &doc)?;
+                    writeln!(o)?;
+                }
+                ParamsFormat::Toml => write!(o, "{}", cfg.to_toml_string())?,
+                ParamsFormat::Text => output::print_params(&mut o, &cfg)?,
+            }
+            Ok(())
+        }
+        Command::Bench { rpm, repeat, model } => {
+            let cfg = model.config()?;
+            let grid: SpeedGrid = rpm.parse()?;
+            gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
+            let points = grid.rpm().len() as f64;
+            let steps = points * (cfg.sweep.discard + cfg.sweep.average) as f64;
+            let mut best = f64::INFINITY;
+            for i in 0..repeat.max(1) {
+                let mut sim = Simulation::new(&cfg)?;
+                let t = Instant::now();
+                let mut last = 0.0;
+                sweep_with(&mut sim, &grid, Direction::Up, |p| {
+                    last = p.rpm;
+                    Ok::<(), gearphase::SimError>(())
+                })
+                .context("benchmark sweep")?;
+                let s = t.elapsed().as_secs_f64();
+                best = best.min(s);
+                println!(
+                    "run {}: {:.3} s for {} points ({:.3e} steps, last {:.0} rpm) = {:.1} ns/step",
+                    i + 1,
+                    s,
+                    points,
+                    steps,
+                    last,
+                    s / steps * 1e9
+                );
+            }
+            println!(
+                "best: {best:.3} s, {:.1} ns/step, {:.2e} steps/s; peak RSS {}",
+                best / steps * 1e9,
+                steps / best,
+                output::peak_rss().unwrap_or_else(|| "unknown".into())
+            );
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,71 @@
+//! Error types of the core crate.
+
+use thiserror::Error;
+
+/// A configuration value outside its allowed range, or a configuration that cannot be read.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// A field holds a value outside its allowed range.
+    #[error("invalid {field} = {value}: allowed {allowed}")]
+    OutOfRange {
+        /// Dotted path of the field, as written in a TOML config (e.g. `mesh.contact_ratio`).
+        field: String,
+        /// The offending value, formatted for humans.
+        value: String,
+        /// The allowed range or set, formatted for humans (e.g. `[1, 2]`).
+        allowed: String,
+    },
+    /// A TOML document that does not parse or does not fit the schema.
+    #[error("config {origin}: {message}")]
+    Parse {
+        /// Where the text came from (a path, or `<string>`).
+        origin: String,
+        /// The parser's message, which names line, column and key.
+        message: String,
+    },
+}
+
+impl ConfigError {
+    /// Builds an [`ConfigError::OutOfRange`] from displayable parts.
+    pub fn out_of_range(
+        field: impl Into<String>,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        ConfigError::OutOfRange {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// A failure while the model is being integrated.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The state became NaN or infinite: the integration diverged.
+    #[error(
+        "simulation diverged (state not finite) at t = {time_s:.6} s, input speed {speed_rpm:.1} rpm"
+    )]
+    NonFinite {
+        /// Simulated time at which the non-finite state was detected, s.
+        time_s: f64,
+        /// Input speed at that moment, rpm.
+        speed_rpm: f64,
+    },
+    /// An input given to the simulation is not usable (NaN, infinite or out of range).
+    #[error("invalid input {name} = {value}: {reason}")]
+    BadInput {
+        /// Name of the input (e.g. `input_speed`).
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// Why it was refused.
+        reason: String,
+    },
+    /// The configuration is not valid for this run (e.g. a step too coarse for the speed).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}

@@ -1,0 +1,191 @@
+//! The equations of motion (Eq. 3 with backlash Eq. 4 and damping Eq. 5), in the coordinates
+//! the simulator integrates.
+//!
+//! Eq. 3 for the two gears is solved exactly in modal coordinates: the dynamic transmission
+//! error `x = r1 theta1 - r2 theta2` and the rigid-body coordinate
+//! `q = J1 theta1 / r1 + J2 theta2 / r2` (J1 = I1 + Ii, J2 = I2 + Io). Subtracting and adding
+//! the two lines of Eq. 3 gives
+//!
+//! ```text
+//! m_e x'' + c x' + k(t) beta(x) = F,   1/m_e = r1^2/J1 + r2^2/J2,  F = m_e (r1 Ti/J1 + r2 To/J2)
+//! q''                           = Ti/r1 - To/r2
+//! ```
+//!
+//! The second line does not involve the mesh, so only `(x, x')` needs a numerical integrator;
+//! `q` is integrated in closed form and `theta1, theta2` follow by inverting the linear map.
+//! With the paper's `To = (r2/r1) Ti`, q'' = 0.
+
+use std::sync::Arc;
+
+use crate::error::ConfigError;
+use crate::params::{Config, Derived, DampingWhen};
+use crate::stiffness::MeshStiffness;
+
+/// Which flank is in contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Contact {
+    /// x > b: drive-side contact.
+    DriveSide,
+    /// |x| <= b: the teeth are separated (inside the backlash).
+    Separated,
+    /// x < -b: back-side contact.
+    BackSide,
+}
+
+impl Contact {
+    /// The FMI/ROS integer code: 1 drive side, 0 separated, -1 back side.
+    pub fn code(self) -> i32 {
+        match self {
+            Contact::DriveSide => 1,
+            Contact::Separated => 0,
+            Contact::BackSide => -1,
+        }
+    }
+}
+
+/// A validated configuration compiled into the constants the equations of motion use.
+#[derive(Debug, Clone)]
+pub struct Model {
+    cfg: Config,
+    derived: Derived,
+    stiffness: Arc<MeshStiffness>,
+    /// Half backlash b, m.
+    pub(crate) b: f64,
+    /// Damping coefficient c, N s/m.
+    pub(crate) c: f64,
+    /// 1 / m_e, 1/kg.
+    pub(crate) inv_me: f64,
+    /// Whether damping acts while separated.
+    pub(crate) damp_separated: bool,
+    pub(crate) r1: f64,
+    pub(crate) r2: f64,
+    pub(crate) j1: f64,
+    pub(crate) j2: f64,
+    pub(crate) teeth: f64,
+}
+
+impl Model {
+    /// Validates `cfg` and compiles it.
+    pub fn new(cfg: &Config) -> Result<Model, ConfigError> {
+        cfg.validate()?;
+        let d = cfg.derived();
+        let g = &cfg.gear;
+        Ok(Model {
+            stiffness: Arc::new(MeshStiffness::new(cfg)),
+            b: d.half_backlash_m,
+            c: d.damping_n_s_m,
+            inv_me: 1.0 / d.equivalent_mass_kg,
+            damp_separated: cfg.mesh.damping_when == DampingWhen::Always,
+            r1: g.base_radius_pinion_m,
+            r2: g.base_radius_gear_m,
+            j1: g.inertia_pinion_kg_m2 + g.inertia_driver_kg_m2,
+            j2: g.inertia_gear_kg_m2 + g.inertia_load_kg_m2,
+            teeth: f64::from(g.teeth_pinion),
+            derived: d,
+            cfg: cfg.clone(),
+        })
+    }
+
+    /// The configuration this model was built from.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// Derived quantities of the configuration.
+    pub fn derived(&self) -> &Derived {
+        &self.derived
+    }
+
+    /// The tabulated mesh stiffness.
+    pub fn stiffness(&self) -> &MeshStiffness {
+        &self.stiffness
+    }
+
+    /// Half backlash b, m.
+    pub fn half_backlash_m(&self) -> f64 {
+        self.b
+    }
+
+    /// Backlash function beta(x) of Eq. 4, m.
+    #[inline(always)]
+    pub fn beta(&self, x: f64) -> f64 {
+        if x > self.b {
+            x - self.b
+        } else if x < -self.b {
+            x + self.b
+        } else {
+            0.0
+        }
+    }
+
+    /// Contact state at DTE `x`.
+    pub fn contact(&self, x: f64) -> Contact {
+        if x > self.b {
+            Contact::DriveSide
+        } else if x < -self.b {
+            Contact::BackSide
+        } else {
+            Contact::Separated
+        }
+    }
+
+    /// Damping coefficient acting at DTE `x`, N s/m.
+    #[inline(always)]
+    pub fn damping_at(&self, x: f64) -> f64 {
+        if self.damp_separated || x.abs() > self.b {
+            self.c
+        } else {
+            0.0
+        }
+    }
+
+    /// Mesh force `k beta(x) + c x'` (the force of Eq. 3 on the teeth), N.
+    pub fn mesh_force(&self, k: f64, x: f64, v: f64) -> f64 {
+        k * self.beta(x) + self.damping_at(x) * v
+    }
+
+    /// Static force F on the mesh line for torques Ti and To, N.
+    pub fn static_force(&self, ti: f64, to: f64) -> f64 {
+        (self.r1 * ti / self.j1 + self.r2 * to / self.j2) / self.inv_me
+    }
+
+    /// Rigid-body acceleration q'' for torques Ti and To, kg m/s^2.
+    pub fn rigid_acceleration(&self, ti: f64, to: f64) -> f64 {
+        ti / self.r1 - to / self.r2
+    }
+
+    /// Mesh frequency (cycles per second) at input speed `omega` rad/s: z1 omega / (2 pi).
+    pub fn mesh_frequency_hz(&self, omega_rad_s: f64) -> f64 {
+        self.teeth * omega_rad_s / std::f64::consts::TAU
+    }
+
+    /// Gear angles (theta1, theta2) from the modal coordinates (x, q).
+    pub fn thetas(&self, x: f64, q: f64) -> (f64, f64) {
+        let det = self.r1 * self.j2 / self.r2 + self.r2 * self.j1 / self.r1;
+        (
+            (x * self.j2 / self.r2 + self.r2 * q) / det,
+            (self.r1 * q - x * self.j1 / self.r1) / det,
+        )
+    }
+
+    /// Modal coordinates (x, q) from the gear angles (theta1, theta2).
+    pub fn modal(&self, theta1: f64, theta2: f64) -> (f64, f64) {
+        (
+            self.r1 * theta1 - self.r2 * theta2,
+            self.j1 * theta1 / self.r1 + self.j2 * theta2 / self.r2,
+        )
+    }
+
+    /// Static equilibrium DTE under force F at stiffness k: b + F/k for F > 0, -b + F/k for
+    /// F < 0, 0 without load, m.
+    pub fn static_dte(&self, force: f64, k: f64) -> f64 {
+        if force > 0.0 {
+            self.b + force / k
+        } else if force < 0.0 {
+            -self.b + force / k
+        } else {
+            0.0
+        }
+    }
+}

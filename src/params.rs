@@ -1,0 +1,633 @@
+//! Model parameters (Table 1 and section 4 of the paper), their validation and the derived
+//! quantities.
+//!
+//! Every quantity is in SI units and the unit is part of the field name. [`Config::default`]
+//! holds the paper's reference parameters; [`Config::from_toml_str`] reads a TOML document whose
+//! tables and keys mirror the structs below (unknown keys are errors), and
+//! [`Config::validate`] range-checks every field with a message naming field, value and range.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+use crate::error::ConfigError;
+
+/// Geometry, inertias and backlash of the gear pair (Table 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GearParams {
+    /// Number of teeth of the pinion (gear 1); sets the tooth mesh frequency `z n / 60`.
+    pub teeth_pinion: u32,
+    /// Number of teeth of gear 2 (the paper's pair is identical: 50 and 50).
+    pub teeth_gear: u32,
+    /// Module, m.
+    pub module_m: f64,
+    /// Pressure angle, degrees (the only non-SI field: gear drawings give it in degrees).
+    pub pressure_angle_deg: f64,
+    /// Face width of the normal gear, m (a phasing gear is two pairs of half this width).
+    pub face_width_m: f64,
+    /// Young's modulus, Pa.
+    pub youngs_modulus_pa: f64,
+    /// Density, kg/m^3.
+    pub density_kg_m3: f64,
+    /// Gear mass, kg (informative: the inertias below are what the model uses).
+    pub gear_mass_kg: f64,
+    /// Base radius of the pinion r1, m.
+    pub base_radius_pinion_m: f64,
+    /// Base radius of gear 2 r2, m.
+    pub base_radius_gear_m: f64,
+    /// Mass moment of inertia of the pinion I1, kg m^2.
+    pub inertia_pinion_kg_m2: f64,
+    /// Mass moment of inertia of gear 2 I2, kg m^2.
+    pub inertia_gear_kg_m2: f64,
+    /// Inertia of the driver lumped on the input shaft Ii, kg m^2.
+    pub inertia_driver_kg_m2: f64,
+    /// Inertia of the load lumped on the output shaft Io, kg m^2.
+    pub inertia_load_kg_m2: f64,
+    /// Total backlash 2b, m (Eq. 4 uses b, half of it).
+    pub backlash_m: f64,
+}
+
+impl Default for GearParams {
+    fn default() -> Self {
+        GearParams {
+            teeth_pinion: 50,
+            teeth_gear: 50,
+            module_m: 0.003,
+            pressure_angle_deg: 20.0,
+            face_width_m: 0.02,
+            youngs_modulus_pa: 207e9,
+            density_kg_m3: 7600.0,
+            gear_mass_kg: 2.8,
+            base_radius_pinion_m: 0.07047,
+            base_radius_gear_m: 0.07047,
+            inertia_pinion_kg_m2: 7.875e-3,
+            inertia_gear_kg_m2: 7.875e-3,
+            inertia_driver_kg_m2: 7.875e-3,
+            inertia_load_kg_m2: 7.875e-3,
+            backlash_m: 400e-6,
+        }
+    }
+}
+
+/// Which mesh-stiffness function the pair has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GearKind {
+    /// One full-width pair: rectangular stiffness, `k_max` while two tooth pairs mesh.
+    #[default]
+    Normal,
+    /// Two half-width pairs phased by half a base pitch: Eq. 1 applied to s(t), as printed.
+    Phasing,
+    /// Any number of sub-pairs with their own width share, contact ratio and phase offset
+    /// (see [`MeshParams::sub_pairs`]).
+    SubPairs,
+}
+
+/// One sub-pair of a generalised phasing gear.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubPair {
+    /// Share of the total face width (the shares of all sub-pairs sum to 1).
+    pub width_share: f64,
+    /// Contact ratio of this sub-pair, in [1, 2].
+    pub contact_ratio: f64,
+    /// Phase offset as a fraction of the base pitch: this pair's contact point is `phase p_b`
+    /// ahead of the reference pair's. Half-pitch phasing is 0 and 0.5.
+    pub phase: f64,
+}
+
+/// How the single-tooth-pair stiffness of each sub-pair is set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ToothStiffnessBasis {
+    /// Each sub-pair keeps its share of the mean stiffness: `k_min,i = w_i k0 / CR_i`
+    /// (the paper's convention, Eq. 2, applied per sub-pair).
+    #[default]
+    MeanPerSubPair,
+    /// All teeth have the same stiffness per unit width: `k_min,i = w_i k0 / CR_avg`
+    /// with `CR_avg = sum w_i CR_i`. The total mean is still k0.
+    EqualToothStiffness,
+}
+
+/// Which inertias Eq. 5 uses to turn the damping ratio into a damping coefficient.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingBasis {
+    /// Eq. 5 as printed: gear inertias I1, I2 only (paper-faithful default).
+    #[default]
+    GearInertias,
+    /// The inertias the equations of motion carry, I1 + Ii and I2 + Io, so that zeta is the
+    /// damping ratio of the coupled system.
+    SystemInertias,
+}
+
+/// When the mesh damping force acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingWhen {
+    /// Always, as Eq. 3 is printed (paper-faithful default).
+    #[default]
+    Always,
+    /// Only while the teeth are in contact (|x| > b).
+    InContact,
+}
+
+/// Mesh stiffness and damping (section 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeshParams {
+    /// Normal gear, half-pitch phasing gear, or general sub-pairs.
+    pub gear: GearKind,
+    /// Mean mesh stiffness over a mesh cycle k0, N/m.
+    pub mean_stiffness_n_m: f64,
+    /// Contact ratio CR, in [1, 2] (used by `normal` and `phasing`).
+    pub contact_ratio: f64,
+    /// Mesh damping ratio zeta.
+    pub damping_ratio: f64,
+    /// Inertias used by Eq. 5.
+    pub damping_basis: DampingBasis,
+    /// When the damping force acts.
+    pub damping_when: DampingWhen,
+    /// Number of Fourier terms L of s(t) in Eq. 6; 0 means the exact sawtooth.
+    pub fourier_terms: u32,
+    /// Sub-pairs of a `sub-pairs` gear (ignored otherwise).
+    pub sub_pairs: Vec<SubPair>,
+    /// How sub-pair tooth stiffnesses are set (`sub-pairs` only).
+    pub tooth_stiffness_basis: ToothStiffnessBasis,
+}
+
+impl Default for MeshParams {
+    fn default() -> Self {
+        MeshParams {
+            gear: GearKind::Normal,
+            mean_stiffness_n_m: 462.1e6,
+            contact_ratio: 1.75,
+            damping_ratio: 0.07,
+            damping_basis: DampingBasis::GearInertias,
+            damping_when: DampingWhen::Always,
+            fourier_terms: 30,
+            sub_pairs: Vec::new(),
+            tooth_stiffness_basis: ToothStiffnessBasis::MeanPerSubPair,
+        }
+    }
+}
+
+/// Static torques (section 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoadParams {
+    /// Input torque Ti on the pinion, N m.
+    pub input_torque_n_m: f64,
+    /// Load torque To on gear 2, N m; `None` means `To = (r2 / r1) Ti` (the paper's choice).
+    pub load_torque_n_m: Option<f64>,
+}
+
+impl Default for LoadParams {
+    fn default() -> Self {
+        LoadParams {
+            input_torque_n_m: 150.0,
+            load_torque_n_m: None,
+        }
+    }
+}
+
+/// Integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Fixed-step fifth-order Dormand-Prince Runge-Kutta at `step_s` (the paper's method).
+    #[default]
+    Rk5,
+    /// Reference mode for checking: RK5 sub-steps of `step_s / reference_substeps`, cut
+    /// exactly at every stiffness switch and at every backlash boundary crossing, so that no
+    /// step straddles a discontinuity. Samples stay at `step_s`.
+    Reference,
+}
+
+/// Integrator settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverParams {
+    /// Integration method.
+    pub method: Method,
+    /// Time step, s: the RK5 step and the sample interval of every metric (paper: 1e-5 s).
+    pub step_s: f64,
+    /// Sub-steps per sample in reference mode.
+    pub reference_substeps: u32,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams {
+            method: Method::Rk5,
+            step_s: 1e-5,
+            reference_substeps: 8,
+        }
+    }
+}
+
+/// Sample counts of the sweep protocol (section 4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SweepParams {
+    /// Samples (time steps) discarded after each speed change (paper: 1e5).
+    pub discard: u64,
+    /// Samples averaged at each speed (paper: 2e4).
+    pub average: u64,
+}
+
+impl Default for SweepParams {
+    fn default() -> Self {
+        SweepParams {
+            discard: 100_000,
+            average: 20_000,
+        }
+    }
+}
+
+/// The whole configuration of a run: the paper's reference case by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Geometry and inertias.
+    pub gear: GearParams,
+    /// Mesh stiffness and damping.
+    pub mesh: MeshParams,
+    /// Torques.
+    pub load: LoadParams,
+    /// Integrator.
+    pub solver: SolverParams,
+    /// Sweep sample counts.
+    pub sweep: SweepParams,
+}
+
+/// Largest number of Fourier terms accepted for s(t).
+pub const MAX_FOURIER_TERMS: u32 = 2000;
+/// Largest number of sub-pairs of a generalised phasing gear.
+pub const MAX_SUB_PAIRS: usize = 16;
+
+fn check(field: &str, value: f64, lo: f64, hi: f64, allowed: &str) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::out_of_range(field, value, allowed))
+    }
+}
+
+fn check_pos(field: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 && value <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::out_of_range(
+            field,
+            value,
+            format!("(0, {hi:e}]"),
+        ))
+    }
+}
+
+impl Config {
+    /// Parses a TOML document (tables `gear`, `mesh`, `load`, `solver`, `sweep`; every key
+    /// optional, defaults are the paper's) and validates it.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The configuration as a TOML document (round-trips through [`Config::from_toml_str`]).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks every field against its allowed range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let g = &self.gear;
+        for (f, v) in [("gear.teeth_pinion", g.teeth_pinion), ("gear.teeth_gear", g.teeth_gear)] {
+            if !(5..=1000).contains(&v) {
+                return Err(ConfigError::out_of_range(f, v, "5..=1000"));
+            }
+        }
+        check_pos("gear.module_m", g.module_m, 1.0)?;
+        if !(g.pressure_angle_deg.is_finite()
+            && g.pressure_angle_deg > 0.0
+            && g.pressure_angle_deg < 45.0)
+        {
+            return Err(ConfigError::out_of_range(
+                "gear.pressure_angle_deg",
+                g.pressure_angle_deg,
+                "(0, 45)",
+            ));
+        }
+        check_pos("gear.face_width_m", g.face_width_m, 10.0)?;
+        check_pos("gear.youngs_modulus_pa", g.youngs_modulus_pa, 1e13)?;
+        check_pos("gear.density_kg_m3", g.density_kg_m3, 1e5)?;
+        check_pos("gear.gear_mass_kg", g.gear_mass_kg, 1e6)?;
+        check_pos("gear.base_radius_pinion_m", g.base_radius_pinion_m, 100.0)?;
+        check_pos("gear.base_radius_gear_m", g.base_radius_gear_m, 100.0)?;
+        check_pos("gear.inertia_pinion_kg_m2", g.inertia_pinion_kg_m2, 1e9)?;
+        check_pos("gear.inertia_gear_kg_m2", g.inertia_gear_kg_m2, 1e9)?;
+        check("gear.inertia_driver_kg_m2", g.inertia_driver_kg_m2, 0.0, 1e9, "[0, 1e9]")?;
+        check("gear.inertia_load_kg_m2", g.inertia_load_kg_m2, 0.0, 1e9, "[0, 1e9]")?;
+        check("gear.backlash_m", g.backlash_m, 0.0, 0.1, "[0, 0.1]")?;
+
+        let m = &self.mesh;
+        check_pos("mesh.mean_stiffness_n_m", m.mean_stiffness_n_m, 1e13)?;
+        check("mesh.contact_ratio", m.contact_ratio, 1.0, 2.0, "[1, 2]")?;
+        check("mesh.damping_ratio", m.damping_ratio, 0.0, 2.0, "[0, 2]")?;
+        if m.fourier_terms > MAX_FOURIER_TERMS {
+            return Err(ConfigError::out_of_range(
+                "mesh.fourier_terms",
+                m.fourier_terms,
+                format!("0 (exact sawtooth) or 1..={MAX_FOURIER_TERMS}"),
+            ));
+        }
+        if m.gear == GearKind::SubPairs {
+            let n = m.sub_pairs.len();
+            if n == 0 || n > MAX_SUB_PAIRS {
+                return Err(ConfigError::out_of_range(
+                    "mesh.sub_pairs",
+                    format!("{n} sub-pairs"),
+                    format!("1..={MAX_SUB_PAIRS} sub-pairs when mesh.gear = \"sub-pairs\""),
+                ));
+            }
+            let mut total = 0.0;
+            for (i, p) in m.sub_pairs.iter().enumerate() {
+                check(
+                    &format!("mesh.sub_pairs[{i}].width_share"),
+                    p.width_share,
+                    f64::MIN_POSITIVE,
+                    1.0,
+                    "(0, 1]",
+                )?;
+                check(
+                    &format!("mesh.sub_pairs[{i}].contact_ratio"),
+                    p.contact_ratio,
+                    1.0,
+                    2.0,
+                    "[1, 2]",
+                )?;
+                check(
+                    &format!("mesh.sub_pairs[{i}].phase"),
+                    p.phase,
+                    -1e6,
+                    1e6,
+                    "a finite fraction of the base pitch",
+                )?;
+                total += p.width_share;
+            }
+            if (total - 1.0).abs() > 1e-9 {
+                return Err(ConfigError::out_of_range(
+                    "mesh.sub_pairs[*].width_share (sum)",
+                    total,
+                    "1 (the shares must sum to one)",
+                ));
+            }
+        }
+
+        let l = &self.load;
+        check("load.input_torque_n_m", l.input_torque_n_m, -1e9, 1e9, "[-1e9, 1e9]")?;
+        if let Some(to) = l.load_torque_n_m {
+            check("load.load_torque_n_m", to, -1e9, 1e9, "[-1e9, 1e9]")?;
+        }
+
+        let s = &self.solver;
+        check_pos("solver.step_s", s.step_s, 1e-2)?;
+        if !(1..=1000).contains(&s.reference_substeps) {
+            return Err(ConfigError::out_of_range(
+                "solver.reference_substeps",
+                s.reference_substeps,
+                "1..=1000",
+            ));
+        }
+        // Stability and resolution of the fastest mode: omega_max h <= 1 keeps RK5 accurate.
+        let d = self.derived();
+        let omega_max = (d.k_max_n_m / d.equivalent_mass_kg).sqrt();
+        if omega_max * s.step_s > 1.0 {
+            return Err(ConfigError::out_of_range(
+                "solver.step_s",
+                s.step_s,
+                format!(
+                    "(0, {:.3e}] (at most 1/omega_max; omega_max = sqrt(k_max/m_e) = {omega_max:.4e} rad/s)",
+                    1.0 / omega_max
+                ),
+            ));
+        }
+
+        let w = &self.sweep;
+        if w.discard > 1_000_000_000 {
+            return Err(ConfigError::out_of_range("sweep.discard", w.discard, "0..=1e9"));
+        }
+        if !(2..=100_000_000).contains(&w.average) {
+            return Err(ConfigError::out_of_range("sweep.average", w.average, "2..=1e8"));
+        }
+        Ok(())
+    }
+
+    /// The sub-pairs this configuration describes, for every gear kind: one full-width pair for
+    /// `normal`, two half-width pairs half a pitch apart for `phasing`.
+    pub fn effective_sub_pairs(&self) -> Vec<SubPair> {
+        let cr = self.mesh.contact_ratio;
+        match self.mesh.gear {
+            GearKind::Normal => vec![SubPair {
+                width_share: 1.0,
+                contact_ratio: cr,
+                phase: 0.0,
+            }],
+            GearKind::Phasing => vec![
+                SubPair {
+                    width_share: 0.5,
+                    contact_ratio: cr,
+                    phase: 0.0,
+                },
+                SubPair {
+                    width_share: 0.5,
+                    contact_ratio: cr,
+                    phase: 0.5,
+                },
+            ],
+            GearKind::SubPairs => self.mesh.sub_pairs.clone(),
+        }
+    }
+
+    /// Load torque To, N m: the configured one, or `(r2 / r1) Ti`.
+    pub fn load_torque_n_m(&self) -> f64 {
+        self.load.load_torque_n_m.unwrap_or(
+            self.gear.base_radius_gear_m / self.gear.base_radius_pinion_m
+                * self.load.input_torque_n_m,
+        )
+    }
+
+    /// Derived quantities of this configuration.
+    pub fn derived(&self) -> Derived {
+        Derived::of(self)
+    }
+}
+
+/// Quantities derived from a [`Config`] (section 2 to 4 and `MODEL.md`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Derived {
+    /// Transverse base pitch p_b = pi m cos(alpha), m.
+    pub base_pitch_m: f64,
+    /// Base pitch from the base radius, 2 pi r1 / z1, m (a consistency check of Table 1).
+    pub base_pitch_from_radius_m: f64,
+    /// s1 = (CR - 1) p_b: start of the mesh cycle to the lowest point of single-tooth contact, m.
+    pub s1_m: f64,
+    /// s2 = p_b: to the highest point of single-tooth contact, m.
+    pub s2_m: f64,
+    /// s_b = s2 / 2, m.
+    pub sb_m: f64,
+    /// s_c = s1 - s2 / 2, m.
+    pub sc_m: f64,
+    /// s_d = s1 + s2 / 2, m.
+    pub sd_m: f64,
+    /// Single-pair stiffness k_min = k0 / CR (Eq. 2), N/m.
+    pub k_min_n_m: f64,
+    /// Two-pair stiffness k_max = 2 k_min, N/m.
+    pub k_max_n_m: f64,
+    /// k_m = (k_max + k_min) / 2, N/m.
+    pub k_m_n_m: f64,
+    /// Mean mesh stiffness k0, N/m.
+    pub k0_n_m: f64,
+    /// Mesh damping coefficient c (Eq. 5 on the configured basis), N s/m.
+    pub damping_n_s_m: f64,
+    /// Damping ratio of the coupled system, c / (2 sqrt(k0 m_e)).
+    pub effective_damping_ratio: f64,
+    /// Equivalent mass m_e, 1/m_e = r1^2/(I1+Ii) + r2^2/(I2+Io), kg.
+    pub equivalent_mass_kg: f64,
+    /// Static transmitted force F = m_e (r1 Ti/(I1+Ii) + r2 To/(I2+Io)), N.
+    pub static_force_n: f64,
+    /// Static deflection of the mesh F / k0, m.
+    pub static_deflection_m: f64,
+    /// Half backlash b, m.
+    pub half_backlash_m: f64,
+    /// Linear natural frequency f_n = sqrt(k0/m_e) / (2 pi), Hz.
+    pub natural_frequency_hz: f64,
+    /// Input speed whose mesh frequency equals f_n (primary resonance), rpm.
+    pub primary_resonance_rpm: f64,
+    /// Input speed with 2 f_m = f_n (first superharmonic), rpm.
+    pub superharmonic_resonance_rpm: f64,
+    /// Input speed with f_m = 2 f_n (principal parametric resonance), rpm.
+    pub parametric_resonance_rpm: f64,
+    /// Load torque To, N m.
+    pub load_torque_n_m: f64,
+}
+
+impl Derived {
+    /// Computes the derived quantities.
+    pub fn of(cfg: &Config) -> Derived {
+        let g = &cfg.gear;
+        let m = &cfg.mesh;
+        let pb = PI * g.module_m * g.pressure_angle_deg.to_radians().cos();
+        let cr = m.contact_ratio;
+        let s1 = (cr - 1.0) * pb;
+        let s2 = pb;
+        let k0 = m.mean_stiffness_n_m;
+        let k_min = k0 / cr;
+        let k_max = 2.0 * k_min;
+        let (r1, r2) = (g.base_radius_pinion_m, g.base_radius_gear_m);
+        let j1 = g.inertia_pinion_kg_m2 + g.inertia_driver_kg_m2;
+        let j2 = g.inertia_gear_kg_m2 + g.inertia_load_kg_m2;
+        let me = 1.0 / (r1 * r1 / j1 + r2 * r2 / j2);
+        let basis_mass = match m.damping_basis {
+            DampingBasis::GearInertias => {
+                1.0 / (r1 * r1 / g.inertia_pinion_kg_m2 + r2 * r2 / g.inertia_gear_kg_m2)
+            }
+            DampingBasis::SystemInertias => me,
+        };
+        let c = 2.0 * m.damping_ratio * (k0 * basis_mass).sqrt();
+        let to = cfg.load_torque_n_m();
+        let f = me * (r1 * cfg.load.input_torque_n_m / j1 + r2 * to / j2);
+        let fnat = (k0 / me).sqrt() / (2.0 * PI);
+        let z = f64::from(g.teeth_pinion);
+        let rpm_of_fm = |fm: f64| fm * 60.0 / z;
+        Derived {
+            base_pitch_m: pb,
+            base_pitch_from_radius_m: 2.0 * PI * r1 / z,
+            s1_m: s1,
+            s2_m: s2,
+            sb_m: s2 / 2.0,
+            sc_m: s1 - s2 / 2.0,
+            sd_m: s1 + s2 / 2.0,
+            k_min_n_m: k_min,
+            k_max_n_m: k_max,
+            k_m_n_m: 0.5 * (k_max + k_min),
+            k0_n_m: k0,
+            damping_n_s_m: c,
+            effective_damping_ratio: c / (2.0 * (k0 * me).sqrt()),
+            equivalent_mass_kg: me,
+            static_force_n: f,
+            static_deflection_m: f / k0,
+            half_backlash_m: 0.5 * g.backlash_m,
+            natural_frequency_hz: fnat,
+            primary_resonance_rpm: rpm_of_fm(fnat),
+            superharmonic_resonance_rpm: rpm_of_fm(fnat / 2.0),
+            parametric_resonance_rpm: rpm_of_fm(2.0 * fnat),
+            load_torque_n_m: to,
+        }
+    }
+}
+
+/// Input speed in rpm to rad/s.
+pub fn rpm_to_rad_s(rpm: f64) -> f64 {
+    rpm * 2.0 * PI / 60.0
+}
+
+/// Input speed in rad/s to rpm.
+pub fn rad_s_to_rpm(rad_s: f64) -> f64 {
+    rad_s * 60.0 / (2.0 * PI)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// MODEL.md "Derived quantities": p_b = 8.856e-3 m, f_n = 2717 Hz, primary resonance near
+    /// 3260 rpm (paper: "around 3250 RPM"), superharmonic near 1630 rpm, parametric near 6520.
+    #[test]
+    fn reference_derived_quantities() {
+        let d = Config::default().derived();
+        assert!((d.base_pitch_m - 8.856e-3).abs() < 1e-6, "{}", d.base_pitch_m);
+        assert!((d.base_pitch_from_radius_m - d.base_pitch_m).abs() / d.base_pitch_m < 2e-4);
+        assert!((d.natural_frequency_hz - 2717.0).abs() < 1.0, "{}", d.natural_frequency_hz);
+        assert!((d.primary_resonance_rpm - 3260.0).abs() < 2.0);
+        assert!((d.superharmonic_resonance_rpm - 1630.0).abs() < 1.0);
+        assert!((d.parametric_resonance_rpm - 6520.0).abs() < 3.0);
+        // Eq. 2: k0 / k_min = CR, k_max = 2 k_min.
+        assert!((d.k0_n_m / d.k_min_n_m - 1.75).abs() < 1e-12);
+        assert_eq!(d.k_max_n_m, 2.0 * d.k_min_n_m);
+        // F = Ti / r1 for the identical pair with To = Ti and equal lumped inertias.
+        assert!((d.static_force_n - 150.0 / 0.07047).abs() < 1e-9);
+        // Eq. 5 with gear inertias only: the system damping ratio is zeta / sqrt(2).
+        assert!((d.effective_damping_ratio - 0.07 / 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn toml_round_trip_and_errors() {
+        let cfg = Config::default();
+        let text = cfg.to_toml_string();
+        assert_eq!(Config::from_toml_str(&text, "<string>").unwrap(), cfg);
+
+        let e = Config::from_toml_str("[mesh]\ncontact_ratio = 2.5\n", "x.toml").unwrap_err();
+        assert_eq!(e.to_string(), "invalid mesh.contact_ratio = 2.5: allowed [1, 2]");
+
+        let e = Config::from_toml_str("[mesh]\ncontact_ratoi = 1.5\n", "x.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("line 2") && msg.contains("contact_ratoi"), "{msg}");
+
+        let e = Config::from_toml_str("[solver]\nstep_s = 1e-3\n", "x.toml").unwrap_err();
+        assert!(e.to_string().contains("solver.step_s"), "{e}");
+    }
+
+    #[test]
+    fn sub_pair_shares_must_sum_to_one() {
+        let text = "[mesh]\ngear = \"sub-pairs\"\nsub_pairs = [\
+            {width_share = 0.5, contact_ratio = 1.4, phase = 0.0},\
+            {width_share = 0.4, contact_ratio = 1.6, phase = 0.5}]\n";
+        let e = Config::from_toml_str(text, "x.toml").unwrap_err();
+        assert!(e.to_string().contains("sum"), "{e}");
+    }
+}

@@ -1,0 +1,116 @@
+//! Fixed-step fifth-order Runge-Kutta (Dormand-Prince 5(4), fifth-order weights).
+//!
+//! A [`System`] writes its right-hand side into an out-parameter; [`dp5_step`] allocates
+//! nothing. The stage offsets `c_i h` are passed to the system, so time-varying coefficients
+//! (the mesh phase) are evaluated at the right instant of each stage.
+
+/// A first-order ODE system `y' = f(t0 + tau, y)` of dimension `N`.
+pub trait System<const N: usize> {
+    /// Writes `f(t0 + tau, y)` into `dy`; `tau` is the offset from the start of the step, s.
+    fn rhs(&mut self, tau: f64, y: &[f64; N], dy: &mut [f64; N]);
+}
+
+// Dormand & Prince (1980), "A family of embedded Runge-Kutta formulae", Table 2 (RK5(4)7M).
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const B1: f64 = 35.0 / 384.0;
+const B3: f64 = 500.0 / 1113.0;
+const B4: f64 = 125.0 / 192.0;
+const B5: f64 = -2187.0 / 6784.0;
+const B6: f64 = 11.0 / 84.0;
+
+/// Advances `y` by one step `h` of the fifth-order Dormand-Prince formula (six evaluations).
+#[inline(always)]
+pub fn dp5_step<const N: usize, S: System<N>>(sys: &mut S, y: &mut [f64; N], h: f64) {
+    let mut k1 = [0.0; N];
+    let mut k2 = [0.0; N];
+    let mut k3 = [0.0; N];
+    let mut k4 = [0.0; N];
+    let mut k5 = [0.0; N];
+    let mut k6 = [0.0; N];
+    let mut t = [0.0; N];
+    sys.rhs(0.0, y, &mut k1);
+    for i in 0..N {
+        t[i] = y[i] + h * A21 * k1[i];
+    }
+    sys.rhs(C2 * h, &t, &mut k2);
+    for i in 0..N {
+        t[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+    }
+    sys.rhs(C3 * h, &t, &mut k3);
+    for i in 0..N {
+        t[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+    }
+    sys.rhs(C4 * h, &t, &mut k4);
+    for i in 0..N {
+        t[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+    }
+    sys.rhs(C5 * h, &t, &mut k5);
+    for i in 0..N {
+        t[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+    }
+    sys.rhs(h, &t, &mut k6);
+    for i in 0..N {
+        y[i] += h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y'' + 2 zeta w y' + w^2 y = 0, a smooth problem with a closed-form solution.
+    struct Oscillator {
+        w: f64,
+        zeta: f64,
+    }
+    impl System<2> for Oscillator {
+        fn rhs(&mut self, _tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+            dy[0] = y[1];
+            dy[1] = -2.0 * self.zeta * self.w * y[1] - self.w * self.w * y[0];
+        }
+    }
+
+    fn error_at(h: f64) -> f64 {
+        let (w, zeta) = (3.0, 0.1);
+        let mut sys = Oscillator { w, zeta };
+        let mut y = [1.0, 0.0];
+        let t_end = 2.0;
+        let n = (t_end / h).round() as usize;
+        for _ in 0..n {
+            dp5_step(&mut sys, &mut y, h);
+        }
+        let wd = w * (1.0 - zeta * zeta).sqrt();
+        let exact = (-zeta * w * t_end).exp()
+            * ((wd * t_end).cos() + zeta * w / wd * (wd * t_end).sin());
+        (y[0] - exact).abs()
+    }
+
+    /// Observed order of the stepper on a smooth problem: halving h divides the global error
+    /// by 2^5 (order 5 within 0.3).
+    #[test]
+    fn observed_order_is_five() {
+        let e: Vec<f64> = [0.1, 0.05, 0.025].iter().map(|&h| error_at(h)).collect();
+        for w in e.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!((order - 5.0).abs() < 0.3, "observed order {order} from {e:?}");
+        }
+    }
+}

@@ -1,0 +1,571 @@
+//! The time-stepping simulation object shared by sweeps, traces, the FMU and the ROS node.
+//!
+//! A [`Simulation`] owns its whole state as plain data ([`State`]), takes inputs (speed and
+//! torques) that hold until changed, and advances by any interval. The mesh phase integrates
+//! the input speed, so a speed change never makes the stiffness jump in phase.
+
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+use crate::error::{ConfigError, SimError};
+use crate::model::{Contact, Model};
+use crate::params::{rad_s_to_rpm, Config, Method};
+use crate::rk5::{dp5_step, System};
+use crate::stiffness::MeshStiffness;
+
+/// The complete dynamic state: everything needed to continue a run bit-identically.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Dynamic transmission error x = r1 theta1 - r2 theta2, m.
+    pub dte_m: f64,
+    /// x', m/s.
+    pub dte_velocity_m_s: f64,
+    /// Rigid-body coordinate q = J1 theta1 / r1 + J2 theta2 / r2, kg m.
+    pub rigid_kg_m: f64,
+    /// q', kg m/s.
+    pub rigid_rate_kg_m_s: f64,
+    /// Fractional mesh phase in [0, 1), mesh cycles.
+    pub mesh_phase: f64,
+    /// Whole mesh cycles completed.
+    pub mesh_cycles: i64,
+}
+
+impl State {
+    fn is_finite(&self) -> bool {
+        self.time_s.is_finite()
+            && self.dte_m.is_finite()
+            && self.dte_velocity_m_s.is_finite()
+            && self.rigid_kg_m.is_finite()
+            && self.rigid_rate_kg_m_s.is_finite()
+            && self.mesh_phase.is_finite()
+    }
+}
+
+/// Inputs that hold until changed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Input (pinion) speed, rad/s.
+    pub speed_rad_s: f64,
+    /// Input torque Ti, N m.
+    pub input_torque_n_m: f64,
+    /// Load torque To, N m.
+    pub load_torque_n_m: f64,
+}
+
+/// Everything observable at the current instant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Outputs {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// DTE x, m.
+    pub dte_m: f64,
+    /// x', m/s.
+    pub dte_velocity_m_s: f64,
+    /// Mesh force k(t) beta(x) + c x', N.
+    pub mesh_force_n: f64,
+    /// Mesh stiffness k(t), N/m.
+    pub mesh_stiffness_n_m: f64,
+    /// Contact state.
+    pub contact: Contact,
+    /// Pinion vibration angle about rigid rotation, rad.
+    pub theta1_rad: f64,
+    /// Gear 2 vibration angle about rigid rotation, rad.
+    pub theta2_rad: f64,
+    /// Pinion vibration rate, rad/s.
+    pub omega1_rad_s: f64,
+    /// Gear 2 vibration rate, rad/s.
+    pub omega2_rad_s: f64,
+    /// Fractional mesh phase, mesh cycles.
+    pub mesh_phase: f64,
+}
+
+/// The right-hand side of the DTE equation over one step, for the RK5 stepper. The model's
+/// constants are copied in so the hot loop reads them from registers.
+struct DteRhs<'a> {
+    stiffness: &'a MeshStiffness,
+    b: f64,
+    c_contact: f64,
+    c_separated: f64,
+    inv_me: f64,
+    force: f64,
+    phase0: f64,
+    fm: f64,
+    hint: &'a mut usize,
+}
+
+impl System<2> for DteRhs<'_> {
+    #[inline(always)]
+    fn rhs(&mut self, tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        let mut p = self.phase0 + self.fm * tau;
+        if !(0.0..1.0).contains(&p) {
+            p -= p.floor();
+        }
+        let k = self.stiffness.lookup(p, self.hint);
+        let (x, v) = (y[0], y[1]);
+        let (beta, c) = if x > self.b {
+            (x - self.b, self.c_contact)
+        } else if x < -self.b {
+            (x + self.b, self.c_contact)
+        } else {
+            (0.0, self.c_separated)
+        };
+        dy[0] = v;
+        dy[1] = (self.force - k * beta - c * v) * self.inv_me;
+    }
+}
+
+/// One RK5 step of length `h` taken entirely inside one stiffness segment and one contact
+/// region, where the right-hand side is affine: `y1 = M y0 + g`. The RK5 step of an affine
+/// system is itself affine, and so are its stage states; the x components of stages 2..6 are
+/// kept to check that every stage really stays in the region the map assumes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AffineStep {
+    m: [[f64; 2]; 2],
+    g: [f64; 2],
+    stage_x: [[f64; 3]; 5],
+}
+
+/// The affine right-hand side of one (stiffness, region) cell, recording the stage states.
+struct AffineRhs {
+    k: f64,
+    c: f64,
+    inv_me: f64,
+    offset: f64,
+    force: f64,
+    stages: [f64; 6],
+    calls: usize,
+}
+
+impl System<2> for AffineRhs {
+    fn rhs(&mut self, _tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        if self.calls < 6 {
+            self.stages[self.calls] = y[0];
+        }
+        self.calls += 1;
+        dy[0] = y[1];
+        dy[1] = (self.force - self.k * (y[0] + self.offset) - self.c * y[1]) * self.inv_me;
+    }
+}
+
+impl AffineStep {
+    /// The RK5 step map of `m_e x'' + c x' + k (x + offset) = F` over `h`.
+    fn new(k: f64, c: f64, inv_me: f64, offset: f64, force: f64, h: f64) -> AffineStep {
+        let run = |y0: [f64; 2], offset: f64, force: f64| {
+            let mut sys = AffineRhs { k, c, inv_me, offset, force, stages: [0.0; 6], calls: 0 };
+            let mut y = y0;
+            dp5_step(&mut sys, &mut y, h);
+            (y, sys.stages)
+        };
+        // Linear part from the homogeneous system on unit vectors, offset from the zero state.
+        let (c1, s1) = run([1.0, 0.0], 0.0, 0.0);
+        let (c2, s2) = run([0.0, 1.0], 0.0, 0.0);
+        let (g, s0) = run([0.0, 0.0], offset, force);
+        let mut stage_x = [[0.0; 3]; 5];
+        for j in 0..5 {
+            stage_x[j] = [s1[j + 1], s2[j + 1], s0[j + 1]];
+        }
+        AffineStep { m: [[c1[0], c2[0]], [c1[1], c2[1]]], g, stage_x }
+    }
+}
+
+/// Affine step maps per (stiffness segment, contact region), valid for one step length and
+/// one static force.
+#[derive(Debug, Clone, PartialEq)]
+struct StepCache {
+    h: f64,
+    force: f64,
+    maps: Vec<Option<AffineStep>>,
+}
+
+/// A running gear-pair simulation.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    model: Arc<Model>,
+    state: State,
+    inputs: Inputs,
+    force: f64,
+    rigid_acc: f64,
+    fm: f64,
+    hint: usize,
+    cache: StepCache,
+}
+
+/// Largest input speed accepted, rad/s (about 1e6 rpm).
+pub const MAX_SPEED_RAD_S: f64 = 1.0e5;
+
+impl Simulation {
+    /// A simulation of `cfg` at rest in static equilibrium under the configured torques, at
+    /// zero speed, time 0 and mesh phase 0.
+    pub fn new(cfg: &Config) -> Result<Simulation, ConfigError> {
+        Ok(Self::from_model(Arc::new(Model::new(cfg)?)))
+    }
+
+    /// A simulation of an already compiled model (cheap: the model is shared).
+    pub fn from_model(model: Arc<Model>) -> Simulation {
+        let cfg = model.config();
+        let inputs = Inputs {
+            speed_rad_s: 0.0,
+            input_torque_n_m: cfg.load.input_torque_n_m,
+            load_torque_n_m: cfg.load_torque_n_m(),
+        };
+        let mut sim = Simulation {
+            state: State {
+                time_s: 0.0,
+                dte_m: 0.0,
+                dte_velocity_m_s: 0.0,
+                rigid_kg_m: 0.0,
+                rigid_rate_kg_m_s: 0.0,
+                mesh_phase: 0.0,
+                mesh_cycles: 0,
+            },
+            force: 0.0,
+            rigid_acc: 0.0,
+            fm: 0.0,
+            hint: 0,
+            cache: StepCache {
+                h: f64::NAN,
+                force: f64::NAN,
+                maps: Vec::new(),
+            },
+            inputs,
+            model,
+        };
+        sim.apply_inputs();
+        sim.state.dte_m = sim.model.static_dte(sim.force, sim.model.stiffness().at(0.0));
+        sim
+    }
+
+    fn apply_inputs(&mut self) {
+        let i = self.inputs;
+        self.force = self.model.static_force(i.input_torque_n_m, i.load_torque_n_m);
+        self.rigid_acc = self.model.rigid_acceleration(i.input_torque_n_m, i.load_torque_n_m);
+        self.fm = self.model.mesh_frequency_hz(i.speed_rad_s);
+    }
+
+    /// The compiled model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// A shared handle on the compiled model.
+    pub fn model_arc(&self) -> Arc<Model> {
+        Arc::clone(&self.model)
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Replaces the state (e.g. an FMU state restore); refuses non-finite values.
+    pub fn set_state(&mut self, state: State) -> Result<(), SimError> {
+        if !state.is_finite() || !(0.0..1.0).contains(&state.mesh_phase) {
+            return Err(SimError::BadInput {
+                name: "state",
+                value: f64::NAN,
+                reason: "state must be finite with mesh_phase in [0, 1)".into(),
+            });
+        }
+        self.state = state;
+        Ok(())
+    }
+
+    /// The current inputs.
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
+    /// Sets the input speed, rad/s (finite, |speed| <= [`MAX_SPEED_RAD_S`]).
+    pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
+        if !speed.is_finite() || speed.abs() > MAX_SPEED_RAD_S {
+            return Err(SimError::BadInput {
+                name: "input_speed",
+                value: speed,
+                reason: format!("must be finite with magnitude at most {MAX_SPEED_RAD_S} rad/s"),
+            });
+        }
+        self.inputs.speed_rad_s = speed;
+        self.apply_inputs();
+        Ok(())
+    }
+
+    /// Sets input and load torque, N m (finite, magnitude at most 1e9).
+    pub fn set_torques(&mut self, input_n_m: f64, load_n_m: f64) -> Result<(), SimError> {
+        for (name, v) in [("input_torque", input_n_m), ("load_torque", load_n_m)] {
+            if !v.is_finite() || v.abs() > 1e9 {
+                return Err(SimError::BadInput {
+                    name,
+                    value: v,
+                    reason: "must be finite with magnitude at most 1e9 N m".into(),
+                });
+            }
+        }
+        self.inputs.input_torque_n_m = input_n_m;
+        self.inputs.load_torque_n_m = load_n_m;
+        self.apply_inputs();
+        Ok(())
+    }
+
+    /// The solver step, s (also the sample interval of sweeps and traces).
+    pub fn step_s(&self) -> f64 {
+        self.model.config().solver.step_s
+    }
+
+    /// Mesh frequency at the current speed, Hz.
+    pub fn mesh_frequency_hz(&self) -> f64 {
+        self.fm
+    }
+
+    /// Stiffness at the current mesh phase, N/m.
+    pub fn mesh_stiffness(&self) -> f64 {
+        self.model.stiffness().at(self.state.mesh_phase)
+    }
+
+    /// Everything observable now.
+    pub fn outputs(&self) -> Outputs {
+        let s = &self.state;
+        let m = &self.model;
+        let k = self.mesh_stiffness();
+        let (theta1, theta2) = m.thetas(s.dte_m, s.rigid_kg_m);
+        let (omega1, omega2) = m.thetas(s.dte_velocity_m_s, s.rigid_rate_kg_m_s);
+        Outputs {
+            time_s: s.time_s,
+            dte_m: s.dte_m,
+            dte_velocity_m_s: s.dte_velocity_m_s,
+            mesh_force_n: m.mesh_force(k, s.dte_m, s.dte_velocity_m_s),
+            mesh_stiffness_n_m: k,
+            contact: m.contact(s.dte_m),
+            theta1_rad: theta1,
+            theta2_rad: theta2,
+            omega1_rad_s: omega1,
+            omega2_rad_s: omega2,
+            mesh_phase: s.mesh_phase,
+        }
+    }
+
+    fn diverged(&self) -> SimError {
+        SimError::NonFinite {
+            time_s: self.state.time_s,
+            speed_rpm: rad_s_to_rpm(self.inputs.speed_rad_s),
+        }
+    }
+
+    /// The RK5 step of length `h` by its affine map, when the whole step lies in one stiffness
+    /// segment and every stage in one contact region (the common case: no discontinuity
+    /// inside the step). Returns false, changing nothing, when it does not apply.
+    #[inline(always)]
+    fn affine_step(&mut self, h: f64) -> bool {
+        let phase0 = self.state.mesh_phase;
+        let phase1 = phase0 + self.fm * h;
+        let st = self.model.stiffness();
+        st.lookup(phase0, &mut self.hint);
+        let seg = st.segments()[self.hint];
+        if !(phase1 >= seg.start && phase1 < seg.end) {
+            return false;
+        }
+        if self.cache.h != h || self.cache.force != self.force {
+            self.cache = StepCache {
+                h,
+                force: self.force,
+                maps: vec![None; 3 * st.segments().len()],
+            };
+        }
+        let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
+        let b = self.model.b;
+        let r = (x > b) as usize + (x >= -b) as usize; // 0 back, 1 separated, 2 drive
+        let idx = 3 * self.hint + r;
+        let map = match self.cache.maps[idx] {
+            Some(m) => m,
+            None => {
+                let m = &*self.model;
+                let (k, c, offset) = match r {
+                    2 => (seg.k_n_m, m.c, -b),
+                    0 => (seg.k_n_m, m.c, b),
+                    _ => (0.0, if m.damp_separated { m.c } else { 0.0 }, 0.0),
+                };
+                let map = AffineStep::new(k, c, m.inv_me, offset, self.force, h);
+                self.cache.maps[idx] = Some(map);
+                map
+            }
+        };
+        let mut inside = true;
+        for sx in &map.stage_x {
+            let xs = sx[0] * x + sx[1] * v + sx[2];
+            inside &= match r {
+                2 => xs > b,
+                0 => xs < -b,
+                _ => xs.abs() <= b,
+            };
+        }
+        if !inside {
+            return false;
+        }
+        let y = [
+            map.m[0][0] * x + map.m[0][1] * v + map.g[0],
+            map.m[1][0] * x + map.m[1][1] * v + map.g[1],
+        ];
+        self.finish_substep(y, h, phase1);
+        true
+    }
+
+    /// One RK5 step of length `h` (no checks).
+    #[inline(always)]
+    fn rk5_substep(&mut self, h: f64) {
+        self.rk5_substep_to(h, self.state.mesh_phase + self.fm * h);
+    }
+
+    /// One RK5 step of length `h` whose mesh phase ends at `phase_end` (unwrapped).
+    #[inline(always)]
+    fn rk5_substep_to(&mut self, h: f64, phase_end: f64) {
+        let mut y = [self.state.dte_m, self.state.dte_velocity_m_s];
+        let m = &*self.model;
+        let mut rhs = DteRhs {
+            stiffness: m.stiffness(),
+            b: m.b,
+            c_contact: m.c,
+            c_separated: if m.damp_separated { m.c } else { 0.0 },
+            inv_me: m.inv_me,
+            force: self.force,
+            phase0: self.state.mesh_phase,
+            fm: self.fm,
+            hint: &mut self.hint,
+        };
+        dp5_step(&mut rhs, &mut y, h);
+        self.finish_substep(y, h, phase_end);
+    }
+
+    #[inline(always)]
+    fn finish_substep(&mut self, y: [f64; 2], h: f64, mut phase: f64) {
+        let s = &mut self.state;
+        s.dte_m = y[0];
+        s.dte_velocity_m_s = y[1];
+        s.rigid_kg_m += h * (s.rigid_rate_kg_m_s + 0.5 * h * self.rigid_acc);
+        s.rigid_rate_kg_m_s += h * self.rigid_acc;
+        if !(0.0..1.0).contains(&phase) {
+            let whole = phase.floor();
+            phase -= whole;
+            s.mesh_cycles += whole as i64;
+            if phase >= 1.0 {
+                phase = 0.0;
+                s.mesh_cycles += 1;
+            }
+        }
+        s.mesh_phase = phase;
+        s.time_s += h;
+    }
+
+    /// Advances by one solver step (one sample interval). Returns an error, leaving the
+    /// diverged state in place for inspection, if the state became non-finite.
+    #[inline]
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let h = self.step_s();
+        match self.model.config().solver.method {
+            Method::Rk5 => {
+                if !self.affine_step(h) {
+                    self.rk5_substep(h)
+                }
+            }
+            Method::Reference => self.advance_reference(h),
+        }
+        if self.state.dte_m.is_finite() && self.state.dte_velocity_m_s.is_finite() {
+            Ok(())
+        } else {
+            Err(self.diverged())
+        }
+    }
+
+    /// Advances by `dt` seconds: whole solver steps, then one last partial step when `dt` is
+    /// not a multiple of the step. `dt` must be finite and >= 0.
+    pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
+        if !dt.is_finite() || dt < 0.0 {
+            return Err(SimError::BadInput {
+                name: "dt",
+                value: dt,
+                reason: "must be finite and non-negative".into(),
+            });
+        }
+        let h = self.step_s();
+        let ratio = dt / h;
+        let mut whole = ratio.floor();
+        let mut rest = dt - whole * h;
+        // A remainder within round-off of a whole step is that step; one within round-off of
+        // zero is nothing.
+        if rest > h * (1.0 - 1e-9) {
+            whole += 1.0;
+            rest = 0.0;
+        } else if rest < h * 1e-9 {
+            rest = 0.0;
+        }
+        for _ in 0..whole as u64 {
+            self.step()?;
+        }
+        if rest > 0.0 {
+            match self.model.config().solver.method {
+                Method::Rk5 => self.rk5_substep(rest),
+                Method::Reference => self.advance_reference(rest),
+            }
+            if !self.state.is_finite() {
+                return Err(self.diverged());
+            }
+        }
+        Ok(())
+    }
+
+    /// Reference integration over `dt`: RK5 sub-steps of `step / reference_substeps`, cut at
+    /// every stiffness switch and at every crossing of a backlash boundary x = +-b, so that
+    /// each sub-step sees a smooth right-hand side.
+    fn advance_reference(&mut self, dt: f64) {
+        let n_sub = self.model.config().solver.reference_substeps;
+        let h_max = self.step_s() / f64::from(n_sub);
+        let b = self.model.half_backlash_m();
+        let region = |x: f64| (x > b) as i8 - (x < -b) as i8;
+        let mut remaining = dt;
+        while remaining > h_max * 1e-12 && self.state.dte_m.is_finite() {
+            let mut h = remaining.min(h_max);
+            // Cut at the end of the current stiffness segment (in the direction of travel),
+            // landing exactly on the switch phase.
+            let seg = self.current_segment();
+            let mut phase_end = self.state.mesh_phase + self.fm * h;
+            if self.fm > 0.0 && (seg.end - self.state.mesh_phase) / self.fm <= h {
+                h = (seg.end - self.state.mesh_phase) / self.fm;
+                phase_end = seg.end;
+            } else if self.fm < 0.0 && (self.state.mesh_phase - seg.start) / -self.fm <= h {
+                h = (self.state.mesh_phase - seg.start) / -self.fm;
+                phase_end = seg.start - 1e-15;
+            }
+            let r0 = region(self.state.dte_m);
+            let start = (self.state, self.hint);
+            self.rk5_substep_to(h, phase_end);
+            if region(self.state.dte_m) != r0 {
+                // Bisect for the step that ends on the boundary: lo stays in r0, hi leaves it.
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    (self.state, self.hint) = start;
+                    self.rk5_substep(mid);
+                    if region(self.state.dte_m) == r0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                (self.state, self.hint) = start;
+                self.rk5_substep(hi);
+                h = hi;
+            }
+            remaining -= h;
+        }
+    }
+
+    fn current_segment(&self) -> crate::stiffness::Segment {
+        let segs = self.model.stiffness().segments();
+        let mut hint = self.hint;
+        self.model.stiffness().lookup(self.state.mesh_phase, &mut hint);
+        segs[hint]
+    }
+}

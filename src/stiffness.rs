@@ -1,0 +1,449 @@
+//! Time-varying mesh stiffness: the rectangular model of the normal gear, Eq. 1 for the phasing
+//! gear, and general sub-pairs, all driven by the contact position s(t) of Eq. 6.
+//!
+//! Stiffness depends on time only through the mesh phase `phi` (in mesh cycles, `f_m t` at
+//! constant speed), so it is tabulated once per configuration as a piecewise-constant function
+//! of `phi` in [0, 1): the switch phases are the crossings of s(phi) with the thresholds s1,
+//! s_b, s_c, s_d. With the truncated Fourier series (L terms) s(phi) is smooth but rings, so it
+//! may cross a threshold several times and leave [0, p_b] near each cycle start: all of those
+//! crossings are found by dense sampling plus bisection. With the exact sawtooth (L = 0) the
+//! crossings are closed-form. Evaluation is then a table lookup, never a sum of sines.
+
+use serde::Serialize;
+use std::f64::consts::PI;
+
+use crate::params::{Config, GearKind, SubPair, ToothStiffnessBasis};
+
+/// The contact position along the line of action as a function of mesh phase (Eq. 6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Sawtooth {
+    /// Transverse base pitch p_b, m.
+    pub base_pitch_m: f64,
+    /// Fourier terms L; 0 is the exact sawtooth.
+    pub terms: u32,
+}
+
+impl Sawtooth {
+    /// s(phi), m. Exact: `p_b frac(phi)`; truncated: `p_b/2 - p_b/pi sum_{i<=L} sin(2 pi i phi)/i`.
+    pub fn s(&self, phase: f64) -> f64 {
+        let pb = self.base_pitch_m;
+        if self.terms == 0 {
+            return pb * (phase - phase.floor());
+        }
+        // sin(i x) by the Chebyshev recurrence: sin(i x) = 2 cos x sin((i-1) x) - sin((i-2) x).
+        let x = 2.0 * PI * (phase - phase.floor());
+        let two_cos = 2.0 * x.cos();
+        let (mut s_prev, mut s_cur) = (0.0, x.sin());
+        let mut sum = 0.0;
+        for i in 1..=self.terms {
+            sum += s_cur / f64::from(i);
+            let next = two_cos * s_cur - s_prev;
+            s_prev = s_cur;
+            s_cur = next;
+        }
+        pb / 2.0 - pb / PI * sum
+    }
+}
+
+/// A piecewise-constant function of the contact position s, seen through a phase offset.
+///
+/// Value `values[0]` for `s <= thresholds[0]`, `values[j]` for
+/// `thresholds[j-1] < s <= thresholds[j]`, and the last value above the last threshold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Component {
+    /// Phase offset of this component, mesh cycles: it sees `s(phi + offset)`.
+    pub phase_offset: f64,
+    /// Ascending thresholds on s, m.
+    pub thresholds: Vec<f64>,
+    /// One more value than thresholds, N/m.
+    pub values: Vec<f64>,
+}
+
+impl Component {
+    fn value_at_s(&self, s: f64) -> f64 {
+        let j = self.thresholds.iter().take_while(|&&t| s > t).count();
+        self.values[j]
+    }
+}
+
+/// One constant-stiffness interval of the mesh cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Segment {
+    /// Start phase (inclusive), mesh cycles in [0, 1).
+    pub start: f64,
+    /// End phase (exclusive), mesh cycles in (0, 1].
+    pub end: f64,
+    /// Mesh stiffness on the interval, N/m.
+    pub k_n_m: f64,
+}
+
+const BUCKETS: usize = 512;
+
+/// The mesh stiffness of a configuration, tabulated over one mesh cycle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshStiffness {
+    sawtooth: Sawtooth,
+    components: Vec<Component>,
+    segments: Vec<Segment>,
+    buckets: Vec<u32>,
+}
+
+impl MeshStiffness {
+    /// Builds the stiffness function of `cfg` (which should have been validated).
+    pub fn new(cfg: &Config) -> MeshStiffness {
+        let d = cfg.derived();
+        let sawtooth = Sawtooth {
+            base_pitch_m: d.base_pitch_m,
+            terms: cfg.mesh.fourier_terms,
+        };
+        let components = match cfg.mesh.gear {
+            GearKind::Phasing => vec![eq1_component(d.k0_n_m, cfg.mesh.contact_ratio, d.base_pitch_m)],
+            GearKind::Normal | GearKind::SubPairs => sub_pair_components(
+                &cfg.effective_sub_pairs(),
+                d.k0_n_m,
+                d.base_pitch_m,
+                cfg.mesh.tooth_stiffness_basis,
+            ),
+        };
+        Self::from_components(sawtooth, components)
+    }
+
+    /// Builds the table of an arbitrary sum of components.
+    pub fn from_components(sawtooth: Sawtooth, components: Vec<Component>) -> MeshStiffness {
+        let mut cuts = vec![0.0, 1.0];
+        for c in &components {
+            crossings(&sawtooth, c, &mut cuts);
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-13);
+        if let Some(last) = cuts.last_mut() {
+            *last = 1.0;
+        }
+        let eval = |phase: f64| -> f64 {
+            components
+                .iter()
+                .map(|c| c.value_at_s(sawtooth.s(phase + c.phase_offset)))
+                .sum()
+        };
+        let mut segments: Vec<Segment> = Vec::with_capacity(cuts.len());
+        for w in cuts.windows(2) {
+            let k = eval(0.5 * (w[0] + w[1]));
+            match segments.last_mut() {
+                Some(prev) if (prev.k_n_m - k).abs() <= 1e-12 * k.abs().max(1.0) => prev.end = w[1],
+                _ => segments.push(Segment {
+                    start: w[0],
+                    end: w[1],
+                    k_n_m: k,
+                }),
+            }
+        }
+        let mut buckets = Vec::with_capacity(BUCKETS);
+        let mut j = 0usize;
+        for b in 0..BUCKETS {
+            let p = b as f64 / BUCKETS as f64;
+            while segments[j].end <= p {
+                j += 1;
+            }
+            buckets.push(j as u32);
+        }
+        MeshStiffness {
+            sawtooth,
+            components,
+            segments,
+            buckets,
+        }
+    }
+
+    /// Stiffness at mesh phase `phase` (any real; only its fractional part matters), N/m.
+    pub fn at(&self, phase: f64) -> f64 {
+        let mut hint = 0;
+        self.lookup(phase - phase.floor(), &mut hint)
+    }
+
+    /// Stiffness at `phase` in [0, 1), starting the search at segment `*hint` and leaving the
+    /// segment found there: O(1) when successive phases are close, as in a time step.
+    #[inline]
+    pub fn lookup(&self, phase: f64, hint: &mut usize) -> f64 {
+        if let Some(seg) = self.segments.get(*hint) {
+            if phase >= seg.start && phase < seg.end {
+                return seg.k_n_m;
+            }
+        }
+        let b = ((phase * BUCKETS as f64) as usize).min(BUCKETS - 1);
+        let mut j = self.buckets[b] as usize;
+        let last = self.segments.len() - 1;
+        while j < last && phase >= self.segments[j].end {
+            j += 1;
+        }
+        *hint = j;
+        self.segments[j].k_n_m
+    }
+
+    /// The constant-stiffness intervals of one mesh cycle, in order, covering [0, 1).
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// The components (pieces of Eq. 1 or sub-pairs) the table was built from.
+    pub fn components(&self) -> &[Component] {
+        &self.components
+    }
+
+    /// The s(t) model behind the table.
+    pub fn sawtooth(&self) -> Sawtooth {
+        self.sawtooth
+    }
+
+    /// Exact mean of k over a mesh cycle, N/m.
+    pub fn cycle_mean(&self) -> f64 {
+        self.segments.iter().map(|s| (s.end - s.start) * s.k_n_m).sum()
+    }
+
+    /// Smallest stiffness over a cycle, N/m.
+    pub fn min(&self) -> f64 {
+        self.segments.iter().map(|s| s.k_n_m).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Largest stiffness over a cycle, N/m.
+    pub fn max(&self) -> f64 {
+        self.segments.iter().map(|s| s.k_n_m).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Phases where the stiffness switches, in [0, 1).
+    pub fn switch_phases(&self) -> Vec<f64> {
+        let n = self.segments.len();
+        let mut out: Vec<f64> = self.segments.iter().skip(1).map(|s| s.start).collect();
+        // The cycle start is a switch only if the stiffness differs across it.
+        if n > 1 && self.segments[0].k_n_m != self.segments[n - 1].k_n_m {
+            out.insert(0, 0.0);
+        }
+        out
+    }
+}
+
+/// Eq. 1: the half-pitch phasing gear as the paper prints it, one function of s.
+pub fn eq1_component(k0: f64, cr: f64, pb: f64) -> Component {
+    let k_min = k0 / cr;
+    let k_max = 2.0 * k_min;
+    let k_m = 0.5 * (k_max + k_min);
+    let s1 = (cr - 1.0) * pb;
+    let (sb, sc, sd) = (pb / 2.0, s1 - pb / 2.0, s1 + pb / 2.0);
+    if cr >= 1.5 {
+        Component {
+            phase_offset: 0.0,
+            thresholds: vec![sc, sb, s1],
+            values: vec![k_max, k_m, k_max, k_m],
+        }
+    } else {
+        Component {
+            phase_offset: 0.0,
+            thresholds: vec![s1, sb, sd],
+            values: vec![k_m, k_min, k_m, k_min],
+        }
+    }
+}
+
+/// Rectangular stiffness of each sub-pair: `w_i k_max,i` while s_i <= s1_i (two tooth pairs),
+/// `w_i k_min,i` otherwise, with k_max,i = 2 k_min,i.
+pub fn sub_pair_components(
+    pairs: &[SubPair],
+    k0: f64,
+    pb: f64,
+    basis: ToothStiffnessBasis,
+) -> Vec<Component> {
+    let cr_avg: f64 = pairs.iter().map(|p| p.width_share * p.contact_ratio).sum();
+    pairs
+        .iter()
+        .map(|p| {
+            let cr_basis = match basis {
+                ToothStiffnessBasis::MeanPerSubPair => p.contact_ratio,
+                ToothStiffnessBasis::EqualToothStiffness => cr_avg,
+            };
+            let k_min = p.width_share * k0 / cr_basis;
+            Component {
+                phase_offset: p.phase,
+                thresholds: vec![(p.contact_ratio - 1.0) * pb],
+                values: vec![2.0 * k_min, k_min],
+            }
+        })
+        .collect()
+}
+
+/// Appends to `cuts` every phase in [0, 1) where `s(phi + offset)` crosses a threshold of `c`
+/// (and, for the exact sawtooth, the reset of s at each cycle start).
+fn crossings(saw: &Sawtooth, c: &Component, cuts: &mut Vec<f64>) {
+    let frac = |x: f64| x - x.floor();
+    if saw.terms == 0 {
+        cuts.push(frac(-c.phase_offset));
+        for &t in &c.thresholds {
+            cuts.push(frac(t / saw.base_pitch_m - c.phase_offset));
+        }
+        return;
+    }
+    // 128 samples per half-period of the ringing (period 2/(2L+1) cycles).
+    let n = 128 * (2 * saw.terms as usize + 1);
+    let s_at = |phi: f64| saw.s(phi + c.phase_offset);
+    let samples: Vec<f64> = (0..=n).map(|i| s_at(i as f64 / n as f64)).collect();
+    for &t in &c.thresholds {
+        for i in 0..n {
+            let (a, b) = (samples[i] - t, samples[i + 1] - t);
+            if a == 0.0 {
+                cuts.push(i as f64 / n as f64);
+            } else if a * b < 0.0 {
+                let (mut lo, mut hi) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+                let up = b > 0.0;
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if (s_at(mid) - t > 0.0) == up {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                cuts.push(frac(0.5 * (lo + hi)));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Config, GearKind};
+
+    fn cfg(gear: GearKind, cr: f64, terms: u32) -> Config {
+        let mut c = Config::default();
+        c.mesh.gear = gear;
+        c.mesh.contact_ratio = cr;
+        c.mesh.fourier_terms = terms;
+        c
+    }
+
+    /// Eq. 6 with L -> infinity is the sawtooth p_b phi; with L = 30 it rings (Gibbs) below 0
+    /// and above p_b near the cycle start.
+    #[test]
+    fn fourier_sawtooth_approaches_exact() {
+        let pb = 8.856e-3;
+        let exact = Sawtooth { base_pitch_m: pb, terms: 0 };
+        let l30 = Sawtooth { base_pitch_m: pb, terms: 30 };
+        for i in 1..20 {
+            let phi = i as f64 / 20.0;
+            // Away from the jump the truncation error is O(p_b / (pi L sin(pi phi))).
+            let tol = pb / (PI * 30.0 * (PI * phi).sin()) * 1.2;
+            assert!((l30.s(phi) - exact.s(phi)).abs() < tol, "phi {phi}");
+        }
+        // The recurrence equals the direct sum of Eq. 6.
+        for i in 0..500 {
+            let phi = i as f64 / 500.0;
+            let direct = pb / 2.0
+                - pb / PI * (1..=30).map(|j| (2.0 * PI * j as f64 * phi).sin() / j as f64).sum::<f64>();
+            assert!((l30.s(phi) - direct).abs() < 1e-12 * pb);
+        }
+        // Gibbs undershoot of the 30-term partial sum: -0.0733 p_b (tends to -0.0895 p_b as
+        // L grows).
+        let min = (0..20000).map(|i| l30.s(i as f64 / 20000.0)).fold(f64::INFINITY, f64::min);
+        assert!(min < -0.072 * pb && min > -0.075 * pb, "Gibbs undershoot {}", min / pb);
+    }
+
+    /// Eq. 2 and the rectangular model: cycle mean of both stiffness models is k0 (exact
+    /// sawtooth), normal gear is k_max on a fraction CR - 1 of the cycle.
+    #[test]
+    fn cycle_mean_is_k0_for_exact_sawtooth() {
+        for gear in [GearKind::Normal, GearKind::Phasing] {
+            for cr in [1.0, 1.1, 1.25, 1.3, 1.5, 1.6, 1.75, 1.9, 2.0] {
+                let k = MeshStiffness::new(&cfg(gear, cr, 0));
+                let rel = (k.cycle_mean() - 462.1e6).abs() / 462.1e6;
+                assert!(rel < 1e-12, "{gear:?} CR {cr}: mean {}", k.cycle_mean());
+            }
+        }
+        let k = MeshStiffness::new(&cfg(GearKind::Normal, 1.75, 0));
+        let kmin = 462.1e6 / 1.75;
+        assert_eq!(k.segments().len(), 2);
+        assert!((k.segments()[0].end - 0.75).abs() < 1e-14);
+        assert!((k.segments()[0].k_n_m - 2.0 * kmin).abs() < 1e-3);
+        assert!((k.segments()[1].k_n_m - kmin).abs() < 1e-3);
+    }
+
+    /// Eq. 1 equals the mean of the normal stiffness at s and at s + p_b/2 (exact sawtooth),
+    /// for both CR branches.
+    #[test]
+    fn eq1_is_mean_of_two_shifted_normal_pairs() {
+        for cr in [1.05, 1.1, 1.25, 1.3, 1.45, 1.5, 1.55, 1.75, 1.9, 1.95] {
+            let ph = MeshStiffness::new(&cfg(GearKind::Phasing, cr, 0));
+            let nm = MeshStiffness::new(&cfg(GearKind::Normal, cr, 0));
+            for i in 0..997 {
+                let phi = (i as f64 + 0.31) / 997.0;
+                let mean = 0.5 * (nm.at(phi) + nm.at(phi + 0.5));
+                assert!((ph.at(phi) - mean).abs() < 1e-6 * mean, "CR {cr} phi {phi}");
+            }
+        }
+    }
+
+    /// Section 2: with a rectangular stiffness and an exact sawtooth, the CR = 1.5 phasing gear
+    /// has constant stiffness k0; with L = 30 it has short k_max pulses where s < 0 (MODEL.md).
+    #[test]
+    fn cr_1_5_phasing_constant_only_with_exact_sawtooth() {
+        let exact = MeshStiffness::new(&cfg(GearKind::Phasing, 1.5, 0));
+        assert_eq!(exact.segments().len(), 1);
+        assert!((exact.min() - 462.1e6).abs() < 1e-3);
+        let l30 = MeshStiffness::new(&cfg(GearKind::Phasing, 1.5, 30));
+        let kmax = 2.0 * 462.1e6 / 1.5;
+        assert!((l30.max() - kmax).abs() < 1e-3, "L=30 max {}", l30.max());
+        let pulse: f64 = l30
+            .segments()
+            .iter()
+            .filter(|s| s.k_n_m > 462.1e6 * 1.01)
+            .map(|s| s.end - s.start)
+            .sum();
+        assert!(pulse > 0.0 && pulse < 0.1, "pulse fraction {pulse}");
+    }
+
+    /// The sub-pair preset with phases 0 and 0.5 equals Eq. 1 for the exact sawtooth, and the
+    /// unequal 1.4 + 1.6 pair with equal tooth stiffness and phase 0.4 is exactly constant.
+    #[test]
+    fn sub_pairs_generalise_phasing() {
+        let mut c = cfg(GearKind::SubPairs, 1.75, 0);
+        c.mesh.sub_pairs = vec![
+            SubPair { width_share: 0.5, contact_ratio: 1.75, phase: 0.0 },
+            SubPair { width_share: 0.5, contact_ratio: 1.75, phase: 0.5 },
+        ];
+        let sp = MeshStiffness::new(&c);
+        let eq1 = MeshStiffness::new(&cfg(GearKind::Phasing, 1.75, 0));
+        for i in 0..1000 {
+            let phi = (i as f64 + 0.5) / 1000.0;
+            assert!((sp.at(phi) - eq1.at(phi)).abs() < 1e-3);
+        }
+        // Pair 1 has two teeth for phi in [0, 0.4]; pair 2, offset by 0.6 (s2 = p_b frac(phi +
+        // 0.6)), has two teeth for phi in [0.4, 1): 2 + 1 or 1 + 2 teeth at every phase.
+        c.mesh.sub_pairs = vec![
+            SubPair { width_share: 0.5, contact_ratio: 1.4, phase: 0.0 },
+            SubPair { width_share: 0.5, contact_ratio: 1.6, phase: 0.6 },
+        ];
+        c.mesh.tooth_stiffness_basis = ToothStiffnessBasis::EqualToothStiffness;
+        let k = MeshStiffness::new(&c);
+        assert!((k.max() - k.min()).abs() < 1e-3 * k.max(), "{:?}", k.segments());
+        assert!((k.cycle_mean() - 462.1e6).abs() < 1e-3);
+    }
+
+    /// Lookup with a hint returns the same as a fresh lookup, everywhere.
+    #[test]
+    fn lookup_matches_direct_evaluation() {
+        let k = MeshStiffness::new(&cfg(GearKind::Phasing, 1.25, 30));
+        let comps = k.components().to_vec();
+        let saw = k.sawtooth();
+        let mut hint = 0;
+        for i in 0..20011 {
+            let phi = i as f64 / 20011.0;
+            let direct: f64 = comps.iter().map(|c| c.value_at_s(saw.s(phi + c.phase_offset))).sum();
+            let got = k.lookup(phi, &mut hint);
+            // Points within 1e-9 of a switch may fall either side of the bisected root.
+            let near = k.switch_phases().iter().any(|&p| (p - phi).abs() < 1e-9);
+            if !near {
+                assert_eq!(got, direct, "phi {phi}");
+            }
+        }
+    }
+}

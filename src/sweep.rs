@@ -1,0 +1,408 @@
+//! Speed sweeps (section 4): step the speed up and/or down, carry the state from point to
+//! point, discard a transient, then average the metrics of Eq. 7 and more.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::str::FromStr;
+use std::sync::Arc;
+
+use crate::error::{ConfigError, SimError};
+use crate::model::Model;
+use crate::params::{rpm_to_rad_s, Config};
+use crate::sim::Simulation;
+use crate::spectrum::{SpectrumWorkspace, Window};
+
+/// Largest speed a grid may hold, rpm.
+pub const MAX_RPM: f64 = 100_000.0;
+/// Fewest solver steps per mesh period a sweep accepts.
+pub const MIN_STEPS_PER_MESH_PERIOD: f64 = 10.0;
+
+/// Order in which a sweep visits its grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Direction {
+    /// Low to high speed.
+    Up,
+    /// High to low speed.
+    Down,
+    /// Up, then down again, continuing from the state at the top.
+    Both,
+}
+
+impl Direction {
+    /// Name used in files: `up` or `down` (`both` never labels a point).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Direction::Up => "up",
+            Direction::Down => "down",
+            Direction::Both => "both",
+        }
+    }
+}
+
+/// A grid of input speeds, rpm, ascending.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpeedGrid {
+    rpm: Vec<f64>,
+}
+
+impl SpeedGrid {
+    /// `from..=to` in steps of `step` rpm, both ends included; `from == to` is one point.
+    pub fn range(from: f64, to: f64, step: f64) -> Result<SpeedGrid, ConfigError> {
+        let field = "rpm";
+        for (what, v) in [("FROM", from), ("TO", to)] {
+            if !v.is_finite() || !(0.0..=MAX_RPM).contains(&v) {
+                return Err(ConfigError::out_of_range(
+                    format!("{field} {what}"),
+                    v,
+                    format!("[0, {MAX_RPM}] rpm"),
+                ));
+            }
+        }
+        if to < from {
+            return Err(ConfigError::out_of_range(
+                field,
+                format!("{from}:{to}"),
+                "FROM <= TO (grids are listed low to high; --direction sets the order)",
+            ));
+        }
+        if from == to {
+            return Ok(SpeedGrid { rpm: vec![from] });
+        }
+        if !step.is_finite() || step <= 0.0 {
+            return Err(ConfigError::out_of_range(format!("{field} STEP"), step, "> 0 rpm"));
+        }
+        let n = (to - from) / step;
+        let whole = n.round();
+        if (n - whole).abs() > 1e-6 * whole.max(1.0) {
+            return Err(ConfigError::out_of_range(
+                format!("{field} STEP"),
+                step,
+                format!("a step that divides TO - FROM = {} rpm into whole steps", to - from),
+            ));
+        }
+        if whole > 1e6 {
+            return Err(ConfigError::out_of_range(
+                format!("{field} STEP"),
+                step,
+                "at most 1e6 points in a grid",
+            ));
+        }
+        let count = whole as usize + 1;
+        let rpm = (0..count)
+            .map(|i| if i + 1 == count { to } else { from + i as f64 * step })
+            .collect();
+        Ok(SpeedGrid { rpm })
+    }
+
+    /// A grid from explicit speeds (sorted ascending, each in [0, MAX_RPM]).
+    pub fn from_points(mut rpm: Vec<f64>) -> Result<SpeedGrid, ConfigError> {
+        if rpm.is_empty() {
+            return Err(ConfigError::out_of_range("rpm", "[]", "at least one speed"));
+        }
+        for &v in &rpm {
+            if !v.is_finite() || !(0.0..=MAX_RPM).contains(&v) {
+                return Err(ConfigError::out_of_range("rpm", v, format!("[0, {MAX_RPM}] rpm")));
+            }
+        }
+        rpm.sort_by(f64::total_cmp);
+        Ok(SpeedGrid { rpm })
+    }
+
+    /// The speeds, ascending, rpm.
+    pub fn rpm(&self) -> &[f64] {
+        &self.rpm
+    }
+
+    /// Highest speed, rpm.
+    pub fn max_rpm(&self) -> f64 {
+        *self.rpm.last().unwrap_or(&0.0)
+    }
+
+    /// The speeds in visiting order for `direction`, each with its direction label.
+    pub fn schedule(&self, direction: Direction) -> Vec<(Direction, f64)> {
+        let up = self.rpm.iter().map(|&r| (Direction::Up, r));
+        let down = self.rpm.iter().rev().map(|&r| (Direction::Down, r));
+        match direction {
+            Direction::Up => up.collect(),
+            Direction::Down => down.collect(),
+            Direction::Both => up.chain(down).collect(),
+        }
+    }
+}
+
+impl FromStr for SpeedGrid {
+    type Err = ConfigError;
+    /// `FROM:TO:STEP`, `FROM:TO` (TO - FROM must then be the step, two points) or `RPM`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let num = |p: &str| -> Result<f64, ConfigError> {
+            p.trim().parse::<f64>().map_err(|_| {
+                ConfigError::out_of_range("rpm", format!("{s:?}"), "FROM:TO:STEP in rpm, e.g. 500:6500:50")
+            })
+        };
+        match parts.as_slice() {
+            [one] => {
+                let v = num(one)?;
+                SpeedGrid::range(v, v, 1.0)
+            }
+            [a, b, c] => SpeedGrid::range(num(a)?, num(b)?, num(c)?),
+            _ => Err(ConfigError::out_of_range(
+                "rpm",
+                format!("{s:?}"),
+                "FROM:TO:STEP in rpm, e.g. 500:6500:50 (or a single speed)",
+            )),
+        }
+    }
+}
+
+/// Checks that the solver step resolves the mesh period at `max_rpm`.
+pub fn check_step_for_speed(cfg: &Config, max_rpm: f64) -> Result<(), ConfigError> {
+    let fm = f64::from(cfg.gear.teeth_pinion) * max_rpm / 60.0;
+    let h = cfg.solver.step_s;
+    if fm * h * MIN_STEPS_PER_MESH_PERIOD > 1.0 {
+        return Err(ConfigError::out_of_range(
+            "solver.step_s",
+            h,
+            format!(
+                "at most {:.3e} s: {MIN_STEPS_PER_MESH_PERIOD} steps per mesh period at {max_rpm} rpm (f_m = {fm:.1} Hz)",
+                1.0 / (fm * MIN_STEPS_PER_MESH_PERIOD)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Metrics at one speed of a sweep, over the averaging window. Lengths in m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointResult {
+    /// `up` or `down`.
+    pub direction: Direction,
+    /// Input speed, rpm.
+    pub rpm: f64,
+    /// RDTE, Eq. 7: RMS of the DTE samples (includes the backlash offset b), m.
+    pub rdte_m: f64,
+    /// ODTE, Eq. 7: RMS of successive sample differences, m.
+    pub odte_m: f64,
+    /// ODTE / dt: an RMS DTE rate, m/s.
+    pub odte_rate_m_s: f64,
+    /// RMS of x - mean(x): the vibration, m.
+    pub dte_rms_ac_m: f64,
+    /// Peak-to-peak DTE, m.
+    pub dte_p2p_m: f64,
+    /// Smallest DTE sample, m.
+    pub dte_min_m: f64,
+    /// Largest DTE sample, m.
+    pub dte_max_m: f64,
+    /// Mean DTE, m.
+    pub dte_mean_m: f64,
+    /// Mean of k(t) over the window, N/m.
+    pub mean_stiffness_n_m: f64,
+    /// Mean of k(t) counted only while in contact (|x| > b), N/m.
+    pub contact_mean_stiffness_n_m: f64,
+    /// Fraction of samples with the teeth separated (|x| <= b).
+    pub separated_fraction: f64,
+    /// Fraction of samples in back-side contact (x < -b).
+    pub back_side_fraction: f64,
+    /// Frequency of the largest spectral peak of x, in mesh orders (f / f_m); `None` at 0 rpm
+    /// or without oscillation.
+    pub dominant_order: Option<f64>,
+}
+
+/// Column names of the CSV form of [`PointResult`], in order.
+pub const POINT_COLUMNS: &[&str] = &[
+    "direction",
+    "rpm",
+    "rdte_m",
+    "odte_m",
+    "odte_rate_m_s",
+    "dte_rms_ac_m",
+    "dte_p2p_m",
+    "dte_min_m",
+    "dte_max_m",
+    "dte_mean_m",
+    "mean_stiffness_n_m",
+    "contact_mean_stiffness_n_m",
+    "separated_fraction",
+    "back_side_fraction",
+    "dominant_order",
+];
+
+/// Reusable per-sweep buffers: the sample window and the FFT planner.
+struct PointBuffers {
+    samples: Vec<f64>,
+    spectrum: SpectrumWorkspace,
+}
+
+/// Runs the sweep protocol at one speed on `sim`: set the speed, discard, average.
+fn run_point(
+    sim: &mut Simulation,
+    direction: Direction,
+    rpm: f64,
+    buf: &mut PointBuffers,
+) -> Result<PointResult, SimError> {
+    let cfg = sim.model().config();
+    let (discard, average) = (cfg.sweep.discard, cfg.sweep.average as usize);
+    let h = cfg.solver.step_s;
+    let b = sim.model().half_backlash_m();
+    sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
+    for _ in 0..discard {
+        sim.step()?;
+    }
+    buf.samples.clear();
+    let mut prev = sim.state().dte_m;
+    let (mut sum_dx2, mut sum_k, mut sum_kc) = (0.0, 0.0, 0.0);
+    let (mut n_sep, mut n_back) = (0usize, 0usize);
+    for _ in 0..average {
+        sim.step()?;
+        let x = sim.state().dte_m;
+        let k = sim.mesh_stiffness();
+        let dx = x - prev;
+        prev = x;
+        sum_dx2 += dx * dx;
+        sum_k += k;
+        if x.abs() > b {
+            sum_kc += k;
+        } else {
+            n_sep += 1;
+        }
+        if x < -b {
+            n_back += 1;
+        }
+        buf.samples.push(x);
+    }
+    let n = average as f64;
+    let xs = &buf.samples;
+    let mean = xs.iter().sum::<f64>() / n;
+    let rdte = (xs.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+    let ac = (xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n).sqrt();
+    let (mn, mx) = xs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    let odte = (sum_dx2 / n).sqrt();
+    let fm = sim.mesh_frequency_hz();
+    let dominant_order = if fm > 0.0 && ac > 0.0 {
+        buf.spectrum
+            .spectrum(xs, h, Window::Hann)
+            .dominant_frequency_hz()
+            .map(|f| f / fm)
+    } else {
+        None
+    };
+    Ok(PointResult {
+        direction,
+        rpm,
+        rdte_m: rdte,
+        odte_m: odte,
+        odte_rate_m_s: odte / h,
+        dte_rms_ac_m: ac,
+        dte_p2p_m: mx - mn,
+        dte_min_m: mn,
+        dte_max_m: mx,
+        dte_mean_m: mean,
+        mean_stiffness_n_m: sum_k / n,
+        contact_mean_stiffness_n_m: sum_kc / n,
+        separated_fraction: n_sep as f64 / n,
+        back_side_fraction: n_back as f64 / n,
+        dominant_order,
+    })
+}
+
+/// Sweeps `sim` over `grid` in `direction`, calling `on_point` with each point as soon as it is
+/// done (so results stream and memory stays flat). The state carries over from point to point;
+/// `on_point` may stop the sweep by returning an error.
+pub fn sweep_with<E: From<SimError>>(
+    sim: &mut Simulation,
+    grid: &SpeedGrid,
+    direction: Direction,
+    mut on_point: impl FnMut(PointResult) -> Result<(), E>,
+) -> Result<(), E> {
+    check_step_for_speed(sim.model().config(), grid.max_rpm()).map_err(SimError::from)?;
+    let mut buf = PointBuffers {
+        samples: Vec::with_capacity(sim.model().config().sweep.average as usize),
+        spectrum: SpectrumWorkspace::default(),
+    };
+    for (dir, rpm) in grid.schedule(direction) {
+        let p = run_point(sim, dir, rpm, &mut buf)?;
+        on_point(p)?;
+    }
+    Ok(())
+}
+
+/// Sweeps a fresh simulation of `cfg` (from static equilibrium) and collects the points.
+pub fn sweep(cfg: &Config, grid: &SpeedGrid, direction: Direction) -> Result<Vec<PointResult>, SimError> {
+    let mut sim = Simulation::new(cfg)?;
+    let mut out = Vec::new();
+    sweep_with(&mut sim, grid, direction, |p| {
+        out.push(p);
+        Ok::<(), SimError>(())
+    })?;
+    Ok(out)
+}
+
+/// One sweep curve of a parallel study.
+#[derive(Debug, Clone)]
+pub struct SweepJob {
+    /// A label for the curve (e.g. `normal CR 1.75`).
+    pub label: String,
+    /// The model configuration.
+    pub config: Config,
+    /// Speeds.
+    pub grid: SpeedGrid,
+    /// Order of the speeds.
+    pub direction: Direction,
+}
+
+impl SweepJob {
+    /// Number of speed points this job computes.
+    pub fn points(&self) -> usize {
+        self.grid.schedule(self.direction).len()
+    }
+}
+
+/// Runs independent sweep curves in parallel across cores (each curve is sequential by
+/// nature). `progress` is called once per finished point, from any thread. Results come back in
+/// job order.
+pub fn sweep_many(
+    jobs: &[SweepJob],
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Result<Vec<PointResult>, SimError>> {
+    jobs.par_iter()
+        .map(|job| {
+            let model = Arc::new(Model::new(&job.config)?);
+            let mut sim = Simulation::from_model(model);
+            let mut out = Vec::with_capacity(job.points());
+            sweep_with(&mut sim, &job.grid, job.direction, |p| {
+                out.push(p);
+                progress();
+                Ok::<(), SimError>(())
+            })?;
+            Ok(out)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_parsing() {
+        let g: SpeedGrid = "500:6500:50".parse().unwrap();
+        assert_eq!(g.rpm().len(), 121);
+        assert_eq!(g.rpm()[0], 500.0);
+        assert_eq!(*g.rpm().last().unwrap(), 6500.0);
+        let g: SpeedGrid = "3000:3000:50".parse().unwrap();
+        assert_eq!(g.rpm(), &[3000.0]);
+        let g: SpeedGrid = "1565".parse().unwrap();
+        assert_eq!(g.rpm(), &[1565.0]);
+        assert!("6500:500:50".parse::<SpeedGrid>().unwrap_err().to_string().contains("FROM <= TO"));
+        assert!("500:6500:70".parse::<SpeedGrid>().unwrap_err().to_string().contains("whole steps"));
+        assert!("500:x:50".parse::<SpeedGrid>().is_err());
+        assert!("-5:10:5".parse::<SpeedGrid>().is_err());
+        assert!("0:10:0".parse::<SpeedGrid>().is_err());
+        let both = "1:3:1".parse::<SpeedGrid>().unwrap().schedule(Direction::Both);
+        let rpms: Vec<f64> = both.iter().map(|p| p.1).collect();
+        assert_eq!(rpms, vec![1.0, 2.0, 3.0, 3.0, 2.0, 1.0]);
+    }
+}
