@@ -45,11 +45,13 @@ impl ConfigError {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// The state became NaN or infinite: the integration diverged.
+    /// The state left the physical range (|DTE| above [`crate::sim::DIVERGENCE_LIMIT_M`]) or
+    /// became NaN or infinite: the integration diverged (e.g. a parametric instability of a
+    /// mesh that never separates, or a step too coarse).
     #[error(
-        "simulation diverged (state not finite) at t = {time_s:.6} s, input speed {speed_rpm:.1} rpm"
+        "simulation diverged (|DTE| above 1 m or not finite) at t = {time_s:.6} s, input speed {speed_rpm:.1} rpm"
     )]
-    NonFinite {
+    Diverged {
         /// Simulated time at which the non-finite state was detected, s.
         time_s: f64,
         /// Input speed at that moment, rpm.

@@ -14,7 +14,7 @@
 //!   and real-time loops alike;
 //! - [`sweep`]: the up/down speed sweeps of section 4 with the metrics of Eq. 7;
 //! - [`trace`] and [`spectrum`]: time traces, phase planes and spectra (Figs. 11, 12);
-//! - [`reference`]: closed-form solutions the tests and benchmarks check against.
+//! - [`mod@reference`]: closed-form solutions the tests and benchmarks check against.
 //!
 //! ```
 //! use gearphase::{Config, SpeedGrid, Direction, sweep::sweep};

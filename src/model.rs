@@ -18,7 +18,7 @@
 use std::sync::Arc;
 
 use crate::error::ConfigError;
-use crate::params::{Config, Derived, DampingWhen};
+use crate::params::{Config, DampingWhen, Derived};
 use crate::stiffness::MeshStiffness;
 
 /// Which flank is in contact.

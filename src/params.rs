@@ -306,7 +306,10 @@ impl Config {
     /// Checks every field against its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let g = &self.gear;
-        for (f, v) in [("gear.teeth_pinion", g.teeth_pinion), ("gear.teeth_gear", g.teeth_gear)] {
+        for (f, v) in [
+            ("gear.teeth_pinion", g.teeth_pinion),
+            ("gear.teeth_gear", g.teeth_gear),
+        ] {
             if !(5..=1000).contains(&v) {
                 return Err(ConfigError::out_of_range(f, v, "5..=1000"));
             }
@@ -330,8 +333,20 @@ impl Config {
         check_pos("gear.base_radius_gear_m", g.base_radius_gear_m, 100.0)?;
         check_pos("gear.inertia_pinion_kg_m2", g.inertia_pinion_kg_m2, 1e9)?;
         check_pos("gear.inertia_gear_kg_m2", g.inertia_gear_kg_m2, 1e9)?;
-        check("gear.inertia_driver_kg_m2", g.inertia_driver_kg_m2, 0.0, 1e9, "[0, 1e9]")?;
-        check("gear.inertia_load_kg_m2", g.inertia_load_kg_m2, 0.0, 1e9, "[0, 1e9]")?;
+        check(
+            "gear.inertia_driver_kg_m2",
+            g.inertia_driver_kg_m2,
+            0.0,
+            1e9,
+            "[0, 1e9]",
+        )?;
+        check(
+            "gear.inertia_load_kg_m2",
+            g.inertia_load_kg_m2,
+            0.0,
+            1e9,
+            "[0, 1e9]",
+        )?;
         check("gear.backlash_m", g.backlash_m, 0.0, 0.1, "[0, 0.1]")?;
 
         let m = &self.mesh;
@@ -389,7 +404,13 @@ impl Config {
         }
 
         let l = &self.load;
-        check("load.input_torque_n_m", l.input_torque_n_m, -1e9, 1e9, "[-1e9, 1e9]")?;
+        check(
+            "load.input_torque_n_m",
+            l.input_torque_n_m,
+            -1e9,
+            1e9,
+            "[-1e9, 1e9]",
+        )?;
         if let Some(to) = l.load_torque_n_m {
             check("load.load_torque_n_m", to, -1e9, 1e9, "[-1e9, 1e9]")?;
         }
@@ -419,10 +440,18 @@ impl Config {
 
         let w = &self.sweep;
         if w.discard > 1_000_000_000 {
-            return Err(ConfigError::out_of_range("sweep.discard", w.discard, "0..=1e9"));
+            return Err(ConfigError::out_of_range(
+                "sweep.discard",
+                w.discard,
+                "0..=1e9",
+            ));
         }
         if !(2..=100_000_000).contains(&w.average) {
-            return Err(ConfigError::out_of_range("sweep.average", w.average, "2..=1e8"));
+            return Err(ConfigError::out_of_range(
+                "sweep.average",
+                w.average,
+                "2..=1e8",
+            ));
         }
         Ok(())
     }
@@ -590,9 +619,17 @@ mod tests {
     #[test]
     fn reference_derived_quantities() {
         let d = Config::default().derived();
-        assert!((d.base_pitch_m - 8.856e-3).abs() < 1e-6, "{}", d.base_pitch_m);
+        assert!(
+            (d.base_pitch_m - 8.856e-3).abs() < 1e-6,
+            "{}",
+            d.base_pitch_m
+        );
         assert!((d.base_pitch_from_radius_m - d.base_pitch_m).abs() / d.base_pitch_m < 2e-4);
-        assert!((d.natural_frequency_hz - 2717.0).abs() < 1.0, "{}", d.natural_frequency_hz);
+        assert!(
+            (d.natural_frequency_hz - 2717.0).abs() < 1.0,
+            "{}",
+            d.natural_frequency_hz
+        );
         assert!((d.primary_resonance_rpm - 3260.0).abs() < 2.0);
         assert!((d.superharmonic_resonance_rpm - 1630.0).abs() < 1.0);
         assert!((d.parametric_resonance_rpm - 6520.0).abs() < 3.0);
@@ -612,11 +649,17 @@ mod tests {
         assert_eq!(Config::from_toml_str(&text, "<string>").unwrap(), cfg);
 
         let e = Config::from_toml_str("[mesh]\ncontact_ratio = 2.5\n", "x.toml").unwrap_err();
-        assert_eq!(e.to_string(), "invalid mesh.contact_ratio = 2.5: allowed [1, 2]");
+        assert_eq!(
+            e.to_string(),
+            "invalid mesh.contact_ratio = 2.5: allowed [1, 2]"
+        );
 
         let e = Config::from_toml_str("[mesh]\ncontact_ratoi = 1.5\n", "x.toml").unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("line 2") && msg.contains("contact_ratoi"), "{msg}");
+        assert!(
+            msg.contains("line 2") && msg.contains("contact_ratoi"),
+            "{msg}"
+        );
 
         let e = Config::from_toml_str("[solver]\nstep_s = 1e-3\n", "x.toml").unwrap_err();
         assert!(e.to_string().contains("solver.step_s"), "{e}");

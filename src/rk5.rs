@@ -98,8 +98,8 @@ mod tests {
             dp5_step(&mut sys, &mut y, h);
         }
         let wd = w * (1.0 - zeta * zeta).sqrt();
-        let exact = (-zeta * w * t_end).exp()
-            * ((wd * t_end).cos() + zeta * w / wd * (wd * t_end).sin());
+        let exact =
+            (-zeta * w * t_end).exp() * ((wd * t_end).cos() + zeta * w / wd * (wd * t_end).sin());
         (y[0] - exact).abs()
     }
 
@@ -110,7 +110,10 @@ mod tests {
         let e: Vec<f64> = [0.1, 0.05, 0.025].iter().map(|&h| error_at(h)).collect();
         for w in e.windows(2) {
             let order = (w[0] / w[1]).log2();
-            assert!((order - 5.0).abs() < 0.3, "observed order {order} from {e:?}");
+            assert!(
+                (order - 5.0).abs() < 0.3,
+                "observed order {order} from {e:?}"
+            );
         }
     }
 }

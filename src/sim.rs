@@ -153,7 +153,15 @@ impl AffineStep {
     /// The RK5 step map of `m_e x'' + c x' + k (x + offset) = F` over `h`.
     fn new(k: f64, c: f64, inv_me: f64, offset: f64, force: f64, h: f64) -> AffineStep {
         let run = |y0: [f64; 2], offset: f64, force: f64| {
-            let mut sys = AffineRhs { k, c, inv_me, offset, force, stages: [0.0; 6], calls: 0 };
+            let mut sys = AffineRhs {
+                k,
+                c,
+                inv_me,
+                offset,
+                force,
+                stages: [0.0; 6],
+                calls: 0,
+            };
             let mut y = y0;
             dp5_step(&mut sys, &mut y, h);
             (y, sys.stages)
@@ -166,7 +174,11 @@ impl AffineStep {
         for j in 0..5 {
             stage_x[j] = [s1[j + 1], s2[j + 1], s0[j + 1]];
         }
-        AffineStep { m: [[c1[0], c2[0]], [c1[1], c2[1]]], g, stage_x }
+        AffineStep {
+            m: [[c1[0], c2[0]], [c1[1], c2[1]]],
+            g,
+            stage_x,
+        }
     }
 }
 
@@ -191,6 +203,9 @@ pub struct Simulation {
     hint: usize,
     cache: StepCache,
 }
+
+/// A DTE beyond this magnitude, m, is taken as divergence: no gear pair deflects a metre.
+pub const DIVERGENCE_LIMIT_M: f64 = 1.0;
 
 /// Largest input speed accepted, rad/s (about 1e6 rpm).
 pub const MAX_SPEED_RAD_S: f64 = 1.0e5;
@@ -233,14 +248,20 @@ impl Simulation {
             model,
         };
         sim.apply_inputs();
-        sim.state.dte_m = sim.model.static_dte(sim.force, sim.model.stiffness().at(0.0));
+        sim.state.dte_m = sim
+            .model
+            .static_dte(sim.force, sim.model.stiffness().at(0.0));
         sim
     }
 
     fn apply_inputs(&mut self) {
         let i = self.inputs;
-        self.force = self.model.static_force(i.input_torque_n_m, i.load_torque_n_m);
-        self.rigid_acc = self.model.rigid_acceleration(i.input_torque_n_m, i.load_torque_n_m);
+        self.force = self
+            .model
+            .static_force(i.input_torque_n_m, i.load_torque_n_m);
+        self.rigid_acc = self
+            .model
+            .rigid_acceleration(i.input_torque_n_m, i.load_torque_n_m);
         self.fm = self.model.mesh_frequency_hz(i.speed_rad_s);
     }
 
@@ -346,7 +367,7 @@ impl Simulation {
     }
 
     fn diverged(&self) -> SimError {
-        SimError::NonFinite {
+        SimError::Diverged {
             time_s: self.state.time_s,
             speed_rpm: rad_s_to_rpm(self.inputs.speed_rad_s),
         }
@@ -469,7 +490,7 @@ impl Simulation {
             }
             Method::Reference => self.advance_reference(h),
         }
-        if self.state.dte_m.is_finite() && self.state.dte_velocity_m_s.is_finite() {
+        if self.state.dte_m.abs() < DIVERGENCE_LIMIT_M && self.state.dte_velocity_m_s.is_finite() {
             Ok(())
         } else {
             Err(self.diverged())
@@ -506,7 +527,7 @@ impl Simulation {
                 Method::Rk5 => self.rk5_substep(rest),
                 Method::Reference => self.advance_reference(rest),
             }
-            if !self.state.is_finite() {
+            if !self.state.is_finite() || self.state.dte_m.abs() >= DIVERGENCE_LIMIT_M {
                 return Err(self.diverged());
             }
         }
@@ -565,7 +586,101 @@ impl Simulation {
     fn current_segment(&self) -> crate::stiffness::Segment {
         let segs = self.model.stiffness().segments();
         let mut hint = self.hint;
-        self.model.stiffness().lookup(self.state.mesh_phase, &mut hint);
+        self.model
+            .stiffness()
+            .lookup(self.state.mesh_phase, &mut hint);
         segs[hint]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{rpm_to_rad_s, GearKind};
+
+    /// The affine fast path is the RK5 step itself, only evaluated as a map: stepping with it
+    /// and with the stage-by-stage formula gives the same trajectory to round-off (1e-12 of
+    /// the DTE), through stiffness switches and contact loss.
+    #[test]
+    fn affine_path_equals_stagewise_rk5() {
+        for gear in [GearKind::Normal, GearKind::Phasing] {
+            let mut cfg = Config::default();
+            cfg.mesh.gear = gear;
+            let mut fast = Simulation::new(&cfg).unwrap();
+            fast.set_speed_rad_s(rpm_to_rad_s(3101.3)).unwrap();
+            let mut slow = fast.clone();
+            let h = fast.step_s();
+            let mut used = 0;
+            let mut separated = 0;
+            for _ in 0..20_000 {
+                fast.step().unwrap();
+                slow.rk5_substep(h);
+                if fast.state.dte_m.abs() <= fast.model.b {
+                    separated += 1;
+                }
+                used += 1;
+                let d = (fast.state.dte_m - slow.state.dte_m).abs();
+                assert!(
+                    d < 1e-12 * fast.state.dte_m.abs(),
+                    "{gear:?} step {used}: {d:e}"
+                );
+            }
+            if gear == GearKind::Normal {
+                assert!(separated > 1000, "the run should lose contact: {separated}");
+            }
+        }
+    }
+
+    /// A linear mesh (no backlash) inside a parametric instability tongue grows without
+    /// bound; the simulator reports divergence with time and speed instead of returning
+    /// absurd numbers.
+    #[test]
+    fn divergence_is_reported() {
+        let mut cfg = Config::default();
+        cfg.gear.backlash_m = 0.0;
+        let mut sim = Simulation::new(&cfg).unwrap();
+        sim.set_speed_rad_s(rpm_to_rad_s(3250.0)).unwrap();
+        let err = sim.advance(10.0).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("diverged") && msg.contains("3250.0 rpm"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_refused() {
+        let mut sim = Simulation::new(&Config::default()).unwrap();
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(sim.set_speed_rad_s(v).is_err());
+            assert!(sim.set_torques(v, 0.0).is_err());
+            assert!(sim.set_torques(0.0, v).is_err());
+            assert!(sim.advance(v).is_err());
+        }
+        assert!(sim.set_speed_rad_s(1e10).is_err());
+        assert!(sim.set_torques(1e10, 0.0).is_err());
+        assert!(sim.advance(-1.0).is_err());
+        assert_eq!(sim.inputs().speed_rad_s, 0.0);
+        let mut bad = *sim.state();
+        bad.mesh_phase = 1.5;
+        assert!(sim.set_state(bad).is_err());
+    }
+
+    /// advance() over an interval that is not a multiple of the step ends exactly at the
+    /// requested time, and the state round-trips through serde.
+    #[test]
+    fn advance_partial_steps_and_state_round_trip() {
+        let mut sim = Simulation::new(&Config::default()).unwrap();
+        sim.set_speed_rad_s(rpm_to_rad_s(1234.0)).unwrap();
+        sim.advance(1.234_567e-3).unwrap();
+        assert!((sim.state().time_s - 1.234_567e-3).abs() < 1e-15);
+        let json = serde_json::to_string(sim.state()).unwrap();
+        let back: State = serde_json::from_str(&json).unwrap();
+        assert_eq!(&back, sim.state());
+        let mut other = sim.clone();
+        other.set_state(back).unwrap();
+        sim.advance(0.01).unwrap();
+        other.advance(0.01).unwrap();
+        assert_eq!(sim.state(), other.state());
     }
 }

@@ -28,7 +28,10 @@ pub struct Spectrum {
 impl Spectrum {
     /// Frequencies divided by the mesh frequency `f_m` (mesh orders).
     pub fn mesh_orders(&self, mesh_frequency_hz: f64) -> Vec<f64> {
-        self.frequency_hz.iter().map(|f| f / mesh_frequency_hz).collect()
+        self.frequency_hz
+            .iter()
+            .map(|f| f / mesh_frequency_hz)
+            .collect()
     }
 
     /// Frequency of the largest non-DC peak, refined by a parabola through its neighbours, Hz.
@@ -85,7 +88,9 @@ impl Default for SpectrumWorkspace {
 
 impl std::fmt::Debug for SpectrumWorkspace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SpectrumWorkspace").field("len", &self.taper.len()).finish()
+        f.debug_struct("SpectrumWorkspace")
+            .field("len", &self.taper.len())
+            .finish()
     }
 }
 
@@ -94,7 +99,10 @@ impl SpectrumWorkspace {
     pub fn spectrum(&mut self, samples: &[f64], dt_s: f64, window: Window) -> Spectrum {
         let n = samples.len();
         if n == 0 {
-            return Spectrum { frequency_hz: vec![], amplitude: vec![] };
+            return Spectrum {
+                frequency_hz: vec![],
+                amplitude: vec![],
+            };
         }
         if self.taper.len() != n || self.taper_kind != Some(window) {
             self.taper = (0..n)
@@ -108,7 +116,10 @@ impl SpectrumWorkspace {
         let mean = samples.iter().sum::<f64>() / n as f64;
         self.buf.clear();
         self.buf.extend(
-            samples.iter().zip(&self.taper).map(|(&x, &w)| Complex::new((x - mean) * w, 0.0)),
+            samples
+                .iter()
+                .zip(&self.taper)
+                .map(|(&x, &w)| Complex::new((x - mean) * w, 0.0)),
         );
         self.planner.plan_fft_forward(n).process(&mut self.buf);
         let bins = n / 2 + 1;
@@ -118,11 +129,18 @@ impl SpectrumWorkspace {
             .iter()
             .enumerate()
             .map(|(i, z)| {
-                let scale = if i == 0 || (n % 2 == 0 && i == n / 2) { 1.0 } else { 2.0 };
+                let scale = if i == 0 || (n % 2 == 0 && i == n / 2) {
+                    1.0
+                } else {
+                    2.0
+                };
                 scale * (z.re * z.re + z.im * z.im).sqrt() / n as f64
             })
             .collect();
-        Spectrum { frequency_hz, amplitude }
+        Spectrum {
+            frequency_hz,
+            amplitude,
+        }
     }
 }
 
@@ -144,7 +162,11 @@ mod tests {
             let peak = s.dominant_frequency_hz().unwrap();
             assert!((peak - f).abs() < 1e-6, "{w:?} peak {peak}");
             let i = (f / (s.frequency_hz[1])).round() as usize;
-            assert!((s.amplitude[i] - 2.0).abs() < 1e-9, "{w:?} amp {}", s.amplitude[i]);
+            assert!(
+                (s.amplitude[i] - 2.0).abs() < 1e-9,
+                "{w:?} amp {}",
+                s.amplitude[i]
+            );
             assert!(s.amplitude[0].abs() < 1e-9);
         }
     }
@@ -155,7 +177,9 @@ mod tests {
         let dt = 1e-4;
         let n = 4000; // 2.5 Hz bins
         let f = 1234.56;
-        let x: Vec<f64> = (0..n).map(|i| (2.0 * PI * f * i as f64 * dt).cos()).collect();
+        let x: Vec<f64> = (0..n)
+            .map(|i| (2.0 * PI * f * i as f64 * dt).cos())
+            .collect();
         let s = amplitude_spectrum(&x, dt, Window::Hann);
         let peak = s.dominant_frequency_hz().unwrap();
         assert!((peak - f).abs() < 0.25, "peak {peak}");

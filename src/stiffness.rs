@@ -97,7 +97,11 @@ impl MeshStiffness {
             terms: cfg.mesh.fourier_terms,
         };
         let components = match cfg.mesh.gear {
-            GearKind::Phasing => vec![eq1_component(d.k0_n_m, cfg.mesh.contact_ratio, d.base_pitch_m)],
+            GearKind::Phasing => vec![eq1_component(
+                d.k0_n_m,
+                cfg.mesh.contact_ratio,
+                d.base_pitch_m,
+            )],
             GearKind::Normal | GearKind::SubPairs => sub_pair_components(
                 &cfg.effective_sub_pairs(),
                 d.k0_n_m,
@@ -196,17 +200,26 @@ impl MeshStiffness {
 
     /// Exact mean of k over a mesh cycle, N/m.
     pub fn cycle_mean(&self) -> f64 {
-        self.segments.iter().map(|s| (s.end - s.start) * s.k_n_m).sum()
+        self.segments
+            .iter()
+            .map(|s| (s.end - s.start) * s.k_n_m)
+            .sum()
     }
 
     /// Smallest stiffness over a cycle, N/m.
     pub fn min(&self) -> f64 {
-        self.segments.iter().map(|s| s.k_n_m).fold(f64::INFINITY, f64::min)
+        self.segments
+            .iter()
+            .map(|s| s.k_n_m)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Largest stiffness over a cycle, N/m.
     pub fn max(&self) -> f64 {
-        self.segments.iter().map(|s| s.k_n_m).fold(f64::NEG_INFINITY, f64::max)
+        self.segments
+            .iter()
+            .map(|s| s.k_n_m)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Phases where the stiffness switches, in [0, 1).
@@ -327,8 +340,14 @@ mod tests {
     #[test]
     fn fourier_sawtooth_approaches_exact() {
         let pb = 8.856e-3;
-        let exact = Sawtooth { base_pitch_m: pb, terms: 0 };
-        let l30 = Sawtooth { base_pitch_m: pb, terms: 30 };
+        let exact = Sawtooth {
+            base_pitch_m: pb,
+            terms: 0,
+        };
+        let l30 = Sawtooth {
+            base_pitch_m: pb,
+            terms: 30,
+        };
         for i in 1..20 {
             let phi = i as f64 / 20.0;
             // Away from the jump the truncation error is O(p_b / (pi L sin(pi phi))).
@@ -339,13 +358,22 @@ mod tests {
         for i in 0..500 {
             let phi = i as f64 / 500.0;
             let direct = pb / 2.0
-                - pb / PI * (1..=30).map(|j| (2.0 * PI * j as f64 * phi).sin() / j as f64).sum::<f64>();
+                - pb / PI
+                    * (1..=30)
+                        .map(|j| (2.0 * PI * j as f64 * phi).sin() / j as f64)
+                        .sum::<f64>();
             assert!((l30.s(phi) - direct).abs() < 1e-12 * pb);
         }
         // Gibbs undershoot of the 30-term partial sum: -0.0733 p_b (tends to -0.0895 p_b as
         // L grows).
-        let min = (0..20000).map(|i| l30.s(i as f64 / 20000.0)).fold(f64::INFINITY, f64::min);
-        assert!(min < -0.072 * pb && min > -0.075 * pb, "Gibbs undershoot {}", min / pb);
+        let min = (0..20000)
+            .map(|i| l30.s(i as f64 / 20000.0))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            min < -0.072 * pb && min > -0.075 * pb,
+            "Gibbs undershoot {}",
+            min / pb
+        );
     }
 
     /// Eq. 2 and the rectangular model: cycle mean of both stiffness models is k0 (exact
@@ -407,8 +435,16 @@ mod tests {
     fn sub_pairs_generalise_phasing() {
         let mut c = cfg(GearKind::SubPairs, 1.75, 0);
         c.mesh.sub_pairs = vec![
-            SubPair { width_share: 0.5, contact_ratio: 1.75, phase: 0.0 },
-            SubPair { width_share: 0.5, contact_ratio: 1.75, phase: 0.5 },
+            SubPair {
+                width_share: 0.5,
+                contact_ratio: 1.75,
+                phase: 0.0,
+            },
+            SubPair {
+                width_share: 0.5,
+                contact_ratio: 1.75,
+                phase: 0.5,
+            },
         ];
         let sp = MeshStiffness::new(&c);
         let eq1 = MeshStiffness::new(&cfg(GearKind::Phasing, 1.75, 0));
@@ -419,12 +455,24 @@ mod tests {
         // Pair 1 has two teeth for phi in [0, 0.4]; pair 2, offset by 0.6 (s2 = p_b frac(phi +
         // 0.6)), has two teeth for phi in [0.4, 1): 2 + 1 or 1 + 2 teeth at every phase.
         c.mesh.sub_pairs = vec![
-            SubPair { width_share: 0.5, contact_ratio: 1.4, phase: 0.0 },
-            SubPair { width_share: 0.5, contact_ratio: 1.6, phase: 0.6 },
+            SubPair {
+                width_share: 0.5,
+                contact_ratio: 1.4,
+                phase: 0.0,
+            },
+            SubPair {
+                width_share: 0.5,
+                contact_ratio: 1.6,
+                phase: 0.6,
+            },
         ];
         c.mesh.tooth_stiffness_basis = ToothStiffnessBasis::EqualToothStiffness;
         let k = MeshStiffness::new(&c);
-        assert!((k.max() - k.min()).abs() < 1e-3 * k.max(), "{:?}", k.segments());
+        assert!(
+            (k.max() - k.min()).abs() < 1e-3 * k.max(),
+            "{:?}",
+            k.segments()
+        );
         assert!((k.cycle_mean() - 462.1e6).abs() < 1e-3);
     }
 
@@ -437,7 +485,10 @@ mod tests {
         let mut hint = 0;
         for i in 0..20011 {
             let phi = i as f64 / 20011.0;
-            let direct: f64 = comps.iter().map(|c| c.value_at_s(saw.s(phi + c.phase_offset))).sum();
+            let direct: f64 = comps
+                .iter()
+                .map(|c| c.value_at_s(saw.s(phi + c.phase_offset)))
+                .sum();
             let got = k.lookup(phi, &mut hint);
             // Points within 1e-9 of a switch may fall either side of the bisected root.
             let near = k.switch_phases().iter().any(|&p| (p - phi).abs() < 1e-9);

@@ -70,7 +70,11 @@ impl SpeedGrid {
             return Ok(SpeedGrid { rpm: vec![from] });
         }
         if !step.is_finite() || step <= 0.0 {
-            return Err(ConfigError::out_of_range(format!("{field} STEP"), step, "> 0 rpm"));
+            return Err(ConfigError::out_of_range(
+                format!("{field} STEP"),
+                step,
+                "> 0 rpm",
+            ));
         }
         let n = (to - from) / step;
         let whole = n.round();
@@ -78,7 +82,10 @@ impl SpeedGrid {
             return Err(ConfigError::out_of_range(
                 format!("{field} STEP"),
                 step,
-                format!("a step that divides TO - FROM = {} rpm into whole steps", to - from),
+                format!(
+                    "a step that divides TO - FROM = {} rpm into whole steps",
+                    to - from
+                ),
             ));
         }
         if whole > 1e6 {
@@ -90,7 +97,13 @@ impl SpeedGrid {
         }
         let count = whole as usize + 1;
         let rpm = (0..count)
-            .map(|i| if i + 1 == count { to } else { from + i as f64 * step })
+            .map(|i| {
+                if i + 1 == count {
+                    to
+                } else {
+                    from + i as f64 * step
+                }
+            })
             .collect();
         Ok(SpeedGrid { rpm })
     }
@@ -102,7 +115,11 @@ impl SpeedGrid {
         }
         for &v in &rpm {
             if !v.is_finite() || !(0.0..=MAX_RPM).contains(&v) {
-                return Err(ConfigError::out_of_range("rpm", v, format!("[0, {MAX_RPM}] rpm")));
+                return Err(ConfigError::out_of_range(
+                    "rpm",
+                    v,
+                    format!("[0, {MAX_RPM}] rpm"),
+                ));
             }
         }
         rpm.sort_by(f64::total_cmp);
@@ -138,7 +155,11 @@ impl FromStr for SpeedGrid {
         let parts: Vec<&str> = s.split(':').collect();
         let num = |p: &str| -> Result<f64, ConfigError> {
             p.trim().parse::<f64>().map_err(|_| {
-                ConfigError::out_of_range("rpm", format!("{s:?}"), "FROM:TO:STEP in rpm, e.g. 500:6500:50")
+                ConfigError::out_of_range(
+                    "rpm",
+                    format!("{s:?}"),
+                    "FROM:TO:STEP in rpm, e.g. 500:6500:50",
+                )
             })
         };
         match parts.as_slice() {
@@ -278,7 +299,9 @@ fn run_point(
     let ac = (xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n).sqrt();
     let (mn, mx) = xs
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
     let odte = (sum_dx2 / n).sqrt();
     let fm = sim.mesh_frequency_hz();
     let dominant_order = if fm > 0.0 && ac > 0.0 {
@@ -330,7 +353,11 @@ pub fn sweep_with<E: From<SimError>>(
 }
 
 /// Sweeps a fresh simulation of `cfg` (from static equilibrium) and collects the points.
-pub fn sweep(cfg: &Config, grid: &SpeedGrid, direction: Direction) -> Result<Vec<PointResult>, SimError> {
+pub fn sweep(
+    cfg: &Config,
+    grid: &SpeedGrid,
+    direction: Direction,
+) -> Result<Vec<PointResult>, SimError> {
     let mut sim = Simulation::new(cfg)?;
     let mut out = Vec::new();
     sweep_with(&mut sim, grid, direction, |p| {
@@ -396,12 +423,23 @@ mod tests {
         assert_eq!(g.rpm(), &[3000.0]);
         let g: SpeedGrid = "1565".parse().unwrap();
         assert_eq!(g.rpm(), &[1565.0]);
-        assert!("6500:500:50".parse::<SpeedGrid>().unwrap_err().to_string().contains("FROM <= TO"));
-        assert!("500:6500:70".parse::<SpeedGrid>().unwrap_err().to_string().contains("whole steps"));
+        assert!("6500:500:50"
+            .parse::<SpeedGrid>()
+            .unwrap_err()
+            .to_string()
+            .contains("FROM <= TO"));
+        assert!("500:6500:70"
+            .parse::<SpeedGrid>()
+            .unwrap_err()
+            .to_string()
+            .contains("whole steps"));
         assert!("500:x:50".parse::<SpeedGrid>().is_err());
         assert!("-5:10:5".parse::<SpeedGrid>().is_err());
         assert!("0:10:0".parse::<SpeedGrid>().is_err());
-        let both = "1:3:1".parse::<SpeedGrid>().unwrap().schedule(Direction::Both);
+        let both = "1:3:1"
+            .parse::<SpeedGrid>()
+            .unwrap()
+            .schedule(Direction::Both);
         let rpms: Vec<f64> = both.iter().map(|p| p.1).collect();
         assert_eq!(rpms, vec![1.0, 2.0, 3.0, 3.0, 2.0, 1.0]);
     }

@@ -74,7 +74,12 @@ impl Trace {
 
 /// Records `samples` samples at `rpm` after reaching it by `approach` and discarding
 /// `cfg.sweep.discard` steps at the speed itself.
-pub fn trace(cfg: &Config, rpm: f64, approach: &Approach, samples: usize) -> Result<Trace, SimError> {
+pub fn trace(
+    cfg: &Config,
+    rpm: f64,
+    approach: &Approach,
+    samples: usize,
+) -> Result<Trace, SimError> {
     let target = SpeedGrid::from_points(vec![rpm])?;
     let mut sim = Simulation::new(cfg)?;
     let (grid, dir) = match approach {

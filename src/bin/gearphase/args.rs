@@ -58,10 +58,10 @@ pub struct ModelArgs {
     #[arg(long, value_name = "W:CR:PHASE", conflicts_with = "gear")]
     pub sub_pair: Vec<String>,
     /// Contact ratio CR, in [1, 2] (paper: 1.75).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub cr: Option<f64>,
     /// Mesh damping ratio zeta (paper: 0.07).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub zeta: Option<f64>,
     /// Which inertias turn zeta into a damping coefficient (Eq. 5 uses the gears').
     #[arg(long, value_enum)]
@@ -70,29 +70,29 @@ pub struct ModelArgs {
     #[arg(long, value_enum)]
     pub damping_when: Option<DampingWhenFlag>,
     /// Total backlash 2b, µm (paper: 400).
-    #[arg(long, value_name = "UM")]
+    #[arg(long, allow_negative_numbers = true, value_name = "UM")]
     pub backlash_um: Option<f64>,
     /// Input torque Ti, N m; the load torque follows as (r2/r1) Ti (paper: 150).
-    #[arg(long, value_name = "N_M")]
+    #[arg(long, allow_negative_numbers = true, value_name = "N_M")]
     pub torque: Option<f64>,
     /// Mean mesh stiffness k0, N/m (paper: 462.1e6).
-    #[arg(long, value_name = "N_PER_M")]
+    #[arg(long, allow_negative_numbers = true, value_name = "N_PER_M")]
     pub k0: Option<f64>,
     /// Terms L of the Fourier series of s(t) (Eq. 6), or `exact` for the true sawtooth
     /// (paper: 30).
     #[arg(long, value_name = "L|exact")]
     pub fourier_terms: Option<String>,
     /// Time step and sample interval, s (paper: 1e-5).
-    #[arg(long, value_name = "S")]
+    #[arg(long, allow_negative_numbers = true, value_name = "S")]
     pub dt: Option<f64>,
     /// Integrator.
     #[arg(long, value_enum)]
     pub solver: Option<SolverFlag>,
     /// Samples discarded after each speed change (paper: 100000).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub discard: Option<u64>,
     /// Samples averaged at each speed (paper: 20000).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub average: Option<u64>,
 }
 
@@ -101,9 +101,8 @@ impl ModelArgs {
     pub fn config(&self) -> anyhow::Result<Config> {
         let mut cfg = match &self.config {
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|e| {
-                    anyhow::anyhow!("cannot read config {}: {e}", path.display())
-                })?;
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| anyhow::anyhow!("cannot read config {}: {e}", path.display()))?;
                 Config::from_toml_str(&text, &path.display().to_string())?
             }
             None => Config::default(),
@@ -163,7 +162,10 @@ impl ModelArgs {
                         return Err(ConfigError::out_of_range(
                             "--fourier-terms",
                             s,
-                            format!("an integer in 1..={} or `exact`", gearphase::params::MAX_FOURIER_TERMS),
+                            format!(
+                                "an integer in 1..={} or `exact`",
+                                gearphase::params::MAX_FOURIER_TERMS
+                            ),
                         )
                         .into())
                     }
@@ -191,7 +193,13 @@ impl ModelArgs {
 }
 
 fn parse_sub_pair(s: &str) -> Result<SubPair, ConfigError> {
-    let bad = || ConfigError::out_of_range("--sub-pair", format!("{s:?}"), "WIDTH_SHARE:CR:PHASE, e.g. 0.5:1.4:0");
+    let bad = || {
+        ConfigError::out_of_range(
+            "--sub-pair",
+            format!("{s:?}"),
+            "WIDTH_SHARE:CR:PHASE, e.g. 0.5:1.4:0",
+        )
+    };
     let parts: Vec<f64> = s
         .split(':')
         .map(|p| p.trim().parse::<f64>().map_err(|_| bad()))

@@ -18,7 +18,8 @@ use gearphase::trace::{trace, Approach, TRACE_COLUMNS};
 use gearphase::{spectrum::Window, ConfigError, Simulation};
 use output::Output;
 
-const ABOUT: &str = "Spur-gear-pair vibration: time-varying mesh stiffness, backlash and phasing gears";
+const ABOUT: &str =
+    "Spur-gear-pair vibration: time-varying mesh stiffness, backlash and phasing gears";
 
 const LONG_ABOUT: &str = "\
 Simulates the torsional vibration of a spur gear pair with a rectangular time-varying mesh
@@ -96,7 +97,12 @@ Example: gearphase sweep --gear phasing --rpm 500:6500:50 --direction both --out
     Sweep {
         /// Speed grid FROM:TO:STEP in rpm, both ends included, listed low to high (a single
         /// number is one speed).
-        #[arg(long, default_value = "500:6500:50", value_name = "FROM:TO:STEP")]
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            default_value = "500:6500:50",
+            value_name = "FROM:TO:STEP"
+        )]
         rpm: String,
         /// Visiting order: up, down, or up then down (exposes jumps).
         #[arg(long, value_enum, default_value = "both")]
@@ -124,16 +130,21 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
                    --out fig11.csv --spectrum fig11-spectrum.csv")]
     Trace {
         /// Speed, rpm.
-        #[arg(long, value_name = "RPM")]
+        #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
         rpm: f64,
         /// How the speed is reached: directly, or by sweeping up or down the --grid first.
         #[arg(long, value_enum, default_value = "direct")]
         approach: ApproachFlag,
         /// Grid swept by --approach up|down, FROM:TO:STEP rpm.
-        #[arg(long, default_value = "500:6500:50", value_name = "FROM:TO:STEP")]
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            default_value = "500:6500:50",
+            value_name = "FROM:TO:STEP"
+        )]
         grid: String,
         /// Samples to record after the discarded transient (default: --average).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         samples: Option<usize>,
         /// Output format of the trace.
         #[arg(long, value_enum, default_value = "csv")]
@@ -163,7 +174,12 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
     /// 1.45e7 RK5 steps) and report ns per step and peak memory.
     Bench {
         /// Speed grid, rpm.
-        #[arg(long, default_value = "500:6500:50", value_name = "FROM:TO:STEP")]
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            default_value = "500:6500:50",
+            value_name = "FROM:TO:STEP"
+        )]
         rpm: String,
         /// Repetitions (the best is reported).
         #[arg(long, default_value_t = 3)]
@@ -202,8 +218,10 @@ fn progress(total: u64, quiet: bool) -> ProgressBar {
         pb.set_draw_target(ProgressDrawTarget::hidden());
     }
     pb.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} {msg} (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} {msg} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     pb
 }
@@ -232,7 +250,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let mut sink = Output::create(out.as_deref())?;
             match format {
                 Format::Csv => {
-                    let mut w = csv::Writer::from_writer(sink.writer());
+                    let mut w = csv::WriterBuilder::new()
+                        .has_headers(false)
+                        .from_writer(sink.writer());
                     w.write_record(POINT_COLUMNS)?;
                     let res = sweep_with(&mut sim, &grid, direction, |p| -> anyhow::Result<()> {
                         pb.set_message(format!("{} {:.0} rpm", p.direction.as_str(), p.rpm));
@@ -291,7 +311,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 ApproachFlag::Down => Approach::Down(g),
             };
             let n = samples.unwrap_or(cfg.sweep.average as usize);
-            if n < 2 || n > 100_000_000 {
+            if !(2..=100_000_000).contains(&n) {
                 return Err(ConfigError::out_of_range("--samples", n, "2..=1e8").into());
             }
             if !quiet && std::io::stderr().is_terminal() {
@@ -302,7 +322,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let res = (|| -> anyhow::Result<()> {
                 match format {
                     Format::Csv => {
-                        let mut w = csv::Writer::from_writer(sink.writer());
+                        let mut w = csv::WriterBuilder::new()
+                            .has_headers(false)
+                            .from_writer(sink.writer());
                         w.write_record(TRACE_COLUMNS)?;
                         for s in &tr.samples {
                             w.serialize(s)?;
@@ -329,12 +351,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 let res = (|| -> anyhow::Result<()> {
                     let mut w = csv::Writer::from_writer(sink.writer());
                     w.write_record(["frequency_hz", "mesh_order", "amplitude_m"])?;
-                    for i in 0..sp.amplitude.len() {
-                        w.write_record(&[
-                            sp.frequency_hz[i].to_string(),
-                            orders[i].to_string(),
-                            sp.amplitude[i].to_string(),
-                        ])?;
+                    for ((f, o), a) in sp.frequency_hz.iter().zip(&orders).zip(&sp.amplitude) {
+                        w.write_record(&[f.to_string(), o.to_string(), a.to_string()])?;
                     }
                     w.flush()?;
                     Ok(())

@@ -62,8 +62,9 @@ impl Output {
                 let flushed = w.flush();
                 drop(w);
                 match res.and_then(|()| flushed.map_err(Into::into)) {
-                    Ok(()) => std::fs::rename(&tmp, &dest)
-                        .with_context(|| format!("cannot rename {} to {}", tmp.display(), dest.display())),
+                    Ok(()) => std::fs::rename(&tmp, &dest).with_context(|| {
+                        format!("cannot rename {} to {}", tmp.display(), dest.display())
+                    }),
                     Err(e) => Err(e.context(format!(
                         "{} not written; results up to the failure are in {}",
                         dest.display(),
@@ -91,22 +92,68 @@ pub fn print_params(o: &mut dyn Write, cfg: &Config) -> std::io::Result<()> {
     let um = |x: f64| format!("{:.4} µm", x * 1e6);
     let rows: Vec<(&str, String)> = vec![
         ("gear", format!("{:?}", m.gear).to_lowercase()),
-        ("teeth z1, z2", format!("{}, {}", g.teeth_pinion, g.teeth_gear)),
+        (
+            "teeth z1, z2",
+            format!("{}, {}", g.teeth_pinion, g.teeth_gear),
+        ),
         ("module m", format!("{} m", g.module_m)),
         ("pressure angle", format!("{} deg", g.pressure_angle_deg)),
         ("face width", format!("{} m", g.face_width_m)),
-        ("base radii r1, r2", format!("{} m, {} m", g.base_radius_pinion_m, g.base_radius_gear_m)),
-        ("inertias I1, I2", format!("{:e}, {:e} kg m^2", g.inertia_pinion_kg_m2, g.inertia_gear_kg_m2)),
-        ("inertias Ii, Io", format!("{:e}, {:e} kg m^2", g.inertia_driver_kg_m2, g.inertia_load_kg_m2)),
+        (
+            "base radii r1, r2",
+            format!("{} m, {} m", g.base_radius_pinion_m, g.base_radius_gear_m),
+        ),
+        (
+            "inertias I1, I2",
+            format!(
+                "{:e}, {:e} kg m^2",
+                g.inertia_pinion_kg_m2, g.inertia_gear_kg_m2
+            ),
+        ),
+        (
+            "inertias Ii, Io",
+            format!(
+                "{:e}, {:e} kg m^2",
+                g.inertia_driver_kg_m2, g.inertia_load_kg_m2
+            ),
+        ),
         ("total backlash 2b", um(g.backlash_m)),
         ("contact ratio CR", format!("{}", m.contact_ratio)),
-        ("damping ratio zeta", format!("{} ({:?})", m.damping_ratio, m.damping_basis)),
-        ("Fourier terms L", if m.fourier_terms == 0 { "exact sawtooth".into() } else { m.fourier_terms.to_string() }),
-        ("torques Ti, To", format!("{} N m, {} N m", cfg.load.input_torque_n_m, d.load_torque_n_m)),
-        ("solver", format!("{:?}, step {:e} s", cfg.solver.method, cfg.solver.step_s)),
-        ("discard / average", format!("{} / {} samples", cfg.sweep.discard, cfg.sweep.average)),
+        (
+            "damping ratio zeta",
+            format!("{} ({:?})", m.damping_ratio, m.damping_basis),
+        ),
+        (
+            "Fourier terms L",
+            if m.fourier_terms == 0 {
+                "exact sawtooth".into()
+            } else {
+                m.fourier_terms.to_string()
+            },
+        ),
+        (
+            "torques Ti, To",
+            format!(
+                "{} N m, {} N m",
+                cfg.load.input_torque_n_m, d.load_torque_n_m
+            ),
+        ),
+        (
+            "solver",
+            format!("{:?}, step {:e} s", cfg.solver.method, cfg.solver.step_s),
+        ),
+        (
+            "discard / average",
+            format!("{} / {} samples", cfg.sweep.discard, cfg.sweep.average),
+        ),
         ("", String::new()),
-        ("base pitch p_b", format!("{:.6e} m (2 pi r1 / z1 = {:.6e} m)", d.base_pitch_m, d.base_pitch_from_radius_m)),
+        (
+            "base pitch p_b",
+            format!(
+                "{:.6e} m (2 pi r1 / z1 = {:.6e} m)",
+                d.base_pitch_m, d.base_pitch_from_radius_m
+            ),
+        ),
         ("s1 = (CR-1) p_b", format!("{:.6e} m", d.s1_m)),
         ("s2 = p_b", format!("{:.6e} m", d.s2_m)),
         ("s_b = s2/2", format!("{:.6e} m", d.sb_m)),
@@ -116,17 +163,50 @@ pub fn print_params(o: &mut dyn Write, cfg: &Config) -> std::io::Result<()> {
         ("k_min = k0/CR", format!("{:.6e} N/m", d.k_min_n_m)),
         ("k_max = 2 k_min", format!("{:.6e} N/m", d.k_max_n_m)),
         ("k_m", format!("{:.6e} N/m", d.k_m_n_m)),
-        ("k(t): min, max, cycle mean", format!("{:.6e}, {:.6e}, {:.6e} N/m ({} switches/cycle)", k.min(), k.max(), k.cycle_mean(), k.switch_phases().len())),
-        ("damping c (Eq. 5)", format!("{:.6e} N s/m", d.damping_n_s_m)),
-        ("system damping ratio", format!("{:.5}", d.effective_damping_ratio)),
-        ("equivalent mass m_e", format!("{:.6e} kg", d.equivalent_mass_kg)),
+        (
+            "k(t): min, max, cycle mean",
+            format!(
+                "{:.6e}, {:.6e}, {:.6e} N/m ({} switches/cycle)",
+                k.min(),
+                k.max(),
+                k.cycle_mean(),
+                k.switch_phases().len()
+            ),
+        ),
+        (
+            "damping c (Eq. 5)",
+            format!("{:.6e} N s/m", d.damping_n_s_m),
+        ),
+        (
+            "system damping ratio",
+            format!("{:.5}", d.effective_damping_ratio),
+        ),
+        (
+            "equivalent mass m_e",
+            format!("{:.6e} kg", d.equivalent_mass_kg),
+        ),
         ("static force F", format!("{:.6e} N", d.static_force_n)),
         ("static deflection F/k0", um(d.static_deflection_m)),
-        ("static DTE b + F/k0", um(d.half_backlash_m + d.static_deflection_m)),
-        ("natural frequency f_n", format!("{:.2} Hz", d.natural_frequency_hz)),
-        ("primary resonance f_m = f_n", format!("{:.1} rpm", d.primary_resonance_rpm)),
-        ("superharmonic 2 f_m = f_n", format!("{:.1} rpm", d.superharmonic_resonance_rpm)),
-        ("parametric f_m = 2 f_n", format!("{:.1} rpm", d.parametric_resonance_rpm)),
+        (
+            "static DTE b + F/k0",
+            um(d.half_backlash_m + d.static_deflection_m),
+        ),
+        (
+            "natural frequency f_n",
+            format!("{:.2} Hz", d.natural_frequency_hz),
+        ),
+        (
+            "primary resonance f_m = f_n",
+            format!("{:.1} rpm", d.primary_resonance_rpm),
+        ),
+        (
+            "superharmonic 2 f_m = f_n",
+            format!("{:.1} rpm", d.superharmonic_resonance_rpm),
+        ),
+        (
+            "parametric f_m = 2 f_n",
+            format!("{:.1} rpm", d.parametric_resonance_rpm),
+        ),
     ];
     let width = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
     for (name, value) in rows {

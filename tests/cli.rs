@@ -1,0 +1,305 @@
+//! The `gearphase` command line: documented columns, formats, and errors for bad input.
+
+use std::process::{Command, Output};
+
+fn gearphase(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gearphase"))
+        .args(args)
+        .output()
+        .expect("run gearphase")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Each bad value exits with status 2 and one line naming the field, value and allowed range.
+#[test]
+fn bad_values_exit_2_with_one_line() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["sweep", "--cr", "2.5"],
+            "mesh.contact_ratio = 2.5: allowed [1, 2]",
+        ),
+        (&["sweep", "--cr", "NaN"], "mesh.contact_ratio = NaN"),
+        (&["sweep", "--zeta", "-0.1"], "mesh.damping_ratio = -0.1"),
+        (&["sweep", "--backlash-um", "-3"], "gear.backlash_m"),
+        (&["sweep", "--dt", "0"], "solver.step_s = 0"),
+        (&["sweep", "--dt", "1e-3"], "solver.step_s"),
+        (
+            &["sweep", "--dt", "5e-5", "--rpm", "6000"],
+            "steps per mesh period",
+        ),
+        (&["sweep", "--average", "1"], "sweep.average = 1"),
+        (&["sweep", "--rpm", "6500:500:50"], "FROM <= TO"),
+        (&["sweep", "--rpm", "500:6500:70"], "whole steps"),
+        (&["sweep", "--rpm", "fast"], "FROM:TO:STEP"),
+        (&["sweep", "--rpm", "-100"], "rpm FROM = -100"),
+        (&["sweep", "--fourier-terms", "many"], "--fourier-terms"),
+        (&["sweep", "--fourier-terms", "0"], "--fourier-terms"),
+        (&["sweep", "--sub-pair", "0.5:1.4"], "--sub-pair"),
+        (
+            &[
+                "sweep",
+                "--sub-pair",
+                "0.5:1.4:0",
+                "--sub-pair",
+                "0.4:1.6:0.6",
+            ],
+            "sum",
+        ),
+        (&["sweep", "--torque", "inf"], "load.input_torque_n_m"),
+        (&["trace", "--rpm", "-5"], "rpm = -5"),
+        (&["trace", "--rpm", "3000", "--samples", "1"], "--samples"),
+        (&["params", "--k0", "0"], "mesh.mean_stiffness_n_m = 0"),
+        (&["sweep", "--gear", "helical"], "helical"),
+        (&["sweep", "--no-such-flag"], "--no-such-flag"),
+    ];
+    for (args, needle) in cases {
+        let o = gearphase(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        if !args
+            .iter()
+            .any(|a| a.starts_with("--no-such") || *a == "helical")
+        {
+            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        }
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+/// A malformed or mistyped TOML config names line and key, with status 2.
+#[test]
+fn bad_config_file_names_line_and_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, "[mesh]\ncontact_ratio = 1.5\ndampnig_ratio = 0.1\n").unwrap();
+    let o = gearphase(&["params", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("line 3") && e.contains("dampnig_ratio"), "{e}");
+
+    std::fs::write(&path, "[mesh]\ncontact_ratio = \"high\"\n").unwrap();
+    let o = gearphase(&["params", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("line 2"), "{}", stderr(&o));
+
+    std::fs::write(&path, "[solver]\nstep_s = -1\n").unwrap();
+    let o = gearphase(&["params", "--config", path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("solver.step_s = -1"), "{}", stderr(&o));
+
+    let o = gearphase(&["params", "--config", "/no/such/file.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/no/such/file.toml"));
+}
+
+/// `params --format toml` writes a complete config that `--config` reads back unchanged.
+#[test]
+fn params_toml_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = gearphase(&[
+        "params", "--format", "toml", "--gear", "phasing", "--cr", "1.25",
+    ]);
+    assert!(o.status.success());
+    let path = dir.path().join("cfg.toml");
+    std::fs::write(&path, &o.stdout).unwrap();
+    let o2 = gearphase(&[
+        "params",
+        "--format",
+        "toml",
+        "--config",
+        path.to_str().unwrap(),
+    ]);
+    assert!(o2.status.success(), "{}", stderr(&o2));
+    assert_eq!(o.stdout, o2.stdout);
+    let text = gearphase(&["params"]);
+    let text = String::from_utf8(text.stdout).unwrap();
+    for needle in ["2716.86 Hz", "3260.2 rpm", "8.856394e-3 m", "204.6063 µm"] {
+        assert!(text.contains(needle), "params lacks {needle}:\n{text}");
+    }
+}
+
+/// A small sweep writes the documented columns, one row per point, in visiting order.
+#[test]
+fn sweep_writes_documented_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let o = gearphase(&[
+        "sweep",
+        "--rpm",
+        "1000:1200:100",
+        "--direction",
+        "both",
+        "--discard",
+        "500",
+        "--average",
+        "400",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("direction,rpm,rdte_m,odte_m,"),
+        "{header}"
+    );
+    for col in [
+        "dte_min_m",
+        "dte_max_m",
+        "odte_rate_m_s",
+        "dte_rms_ac_m",
+        "dte_p2p_m",
+        "mean_stiffness_n_m",
+        "contact_mean_stiffness_n_m",
+        "separated_fraction",
+        "back_side_fraction",
+        "dominant_order",
+    ] {
+        assert!(header.split(',').any(|c| c == col), "missing {col}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let order: Vec<(&str, &str)> = rows.iter().map(|r| (r[0], r[1])).collect();
+    assert_eq!(
+        order,
+        vec![
+            ("up", "1000.0"),
+            ("up", "1100.0"),
+            ("up", "1200.0"),
+            ("down", "1200.0"),
+            ("down", "1100.0"),
+            ("down", "1000.0")
+        ]
+    );
+    for r in &rows {
+        assert_eq!(r.len(), header.split(',').count());
+        let rdte: f64 = r[2].parse().unwrap();
+        assert!(rdte > 1.9e-4 && rdte < 2.2e-4, "RDTE {rdte}");
+    }
+    assert!(!dir.path().join("s.csv.partial").exists());
+
+    let o = gearphase(&[
+        "sweep",
+        "--rpm",
+        "1000",
+        "--direction",
+        "up",
+        "--discard",
+        "100",
+        "--average",
+        "100",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["points"].as_array().unwrap().len(), 1);
+    assert_eq!(v["points"][0]["direction"], "up");
+    assert!(v["derived"]["natural_frequency_hz"].as_f64().unwrap() > 2716.0);
+}
+
+/// A sweep that diverges stops with status 1, an error naming time and speed, and leaves the
+/// points computed so far in FILE.partial, never a truncated FILE.
+#[test]
+fn divergence_stops_with_time_and_speed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d.csv");
+    let o = gearphase(&[
+        "sweep",
+        "--backlash-um",
+        "0",
+        "--rpm",
+        "3000:3250:250",
+        "--direction",
+        "up",
+        "--discard",
+        "100000",
+        "--average",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("diverged") && e.contains("3250.0 rpm") && e.contains("t = "),
+        "{e}"
+    );
+    assert!(!out.exists());
+    let partial = std::fs::read_to_string(dir.path().join("d.csv.partial")).unwrap();
+    assert_eq!(partial.lines().count(), 2, "{partial}");
+    assert!(!partial.contains("NaN") && !partial.contains("inf"));
+}
+
+/// `trace` writes the time series and the spectrum with a mesh-order axis.
+#[test]
+fn trace_writes_series_and_spectrum() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.csv");
+    let spec = dir.path().join("sp.csv");
+    let o = gearphase(&[
+        "trace",
+        "--rpm",
+        "3000",
+        "--discard",
+        "20000",
+        "--samples",
+        "4000",
+        "--out",
+        out.to_str().unwrap(),
+        "--spectrum",
+        spec.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = std::fs::read_to_string(&out).unwrap();
+    assert!(t.starts_with(
+        "t_s,dte_m,dte_velocity_m_s,mesh_force_n,mesh_stiffness_n_m,contact_state,mesh_phase\n"
+    ));
+    assert_eq!(t.lines().count(), 4001);
+    let s = std::fs::read_to_string(&spec).unwrap();
+    assert!(s.starts_with("frequency_hz,mesh_order,amplitude_m\n"));
+    // Strongest line at mesh order 1 near the primary resonance.
+    let best = s
+        .lines()
+        .skip(2)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .max_by(|a, b| a[2].total_cmp(&b[2]))
+        .unwrap();
+    assert!((best[1] - 1.0).abs() < 0.02, "peak order {}", best[1]);
+}
+
+#[test]
+fn help_teaches() {
+    let o = gearphase(&["--help"]);
+    let h = String::from_utf8(o.stdout).unwrap();
+    assert!(h.contains("Examples:") && h.contains("sweep") && h.contains("trace"));
+    let o = gearphase(&["sweep", "--help"]);
+    let h = String::from_utf8(o.stdout).unwrap();
+    for flag in [
+        "--gear",
+        "--cr",
+        "--zeta",
+        "--backlash-um",
+        "--torque",
+        "--rpm",
+        "--direction",
+        "--dt",
+        "--discard",
+        "--average",
+        "--fourier-terms",
+        "--format",
+        "--out",
+        "--quiet",
+        "--config",
+    ] {
+        assert!(h.contains(flag), "sweep --help lacks {flag}");
+    }
+}
