@@ -30,8 +30,10 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod error;
 pub mod model;
+pub mod paper;
 pub mod params;
 pub mod reference;
 pub mod rk5;

@@ -340,6 +340,17 @@ pub fn sweep_with<E: From<SimError>>(
     direction: Direction,
     mut on_point: impl FnMut(PointResult) -> Result<(), E>,
 ) -> Result<(), E> {
+    sweep_with_samples(sim, grid, direction, |p, _| on_point(p))
+}
+
+/// As [`sweep_with`], also handing `on_point` the averaged DTE samples of each point (one every
+/// solver step), e.g. for spectra.
+pub fn sweep_with_samples<E: From<SimError>>(
+    sim: &mut Simulation,
+    grid: &SpeedGrid,
+    direction: Direction,
+    mut on_point: impl FnMut(PointResult, &[f64]) -> Result<(), E>,
+) -> Result<(), E> {
     check_step_for_speed(sim.model().config(), grid.max_rpm()).map_err(SimError::from)?;
     let mut buf = PointBuffers {
         samples: Vec::with_capacity(sim.model().config().sweep.average as usize),
@@ -347,17 +358,13 @@ pub fn sweep_with<E: From<SimError>>(
     };
     for (dir, rpm) in grid.schedule(direction) {
         let p = run_point(sim, dir, rpm, &mut buf)?;
-        on_point(p)?;
+        on_point(p, &buf.samples)?;
     }
     Ok(())
 }
 
 /// Sweeps a fresh simulation of `cfg` (from static equilibrium) and collects the points.
-pub fn sweep(
-    cfg: &Config,
-    grid: &SpeedGrid,
-    direction: Direction,
-) -> Result<Vec<PointResult>, SimError> {
+pub fn sweep(cfg: &Config, grid: &SpeedGrid, direction: Direction) -> Result<Vec<PointResult>, SimError> {
     let mut sim = Simulation::new(cfg)?;
     let mut out = Vec::new();
     sweep_with(&mut sim, grid, direction, |p| {
@@ -365,6 +372,22 @@ pub fn sweep(
         Ok::<(), SimError>(())
     })?;
     Ok(out)
+}
+
+/// Spectra to keep per point of a sweep: amplitude on a uniform mesh-order axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OrderAxis {
+    /// Highest mesh order kept.
+    pub max_order: f64,
+    /// Number of order bins from 0 to `max_order`.
+    pub bins: usize,
+}
+
+impl OrderAxis {
+    /// The bin centres, mesh orders.
+    pub fn orders(&self) -> Vec<f64> {
+        (0..self.bins).map(|i| (i as f64 + 0.5) * self.max_order / self.bins as f64).collect()
+    }
 }
 
 /// One sweep curve of a parallel study.
@@ -378,6 +401,8 @@ pub struct SweepJob {
     pub grid: SpeedGrid,
     /// Order of the speeds.
     pub direction: Direction,
+    /// Keep each point's DTE spectrum on this order axis (for waterfall maps).
+    pub spectra: Option<OrderAxis>,
 }
 
 impl SweepJob {
@@ -387,24 +412,58 @@ impl SweepJob {
     }
 }
 
+/// What a sweep job produced: every point computed, and the error that stopped it, if any.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// Points in visiting order (all of them, or those before a failure).
+    pub points: Vec<PointResult>,
+    /// Per point, the largest spectral amplitude in each order bin, m (when asked for).
+    pub spectra: Vec<Vec<f64>>,
+    /// Why the sweep stopped early.
+    pub error: Option<SimError>,
+}
+
 /// Runs independent sweep curves in parallel across cores (each curve is sequential by
-/// nature). `progress` is called once per finished point, from any thread. Results come back in
-/// job order.
-pub fn sweep_many(
-    jobs: &[SweepJob],
-    progress: &(dyn Fn() + Sync),
-) -> Vec<Result<Vec<PointResult>, SimError>> {
+/// nature). `progress` is called once per finished point, from any thread. Outcomes come back
+/// in job order; a curve that fails keeps the points it computed.
+pub fn sweep_many(jobs: &[SweepJob], progress: &(dyn Fn() + Sync)) -> Vec<SweepOutcome> {
     jobs.par_iter()
         .map(|job| {
-            let model = Arc::new(Model::new(&job.config)?);
-            let mut sim = Simulation::from_model(model);
-            let mut out = Vec::with_capacity(job.points());
-            sweep_with(&mut sim, &job.grid, job.direction, |p| {
-                out.push(p);
+            let mut out = SweepOutcome {
+                points: Vec::with_capacity(job.points()),
+                spectra: Vec::new(),
+                error: None,
+            };
+            let mut sim = match Model::new(&job.config) {
+                Ok(m) => Simulation::from_model(Arc::new(m)),
+                Err(e) => {
+                    out.error = Some(e.into());
+                    return out;
+                }
+            };
+            let h = job.config.solver.step_s;
+            let mut ws = SpectrumWorkspace::default();
+            let res = sweep_with_samples(&mut sim, &job.grid, job.direction, |p, xs| {
+                if let Some(axis) = job.spectra {
+                    let fm = f64::from(job.config.gear.teeth_pinion) * p.rpm / 60.0;
+                    let mut bins = vec![0.0; axis.bins];
+                    if fm > 0.0 {
+                        let sp = ws.spectrum(xs, h, Window::Hann);
+                        for (f, a) in sp.frequency_hz.iter().zip(&sp.amplitude) {
+                            let i = (f / fm / axis.max_order * axis.bins as f64) as usize;
+                            if i < axis.bins {
+                                bins[i] = f64::max(bins[i], *a);
+                            }
+                        }
+                    }
+                    out.spectra.push(bins);
+                }
+                out.points.push(p);
                 progress();
                 Ok::<(), SimError>(())
-            })?;
-            Ok(out)
+            });
+            out.error = res.err();
+            out
         })
         .collect()
 }

@@ -3,6 +3,8 @@
 
 mod args;
 mod output;
+mod paper;
+mod plot;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -33,6 +35,7 @@ in SI units.";
 
 const AFTER_HELP: &str = "\
 Examples:
+  gearphase paper                                    the paper's whole study and claims report
   gearphase params                                   derived quantities of the reference case
   gearphase sweep --rpm 500:6500:50 --direction both --out normal.csv
   gearphase sweep --gear phasing --cr 1.25 --rpm 1000:4000:50 --format json --out p.json
@@ -84,6 +87,28 @@ enum ApproachFlag {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Regenerate the paper's whole numerical study (Figs. 6 to 17, waterfall maps, the
+    /// unequal-pair suggestion) and judge each of its eleven claims: figures as PNG and SVG,
+    /// their data as CSV and JSON, and report.md / report.html.
+    #[command(after_help = "\
+The full run uses the paper's protocol (500..6500 rpm every 50 rpm, up then down, 1e5 samples
+discarded and 2e4 averaged per speed, RK5 at 1e-5 s); independent curves run in parallel on all
+cores. --quick previews the same study on a coarse grid in seconds. The exit status is 0 whether
+or not the claims are reproduced (that is a finding); it is non-zero only when something could
+not be computed or written.
+
+Example: gearphase paper --out out/paper && xdg-open out/paper/report.html")]
+    Paper {
+        /// Output directory.
+        #[arg(long, default_value = "out/paper", value_name = "DIR")]
+        out: PathBuf,
+        /// Coarse preview: 250-rpm grid, 1e4 discarded and 4e3 averaged samples.
+        #[arg(long)]
+        quick: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Sweep the input speed up and/or down, carrying the state from speed to speed, and
     /// write RDTE, ODTE and the other metrics per speed.
     #[command(after_help = "\
@@ -228,6 +253,7 @@ fn progress(total: u64, quiet: bool) -> ProgressBar {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Paper { out, quick, quiet } => paper::run(&out, quick, |n| progress(n, quiet)),
         Command::Sweep {
             rpm,
             direction,

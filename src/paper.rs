@@ -1,0 +1,1078 @@
+//! The paper's numerical study (section 4, Figs. 6 to 17) as a plan of sweep curves and traces,
+//! its execution in parallel, and the evaluation of each of the paper's claims by a computed
+//! criterion. Pure computation: writing figures and reports is the caller's business.
+
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+use crate::analysis::{
+    branch, envelope, hysteresis_bands, jumps, level, max_in, peak, prominence, Band,
+    HysteresisCriterion, Metric,
+};
+use crate::params::{Config, GearKind, SubPair, ToothStiffnessBasis};
+use crate::spectrum::Window;
+use crate::sweep::{sweep_many, Direction, OrderAxis, PointResult, SpeedGrid, SweepJob};
+use crate::trace::{trace, Approach, Trace};
+
+/// Options of a study run.
+#[derive(Debug, Clone)]
+pub struct PaperOptions {
+    /// Base configuration (the paper's reference case unless changed).
+    pub base: Config,
+    /// Speed grid of every figure's sweeps.
+    pub grid: SpeedGrid,
+    /// Speed grid of the phase-offset scan of claim 11 (up sweeps only).
+    pub scan_grid: SpeedGrid,
+    /// Phase offsets of the second sub-pair scanned for claim 11, fractions of the base pitch.
+    pub offsets: Vec<f64>,
+    /// Samples recorded by the trace figures.
+    pub trace_samples: usize,
+}
+
+impl PaperOptions {
+    /// The paper's protocol: 500..6500 rpm every 50 rpm, 1e5 discarded and 2e4 averaged
+    /// samples per speed, RK5 at 1e-5 s.
+    pub fn full() -> PaperOptions {
+        PaperOptions {
+            base: Config::default(),
+            grid: SpeedGrid::range(500.0, 6500.0, 50.0).expect("valid grid"),
+            scan_grid: SpeedGrid::range(500.0, 6500.0, 100.0).expect("valid grid"),
+            offsets: (0..10).map(|i| i as f64 / 10.0).collect(),
+            trace_samples: 20_000,
+        }
+    }
+
+    /// A coarse preview in seconds: 250-rpm grid, 1e4 discarded and 4e3 averaged samples.
+    pub fn quick() -> PaperOptions {
+        let mut base = Config::default();
+        base.sweep.discard = 10_000;
+        base.sweep.average = 4_000;
+        PaperOptions {
+            base,
+            grid: SpeedGrid::range(500.0, 6500.0, 250.0).expect("valid grid"),
+            scan_grid: SpeedGrid::range(500.0, 6500.0, 500.0).expect("valid grid"),
+            offsets: (0..5).map(|i| i as f64 / 5.0).collect(),
+            trace_samples: 8_000,
+        }
+    }
+}
+
+/// A sweep curve of the study.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurveSpec {
+    /// Identifier, used in file names and CSV (e.g. `phasing-cr1.25`).
+    pub id: String,
+    /// Legend text.
+    pub label: String,
+    /// Model configuration.
+    pub config: Config,
+    /// Speeds.
+    #[serde(skip)]
+    pub grid: SpeedGrid,
+    /// Sweep order.
+    pub direction: Direction,
+    /// Spectra kept per point, for waterfall maps.
+    pub spectra: Option<OrderAxis>,
+}
+
+/// A time trace of the study.
+#[derive(Debug, Clone, Serialize)]
+pub struct TraceSpec {
+    /// Identifier.
+    pub id: String,
+    /// Caption text.
+    pub label: String,
+    /// Model configuration.
+    pub config: Config,
+    /// Speed, rpm.
+    pub rpm: f64,
+    /// Reached by sweeping up the study grid.
+    #[serde(skip)]
+    pub approach: Approach,
+    /// Samples recorded.
+    pub samples: usize,
+}
+
+/// What a figure shows.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FigureKind {
+    /// Response vs speed of several curves; up solid, down dashed.
+    Sweep {
+        /// Curve ids.
+        curves: Vec<String>,
+        /// Add the average-mesh-stiffness panel (Figs. 6c, 8c, 9c, 10c).
+        stiffness_panel: bool,
+    },
+    /// Phase diagram, time trace and spectrum at one speed (Figs. 11, 12).
+    Trace {
+        /// Trace id.
+        trace: String,
+    },
+    /// DTE spectrum vs speed (up sweep) with mesh orders and resonance lines.
+    Waterfall {
+        /// Curve id (spectra kept).
+        curve: String,
+    },
+    /// Claim 11: response level vs the second sub-pair's phase offset.
+    OffsetScan,
+}
+
+/// A figure of the study.
+#[derive(Debug, Clone, Serialize)]
+pub struct FigureSpec {
+    /// File stem (e.g. `fig06`).
+    pub id: String,
+    /// Title.
+    pub title: String,
+    /// Content.
+    pub kind: FigureKind,
+}
+
+/// The study: its curves, traces and figures.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Options it was made from.
+    pub options: PaperOptions,
+    /// Sweep curves, each computed once.
+    pub curves: Vec<CurveSpec>,
+    /// Traces.
+    pub traces: Vec<TraceSpec>,
+    /// Figures.
+    pub figures: Vec<FigureSpec>,
+}
+
+impl Plan {
+    /// Points (sweep speeds, including the traces' approach sweeps) the study computes.
+    pub fn work_units(&self) -> u64 {
+        let c: usize = self.curves.iter().map(|c| c.grid.schedule(c.direction).len()).sum();
+        let t: usize = self.traces.iter().map(trace_units).sum();
+        (c + t) as u64
+    }
+
+    /// The curve with id `id`.
+    pub fn curve(&self, id: &str) -> Option<&CurveSpec> {
+        self.curves.iter().find(|c| c.id == id)
+    }
+}
+
+fn trace_units(t: &TraceSpec) -> usize {
+    match &t.approach {
+        Approach::Up(g) => g.rpm().iter().filter(|&&r| r < t.rpm).count() + 1,
+        Approach::Down(g) => g.rpm().iter().filter(|&&r| r > t.rpm).count() + 1,
+        Approach::Direct => 1,
+    }
+}
+
+/// Order axis of the waterfall maps: 0..8 mesh orders in 160 bins.
+pub const WATERFALL_AXIS: OrderAxis = OrderAxis {
+    max_order: 8.0,
+    bins: 160,
+};
+
+/// CRs of Fig. 8 (phasing, CR > 1.5).
+pub const CR_ABOVE: [f64; 7] = [1.55, 1.6, 1.7, 1.75, 1.8, 1.9, 2.0];
+/// CRs of Fig. 9 (phasing, CR < 1.5).
+pub const CR_BELOW: [f64; 5] = [1.1, 1.2, 1.25, 1.3, 1.4];
+/// Damping ratios of Fig. 14.
+pub const ZETAS: [f64; 5] = [0.02, 0.04, 0.07, 0.1, 0.15];
+/// Total backlash values of Fig. 16, m.
+pub const BACKLASH_M: [f64; 5] = [20e-6, 50e-6, 100e-6, 200e-6, 400e-6];
+/// Input torques of Fig. 17, N m.
+pub const TORQUES: [f64; 5] = [50.0, 100.0, 150.0, 200.0, 300.0];
+/// Unequal sub-pair CRs of claim 11.
+pub const UNEQUAL_PAIRS: [(f64, f64); 2] = [(1.4, 1.6), (1.3, 1.7)];
+
+fn gear_name(g: GearKind) -> &'static str {
+    match g {
+        GearKind::Normal => "normal",
+        GearKind::Phasing => "phasing",
+        GearKind::SubPairs => "sub-pairs",
+    }
+}
+
+/// Builds the study plan.
+pub fn plan(opts: &PaperOptions) -> Plan {
+    let mut curves: Vec<CurveSpec> = Vec::new();
+    let mut add = |id: String, label: String, config: Config, grid: &SpeedGrid, direction, spectra| {
+        if !curves.iter().any(|c| c.id == id) {
+            curves.push(CurveSpec { id: id.clone(), label, config, grid: grid.clone(), direction, spectra });
+        }
+        id
+    };
+    let base = &opts.base;
+    let g = &opts.grid;
+    let both = Direction::Both;
+    let gear_cr = |gear: GearKind, cr: f64| {
+        let mut c = base.clone();
+        c.mesh.gear = gear;
+        c.mesh.contact_ratio = cr;
+        c
+    };
+    let gc = |add: &mut dyn FnMut(String, String, Config, &SpeedGrid, Direction, Option<OrderAxis>) -> String,
+                  gear: GearKind,
+                  cr: f64| {
+        add(
+            format!("{}-cr{cr}", gear_name(gear)),
+            format!("{} CR {cr}", gear_name(gear)),
+            gear_cr(gear, cr),
+            g,
+            both,
+            None,
+        )
+    };
+    let mut figures = Vec::new();
+    let sweep_fig = |id: &str, title: &str, curves: Vec<String>, stiffness_panel: bool| FigureSpec {
+        id: id.into(),
+        title: title.into(),
+        kind: FigureKind::Sweep { curves, stiffness_panel },
+    };
+
+    // Fig. 6: reference normal vs phasing, with spectra kept for the waterfall maps.
+    let n_ref = add(
+        "normal-cr1.75".into(),
+        "normal CR 1.75".into(),
+        gear_cr(GearKind::Normal, 1.75),
+        g,
+        both,
+        Some(WATERFALL_AXIS),
+    );
+    let p_ref = add(
+        "phasing-cr1.75".into(),
+        "phasing CR 1.75".into(),
+        gear_cr(GearKind::Phasing, 1.75),
+        g,
+        both,
+        Some(WATERFALL_AXIS),
+    );
+    figures.push(sweep_fig(
+        "fig06",
+        "Fig. 6: normal and phasing gears, reference parameters",
+        vec![n_ref.clone(), p_ref.clone()],
+        true,
+    ));
+    let f7 = vec![gc(&mut add, GearKind::Normal, 1.9), gc(&mut add, GearKind::Phasing, 1.9)];
+    figures.push(sweep_fig("fig07", "Fig. 7: normal and phasing gears, CR 1.9", f7, false));
+    let f8: Vec<String> = CR_ABOVE.iter().map(|&cr| gc(&mut add, GearKind::Phasing, cr)).collect();
+    figures.push(sweep_fig("fig08", "Fig. 8: phasing gear, CR > 1.5", f8, true));
+    let f9: Vec<String> = CR_BELOW.iter().map(|&cr| gc(&mut add, GearKind::Phasing, cr)).collect();
+    figures.push(sweep_fig("fig09", "Fig. 9: phasing gear, CR < 1.5", f9, true));
+    let f10: Vec<String> =
+        [1.3, 1.4, 1.5, 1.6, 1.7].iter().map(|&cr| gc(&mut add, GearKind::Phasing, cr)).collect();
+    figures.push(sweep_fig("fig10", "Fig. 10: phasing gear, CR on both sides of 1.5", f10, true));
+
+    // Figs. 11 and 12: traces of the CR 1.25 phasing gear reached by sweeping up.
+    let mut traces = Vec::new();
+    for (fig, rpm) in [("fig11", 1565.0), ("fig12", 3260.0)] {
+        let id = format!("phasing-cr1.25-{rpm}rpm");
+        traces.push(TraceSpec {
+            id: id.clone(),
+            label: format!("phasing CR 1.25 at {rpm} rpm, reached by sweeping up"),
+            config: gear_cr(GearKind::Phasing, 1.25),
+            rpm,
+            approach: Approach::Up(g.clone()),
+            samples: opts.trace_samples,
+        });
+        figures.push(FigureSpec {
+            id: fig.into(),
+            title: format!(
+                "Fig. {}: phasing gear CR 1.25 at {rpm} rpm during a speed increase",
+                &fig[3..]
+            ),
+            kind: FigureKind::Trace { trace: id },
+        });
+    }
+
+    // Fig. 13: CR 1.5, with the exact sawtooth as well (model choice: L = 30 vs exact).
+    let mut f13 = vec![gc(&mut add, GearKind::Normal, 1.5), gc(&mut add, GearKind::Phasing, 1.5)];
+    for gear in [GearKind::Normal, GearKind::Phasing] {
+        let mut c = gear_cr(gear, 1.5);
+        c.mesh.fourier_terms = 0;
+        f13.push(add(
+            format!("{}-cr1.5-exact", gear_name(gear)),
+            format!("{} CR 1.5, exact sawtooth", gear_name(gear)),
+            c,
+            g,
+            both,
+            None,
+        ));
+    }
+    figures.push(sweep_fig("fig13", "Fig. 13: CR 1.5, Fourier L = 30 and exact s(t)", f13, false));
+
+    // Figs. 14 and 15: damping.
+    let zeta_curve = |add: &mut dyn FnMut(String, String, Config, &SpeedGrid, Direction, Option<OrderAxis>) -> String,
+                      gear: GearKind,
+                      z: f64| {
+        if z == base.mesh.damping_ratio {
+            return format!("{}-cr{}", gear_name(gear), base.mesh.contact_ratio);
+        }
+        let mut c = gear_cr(gear, base.mesh.contact_ratio);
+        c.mesh.damping_ratio = z;
+        add(format!("{}-zeta{z}", gear_name(gear)), format!("{} zeta {z}", gear_name(gear)), c, g, both, None)
+    };
+    let f14: Vec<String> = ZETAS.iter().map(|&z| zeta_curve(&mut add, GearKind::Phasing, z)).collect();
+    figures.push(sweep_fig("fig14", "Fig. 14: phasing gear, mesh damping ratio", f14, false));
+    let f15 = vec![zeta_curve(&mut add, GearKind::Normal, 0.04), zeta_curve(&mut add, GearKind::Phasing, 0.04)];
+    figures.push(sweep_fig("fig15", "Fig. 15: normal and phasing gears, zeta 0.04", f15, false));
+
+    // Fig. 16: backlash.
+    let mut f16 = Vec::new();
+    for gear in [GearKind::Normal, GearKind::Phasing] {
+        for &bl in &BACKLASH_M {
+            if bl == base.gear.backlash_m {
+                f16.push(format!("{}-cr{}", gear_name(gear), base.mesh.contact_ratio));
+                continue;
+            }
+            let mut c = gear_cr(gear, base.mesh.contact_ratio);
+            c.gear.backlash_m = bl;
+            let um = (bl * 1e6).round();
+            f16.push(add(
+                format!("{}-backlash{um}um", gear_name(gear)),
+                format!("{} 2b = {um} µm", gear_name(gear)),
+                c,
+                g,
+                both,
+                None,
+            ));
+        }
+    }
+    figures.push(sweep_fig("fig16", "Fig. 16: normal and phasing gears, total backlash 2b", f16, false));
+
+    // Fig. 17: torque.
+    let mut f17 = Vec::new();
+    for &t in &TORQUES {
+        if t == base.load.input_torque_n_m {
+            f17.push(p_ref.clone());
+            continue;
+        }
+        let mut c = gear_cr(GearKind::Phasing, base.mesh.contact_ratio);
+        c.load.input_torque_n_m = t;
+        c.load.load_torque_n_m = None;
+        f17.push(add(format!("phasing-torque{t}"), format!("phasing Ti = {t} N m"), c, g, both, None));
+    }
+    figures.push(sweep_fig("fig17", "Fig. 17: phasing gear, input torque", f17, false));
+
+    // Model choice: Eq. 5 on the system inertias instead of the gear inertias.
+    let mut basis = Vec::new();
+    for gear in [GearKind::Normal, GearKind::Phasing] {
+        let mut c = gear_cr(gear, base.mesh.contact_ratio);
+        c.mesh.damping_basis = crate::params::DampingBasis::SystemInertias;
+        basis.push(add(
+            format!("{}-system-damping", gear_name(gear)),
+            format!("{} CR 1.75, Eq. 5 on system inertias", gear_name(gear)),
+            c,
+            g,
+            both,
+            None,
+        ));
+    }
+    figures.push(sweep_fig(
+        "damping-basis",
+        "Model choice: Eq. 5 with gear inertias (paper) or system inertias",
+        vec![n_ref.clone(), p_ref.clone(), basis[0].clone(), basis[1].clone()],
+        false,
+    ));
+
+    // Waterfall maps.
+    for (id, curve) in [("waterfall-normal", &n_ref), ("waterfall-phasing", &p_ref)] {
+        figures.push(FigureSpec {
+            id: id.into(),
+            title: format!("DTE spectrum vs speed (up sweep), {}", curve.replace("-cr", " CR ")),
+            kind: FigureKind::Waterfall { curve: curve.clone() },
+        });
+    }
+
+    // Claim 11: unequal sub-pairs, phase offset of the second pair scanned (up sweeps).
+    let sg = &opts.scan_grid;
+    let up = Direction::Up;
+    let sub = |pairs: Vec<SubPair>, basis: ToothStiffnessBasis| {
+        let mut c = base.clone();
+        c.mesh.gear = GearKind::SubPairs;
+        c.mesh.sub_pairs = pairs;
+        c.mesh.tooth_stiffness_basis = basis;
+        c
+    };
+    let half = |cr: f64, phase: f64| SubPair { width_share: 0.5, contact_ratio: cr, phase };
+    add("scan-normal-cr1.75".into(), "normal CR 1.75".into(), gear_cr(GearKind::Normal, 1.75), sg, up, None);
+    add(
+        "scan-1.5+1.5-off0.5".into(),
+        "1.5 + 1.5, offset 0.5".into(),
+        sub(vec![half(1.5, 0.0), half(1.5, 0.5)], ToothStiffnessBasis::MeanPerSubPair),
+        sg,
+        up,
+        None,
+    );
+    for (a, b) in UNEQUAL_PAIRS {
+        for &off in &opts.offsets {
+            add(
+                format!("scan-{a}+{b}-off{off}"),
+                format!("{a} + {b}, offset {off}"),
+                sub(vec![half(a, 0.0), half(b, off)], ToothStiffnessBasis::MeanPerSubPair),
+                sg,
+                up,
+                None,
+            );
+        }
+        let off = 2.0 - a;
+        add(
+            format!("scan-{a}+{b}-equal-tooth"),
+            format!("{a} + {b}, offset {off:.1}, equal tooth stiffness"),
+            sub(vec![half(a, 0.0), half(b, off)], ToothStiffnessBasis::EqualToothStiffness),
+            sg,
+            up,
+            None,
+        );
+    }
+    figures.push(FigureSpec {
+        id: "claim11-offsets".into(),
+        title: "Claim 11: unequal sub-pairs, response vs phase offset".into(),
+        kind: FigureKind::OffsetScan,
+    });
+
+    Plan { options: opts.clone(), curves, traces, figures }
+}
+
+/// A computed curve.
+#[derive(Debug, Clone)]
+pub struct CurveResult {
+    /// What was computed.
+    pub spec: CurveSpec,
+    /// Points in visiting order.
+    pub points: Vec<PointResult>,
+    /// Spectra per point on [`WATERFALL_AXIS`], when kept.
+    pub spectra: Vec<Vec<f64>>,
+    /// Why the sweep stopped early, if it did.
+    pub error: Option<String>,
+}
+
+/// A computed trace.
+#[derive(Debug, Clone)]
+pub struct TraceResult {
+    /// What was computed.
+    pub spec: TraceSpec,
+    /// The trace, unless it failed.
+    pub trace: Option<Trace>,
+    /// Why it failed.
+    pub error: Option<String>,
+}
+
+/// Everything the study computed.
+#[derive(Debug, Clone, Default)]
+pub struct Results {
+    /// Curves by id.
+    pub curves: BTreeMap<String, CurveResult>,
+    /// Traces by id.
+    pub traces: BTreeMap<String, TraceResult>,
+}
+
+/// Runs every curve and trace of `plan` in parallel. `progress(n)` reports n finished points.
+pub fn run(plan: &Plan, progress: &(dyn Fn(u64) + Sync)) -> Results {
+    let jobs: Vec<SweepJob> = plan
+        .curves
+        .iter()
+        .map(|c| SweepJob {
+            label: c.id.clone(),
+            config: c.config.clone(),
+            grid: c.grid.clone(),
+            direction: c.direction,
+            spectra: c.spectra,
+        })
+        .collect();
+    let (outcomes, traces) = rayon::join(
+        || sweep_many(&jobs, &|| progress(1)),
+        || {
+            plan.traces
+                .par_iter()
+                .map(|t| {
+                    let r = trace(&t.config, t.rpm, &t.approach, t.samples);
+                    progress(trace_units(t) as u64);
+                    r
+                })
+                .collect::<Vec<_>>()
+        },
+    );
+    let mut results = Results::default();
+    for (spec, o) in plan.curves.iter().zip(outcomes) {
+        results.curves.insert(
+            spec.id.clone(),
+            CurveResult {
+                spec: spec.clone(),
+                points: o.points,
+                spectra: o.spectra,
+                error: o.error.map(|e| e.to_string()),
+            },
+        );
+    }
+    for (spec, r) in plan.traces.iter().zip(traces) {
+        let (trace, error) = match r {
+            Ok(t) => (Some(t), None),
+            Err(e) => (None, Some(e.to_string())),
+        };
+        results.traces.insert(spec.id.clone(), TraceResult { spec: spec.clone(), trace, error });
+    }
+    results
+}
+
+/// How a claim fared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// Every part of the criterion holds.
+    Reproduced,
+    /// Some parts hold.
+    Partly,
+    /// No part holds.
+    NotReproduced,
+    /// A curve it needs failed or is missing.
+    NotEvaluated,
+}
+
+impl Verdict {
+    /// Human text.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Reproduced => "reproduced",
+            Verdict::Partly => "partly",
+            Verdict::NotReproduced => "not reproduced",
+            Verdict::NotEvaluated => "not evaluated",
+        }
+    }
+
+    fn of(parts: &[bool]) -> Verdict {
+        let n = parts.iter().filter(|&&p| p).count();
+        if n == parts.len() {
+            Verdict::Reproduced
+        } else if n == 0 {
+            Verdict::NotReproduced
+        } else {
+            Verdict::Partly
+        }
+    }
+}
+
+/// One claim of the paper judged against the computation.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClaimResult {
+    /// Number in `MODEL.md`'s list (1..=11).
+    pub number: u32,
+    /// The claim, as the paper makes it.
+    pub claim: String,
+    /// The computed criterion, stated before the numbers.
+    pub criterion: String,
+    /// What was measured.
+    pub measured: Vec<String>,
+    /// The result of each part of the criterion, in order.
+    pub parts: Vec<bool>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Figures that show it.
+    pub figures: Vec<String>,
+}
+
+fn um(x: f64) -> String {
+    format!("{:.3} µm", x * 1e6)
+}
+
+/// Metric used for the response level of a curve: RMS of x - mean(x), i.e. the vibration.
+pub const LEVEL_METRIC: Metric = Metric::DteRmsAc;
+
+/// Claim-evaluation context: the curves with their failures.
+struct Ctx<'a> {
+    r: &'a Results,
+    f_pr: f64,
+}
+
+impl Ctx<'_> {
+    fn pts(&self, id: &str) -> Result<&[PointResult], String> {
+        match self.r.curves.get(id) {
+            None => Err(format!("curve {id} was not computed")),
+            Some(c) => match &c.error {
+                Some(e) => Err(format!("curve {id} failed: {e}")),
+                None => Ok(&c.points),
+            },
+        }
+    }
+    fn env(&self, id: &str) -> Result<Vec<(f64, f64)>, String> {
+        Ok(envelope(self.pts(id)?, LEVEL_METRIC))
+    }
+    fn level(&self, id: &str) -> Result<f64, String> {
+        let p = self.pts(id)?;
+        Ok(p.iter().map(|p| LEVEL_METRIC.of(p)).sum::<f64>() / p.len() as f64)
+    }
+    fn bands(&self, id: &str) -> Result<Vec<Band>, String> {
+        Ok(hysteresis_bands(self.pts(id)?, LEVEL_METRIC, HysteresisCriterion::default()))
+    }
+}
+
+fn bands_text(b: &[Band]) -> String {
+    if b.is_empty() {
+        return "none".into();
+    }
+    b.iter()
+        .map(|b| format!("{:.0}-{:.0} rpm", b.from_rpm, b.to_rpm))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn total_width(b: &[Band], step: f64) -> f64 {
+    b.iter().map(|b| b.width_rpm() + step).sum()
+}
+
+/// Evaluates the eleven claims of `MODEL.md` on the study's results.
+pub fn evaluate(plan: &Plan, results: &Results) -> Vec<ClaimResult> {
+    let d = plan.options.base.derived();
+    let cx = Ctx { r: results, f_pr: d.primary_resonance_rpm };
+    let step = plan.options.grid.rpm().get(1).map(|r| r - plan.options.grid.rpm()[0]).unwrap_or(50.0);
+    let texts = claim_texts();
+    let mut out = Vec::new();
+    type Eval<'a> = Box<dyn Fn(&Ctx) -> Result<(String, Vec<String>, Vec<bool>), String> + 'a>;
+    let evals: Vec<(u32, Vec<&str>, Eval)> = vec![
+        (1, vec!["fig06"], Box::new(|cx| claim1(cx))),
+        (2, vec!["fig06", "waterfall-normal", "waterfall-phasing"], Box::new(move |cx| claim2(cx, step))),
+        (3, vec!["fig07"], Box::new(|cx| claim3(cx))),
+        (4, vec!["fig08"], Box::new(|cx| claim4(cx))),
+        (5, vec!["fig09", "fig10"], Box::new(|cx| claim5(cx))),
+        (6, vec!["fig11", "fig12"], Box::new(|cx| claim6(cx))),
+        (7, vec!["fig13"], Box::new(|cx| claim7(cx))),
+        (8, vec!["fig14", "fig15"], Box::new(|cx| claim8(cx))),
+        (9, vec!["fig16"], Box::new(|cx| claim9(cx))),
+        (10, vec!["fig17"], Box::new(|cx| claim10(cx))),
+        (11, vec!["claim11-offsets"], Box::new(|cx| claim11(cx, &plan.options.offsets))),
+    ];
+    for (n, figs, f) in evals {
+        let claim = texts[n as usize - 1].to_string();
+        let figures = figs.iter().map(|s| s.to_string()).collect();
+        match f(&cx) {
+            Ok((criterion, measured, parts)) => out.push(ClaimResult {
+                number: n,
+                claim,
+                criterion,
+                measured,
+                verdict: Verdict::of(&parts),
+                parts,
+                figures,
+            }),
+            Err(why) => out.push(ClaimResult {
+                number: n,
+                claim,
+                criterion: String::new(),
+                measured: vec![why],
+                parts: vec![],
+                verdict: Verdict::NotEvaluated,
+                figures,
+            }),
+        }
+    }
+    out
+}
+
+/// The claims, as `MODEL.md` lists them.
+pub fn claim_texts() -> [&'static str; 11] {
+    [
+        "Normal gear: jumps at the primary resonance and at the superharmonic resonance.",
+        "Phasing gear: no primary resonance; only weak odd superharmonic resonances; overlap (multiple-solution) regions almost undetectable; slightly lower average mesh stiffness than normal.",
+        "CR = 1.9: phasing excites only odd superharmonics.",
+        "CR > 1.5 phasing: responses near CR 2.0 or 1.5 smaller than near 1.75.",
+        "CR < 1.5 phasing: amplitudes largest at CR = 1.1, not 1.25; CR < 1.5 responds more than CR > 1.5.",
+        "CR = 1.25 phasing at 1565 rpm (up-sweep): strong component at twice the tooth mesh frequency; at 3260 rpm: strong component at the tooth mesh frequency (subharmonic of the phasing gear).",
+        "CR = 1.5 phasing: no jumps, no resonance, steady response at all speeds.",
+        "Damping: response falls as damping rises; below about zeta = 0.04 the phasing gear's subharmonic resonance (the normal gear's primary) dominates with wide multiple-solution regions.",
+        "Backlash: the normal gear bends right (hardening, double-sided contact) at small backlash; the phasing gear does not.",
+        "Torque: amplitude proportional to input torque, trends alike.",
+        "Suggested, not computed by the paper: unequal pairs whose CRs sum to 3.0 (1.4 + 1.6, 1.3 + 1.7) with suitable phasing behave like 1.5 + 1.5.",
+    ]
+}
+
+type Eval = Result<(String, Vec<String>, Vec<bool>), String>;
+
+fn near(jumps: &[crate::analysis::Jump], lo: f64, hi: f64) -> Vec<f64> {
+    jumps.iter().map(|j| j.rpm()).filter(|&r| r >= lo && r <= hi).collect()
+}
+
+fn claim1(cx: &Ctx) -> Eval {
+    let pts = cx.pts("normal-cr1.75")?;
+    let j = jumps(pts, LEVEL_METRIC, 2.0, 0.1);
+    let bands = cx.bands("normal-cr1.75")?;
+    let (pl, ph) = (0.6 * cx.f_pr, 1.15 * cx.f_pr);
+    let (sl, sh) = (0.6 * cx.f_pr / 2.0, 1.15 * cx.f_pr / 2.0);
+    let jp = near(&j, pl, ph);
+    let js = near(&j, sl, sh);
+    let bp = bands.iter().any(|b| b.overlaps(pl, ph));
+    let bs = bands.iter().any(|b| b.overlaps(sl, sh));
+    Ok((
+        format!(
+            "A jump is a change by more than 2x between successive speeds of one sweep (and by more than 10 % of the curve's maximum) of the AC RMS DTE; a multiple-solution band is where up and down sweeps differ by more than 20 % (and 5 % of the maximum). Reproduced if a jump and a band lie in the primary window {pl:.0}-{ph:.0} rpm (0.6-1.15 f_n) and in the superharmonic window {sl:.0}-{sh:.0} rpm."
+        ),
+        vec![
+            format!("jumps (rpm): {}", j.iter().map(|j| format!("{:.0} {}", j.rpm(), j.direction.as_str())).collect::<Vec<_>>().join(", ")),
+            format!("multiple-solution bands: {}", bands_text(&bands)),
+        ],
+        vec![!jp.is_empty() && bp, !js.is_empty() && bs],
+    ))
+}
+
+fn claim2(cx: &Ctx, step: f64) -> Eval {
+    let (n, p) = ("normal-cr1.75", "phasing-cr1.75");
+    let (ne, pe) = (cx.env(n)?, cx.env(p)?);
+    let (lo, hi) = (0.85 * cx.f_pr, 1.15 * cx.f_pr);
+    let np = max_in(&ne, lo, hi).ok_or("no points near the primary resonance")?;
+    let pp = max_in(&pe, lo, hi).ok_or("no points near the primary resonance")?;
+    let primary_ratio = pp.1 / np.1;
+    let (ng, pg) = (peak(&ne).unwrap_or_default(), peak(&pe).unwrap_or_default());
+    let weak = pg.1 / ng.1;
+    let odd3 = prominence(&pe, cx.f_pr / 3.0, 0.05, 0.25).unwrap_or(f64::NAN);
+    let (nb, pb) = (cx.bands(n)?, cx.bands(p)?);
+    let (nw, pw) = (total_width(&nb, step), total_width(&pb, step));
+    let k = |id: &str, m: fn(&PointResult) -> f64| -> Result<f64, String> {
+        let pts = cx.pts(id)?;
+        Ok(pts.iter().map(m).sum::<f64>() / pts.len() as f64)
+    };
+    let (nk, pk) = (k(n, |p| p.mean_stiffness_n_m)?, k(p, |p| p.mean_stiffness_n_m)?);
+    let (nkc, pkc) = (k(n, |p| p.contact_mean_stiffness_n_m)?, k(p, |p| p.contact_mean_stiffness_n_m)?);
+    let dk = pk / nk - 1.0;
+    Ok((
+        "(a) no primary resonance: the phasing gear's largest AC RMS DTE within 0.85-1.15 f_n is below 0.2 of the normal gear's there; (b) weak superharmonics only: its largest response anywhere is below 0.5 of the normal gear's, and it has no resonance at the normal gear's third-order superharmonic (prominence at f_n/3 below 1.5); (c) multiple-solution bands of total width at most 10 % of the normal gear's; (d) average mesh stiffness (time mean of k over the averaging window, mean over all speeds) lower than the normal gear's by 0 to 5 %.".into(),
+        vec![
+            format!("near f_n: phasing {} at {:.0} rpm vs normal {} at {:.0} rpm (ratio {primary_ratio:.3})", um(pp.1), pp.0, um(np.1), np.0),
+            format!("largest response: phasing {} at {:.0} rpm vs normal {} at {:.0} rpm (ratio {weak:.3}); phasing prominence at f_n/3: {odd3:.2}", um(pg.1), pg.0, um(ng.1), ng.0),
+            format!("bands: phasing {} (total {pw:.0} rpm) vs normal {} (total {nw:.0} rpm)", bands_text(&pb), bands_text(&nb)),
+            format!("mean stiffness: phasing {:.4e} vs normal {:.4e} N/m ({:+.3} %); contact-weighted: phasing {:.4e} vs normal {:.4e} N/m", pk, nk, dk * 100.0, pkc, nkc),
+        ],
+        vec![primary_ratio < 0.2, weak < 0.5 && !(odd3 >= 1.5), pw <= 0.1 * nw, dk < 0.0 && dk > -0.05],
+    ))
+}
+
+fn order_prominences(env: &[(f64, f64)], f_pr: f64) -> Vec<(u32, f64)> {
+    (1..=6)
+        .filter_map(|n| {
+            let rpm = f_pr / n as f64;
+            prominence(env, rpm, 0.05, 0.25).map(|p| (n, p))
+        })
+        .collect()
+}
+
+fn claim3(cx: &Ctx) -> Eval {
+    let pe = cx.env("phasing-cr1.9")?;
+    let ne = cx.env("normal-cr1.9")?;
+    let pp = order_prominences(&pe, cx.f_pr);
+    let np = order_prominences(&ne, cx.f_pr);
+    let get = |v: &[(u32, f64)], n: u32| v.iter().find(|p| p.0 == n).map(|p| p.1).unwrap_or(f64::NAN);
+    let fmt = |v: &[(u32, f64)]| v.iter().map(|(n, p)| format!("n={n}: {p:.2}")).collect::<Vec<_>>().join(", ");
+    let odd_absent = [3u32, 5].iter().all(|&n| !(get(&pp, n) >= 1.5));
+    let even_present = [2u32, 4].iter().any(|&n| get(&pp, n) >= 1.5);
+    Ok((
+        "Resonances n f_m = f_n sit at f_n/n; the phasing gear's stiffness has period 1/(2 f_m), so only even n (its own 1st, 3rd... superharmonics in the paper's counting) should respond. Prominence = largest AC RMS within 5 % of f_n/n over the median of the flanks 5-25 % away. Reproduced if the phasing gear has a resonance (prominence >= 1.5) at n = 2 or 4 and none at n = 3 and 5. (n = 1 is the subharmonic resonance, judged in claim 8.)".into(),
+        vec![format!("phasing CR 1.9 prominence: {}", fmt(&pp)), format!("normal CR 1.9 prominence: {}", fmt(&np))],
+        vec![even_present, odd_absent],
+    ))
+}
+
+fn claim4(cx: &Ctx) -> Eval {
+    let mut lv = Vec::new();
+    for cr in CR_ABOVE {
+        lv.push((cr, cx.level(&format!("phasing-cr{cr}"))?));
+    }
+    let at = |cr: f64| lv.iter().find(|p| p.0 == cr).map(|p| p.1).unwrap_or(f64::NAN);
+    Ok((
+        "Response level = mean AC RMS DTE over all speeds of both sweeps. Reproduced if the level at CR 1.75 exceeds both the level at CR 1.55 (near 1.5) and at CR 2.0.".into(),
+        vec![lv.iter().map(|(c, l)| format!("CR {c}: {}", um(*l))).collect::<Vec<_>>().join(", ")],
+        vec![at(1.75) > at(1.55), at(1.75) > at(2.0)],
+    ))
+}
+
+fn claim5(cx: &Ctx) -> Eval {
+    let mut below = Vec::new();
+    for cr in CR_BELOW {
+        below.push((cr, cx.level(&format!("phasing-cr{cr}"))?));
+    }
+    let mut above = Vec::new();
+    for cr in CR_ABOVE {
+        above.push((cr, cx.level(&format!("phasing-cr{cr}"))?));
+    }
+    let max_cr = below.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|p| p.0).unwrap_or(f64::NAN);
+    let mean = |v: &[(f64, f64)]| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64;
+    let (mb, ma) = (mean(&below), mean(&above));
+    Ok((
+        "Response level = mean AC RMS DTE over all speeds of both sweeps. Reproduced if, among CR 1.1, 1.2, 1.25, 1.3, 1.4, the largest level is at CR 1.1, and the mean level of these exceeds the mean level of CR 1.55..2.0.".into(),
+        vec![
+            below.iter().map(|(c, l)| format!("CR {c}: {}", um(*l))).collect::<Vec<_>>().join(", "),
+            format!("largest at CR {max_cr}; mean CR < 1.5: {}, mean CR > 1.5: {}", um(mb), um(ma)),
+        ],
+        vec![max_cr == 1.1, mb > ma],
+    ))
+}
+
+fn claim6(cx: &Ctx) -> Eval {
+    let mut measured = Vec::new();
+    let mut parts = Vec::new();
+    for (rpm, want) in [(1565.0, 2.0), (3260.0, 1.0)] {
+        let id = format!("phasing-cr1.25-{rpm}rpm");
+        let t = cx.r.traces.get(&id).ok_or(format!("trace {id} missing"))?;
+        let tr = t.trace.as_ref().ok_or(format!("trace {id} failed: {}", t.error.clone().unwrap_or_default()))?;
+        let sp = tr.spectrum(Window::Hann);
+        let orders = sp.mesh_orders(tr.mesh_frequency_hz);
+        let amp_at = |o: f64| {
+            orders
+                .iter()
+                .zip(&sp.amplitude)
+                .filter(|(x, _)| (**x - o).abs() < 0.05)
+                .map(|(_, a)| *a)
+                .fold(0.0, f64::max)
+        };
+        let dom = sp.dominant_frequency_hz().map(|f| f / tr.mesh_frequency_hz).unwrap_or(f64::NAN);
+        measured.push(format!(
+            "{rpm} rpm: dominant order {dom:.3}; amplitude at order 1: {}, order 2: {}, order 4: {}",
+            um(amp_at(1.0)),
+            um(amp_at(2.0)),
+            um(amp_at(4.0))
+        ));
+        parts.push((dom - want).abs() < 0.05);
+    }
+    Ok((
+        "Traces of the CR 1.25 phasing gear reached by sweeping up the grid. Reproduced if the strongest spectral line of the DTE is at mesh order 2 at 1565 rpm and at mesh order 1 at 3260 rpm (within 0.05 orders).".into(),
+        measured,
+        parts,
+    ))
+}
+
+fn claim7(cx: &Ctx) -> Eval {
+    let mut measured = Vec::new();
+    let mut parts = Vec::new();
+    let normal_peak = peak(&cx.env("normal-cr1.5")?).map(|p| p.1).unwrap_or(f64::NAN);
+    for id in ["phasing-cr1.5", "phasing-cr1.5-exact"] {
+        let pts = cx.pts(id)?;
+        let j = jumps(pts, LEVEL_METRIC, 2.0, 0.1);
+        let b = cx.bands(id)?;
+        let env = cx.env(id)?;
+        let pk = peak(&env).unwrap_or_default();
+        let ratio = pk.1 / normal_peak;
+        measured.push(format!(
+            "{id}: {} jumps, bands {}, largest response {} at {:.0} rpm = {ratio:.4} of the normal CR 1.5 gear's peak",
+            j.len(),
+            bands_text(&b),
+            um(pk.1),
+            pk.0
+        ));
+        if id == "phasing-cr1.5" {
+            parts.push(j.is_empty() && b.is_empty());
+            parts.push(ratio < 0.1);
+        }
+    }
+    Ok((
+        "For the paper's model (L = 30): reproduced if the phasing CR 1.5 curve has no jump and no multiple-solution band (claim 1's detectors) and its largest AC RMS DTE anywhere is below 0.1 of the normal CR 1.5 gear's peak. The exact-sawtooth curve is shown for comparison (its stiffness is constant).".into(),
+        measured,
+        parts,
+    ))
+}
+
+fn claim8(cx: &Ctx) -> Eval {
+    let mut lv = Vec::new();
+    for z in ZETAS {
+        let id = if z == 0.07 { "phasing-cr1.75".to_string() } else { format!("phasing-zeta{z}") };
+        lv.push((z, id.clone(), cx.level(&id)?));
+    }
+    let falls = lv.windows(2).all(|w| w[1].2 < w[0].2);
+    let (pl, ph) = (0.6 * cx.f_pr, 1.15 * cx.f_pr);
+    let widest_near_primary = |id: &str| -> Result<f64, String> {
+        Ok(cx.bands(id)?.iter().filter(|b| b.overlaps(pl, ph)).map(|b| b.width_rpm()).fold(0.0, f64::max))
+    };
+    let w002 = widest_near_primary("phasing-zeta0.02")?;
+    let w004 = widest_near_primary("phasing-zeta0.04")?;
+    let w007 = widest_near_primary("phasing-cr1.75")?;
+    let sup = cx
+        .bands("normal-zeta0.04")?
+        .iter()
+        .filter(|b| b.overlaps(0.6 * cx.f_pr / 2.0, 1.15 * cx.f_pr / 2.0))
+        .map(|b| b.width_rpm())
+        .fold(0.0, f64::max);
+    let dom = |id: &str| -> Result<Option<f64>, String> {
+        let pts = cx.pts(id)?;
+        let env = envelope(pts, LEVEL_METRIC);
+        let pk = peak(&env).map(|p| p.0).unwrap_or(f64::NAN);
+        Ok(pts.iter().filter(|p| p.rpm == pk).max_by(|a, b| a.dte_rms_ac_m.total_cmp(&b.dte_rms_ac_m)).and_then(|p| p.dominant_order))
+    };
+    let d002 = dom("phasing-zeta0.02")?;
+    let sub_dominates = d002.is_some_and(|o| (o - 1.0).abs() < 0.05);
+    Ok((
+        "(a) the response level (mean AC RMS DTE) falls at every step of zeta = 0.02, 0.04, 0.07, 0.10, 0.15; (b) at zeta = 0.02 the phasing gear's largest response is the subharmonic one (dominant mesh order 1), and its widest multiple-solution band touching 0.6-1.15 f_n at zeta 0.02 and 0.04 is wider than the normal gear's superharmonic band at zeta 0.04, while at zeta 0.07 it is narrower.".into(),
+        vec![
+            lv.iter().map(|(z, _, l)| format!("zeta {z}: {}", um(*l))).collect::<Vec<_>>().join(", "),
+            format!("phasing widest band near f_n: zeta 0.02: {w002:.0} rpm, 0.04: {w004:.0} rpm, 0.07: {w007:.0} rpm; normal zeta 0.04 superharmonic band: {sup:.0} rpm"),
+            format!("dominant order at the phasing zeta 0.02 peak: {}", d002.map(|o| format!("{o:.3}")).unwrap_or("-".into())),
+        ],
+        vec![falls, sub_dominates && w002 > sup && w004 > sup && w007 < w004],
+    ))
+}
+
+fn claim9(cx: &Ctx) -> Eval {
+    let mut measured = Vec::new();
+    let peak_rpm = |id: &str| -> Result<(f64, f64), String> {
+        let env = cx.env(id)?;
+        let pts = cx.pts(id)?;
+        let back = pts.iter().map(|p| p.back_side_fraction).fold(0.0, f64::max);
+        Ok((max_in(&env, 0.8 * cx.f_pr, 1.5 * cx.f_pr).map(|p| p.0).unwrap_or(f64::NAN), back))
+    };
+    let small = BACKLASH_M[0];
+    let sid = |gear: &str, bl: f64| {
+        if bl == 400e-6 {
+            format!("{gear}-cr1.75")
+        } else {
+            format!("{gear}-backlash{}um", (bl * 1e6).round())
+        }
+    };
+    let (n_small, n_back) = peak_rpm(&sid("normal", small))?;
+    let (n_ref, _) = peak_rpm("normal-cr1.75")?;
+    let mut phasing_back = 0.0f64;
+    let mut phasing_peaks = Vec::new();
+    for &bl in &BACKLASH_M {
+        let (r, b) = peak_rpm(&sid("phasing", bl))?;
+        phasing_back = phasing_back.max(b);
+        phasing_peaks.push(r);
+    }
+    let spread = phasing_peaks.iter().fold(0.0f64, |a, &r| a.max((r - phasing_peaks[phasing_peaks.len() - 1]).abs()))
+        / cx.f_pr;
+    measured.push(format!(
+        "normal: peak of the AC RMS envelope within 0.8-1.5 f_n at {n_small:.0} rpm for 2b = {:.0} µm vs {n_ref:.0} rpm for 400 µm; largest back-side fraction at 2b = {:.0} µm: {n_back:.3}",
+        small * 1e6,
+        small * 1e6
+    ));
+    measured.push(format!(
+        "phasing: peaks at {} rpm for 2b = {} µm; largest back-side fraction {phasing_back:.3}",
+        phasing_peaks.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", "),
+        BACKLASH_M.iter().map(|b| format!("{:.0}", b * 1e6)).collect::<Vec<_>>().join(", ")
+    ));
+    Ok((
+        format!("(a) normal gear bends right: at the smallest backlash (2b = {:.0} µm) it has back-side contact (fraction > 0.01 at some speed) and the speed of its largest response within 0.8-1.5 f_n is above that at 2b = 400 µm; (b) the phasing gear does not: no back-side contact (fraction <= 0.01) at any backlash and its peak speed moves by less than 5 % of f_n.", small * 1e6),
+        measured,
+        vec![n_back > 0.01 && n_small > n_ref, phasing_back <= 0.01 && spread < 0.05],
+    ))
+}
+
+fn claim10(cx: &Ctx) -> Eval {
+    let reference = branch(cx.pts("phasing-cr1.75")?, Direction::Up, LEVEL_METRIC);
+    let mut worst = 0.0f64;
+    let mut corr_min = 1.0f64;
+    let mut measured = Vec::new();
+    for t in TORQUES {
+        if t == 150.0 {
+            continue;
+        }
+        let c = branch(cx.pts(&format!("phasing-torque{t}"))?, Direction::Up, LEVEL_METRIC);
+        let mut devs: Vec<f64> = c
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| ((a.1 / t) / (b.1 / 150.0) - 1.0).abs())
+            .collect();
+        devs.sort_by(f64::total_cmp);
+        let median = devs.get(devs.len() / 2).copied().unwrap_or(f64::NAN);
+        let corr = crate::analysis::correlation(&c, &reference).unwrap_or(f64::NAN);
+        worst = worst.max(median);
+        corr_min = corr_min.min(corr);
+        measured.push(format!("Ti = {t} N m: median |(x/Ti) / (x_150/150) - 1| = {median:.2e}, correlation {corr:.4}"));
+    }
+    Ok((
+        "Up sweeps of the phasing gear at Ti = 50, 100, 200, 300 N m against 150 N m. Reproduced if the AC RMS DTE divided by Ti deviates from the 150 N m curve by a median of less than 10 % (proportional), and every curve correlates with it above 0.95 (trends alike).".into(),
+        measured,
+        vec![worst < 0.1, corr_min > 0.95],
+    ))
+}
+
+fn claim11(cx: &Ctx, offsets: &[f64]) -> Eval {
+    let lv = |id: &str| -> Result<f64, String> { Ok(level(&branch(cx.pts(id)?, Direction::Up, LEVEL_METRIC))) };
+    let equal = lv("scan-1.5+1.5-off0.5")?;
+    let normal = lv("scan-normal-cr1.75")?;
+    let mut measured = vec![format!("1.5 + 1.5 half-pitch: {}; normal CR 1.75: {}", um(equal), um(normal))];
+    let mut parts = Vec::new();
+    for (a, b) in UNEQUAL_PAIRS {
+        let mut scan = Vec::new();
+        for &off in offsets {
+            scan.push((off, lv(&format!("scan-{a}+{b}-off{off}"))?));
+        }
+        let best = scan.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1)).ok_or("empty scan")?;
+        let eq = lv(&format!("scan-{a}+{b}-equal-tooth"))?;
+        measured.push(format!(
+            "{a} + {b}: {}; best offset {} ({} = {:.2} x 1.5 + 1.5); equal tooth stiffness at offset {:.1}: {}",
+            scan.iter().map(|(o, l)| format!("{o}: {}", um(*l))).collect::<Vec<_>>().join(", "),
+            best.0,
+            um(best.1),
+            best.1 / equal,
+            2.0 - a,
+            um(eq)
+        ));
+        parts.push(best.1 <= 2.0 * equal);
+    }
+    Ok((
+        "Response level = mean AC RMS DTE of an up sweep on the scan grid; the second half-width pair's phase offset is scanned (fraction of the base pitch). Reproduced if, for each unequal pair, the best offset's level is at most twice the 1.5 + 1.5 half-pitch gear's. (With each sub-pair's own k_min = w k0 / CR, the two pairs' stiffness steps differ in size and cannot cancel exactly; with equal tooth stiffness they can, shown for reference.)".into(),
+        measured,
+        parts,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::tests::synthetic;
+
+    fn grid() -> Vec<f64> {
+        (0..=120).map(|i| 500.0 + 50.0 * i as f64).collect()
+    }
+
+    fn results_with(id: &str, pts: Vec<PointResult>) -> Results {
+        let mut r = Results::default();
+        let spec = CurveSpec {
+            id: id.into(),
+            label: id.into(),
+            config: Config::default(),
+            grid: SpeedGrid::from_points(grid()).unwrap(),
+            direction: Direction::Both,
+            spectra: None,
+        };
+        r.curves.insert(id.into(), CurveResult { spec, points: pts, spectra: vec![], error: None });
+        r
+    }
+
+    /// Claim 1 on synthetic curves: jumps in both resonance windows give "reproduced"; a
+    /// curve without jumps gives "not reproduced"; a missing curve gives "not evaluated".
+    #[test]
+    fn claim1_judges_synthetic_curves() {
+        let res = |f: f64, r: f64| 1e-6 + 5e-6 / (1.0 + ((r - f) / 100.0).powi(2));
+        let up = |r: f64| if (2700.0..3200.0).contains(&r) || (1300.0..1600.0).contains(&r) { 1e-6 } else { res(3200.0, r) + res(1600.0, r) };
+        let down = |r: f64| res(3200.0, r).max(if (2700.0..3200.0).contains(&r) { 6e-6 } else { 0.0 })
+            + res(1600.0, r).max(if (1300.0..1600.0).contains(&r) { 6e-6 } else { 0.0 });
+        let cx_r = results_with("normal-cr1.75", synthetic(&grid(), up, down));
+        let cx = Ctx { r: &cx_r, f_pr: 3260.0 };
+        let (_, _, parts) = claim1(&cx).unwrap();
+        assert_eq!(Verdict::of(&parts), Verdict::Reproduced, "{parts:?}");
+
+        let smooth = |r: f64| res(3200.0, r) + res(1600.0, r);
+        let cx_r = results_with("normal-cr1.75", synthetic(&grid(), smooth, smooth));
+        let cx = Ctx { r: &cx_r, f_pr: 3260.0 };
+        let (_, _, parts) = claim1(&cx).unwrap();
+        assert_eq!(Verdict::of(&parts), Verdict::NotReproduced);
+
+        let empty = Results::default();
+        let cx = Ctx { r: &empty, f_pr: 3260.0 };
+        assert!(claim1(&cx).is_err());
+    }
+
+    #[test]
+    fn plan_has_every_figure_and_unique_curves() {
+        let p = plan(&PaperOptions::quick());
+        for f in ["fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16", "fig17"] {
+            assert!(p.figures.iter().any(|x| x.id == f), "missing {f}");
+        }
+        let mut ids: Vec<&str> = p.curves.iter().map(|c| c.id.as_str()).collect();
+        let n = ids.len();
+        ids.sort();
+        ids.dedup();
+        assert_eq!(ids.len(), n);
+        for f in &p.figures {
+            if let FigureKind::Sweep { curves, .. } = &f.kind {
+                for c in curves {
+                    assert!(p.curve(c).is_some(), "{} names unknown curve {c}", f.id);
+                }
+            }
+        }
+    }
+}
