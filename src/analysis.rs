@@ -108,7 +108,11 @@ impl Default for HysteresisCriterion {
 
 /// Speed bands where up and down sweeps differ by more than the criterion at every grid
 /// speed of the band. Needs both directions on the same grid; returns none otherwise.
-pub fn hysteresis_bands(points: &[PointResult], metric: Metric, crit: HysteresisCriterion) -> Vec<Band> {
+pub fn hysteresis_bands(
+    points: &[PointResult],
+    metric: Metric,
+    crit: HysteresisCriterion,
+) -> Vec<Band> {
     let up = branch(points, Direction::Up, metric);
     let down = branch(points, Direction::Down, metric);
     let curve_max = up.iter().chain(&down).map(|p| p.1).fold(0.0, f64::max);
@@ -289,7 +293,13 @@ pub(crate) mod tests {
     #[test]
     fn jump_is_detected_as_one_band() {
         let base = |r: f64| 1e-6 + 4e-6 / (1.0 + ((r - 3300.0) / 150.0).powi(2));
-        let up = |r: f64| if r < 3300.0 { 1e-6 + 0.5e-6 * (r / 3300.0) } else { base(r) };
+        let up = |r: f64| {
+            if r < 3300.0 {
+                1e-6 + 0.5e-6 * (r / 3300.0)
+            } else {
+                base(r)
+            }
+        };
         let down = |r: f64| {
             if r >= 3300.0 {
                 base(r)
@@ -307,8 +317,12 @@ pub(crate) mod tests {
         assert!(bands[0].overlaps(3000.0, 3500.0));
         let j = jumps(&pts, Metric::DteRmsAc, 2.0, 0.1);
         assert_eq!(j.len(), 2, "{j:?}");
-        assert!(j.iter().any(|j| j.direction == Direction::Up && j.to_rpm == 3300.0));
-        assert!(j.iter().any(|j| j.direction == Direction::Down && j.to_rpm == 2650.0));
+        assert!(j
+            .iter()
+            .any(|j| j.direction == Direction::Up && j.to_rpm == 3300.0));
+        assert!(j
+            .iter()
+            .any(|j| j.direction == Direction::Down && j.to_rpm == 2650.0));
     }
 
     /// Identical up and down sweeps (a resonance without jump), or a difference below the
@@ -317,10 +331,14 @@ pub(crate) mod tests {
     fn no_jump_no_band() {
         let f = |r: f64| 1e-6 + 4e-6 / (1.0 + ((r - 3300.0) / 150.0).powi(2));
         let pts = synthetic(&grid(), f, f);
-        assert!(hysteresis_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default()).is_empty());
+        assert!(
+            hysteresis_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default()).is_empty()
+        );
         let g = |r: f64| f(r) * 1.1; // 10 % apart everywhere: below the 20 % criterion
         let pts = synthetic(&grid(), f, g);
-        assert!(hysteresis_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default()).is_empty());
+        assert!(
+            hysteresis_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default()).is_empty()
+        );
         // A smooth, sharp resonance is not a jump either.
         assert!(jumps(&pts, Metric::DteRmsAc, 2.0, 0.1).is_empty());
     }

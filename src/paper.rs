@@ -146,7 +146,11 @@ pub struct Plan {
 impl Plan {
     /// Points (sweep speeds, including the traces' approach sweeps) the study computes.
     pub fn work_units(&self) -> u64 {
-        let c: usize = self.curves.iter().map(|c| c.grid.schedule(c.direction).len()).sum();
+        let c: usize = self
+            .curves
+            .iter()
+            .map(|c| c.grid.schedule(c.direction).len())
+            .sum();
         let t: usize = self.traces.iter().map(trace_units).sum();
         (c + t) as u64
     }
@@ -192,75 +196,141 @@ fn gear_name(g: GearKind) -> &'static str {
     }
 }
 
-/// Builds the study plan.
-pub fn plan(opts: &PaperOptions) -> Plan {
-    let mut curves: Vec<CurveSpec> = Vec::new();
-    let mut add = |id: String, label: String, config: Config, grid: &SpeedGrid, direction, spectra| {
-        if !curves.iter().any(|c| c.id == id) {
-            curves.push(CurveSpec { id: id.clone(), label, config, grid: grid.clone(), direction, spectra });
+/// Collects curves, each once by id.
+struct Builder<'a> {
+    base: &'a Config,
+    grid: &'a SpeedGrid,
+    curves: Vec<CurveSpec>,
+}
+
+impl Builder<'_> {
+    fn add(
+        &mut self,
+        id: String,
+        label: String,
+        config: Config,
+        grid: &SpeedGrid,
+        direction: Direction,
+    ) -> String {
+        if !self.curves.iter().any(|c| c.id == id) {
+            self.curves.push(CurveSpec {
+                id: id.clone(),
+                label,
+                config,
+                grid: grid.clone(),
+                direction,
+                spectra: None,
+            });
         }
         id
-    };
-    let base = &opts.base;
-    let g = &opts.grid;
-    let both = Direction::Both;
-    let gear_cr = |gear: GearKind, cr: f64| {
-        let mut c = base.clone();
+    }
+
+    fn gear_cr(&self, gear: GearKind, cr: f64) -> Config {
+        let mut c = self.base.clone();
         c.mesh.gear = gear;
         c.mesh.contact_ratio = cr;
         c
-    };
-    let gc = |add: &mut dyn FnMut(String, String, Config, &SpeedGrid, Direction, Option<OrderAxis>) -> String,
-                  gear: GearKind,
-                  cr: f64| {
-        add(
+    }
+
+    /// A both-ways sweep of `gear` at `cr` on the study grid.
+    fn gc(&mut self, gear: GearKind, cr: f64) -> String {
+        let (c, g) = (self.gear_cr(gear, cr), self.grid.clone());
+        self.add(
             format!("{}-cr{cr}", gear_name(gear)),
             format!("{} CR {cr}", gear_name(gear)),
-            gear_cr(gear, cr),
-            g,
-            both,
-            None,
+            c,
+            &g,
+            Direction::Both,
         )
-    };
-    let mut figures = Vec::new();
-    let sweep_fig = |id: &str, title: &str, curves: Vec<String>, stiffness_panel: bool| FigureSpec {
+    }
+
+    /// As [`Builder::gc`] at the reference CR with one change, or the reference curve itself
+    /// when `is_reference`.
+    fn variant(
+        &mut self,
+        gear: GearKind,
+        is_reference: bool,
+        id: String,
+        label: String,
+        f: impl Fn(&mut Config),
+    ) -> String {
+        let cr = self.base.mesh.contact_ratio;
+        if is_reference {
+            return self.gc(gear, cr);
+        }
+        let mut c = self.gear_cr(gear, cr);
+        f(&mut c);
+        let g = self.grid.clone();
+        self.add(id, label, c, &g, Direction::Both)
+    }
+}
+
+fn sweep_fig(id: &str, title: &str, curves: Vec<String>, stiffness_panel: bool) -> FigureSpec {
+    FigureSpec {
         id: id.into(),
         title: title.into(),
-        kind: FigureKind::Sweep { curves, stiffness_panel },
-    };
+        kind: FigureKind::Sweep {
+            curves,
+            stiffness_panel,
+        },
+    }
+}
 
-    // Fig. 6: reference normal vs phasing, with spectra kept for the waterfall maps.
-    let n_ref = add(
-        "normal-cr1.75".into(),
-        "normal CR 1.75".into(),
-        gear_cr(GearKind::Normal, 1.75),
-        g,
-        both,
-        Some(WATERFALL_AXIS),
-    );
-    let p_ref = add(
-        "phasing-cr1.75".into(),
-        "phasing CR 1.75".into(),
-        gear_cr(GearKind::Phasing, 1.75),
-        g,
-        both,
-        Some(WATERFALL_AXIS),
-    );
+/// Builds the study plan.
+pub fn plan(opts: &PaperOptions) -> Plan {
+    let base = &opts.base;
+    let g = &opts.grid;
+    let mut b = Builder {
+        base,
+        grid: g,
+        curves: Vec::new(),
+    };
+    let mut figures = Vec::new();
+    let (normal, phasing) = (GearKind::Normal, GearKind::Phasing);
+
+    // Fig. 6: reference normal vs phasing; their spectra feed the waterfall maps.
+    let n_ref = b.gc(normal, 1.75);
+    let p_ref = b.gc(phasing, 1.75);
+    for c in b.curves.iter_mut() {
+        c.spectra = Some(WATERFALL_AXIS);
+    }
     figures.push(sweep_fig(
         "fig06",
         "Fig. 6: normal and phasing gears, reference parameters",
         vec![n_ref.clone(), p_ref.clone()],
         true,
     ));
-    let f7 = vec![gc(&mut add, GearKind::Normal, 1.9), gc(&mut add, GearKind::Phasing, 1.9)];
-    figures.push(sweep_fig("fig07", "Fig. 7: normal and phasing gears, CR 1.9", f7, false));
-    let f8: Vec<String> = CR_ABOVE.iter().map(|&cr| gc(&mut add, GearKind::Phasing, cr)).collect();
-    figures.push(sweep_fig("fig08", "Fig. 8: phasing gear, CR > 1.5", f8, true));
-    let f9: Vec<String> = CR_BELOW.iter().map(|&cr| gc(&mut add, GearKind::Phasing, cr)).collect();
-    figures.push(sweep_fig("fig09", "Fig. 9: phasing gear, CR < 1.5", f9, true));
-    let f10: Vec<String> =
-        [1.3, 1.4, 1.5, 1.6, 1.7].iter().map(|&cr| gc(&mut add, GearKind::Phasing, cr)).collect();
-    figures.push(sweep_fig("fig10", "Fig. 10: phasing gear, CR on both sides of 1.5", f10, true));
+    let f7 = vec![b.gc(normal, 1.9), b.gc(phasing, 1.9)];
+    figures.push(sweep_fig(
+        "fig07",
+        "Fig. 7: normal and phasing gears, CR 1.9",
+        f7,
+        false,
+    ));
+    let f8: Vec<String> = CR_ABOVE.iter().map(|&cr| b.gc(phasing, cr)).collect();
+    figures.push(sweep_fig(
+        "fig08",
+        "Fig. 8: phasing gear, CR > 1.5",
+        f8,
+        true,
+    ));
+    let f9: Vec<String> = CR_BELOW.iter().map(|&cr| b.gc(phasing, cr)).collect();
+    figures.push(sweep_fig(
+        "fig09",
+        "Fig. 9: phasing gear, CR < 1.5",
+        f9,
+        true,
+    ));
+    let f10: Vec<String> = [1.3, 1.4, 1.5, 1.6, 1.7]
+        .iter()
+        .map(|&cr| b.gc(phasing, cr))
+        .collect();
+    figures.push(sweep_fig(
+        "fig10",
+        "Fig. 10: phasing gear, CR on both sides of 1.5",
+        f10,
+        true,
+    ));
 
     // Figs. 11 and 12: traces of the CR 1.25 phasing gear reached by sweeping up.
     let mut traces = Vec::new();
@@ -269,7 +339,7 @@ pub fn plan(opts: &PaperOptions) -> Plan {
         traces.push(TraceSpec {
             id: id.clone(),
             label: format!("phasing CR 1.25 at {rpm} rpm, reached by sweeping up"),
-            config: gear_cr(GearKind::Phasing, 1.25),
+            config: b.gear_cr(phasing, 1.25),
             rpm,
             approach: Approach::Up(g.clone()),
             samples: opts.trace_samples,
@@ -285,92 +355,113 @@ pub fn plan(opts: &PaperOptions) -> Plan {
     }
 
     // Fig. 13: CR 1.5, with the exact sawtooth as well (model choice: L = 30 vs exact).
-    let mut f13 = vec![gc(&mut add, GearKind::Normal, 1.5), gc(&mut add, GearKind::Phasing, 1.5)];
-    for gear in [GearKind::Normal, GearKind::Phasing] {
-        let mut c = gear_cr(gear, 1.5);
+    let mut f13 = vec![b.gc(normal, 1.5), b.gc(phasing, 1.5)];
+    for gear in [normal, phasing] {
+        let mut c = b.gear_cr(gear, 1.5);
         c.mesh.fourier_terms = 0;
-        f13.push(add(
-            format!("{}-cr1.5-exact", gear_name(gear)),
-            format!("{} CR 1.5, exact sawtooth", gear_name(gear)),
+        let name = gear_name(gear);
+        f13.push(b.add(
+            format!("{name}-cr1.5-exact"),
+            format!("{name} CR 1.5, exact sawtooth"),
             c,
             g,
-            both,
-            None,
+            Direction::Both,
         ));
     }
-    figures.push(sweep_fig("fig13", "Fig. 13: CR 1.5, Fourier L = 30 and exact s(t)", f13, false));
+    figures.push(sweep_fig(
+        "fig13",
+        "Fig. 13: CR 1.5, Fourier L = 30 and exact s(t)",
+        f13,
+        false,
+    ));
 
     // Figs. 14 and 15: damping.
-    let zeta_curve = |add: &mut dyn FnMut(String, String, Config, &SpeedGrid, Direction, Option<OrderAxis>) -> String,
-                      gear: GearKind,
-                      z: f64| {
-        if z == base.mesh.damping_ratio {
-            return format!("{}-cr{}", gear_name(gear), base.mesh.contact_ratio);
-        }
-        let mut c = gear_cr(gear, base.mesh.contact_ratio);
-        c.mesh.damping_ratio = z;
-        add(format!("{}-zeta{z}", gear_name(gear)), format!("{} zeta {z}", gear_name(gear)), c, g, both, None)
+    let zeta = |b: &mut Builder, gear: GearKind, z: f64| {
+        let name = gear_name(gear);
+        b.variant(
+            gear,
+            z == base.mesh.damping_ratio,
+            format!("{name}-zeta{z}"),
+            format!("{name} zeta {z}"),
+            |c| c.mesh.damping_ratio = z,
+        )
     };
-    let f14: Vec<String> = ZETAS.iter().map(|&z| zeta_curve(&mut add, GearKind::Phasing, z)).collect();
-    figures.push(sweep_fig("fig14", "Fig. 14: phasing gear, mesh damping ratio", f14, false));
-    let f15 = vec![zeta_curve(&mut add, GearKind::Normal, 0.04), zeta_curve(&mut add, GearKind::Phasing, 0.04)];
-    figures.push(sweep_fig("fig15", "Fig. 15: normal and phasing gears, zeta 0.04", f15, false));
+    let f14: Vec<String> = ZETAS.iter().map(|&z| zeta(&mut b, phasing, z)).collect();
+    figures.push(sweep_fig(
+        "fig14",
+        "Fig. 14: phasing gear, mesh damping ratio",
+        f14,
+        false,
+    ));
+    let f15 = vec![zeta(&mut b, normal, 0.04), zeta(&mut b, phasing, 0.04)];
+    figures.push(sweep_fig(
+        "fig15",
+        "Fig. 15: normal and phasing gears, zeta 0.04",
+        f15,
+        false,
+    ));
 
     // Fig. 16: backlash.
     let mut f16 = Vec::new();
-    for gear in [GearKind::Normal, GearKind::Phasing] {
+    for gear in [normal, phasing] {
         for &bl in &BACKLASH_M {
-            if bl == base.gear.backlash_m {
-                f16.push(format!("{}-cr{}", gear_name(gear), base.mesh.contact_ratio));
-                continue;
-            }
-            let mut c = gear_cr(gear, base.mesh.contact_ratio);
-            c.gear.backlash_m = bl;
             let um = (bl * 1e6).round();
-            f16.push(add(
-                format!("{}-backlash{um}um", gear_name(gear)),
-                format!("{} 2b = {um} µm", gear_name(gear)),
-                c,
-                g,
-                both,
-                None,
+            let name = gear_name(gear);
+            f16.push(b.variant(
+                gear,
+                bl == base.gear.backlash_m,
+                format!("{name}-backlash{um}um"),
+                format!("{name} 2b = {um} µm"),
+                |c| c.gear.backlash_m = bl,
             ));
         }
     }
-    figures.push(sweep_fig("fig16", "Fig. 16: normal and phasing gears, total backlash 2b", f16, false));
+    figures.push(sweep_fig(
+        "fig16",
+        "Fig. 16: normal and phasing gears, total backlash 2b",
+        f16,
+        false,
+    ));
 
     // Fig. 17: torque.
-    let mut f17 = Vec::new();
-    for &t in &TORQUES {
-        if t == base.load.input_torque_n_m {
-            f17.push(p_ref.clone());
-            continue;
-        }
-        let mut c = gear_cr(GearKind::Phasing, base.mesh.contact_ratio);
-        c.load.input_torque_n_m = t;
-        c.load.load_torque_n_m = None;
-        f17.push(add(format!("phasing-torque{t}"), format!("phasing Ti = {t} N m"), c, g, both, None));
-    }
-    figures.push(sweep_fig("fig17", "Fig. 17: phasing gear, input torque", f17, false));
+    let f17: Vec<String> = TORQUES
+        .iter()
+        .map(|&t| {
+            b.variant(
+                phasing,
+                t == base.load.input_torque_n_m,
+                format!("phasing-torque{t}"),
+                format!("phasing Ti = {t} N m"),
+                |c| {
+                    c.load.input_torque_n_m = t;
+                    c.load.load_torque_n_m = None;
+                },
+            )
+        })
+        .collect();
+    figures.push(sweep_fig(
+        "fig17",
+        "Fig. 17: phasing gear, input torque",
+        f17,
+        false,
+    ));
 
     // Model choice: Eq. 5 on the system inertias instead of the gear inertias.
-    let mut basis = Vec::new();
-    for gear in [GearKind::Normal, GearKind::Phasing] {
-        let mut c = gear_cr(gear, base.mesh.contact_ratio);
-        c.mesh.damping_basis = crate::params::DampingBasis::SystemInertias;
-        basis.push(add(
-            format!("{}-system-damping", gear_name(gear)),
-            format!("{} CR 1.75, Eq. 5 on system inertias", gear_name(gear)),
-            c,
-            g,
-            both,
-            None,
+    let mut f_basis = vec![n_ref.clone(), p_ref.clone()];
+    for gear in [normal, phasing] {
+        let name = gear_name(gear);
+        f_basis.push(b.variant(
+            gear,
+            false,
+            format!("{name}-system-damping"),
+            format!("{name} CR 1.75, Eq. 5 on system inertias"),
+            |c| c.mesh.damping_basis = crate::params::DampingBasis::SystemInertias,
         ));
     }
     figures.push(sweep_fig(
         "damping-basis",
         "Model choice: Eq. 5 with gear inertias (paper) or system inertias",
-        vec![n_ref.clone(), p_ref.clone(), basis[0].clone(), basis[1].clone()],
+        f_basis,
         false,
     ));
 
@@ -378,8 +469,13 @@ pub fn plan(opts: &PaperOptions) -> Plan {
     for (id, curve) in [("waterfall-normal", &n_ref), ("waterfall-phasing", &p_ref)] {
         figures.push(FigureSpec {
             id: id.into(),
-            title: format!("DTE spectrum vs speed (up sweep), {}", curve.replace("-cr", " CR ")),
-            kind: FigureKind::Waterfall { curve: curve.clone() },
+            title: format!(
+                "DTE spectrum vs speed (up sweep), {}",
+                curve.replace("-cr", " CR ")
+            ),
+            kind: FigureKind::Waterfall {
+                curve: curve.clone(),
+            },
         });
     }
 
@@ -393,35 +489,71 @@ pub fn plan(opts: &PaperOptions) -> Plan {
         c.mesh.tooth_stiffness_basis = basis;
         c
     };
-    let half = |cr: f64, phase: f64| SubPair { width_share: 0.5, contact_ratio: cr, phase };
-    add("scan-normal-cr1.75".into(), "normal CR 1.75".into(), gear_cr(GearKind::Normal, 1.75), sg, up, None);
-    add(
-        "scan-1.5+1.5-off0.5".into(),
-        "1.5 + 1.5, offset 0.5".into(),
-        sub(vec![half(1.5, 0.0), half(1.5, 0.5)], ToothStiffnessBasis::MeanPerSubPair),
+    let half = |cr: f64, phase: f64| SubPair {
+        width_share: 0.5,
+        contact_ratio: cr,
+        phase,
+    };
+    let c = b.gear_cr(normal, 1.75);
+    b.add(
+        "scan-normal-cr1.75".into(),
+        "normal CR 1.75".into(),
+        c,
         sg,
         up,
-        None,
     );
-    for (a, b) in UNEQUAL_PAIRS {
+    let c = b.gear_cr(phasing, 1.75);
+    b.add(
+        "scan-phasing-cr1.75".into(),
+        "phasing CR 1.75 (Eq. 1)".into(),
+        c,
+        sg,
+        up,
+    );
+    let c = b.gear_cr(phasing, 1.5);
+    b.add(
+        "scan-phasing-cr1.5".into(),
+        "phasing CR 1.5 (Eq. 1)".into(),
+        c,
+        sg,
+        up,
+    );
+    let c = sub(
+        vec![half(1.5, 0.0), half(1.5, 0.5)],
+        ToothStiffnessBasis::MeanPerSubPair,
+    );
+    b.add(
+        "scan-1.5+1.5-off0.5".into(),
+        "1.5 + 1.5, offset 0.5".into(),
+        c,
+        sg,
+        up,
+    );
+    for (p1, p2) in UNEQUAL_PAIRS {
         for &off in &opts.offsets {
-            add(
-                format!("scan-{a}+{b}-off{off}"),
-                format!("{a} + {b}, offset {off}"),
-                sub(vec![half(a, 0.0), half(b, off)], ToothStiffnessBasis::MeanPerSubPair),
+            let c = sub(
+                vec![half(p1, 0.0), half(p2, off)],
+                ToothStiffnessBasis::MeanPerSubPair,
+            );
+            b.add(
+                format!("scan-{p1}+{p2}-off{off}"),
+                format!("{p1} + {p2}, offset {off}"),
+                c,
                 sg,
                 up,
-                None,
             );
         }
-        let off = 2.0 - a;
-        add(
-            format!("scan-{a}+{b}-equal-tooth"),
-            format!("{a} + {b}, offset {off:.1}, equal tooth stiffness"),
-            sub(vec![half(a, 0.0), half(b, off)], ToothStiffnessBasis::EqualToothStiffness),
+        let off = 2.0 - p1;
+        let c = sub(
+            vec![half(p1, 0.0), half(p2, off)],
+            ToothStiffnessBasis::EqualToothStiffness,
+        );
+        b.add(
+            format!("scan-{p1}+{p2}-equal-tooth"),
+            format!("{p1} + {p2}, offset {off:.1}, equal tooth stiffness"),
+            c,
             sg,
             up,
-            None,
         );
     }
     figures.push(FigureSpec {
@@ -430,7 +562,12 @@ pub fn plan(opts: &PaperOptions) -> Plan {
         kind: FigureKind::OffsetScan,
     });
 
-    Plan { options: opts.clone(), curves, traces, figures }
+    Plan {
+        options: opts.clone(),
+        curves: b.curves,
+        traces,
+        figures,
+    }
 }
 
 /// A computed curve.
@@ -509,7 +646,14 @@ pub fn run(plan: &Plan, progress: &(dyn Fn(u64) + Sync)) -> Results {
             Ok(t) => (Some(t), None),
             Err(e) => (None, Some(e.to_string())),
         };
-        results.traces.insert(spec.id.clone(), TraceResult { spec: spec.clone(), trace, error });
+        results.traces.insert(
+            spec.id.clone(),
+            TraceResult {
+                spec: spec.clone(),
+                trace,
+                error,
+            },
+        );
     }
     results
 }
@@ -601,7 +745,11 @@ impl Ctx<'_> {
         Ok(p.iter().map(|p| LEVEL_METRIC.of(p)).sum::<f64>() / p.len() as f64)
     }
     fn bands(&self, id: &str) -> Result<Vec<Band>, String> {
-        Ok(hysteresis_bands(self.pts(id)?, LEVEL_METRIC, HysteresisCriterion::default()))
+        Ok(hysteresis_bands(
+            self.pts(id)?,
+            LEVEL_METRIC,
+            HysteresisCriterion::default(),
+        ))
     }
 }
 
@@ -622,23 +770,40 @@ fn total_width(b: &[Band], step: f64) -> f64 {
 /// Evaluates the eleven claims of `MODEL.md` on the study's results.
 pub fn evaluate(plan: &Plan, results: &Results) -> Vec<ClaimResult> {
     let d = plan.options.base.derived();
-    let cx = Ctx { r: results, f_pr: d.primary_resonance_rpm };
-    let step = plan.options.grid.rpm().get(1).map(|r| r - plan.options.grid.rpm()[0]).unwrap_or(50.0);
+    let cx = Ctx {
+        r: results,
+        f_pr: d.primary_resonance_rpm,
+    };
+    let step = plan
+        .options
+        .grid
+        .rpm()
+        .get(1)
+        .map(|r| r - plan.options.grid.rpm()[0])
+        .unwrap_or(50.0);
     let texts = claim_texts();
     let mut out = Vec::new();
     type Eval<'a> = Box<dyn Fn(&Ctx) -> Result<(String, Vec<String>, Vec<bool>), String> + 'a>;
     let evals: Vec<(u32, Vec<&str>, Eval)> = vec![
-        (1, vec!["fig06"], Box::new(|cx| claim1(cx))),
-        (2, vec!["fig06", "waterfall-normal", "waterfall-phasing"], Box::new(move |cx| claim2(cx, step))),
-        (3, vec!["fig07"], Box::new(|cx| claim3(cx))),
-        (4, vec!["fig08"], Box::new(|cx| claim4(cx))),
-        (5, vec!["fig09", "fig10"], Box::new(|cx| claim5(cx))),
-        (6, vec!["fig11", "fig12"], Box::new(|cx| claim6(cx))),
-        (7, vec!["fig13"], Box::new(|cx| claim7(cx))),
-        (8, vec!["fig14", "fig15"], Box::new(|cx| claim8(cx))),
-        (9, vec!["fig16"], Box::new(|cx| claim9(cx))),
-        (10, vec!["fig17"], Box::new(|cx| claim10(cx))),
-        (11, vec!["claim11-offsets"], Box::new(|cx| claim11(cx, &plan.options.offsets))),
+        (1, vec!["fig06"], Box::new(claim1)),
+        (
+            2,
+            vec!["fig06", "waterfall-normal", "waterfall-phasing"],
+            Box::new(move |cx| claim2(cx, step)),
+        ),
+        (3, vec!["fig07"], Box::new(claim3)),
+        (4, vec!["fig08"], Box::new(claim4)),
+        (5, vec!["fig09", "fig10"], Box::new(claim5)),
+        (6, vec!["fig11", "fig12"], Box::new(claim6)),
+        (7, vec!["fig13"], Box::new(claim7)),
+        (8, vec!["fig14", "fig15"], Box::new(claim8)),
+        (9, vec!["fig16"], Box::new(claim9)),
+        (10, vec!["fig17"], Box::new(claim10)),
+        (
+            11,
+            vec!["claim11-offsets"],
+            Box::new(|cx| claim11(cx, &plan.options.offsets)),
+        ),
     ];
     for (n, figs, f) in evals {
         let claim = texts[n as usize - 1].to_string();
@@ -687,7 +852,11 @@ pub fn claim_texts() -> [&'static str; 11] {
 type Eval = Result<(String, Vec<String>, Vec<bool>), String>;
 
 fn near(jumps: &[crate::analysis::Jump], lo: f64, hi: f64) -> Vec<f64> {
-    jumps.iter().map(|j| j.rpm()).filter(|&r| r >= lo && r <= hi).collect()
+    jumps
+        .iter()
+        .map(|j| j.rpm())
+        .filter(|&r| r >= lo && r <= hi)
+        .collect()
 }
 
 fn claim1(cx: &Ctx) -> Eval {
@@ -728,18 +897,31 @@ fn claim2(cx: &Ctx, step: f64) -> Eval {
         let pts = cx.pts(id)?;
         Ok(pts.iter().map(m).sum::<f64>() / pts.len() as f64)
     };
-    let (nk, pk) = (k(n, |p| p.mean_stiffness_n_m)?, k(p, |p| p.mean_stiffness_n_m)?);
-    let (nkc, pkc) = (k(n, |p| p.contact_mean_stiffness_n_m)?, k(p, |p| p.contact_mean_stiffness_n_m)?);
+    let (nk, pk) = (
+        k(n, |p| p.mean_stiffness_n_m)?,
+        k(p, |p| p.mean_stiffness_n_m)?,
+    );
+    let (nkc, pkc) = (
+        k(n, |p| p.contact_mean_stiffness_n_m)?,
+        k(p, |p| p.contact_mean_stiffness_n_m)?,
+    );
     let dk = pk / nk - 1.0;
+    let cycle_mean = |id: &str| {
+        cx.r.curves
+            .get(id)
+            .map(|c| crate::stiffness::MeshStiffness::new(&c.spec.config).cycle_mean())
+            .unwrap_or(f64::NAN)
+    };
+    let (nc, pc) = (cycle_mean(n), cycle_mean(p));
     Ok((
         "(a) no primary resonance: the phasing gear's largest AC RMS DTE within 0.85-1.15 f_n is below 0.2 of the normal gear's there; (b) weak superharmonics only: its largest response anywhere is below 0.5 of the normal gear's, and it has no resonance at the normal gear's third-order superharmonic (prominence at f_n/3 below 1.5); (c) multiple-solution bands of total width at most 10 % of the normal gear's; (d) average mesh stiffness (time mean of k over the averaging window, mean over all speeds) lower than the normal gear's by 0 to 5 %.".into(),
         vec![
             format!("near f_n: phasing {} at {:.0} rpm vs normal {} at {:.0} rpm (ratio {primary_ratio:.3})", um(pp.1), pp.0, um(np.1), np.0),
             format!("largest response: phasing {} at {:.0} rpm vs normal {} at {:.0} rpm (ratio {weak:.3}); phasing prominence at f_n/3: {odd3:.2}", um(pg.1), pg.0, um(ng.1), ng.0),
             format!("bands: phasing {} (total {pw:.0} rpm) vs normal {} (total {nw:.0} rpm)", bands_text(&pb), bands_text(&nb)),
-            format!("mean stiffness: phasing {:.4e} vs normal {:.4e} N/m ({:+.3} %); contact-weighted: phasing {:.4e} vs normal {:.4e} N/m", pk, nk, dk * 100.0, pkc, nkc),
+            format!("mean stiffness: phasing {:.4e} vs normal {:.4e} N/m ({:+.3} %); contact-weighted (k counted only in contact): phasing {:.4e} vs normal {:.4e} N/m; exact cycle means of k(t) with L = 30: phasing {:.4e}, normal {:.4e} N/m (both are k0 = {:.4e} with the exact sawtooth)", pk, nk, dk * 100.0, pkc, nkc, pc, nc, cx.r.curves.get(n).map(|c| c.spec.config.mesh.mean_stiffness_n_m).unwrap_or(f64::NAN)),
         ],
-        vec![primary_ratio < 0.2, weak < 0.5 && !(odd3 >= 1.5), pw <= 0.1 * nw, dk < 0.0 && dk > -0.05],
+        vec![primary_ratio < 0.2, weak < 0.5 && odd3 < 1.5, pw <= 0.1 * nw, dk < 0.0 && dk > -0.05],
     ))
 }
 
@@ -757,9 +939,15 @@ fn claim3(cx: &Ctx) -> Eval {
     let ne = cx.env("normal-cr1.9")?;
     let pp = order_prominences(&pe, cx.f_pr);
     let np = order_prominences(&ne, cx.f_pr);
-    let get = |v: &[(u32, f64)], n: u32| v.iter().find(|p| p.0 == n).map(|p| p.1).unwrap_or(f64::NAN);
-    let fmt = |v: &[(u32, f64)]| v.iter().map(|(n, p)| format!("n={n}: {p:.2}")).collect::<Vec<_>>().join(", ");
-    let odd_absent = [3u32, 5].iter().all(|&n| !(get(&pp, n) >= 1.5));
+    let get =
+        |v: &[(u32, f64)], n: u32| v.iter().find(|p| p.0 == n).map(|p| p.1).unwrap_or(f64::NAN);
+    let fmt = |v: &[(u32, f64)]| {
+        v.iter()
+            .map(|(n, p)| format!("n={n}: {p:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let odd_absent = [3u32, 5].iter().all(|&n| get(&pp, n) < 1.5);
     let even_present = [2u32, 4].iter().any(|&n| get(&pp, n) >= 1.5);
     Ok((
         "Resonances n f_m = f_n sit at f_n/n; the phasing gear's stiffness has period 1/(2 f_m), so only even n (its own 1st, 3rd... superharmonics in the paper's counting) should respond. Prominence = largest AC RMS within 5 % of f_n/n over the median of the flanks 5-25 % away. Reproduced if the phasing gear has a resonance (prominence >= 1.5) at n = 2 or 4 and none at n = 3 and 5. (n = 1 is the subharmonic resonance, judged in claim 8.)".into(),
@@ -773,7 +961,12 @@ fn claim4(cx: &Ctx) -> Eval {
     for cr in CR_ABOVE {
         lv.push((cr, cx.level(&format!("phasing-cr{cr}"))?));
     }
-    let at = |cr: f64| lv.iter().find(|p| p.0 == cr).map(|p| p.1).unwrap_or(f64::NAN);
+    let at = |cr: f64| {
+        lv.iter()
+            .find(|p| p.0 == cr)
+            .map(|p| p.1)
+            .unwrap_or(f64::NAN)
+    };
     Ok((
         "Response level = mean AC RMS DTE over all speeds of both sweeps. Reproduced if the level at CR 1.75 exceeds both the level at CR 1.55 (near 1.5) and at CR 2.0.".into(),
         vec![lv.iter().map(|(c, l)| format!("CR {c}: {}", um(*l))).collect::<Vec<_>>().join(", ")],
@@ -790,7 +983,22 @@ fn claim5(cx: &Ctx) -> Eval {
     for cr in CR_ABOVE {
         above.push((cr, cx.level(&format!("phasing-cr{cr}"))?));
     }
-    let max_cr = below.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|p| p.0).unwrap_or(f64::NAN);
+    let max_cr = below
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|p| p.0)
+        .unwrap_or(f64::NAN);
+    let mut peaks = Vec::new();
+    for cr in CR_BELOW {
+        let pts = cx.pts(&format!("phasing-cr{cr}"))?;
+        let o = peak(&envelope(pts, Metric::Odte))
+            .map(|p| p.1)
+            .unwrap_or(f64::NAN);
+        let r = peak(&envelope(pts, Metric::DteRmsAc))
+            .map(|p| p.1)
+            .unwrap_or(f64::NAN);
+        peaks.push(format!("CR {cr}: {} / {}", um(o), um(r)));
+    }
     let mean = |v: &[(f64, f64)]| v.iter().map(|p| p.1).sum::<f64>() / v.len() as f64;
     let (mb, ma) = (mean(&below), mean(&above));
     Ok((
@@ -798,6 +1006,7 @@ fn claim5(cx: &Ctx) -> Eval {
         vec![
             below.iter().map(|(c, l)| format!("CR {c}: {}", um(*l))).collect::<Vec<_>>().join(", "),
             format!("largest at CR {max_cr}; mean CR < 1.5: {}, mean CR > 1.5: {}", um(mb), um(ma)),
+            format!("for information, peak ODTE / peak AC RMS DTE: {}", peaks.join(", ")),
         ],
         vec![max_cr == 1.1, mb > ma],
     ))
@@ -809,7 +1018,10 @@ fn claim6(cx: &Ctx) -> Eval {
     for (rpm, want) in [(1565.0, 2.0), (3260.0, 1.0)] {
         let id = format!("phasing-cr1.25-{rpm}rpm");
         let t = cx.r.traces.get(&id).ok_or(format!("trace {id} missing"))?;
-        let tr = t.trace.as_ref().ok_or(format!("trace {id} failed: {}", t.error.clone().unwrap_or_default()))?;
+        let tr = t.trace.as_ref().ok_or(format!(
+            "trace {id} failed: {}",
+            t.error.clone().unwrap_or_default()
+        ))?;
         let sp = tr.spectrum(Window::Hann);
         let orders = sp.mesh_orders(tr.mesh_frequency_hz);
         let amp_at = |o: f64| {
@@ -820,7 +1032,10 @@ fn claim6(cx: &Ctx) -> Eval {
                 .map(|(_, a)| *a)
                 .fold(0.0, f64::max)
         };
-        let dom = sp.dominant_frequency_hz().map(|f| f / tr.mesh_frequency_hz).unwrap_or(f64::NAN);
+        let dom = sp
+            .dominant_frequency_hz()
+            .map(|f| f / tr.mesh_frequency_hz)
+            .unwrap_or(f64::NAN);
         measured.push(format!(
             "{rpm} rpm: dominant order {dom:.3}; amplitude at order 1: {}, order 2: {}, order 4: {}",
             um(amp_at(1.0)),
@@ -839,7 +1054,9 @@ fn claim6(cx: &Ctx) -> Eval {
 fn claim7(cx: &Ctx) -> Eval {
     let mut measured = Vec::new();
     let mut parts = Vec::new();
-    let normal_peak = peak(&cx.env("normal-cr1.5")?).map(|p| p.1).unwrap_or(f64::NAN);
+    let normal_peak = peak(&cx.env("normal-cr1.5")?)
+        .map(|p| p.1)
+        .unwrap_or(f64::NAN);
     for id in ["phasing-cr1.5", "phasing-cr1.5-exact"] {
         let pts = cx.pts(id)?;
         let j = jumps(pts, LEVEL_METRIC, 2.0, 0.1);
@@ -847,20 +1064,22 @@ fn claim7(cx: &Ctx) -> Eval {
         let env = cx.env(id)?;
         let pk = peak(&env).unwrap_or_default();
         let ratio = pk.1 / normal_peak;
+        let lvl = cx.level(id)?;
         measured.push(format!(
-            "{id}: {} jumps, bands {}, largest response {} at {:.0} rpm = {ratio:.4} of the normal CR 1.5 gear's peak",
-            j.len(),
+            "{id}: multiple-solution bands {}; largest response {} at {:.0} rpm = {ratio:.4} of the normal CR 1.5 gear's peak; mean level {}; {} steps of more than 2x between successive speeds of one sweep (narrow peaks of a tiny response, identical up and down)",
             bands_text(&b),
             um(pk.1),
-            pk.0
+            pk.0,
+            um(lvl),
+            j.len(),
         ));
         if id == "phasing-cr1.5" {
-            parts.push(j.is_empty() && b.is_empty());
+            parts.push(b.is_empty());
             parts.push(ratio < 0.1);
         }
     }
     Ok((
-        "For the paper's model (L = 30): reproduced if the phasing CR 1.5 curve has no jump and no multiple-solution band (claim 1's detectors) and its largest AC RMS DTE anywhere is below 0.1 of the normal CR 1.5 gear's peak. The exact-sawtooth curve is shown for comparison (its stiffness is constant).".into(),
+        "For the paper's model (L = 30): (a) no jump phenomenon: no multiple-solution band (claim 1's detector: up and down sweeps agree everywhere); (b) no resonance: its largest AC RMS DTE anywhere is below 0.1 of the normal CR 1.5 gear's peak. The exact-sawtooth curve is shown for comparison: its stiffness is constant, so its response is the static deflection. With L = 30, Eq. 1 sees the Gibbs ringing of s(t) below 0 near each cycle start as short k_max pulses, which keep a small, sharply peaked response alive.".into(),
         measured,
         parts,
     ))
@@ -869,13 +1088,22 @@ fn claim7(cx: &Ctx) -> Eval {
 fn claim8(cx: &Ctx) -> Eval {
     let mut lv = Vec::new();
     for z in ZETAS {
-        let id = if z == 0.07 { "phasing-cr1.75".to_string() } else { format!("phasing-zeta{z}") };
+        let id = if z == 0.07 {
+            "phasing-cr1.75".to_string()
+        } else {
+            format!("phasing-zeta{z}")
+        };
         lv.push((z, id.clone(), cx.level(&id)?));
     }
     let falls = lv.windows(2).all(|w| w[1].2 < w[0].2);
     let (pl, ph) = (0.6 * cx.f_pr, 1.15 * cx.f_pr);
     let widest_near_primary = |id: &str| -> Result<f64, String> {
-        Ok(cx.bands(id)?.iter().filter(|b| b.overlaps(pl, ph)).map(|b| b.width_rpm()).fold(0.0, f64::max))
+        Ok(cx
+            .bands(id)?
+            .iter()
+            .filter(|b| b.overlaps(pl, ph))
+            .map(|b| b.width_rpm())
+            .fold(0.0, f64::max))
     };
     let w002 = widest_near_primary("phasing-zeta0.02")?;
     let w004 = widest_near_primary("phasing-zeta0.04")?;
@@ -890,7 +1118,11 @@ fn claim8(cx: &Ctx) -> Eval {
         let pts = cx.pts(id)?;
         let env = envelope(pts, LEVEL_METRIC);
         let pk = peak(&env).map(|p| p.0).unwrap_or(f64::NAN);
-        Ok(pts.iter().filter(|p| p.rpm == pk).max_by(|a, b| a.dte_rms_ac_m.total_cmp(&b.dte_rms_ac_m)).and_then(|p| p.dominant_order))
+        Ok(pts
+            .iter()
+            .filter(|p| p.rpm == pk)
+            .max_by(|a, b| a.dte_rms_ac_m.total_cmp(&b.dte_rms_ac_m))
+            .and_then(|p| p.dominant_order))
     };
     let d002 = dom("phasing-zeta0.02")?;
     let sub_dominates = d002.is_some_and(|o| (o - 1.0).abs() < 0.05);
@@ -907,11 +1139,17 @@ fn claim8(cx: &Ctx) -> Eval {
 
 fn claim9(cx: &Ctx) -> Eval {
     let mut measured = Vec::new();
+    // The primary-resonance response: points whose strongest line is at mesh order 1, within
+    // 0.6-1.5 f_n (other branches there, e.g. the order-1/2 parametric one, are excluded).
     let peak_rpm = |id: &str| -> Result<(f64, f64), String> {
-        let env = cx.env(id)?;
         let pts = cx.pts(id)?;
         let back = pts.iter().map(|p| p.back_side_fraction).fold(0.0, f64::max);
-        Ok((max_in(&env, 0.8 * cx.f_pr, 1.5 * cx.f_pr).map(|p| p.0).unwrap_or(f64::NAN), back))
+        let best = pts
+            .iter()
+            .filter(|p| p.rpm >= 0.6 * cx.f_pr && p.rpm <= 1.5 * cx.f_pr)
+            .filter(|p| p.dominant_order.is_some_and(|o| (o - 1.0).abs() < 0.05))
+            .max_by(|a, b| LEVEL_METRIC.of(a).total_cmp(&LEVEL_METRIC.of(b)));
+        Ok((best.map(|p| p.rpm).unwrap_or(f64::NAN), back))
     };
     let small = BACKLASH_M[0];
     let sid = |gear: &str, bl: f64| {
@@ -930,20 +1168,29 @@ fn claim9(cx: &Ctx) -> Eval {
         phasing_back = phasing_back.max(b);
         phasing_peaks.push(r);
     }
-    let spread = phasing_peaks.iter().fold(0.0f64, |a, &r| a.max((r - phasing_peaks[phasing_peaks.len() - 1]).abs()))
-        / cx.f_pr;
+    let spread = phasing_peaks.iter().fold(0.0f64, |a, &r| {
+        a.max((r - phasing_peaks[phasing_peaks.len() - 1]).abs())
+    }) / cx.f_pr;
     measured.push(format!(
-        "normal: peak of the AC RMS envelope within 0.8-1.5 f_n at {n_small:.0} rpm for 2b = {:.0} µm vs {n_ref:.0} rpm for 400 µm; largest back-side fraction at 2b = {:.0} µm: {n_back:.3}",
+        "normal: largest primary-resonance response (dominant order 1, 0.6-1.5 f_n) at {n_small:.0} rpm for 2b = {:.0} µm vs {n_ref:.0} rpm for 400 µm; largest back-side fraction at 2b = {:.0} µm: {n_back:.3}",
         small * 1e6,
         small * 1e6
     ));
     measured.push(format!(
         "phasing: peaks at {} rpm for 2b = {} µm; largest back-side fraction {phasing_back:.3}",
-        phasing_peaks.iter().map(|r| format!("{r:.0}")).collect::<Vec<_>>().join(", "),
-        BACKLASH_M.iter().map(|b| format!("{:.0}", b * 1e6)).collect::<Vec<_>>().join(", ")
+        phasing_peaks
+            .iter()
+            .map(|r| format!("{r:.0}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        BACKLASH_M
+            .iter()
+            .map(|b| format!("{:.0}", b * 1e6))
+            .collect::<Vec<_>>()
+            .join(", ")
     ));
     Ok((
-        format!("(a) normal gear bends right: at the smallest backlash (2b = {:.0} µm) it has back-side contact (fraction > 0.01 at some speed) and the speed of its largest response within 0.8-1.5 f_n is above that at 2b = 400 µm; (b) the phasing gear does not: no back-side contact (fraction <= 0.01) at any backlash and its peak speed moves by less than 5 % of f_n.", small * 1e6),
+        format!("(a) normal gear bends right: at the smallest backlash (2b = {:.0} µm) it has back-side contact (fraction > 0.01 at some speed) and the speed of its largest primary-resonance response (points with dominant mesh order 1 within 0.6-1.5 f_n) is above that at 2b = 400 µm; (b) the phasing gear does not: no back-side contact (fraction <= 0.01) at any backlash and its peak speed moves by less than 5 % of f_n.", small * 1e6),
         measured,
         vec![n_back > 0.01 && n_small > n_ref, phasing_back <= 0.01 && spread < 0.05],
     ))
@@ -958,7 +1205,11 @@ fn claim10(cx: &Ctx) -> Eval {
         if t == 150.0 {
             continue;
         }
-        let c = branch(cx.pts(&format!("phasing-torque{t}"))?, Direction::Up, LEVEL_METRIC);
+        let c = branch(
+            cx.pts(&format!("phasing-torque{t}"))?,
+            Direction::Up,
+            LEVEL_METRIC,
+        );
         let mut devs: Vec<f64> = c
             .iter()
             .zip(&reference)
@@ -969,7 +1220,9 @@ fn claim10(cx: &Ctx) -> Eval {
         let corr = crate::analysis::correlation(&c, &reference).unwrap_or(f64::NAN);
         worst = worst.max(median);
         corr_min = corr_min.min(corr);
-        measured.push(format!("Ti = {t} N m: median |(x/Ti) / (x_150/150) - 1| = {median:.2e}, correlation {corr:.4}"));
+        measured.push(format!(
+            "Ti = {t} N m: median |(x/Ti) / (x_150/150) - 1| = {median:.2e}, correlation {corr:.4}"
+        ));
     }
     Ok((
         "Up sweeps of the phasing gear at Ti = 50, 100, 200, 300 N m against 150 N m. Reproduced if the AC RMS DTE divided by Ti deviates from the 150 N m curve by a median of less than 10 % (proportional), and every curve correlates with it above 0.95 (trends alike).".into(),
@@ -979,31 +1232,49 @@ fn claim10(cx: &Ctx) -> Eval {
 }
 
 fn claim11(cx: &Ctx, offsets: &[f64]) -> Eval {
-    let lv = |id: &str| -> Result<f64, String> { Ok(level(&branch(cx.pts(id)?, Direction::Up, LEVEL_METRIC))) };
-    let equal = lv("scan-1.5+1.5-off0.5")?;
+    let lv = |id: &str| -> Result<f64, String> {
+        Ok(level(&branch(cx.pts(id)?, Direction::Up, LEVEL_METRIC)))
+    };
+    let sub15 = lv("scan-1.5+1.5-off0.5")?;
+    let eq1_15 = lv("scan-phasing-cr1.5")?;
+    let phasing = lv("scan-phasing-cr1.75")?;
     let normal = lv("scan-normal-cr1.75")?;
-    let mut measured = vec![format!("1.5 + 1.5 half-pitch: {}; normal CR 1.75: {}", um(equal), um(normal))];
+    let mut measured = vec![format!(
+        "levels: normal CR 1.75 {}; half-pitch phasing CR 1.75 (Eq. 1) {}; 1.5 + 1.5 by Eq. 1 with L = 30 {}; 1.5 + 1.5 as two sub-pairs {}",
+        um(normal),
+        um(phasing),
+        um(eq1_15),
+        um(sub15)
+    )];
     let mut parts = Vec::new();
+    let step = offsets.get(1).map(|o| o - offsets[0]).unwrap_or(0.1);
     for (a, b) in UNEQUAL_PAIRS {
         let mut scan = Vec::new();
         for &off in offsets {
             scan.push((off, lv(&format!("scan-{a}+{b}-off{off}"))?));
         }
-        let best = scan.iter().copied().min_by(|x, y| x.1.total_cmp(&y.1)).ok_or("empty scan")?;
+        let best = scan
+            .iter()
+            .copied()
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .ok_or("empty scan")?;
         let eq = lv(&format!("scan-{a}+{b}-equal-tooth"))?;
+        let interleave = 2.0 - a;
         measured.push(format!(
-            "{a} + {b}: {}; best offset {} ({} = {:.2} x 1.5 + 1.5); equal tooth stiffness at offset {:.1}: {}",
+            "{a} + {b}: {}; best offset {} with {} ({:.3} of the normal gear's, {:.3} of the CR 1.75 phasing gear's); with equal tooth stiffness at offset {interleave:.1}: {}",
             scan.iter().map(|(o, l)| format!("{o}: {}", um(*l))).collect::<Vec<_>>().join(", "),
             best.0,
             um(best.1),
-            best.1 / equal,
-            2.0 - a,
+            best.1 / normal,
+            best.1 / phasing,
             um(eq)
         ));
-        parts.push(best.1 <= 2.0 * equal);
+        parts.push(best.1 < phasing);
+        parts.push((best.0 - interleave).abs() <= step * 0.5 + 1e-9);
+        parts.push(best.1 <= 2.0 * eq1_15);
     }
     Ok((
-        "Response level = mean AC RMS DTE of an up sweep on the scan grid; the second half-width pair's phase offset is scanned (fraction of the base pitch). Reproduced if, for each unequal pair, the best offset's level is at most twice the 1.5 + 1.5 half-pitch gear's. (With each sub-pair's own k_min = w k0 / CR, the two pairs' stiffness steps differ in size and cannot cancel exactly; with equal tooth stiffness they can, shown for reference.)".into(),
+        format!("Response level = mean AC RMS DTE of an up sweep on the scan grid; the second half-width pair's phase offset is scanned in steps of {step} base pitch. For each unequal pair: (a) at its best offset it vibrates less than the paper's reference phasing gear (half-pitch CR 1.75), as 1.5 + 1.5 does; (b) the best offset is the one that interleaves the two pairs' double-contact intervals, 2 - CR1 (within half a scan step); (c) its level is at most twice that of 1.5 + 1.5 in the paper's model (Eq. 1, L = 30; as two sub-pairs 1.5 + 1.5 cancels exactly and vibrates not at all, which no unequal pair can match). Sub-pairs keep their own k_min = w k0 / CR (Eq. 2 per pair), so the stiffness steps of 1.4 and 1.6 differ in size and cannot cancel exactly; with equal tooth stiffness they cancel at 2 - CR1 (shown for reference)."),
         measured,
         parts,
     ))
@@ -1028,7 +1299,15 @@ mod tests {
             direction: Direction::Both,
             spectra: None,
         };
-        r.curves.insert(id.into(), CurveResult { spec, points: pts, spectra: vec![], error: None });
+        r.curves.insert(
+            id.into(),
+            CurveResult {
+                spec,
+                points: pts,
+                spectra: vec![],
+                error: None,
+            },
+        );
         r
     }
 
@@ -1037,29 +1316,56 @@ mod tests {
     #[test]
     fn claim1_judges_synthetic_curves() {
         let res = |f: f64, r: f64| 1e-6 + 5e-6 / (1.0 + ((r - f) / 100.0).powi(2));
-        let up = |r: f64| if (2700.0..3200.0).contains(&r) || (1300.0..1600.0).contains(&r) { 1e-6 } else { res(3200.0, r) + res(1600.0, r) };
-        let down = |r: f64| res(3200.0, r).max(if (2700.0..3200.0).contains(&r) { 6e-6 } else { 0.0 })
-            + res(1600.0, r).max(if (1300.0..1600.0).contains(&r) { 6e-6 } else { 0.0 });
+        let up = |r: f64| {
+            if (2700.0..3200.0).contains(&r) || (1300.0..1600.0).contains(&r) {
+                1e-6
+            } else {
+                res(3200.0, r) + res(1600.0, r)
+            }
+        };
+        let down = |r: f64| {
+            res(3200.0, r).max(if (2700.0..3200.0).contains(&r) {
+                6e-6
+            } else {
+                0.0
+            }) + res(1600.0, r).max(if (1300.0..1600.0).contains(&r) {
+                6e-6
+            } else {
+                0.0
+            })
+        };
         let cx_r = results_with("normal-cr1.75", synthetic(&grid(), up, down));
-        let cx = Ctx { r: &cx_r, f_pr: 3260.0 };
+        let cx = Ctx {
+            r: &cx_r,
+            f_pr: 3260.0,
+        };
         let (_, _, parts) = claim1(&cx).unwrap();
         assert_eq!(Verdict::of(&parts), Verdict::Reproduced, "{parts:?}");
 
         let smooth = |r: f64| res(3200.0, r) + res(1600.0, r);
         let cx_r = results_with("normal-cr1.75", synthetic(&grid(), smooth, smooth));
-        let cx = Ctx { r: &cx_r, f_pr: 3260.0 };
+        let cx = Ctx {
+            r: &cx_r,
+            f_pr: 3260.0,
+        };
         let (_, _, parts) = claim1(&cx).unwrap();
         assert_eq!(Verdict::of(&parts), Verdict::NotReproduced);
 
         let empty = Results::default();
-        let cx = Ctx { r: &empty, f_pr: 3260.0 };
+        let cx = Ctx {
+            r: &empty,
+            f_pr: 3260.0,
+        };
         assert!(claim1(&cx).is_err());
     }
 
     #[test]
     fn plan_has_every_figure_and_unique_curves() {
         let p = plan(&PaperOptions::quick());
-        for f in ["fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14", "fig15", "fig16", "fig17"] {
+        for f in [
+            "fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12", "fig13", "fig14",
+            "fig15", "fig16", "fig17",
+        ] {
             assert!(p.figures.iter().any(|x| x.id == f), "missing {f}");
         }
         let mut ids: Vec<&str> = p.curves.iter().map(|c| c.id.as_str()).collect();

@@ -364,7 +364,11 @@ pub fn sweep_with_samples<E: From<SimError>>(
 }
 
 /// Sweeps a fresh simulation of `cfg` (from static equilibrium) and collects the points.
-pub fn sweep(cfg: &Config, grid: &SpeedGrid, direction: Direction) -> Result<Vec<PointResult>, SimError> {
+pub fn sweep(
+    cfg: &Config,
+    grid: &SpeedGrid,
+    direction: Direction,
+) -> Result<Vec<PointResult>, SimError> {
     let mut sim = Simulation::new(cfg)?;
     let mut out = Vec::new();
     sweep_with(&mut sim, grid, direction, |p| {
@@ -386,7 +390,9 @@ pub struct OrderAxis {
 impl OrderAxis {
     /// The bin centres, mesh orders.
     pub fn orders(&self) -> Vec<f64> {
-        (0..self.bins).map(|i| (i as f64 + 0.5) * self.max_order / self.bins as f64).collect()
+        (0..self.bins)
+            .map(|i| (i as f64 + 0.5) * self.max_order / self.bins as f64)
+            .collect()
     }
 }
 

@@ -8,14 +8,14 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::render;
 use gearphase::analysis::{branch, level, Metric};
 use gearphase::paper::{
     self, ClaimResult, CurveResult, FigureKind, PaperOptions, Plan, Results, Verdict, UNEQUAL_PAIRS,
 };
+use gearphase::spectrum::Window;
 use gearphase::sweep::{Direction, POINT_COLUMNS};
 use gearphase::trace::TRACE_COLUMNS;
-use crate::render;
-use gearphase::spectrum::Window;
 
 use crate::plot;
 
@@ -26,11 +26,19 @@ pub struct Written {
 
 pub fn run(out: &Path, quick: bool, pb: impl Fn(u64) -> ProgressBar) -> anyhow::Result<()> {
     plot::init_fonts()?;
-    let opts = if quick { PaperOptions::quick() } else { PaperOptions::full() };
+    let opts = if quick {
+        PaperOptions::quick()
+    } else {
+        PaperOptions::full()
+    };
     let plan = paper::plan(&opts);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let bar = pb(plan.work_units());
-    bar.set_message(format!("{} curves, {} traces", plan.curves.len(), plan.traces.len()));
+    bar.set_message(format!(
+        "{} curves, {} traces",
+        plan.curves.len(),
+        plan.traces.len()
+    ));
     let t = Instant::now();
     let results = paper::run(&plan, &|n| bar.inc(n));
     let compute_s = t.elapsed().as_secs_f64();
@@ -39,15 +47,36 @@ pub fn run(out: &Path, quick: bool, pb: impl Fn(u64) -> ProgressBar) -> anyhow::
     let mut written = Written { files: Vec::new() };
     write_figures(out, &plan, &results, &mut written)?;
     let total_s = t.elapsed().as_secs_f64();
-    write_reports(out, &plan, &results, &claims, quick, compute_s, total_s, &mut written)?;
+    write_reports(
+        out,
+        &plan,
+        &results,
+        &claims,
+        quick,
+        compute_s,
+        total_s,
+        &mut written,
+    )?;
     bar.finish_and_clear();
-    print_summary(&claims, &results, out, compute_s, total_s, written.files.len());
+    print_summary(
+        &claims,
+        &results,
+        out,
+        compute_s,
+        total_s,
+        written.files.len(),
+    );
     Ok(())
 }
 
 fn curves<'a>(results: &'a Results, ids: &[String]) -> anyhow::Result<Vec<&'a CurveResult>> {
     ids.iter()
-        .map(|id| results.curves.get(id).with_context(|| format!("curve {id} missing")))
+        .map(|id| {
+            results
+                .curves
+                .get(id)
+                .with_context(|| format!("curve {id} missing"))
+        })
         .collect()
 }
 
@@ -58,13 +87,17 @@ fn write_file(path: PathBuf, text: &str, written: &mut Written) -> anyhow::Resul
 }
 
 fn sweep_csv(curves: &[&CurveResult]) -> anyhow::Result<String> {
-    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
     let mut header = vec!["curve"];
     header.extend_from_slice(POINT_COLUMNS);
     w.write_record(&header)?;
     for c in curves {
         for p in &c.points {
-            let mut row = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+            let mut row = csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(Vec::new());
             row.serialize(p)?;
             let line = String::from_utf8(row.into_inner()?)?;
             let mut rec = vec![c.spec.id.clone()];
@@ -75,17 +108,28 @@ fn sweep_csv(curves: &[&CurveResult]) -> anyhow::Result<String> {
     Ok(String::from_utf8(w.into_inner()?)?)
 }
 
-fn write_figures(out: &Path, plan: &Plan, results: &Results, written: &mut Written) -> anyhow::Result<()> {
+fn write_figures(
+    out: &Path,
+    plan: &Plan,
+    results: &Results,
+    written: &mut Written,
+) -> anyhow::Result<()> {
     let d = plan.options.base.derived();
     for fig in &plan.figures {
         let stem = out.join(&fig.id);
-        let mut side = serde_json::json!({ "figure": fig.id, "title": fig.title, "kind": fig.kind });
+        let mut side =
+            serde_json::json!({ "figure": fig.id, "title": fig.title, "kind": fig.kind });
         match &fig.kind {
-            FigureKind::Sweep { curves: ids, stiffness_panel } => {
+            FigureKind::Sweep {
+                curves: ids,
+                stiffness_panel,
+            } => {
                 let cs = curves(results, ids)?;
                 let panels = plot::sweep_panels(*stiffness_panel);
                 let h = 60 + 300 * panels.len() as u32;
-                render!(&stem, (1100, h), |root| plot::sweep_figure(&root, &fig.title, &cs, &panels))?;
+                render!(&stem, (1100, h), |root| plot::sweep_figure(
+                    &root, &fig.title, &cs, &panels
+                ))?;
                 write_file(stem.with_extension("csv"), &sweep_csv(&cs)?, written)?;
                 side["curves"] = serde_json::json!(cs
                     .iter()
@@ -96,20 +140,31 @@ fn write_figures(out: &Path, plan: &Plan, results: &Results, written: &mut Writt
                     .collect::<Vec<_>>());
             }
             FigureKind::Trace { trace } => {
-                let t = results.traces.get(trace).with_context(|| format!("trace {trace} missing"))?;
+                let t = results
+                    .traces
+                    .get(trace)
+                    .with_context(|| format!("trace {trace} missing"))?;
                 side["trace"] = serde_json::json!({
                     "id": t.spec.id, "label": t.spec.label, "rpm": t.spec.rpm,
                     "samples": t.spec.samples, "config": t.spec.config, "error": t.error,
                     "approach": "up the study grid",
                 });
                 if let Some(tr) = &t.trace {
-                    render!(&stem, (1500, 480), |root| plot::trace_figure(&root, &fig.title, t))?;
-                    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+                    render!(&stem, (1500, 480), |root| plot::trace_figure(
+                        &root, &fig.title, t
+                    ))?;
+                    let mut w = csv::WriterBuilder::new()
+                        .has_headers(false)
+                        .from_writer(Vec::new());
                     w.write_record(TRACE_COLUMNS)?;
                     for s in &tr.samples {
                         w.serialize(s)?;
                     }
-                    write_file(stem.with_extension("csv"), &String::from_utf8(w.into_inner()?)?, written)?;
+                    write_file(
+                        stem.with_extension("csv"),
+                        &String::from_utf8(w.into_inner()?)?,
+                        written,
+                    )?;
                     let sp = tr.spectrum(Window::Hann);
                     let mut text = String::from("frequency_hz,mesh_order,amplitude_m\n");
                     for (f, a) in sp.frequency_hz.iter().zip(&sp.amplitude) {
@@ -119,7 +174,10 @@ fn write_figures(out: &Path, plan: &Plan, results: &Results, written: &mut Writt
                 }
             }
             FigureKind::Waterfall { curve } => {
-                let c = results.curves.get(curve).with_context(|| format!("curve {curve} missing"))?;
+                let c = results
+                    .curves
+                    .get(curve)
+                    .with_context(|| format!("curve {curve} missing"))?;
                 let teeth = f64::from(c.spec.config.gear.teeth_pinion);
                 render!(&stem, (1100, 650), |root| plot::waterfall_figure(
                     &root,
@@ -130,7 +188,12 @@ fn write_figures(out: &Path, plan: &Plan, results: &Results, written: &mut Writt
                 ))?;
                 let orders = paper::WATERFALL_AXIS.orders();
                 let mut text = String::from("rpm,mesh_order,amplitude_m\n");
-                for (p, s) in c.points.iter().zip(&c.spectra).filter(|(p, _)| p.direction == Direction::Up) {
+                for (p, s) in c
+                    .points
+                    .iter()
+                    .zip(&c.spectra)
+                    .filter(|(p, _)| p.direction == Direction::Up)
+                {
                     for (o, a) in orders.iter().zip(s) {
                         writeln!(text, "{},{o},{a}", p.rpm)?;
                     }
@@ -141,7 +204,9 @@ fn write_figures(out: &Path, plan: &Plan, results: &Results, written: &mut Writt
             }
             FigureKind::OffsetScan => {
                 let (series, refs) = offset_series(plan, results);
-                render!(&stem, (1000, 600), |root| plot::offset_figure(&root, &fig.title, &series, &refs))?;
+                render!(&stem, (1000, 600), |root| plot::offset_figure(
+                    &root, &fig.title, &series, &refs
+                ))?;
                 let mut text = String::from("pair,offset,level_m\n");
                 for (name, pts) in &series {
                     for (o, l) in pts {
@@ -162,7 +227,11 @@ fn write_figures(out: &Path, plan: &Plan, results: &Results, written: &mut Writt
                 written.files.push(p);
             }
         }
-        write_file(stem.with_extension("json"), &serde_json::to_string_pretty(&side)?, written)?;
+        write_file(
+            stem.with_extension("json"),
+            &serde_json::to_string_pretty(&side)?,
+            written,
+        )?;
     }
     Ok(())
 }
@@ -189,10 +258,13 @@ fn offset_series(plan: &Plan, results: &Results) -> (Series, Vec<(String, f64)>)
             (format!("{a} + {b}"), pts)
         })
         .collect();
-    let refs = [("1.5 + 1.5, offset 0.5", "scan-1.5+1.5-off0.5"), ("normal CR 1.75", "scan-normal-cr1.75")]
-        .iter()
-        .filter_map(|(n, id)| lv(id).map(|l| (n.to_string(), l)))
-        .collect();
+    let refs = [
+        ("1.5 + 1.5, offset 0.5", "scan-1.5+1.5-off0.5"),
+        ("normal CR 1.75", "scan-normal-cr1.75"),
+    ]
+    .iter()
+    .filter_map(|(n, id)| lv(id).map(|l| (n.to_string(), l)))
+    .collect();
     (series, refs)
 }
 
@@ -207,7 +279,9 @@ enum Block {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 fn md(blocks: &[Block]) -> String {
@@ -219,7 +293,13 @@ fn md(blocks: &[Block]) -> String {
             Block::Table(h, rows) => {
                 s += &format!("| {} |\n|{}\n", h.join(" | "), " --- |".repeat(h.len()));
                 for r in rows {
-                    s += &format!("| {} |\n", r.iter().map(|c| c.replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
+                    s += &format!(
+                        "| {} |\n",
+                        r.iter()
+                            .map(|c| c.replace('|', "\\|"))
+                            .collect::<Vec<_>>()
+                            .join(" | ")
+                    );
                 }
                 s += "\n";
             }
@@ -280,7 +360,10 @@ th{{background:#eee}}img{{max-width:100%;border:1px solid #ddd}}pre{{background:
                 s += "</ul>\n";
             }
             Block::Img(src, alt) => {
-                s += &format!("<p><a href=\"{src}\"><img src=\"{src}\" alt=\"{}\"></a></p>\n", esc(alt))
+                s += &format!(
+                    "<p><a href=\"{src}\"><img src=\"{src}\" alt=\"{}\"></a></p>\n",
+                    esc(alt)
+                )
             }
             Block::Code(t) => s += &format!("<pre>{}</pre>\n", esc(t)),
         }
@@ -303,7 +386,10 @@ fn write_reports(
     let cfg = &plan.options.base;
     let d = cfg.derived();
     let g = plan.options.grid.rpm();
-    let mut b = vec![Block::H(1, "Phasing gears: the paper's study, recomputed".into())];
+    let mut b = vec![Block::H(
+        1,
+        "Phasing gears: the paper's study, recomputed".into(),
+    )];
     b.push(Block::P(format!(
         "Generated by `gearphase paper{}` (gearphase {}). {} sweep curves and {} traces, {} speed points in all, computed in {compute_s:.1} s ({total_s:.1} s with figures) on {} threads. Speed grid {:.0}..{:.0} rpm every {:.0} rpm, each curve swept up and then down from the top's state; {} samples discarded and {} averaged per speed; RK5 at {:e} s.{}",
         if quick { " --quick" } else { "" },
@@ -324,7 +410,12 @@ fn write_reports(
 
     b.push(Block::H(2, "Claims".into()));
     b.push(Block::Table(
-        vec!["#".into(), "claim".into(), "verdict".into(), "measured (first line)".into()],
+        vec![
+            "#".into(),
+            "claim".into(),
+            "verdict".into(),
+            "measured (first line)".into(),
+        ],
         claims
             .iter()
             .map(|c| {
@@ -338,7 +429,10 @@ fn write_reports(
             .collect(),
     ));
     for c in claims {
-        b.push(Block::H(3, format!("Claim {}: {}", c.number, c.verdict.as_str())));
+        b.push(Block::H(
+            3,
+            format!("Claim {}: {}", c.number, c.verdict.as_str()),
+        ));
         b.push(Block::P(c.claim.clone()));
         if !c.criterion.is_empty() {
             b.push(Block::P(format!("Criterion: {}", c.criterion)));
@@ -347,7 +441,11 @@ fn write_reports(
         if !c.parts.is_empty() {
             items.push(format!(
                 "parts of the criterion: {}",
-                c.parts.iter().map(|p| if *p { "holds" } else { "fails" }).collect::<Vec<_>>().join(", ")
+                c.parts
+                    .iter()
+                    .map(|p| if *p { "holds" } else { "fails" })
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
         }
         items.push(format!("figures: {}", c.figures.join(", ")));
@@ -361,12 +459,20 @@ fn write_reports(
             .get(id)
             .filter(|c| c.error.is_none())
             .map(|c| {
-                format!("{:.3} µm", c.points.iter().map(|p| p.dte_rms_ac_m).sum::<f64>() / c.points.len() as f64 * 1e6)
+                format!(
+                    "{:.3} µm",
+                    c.points.iter().map(|p| p.dte_rms_ac_m).sum::<f64>() / c.points.len() as f64
+                        * 1e6
+                )
             })
             .unwrap_or_else(|| "failed".into())
     };
     b.push(Block::Table(
-        vec!["choice".into(), "paper's reading".into(), "alternative".into()],
+        vec![
+            "choice".into(),
+            "paper's reading".into(),
+            "alternative".into(),
+        ],
         vec![
             vec![
                 "s(t) at CR 1.5 phasing (mean AC RMS DTE)".into(),
@@ -380,8 +486,16 @@ fn write_reports(
             ],
             vec![
                 "Eq. 5 damping basis, normal CR 1.75".into(),
-                format!("gear inertias (system zeta {:.4}): {}", d.effective_damping_ratio, lv("normal-cr1.75")),
-                format!("system inertias (system zeta {}): {}", cfg.mesh.damping_ratio, lv("normal-system-damping")),
+                format!(
+                    "gear inertias (system zeta {:.4}): {}",
+                    d.effective_damping_ratio,
+                    lv("normal-cr1.75")
+                ),
+                format!(
+                    "system inertias (system zeta {}): {}",
+                    cfg.mesh.damping_ratio,
+                    lv("normal-system-damping")
+                ),
             ],
             vec![
                 "Eq. 5 damping basis, phasing CR 1.75".into(),
@@ -393,8 +507,17 @@ fn write_reports(
     let failed: Vec<String> = results
         .curves
         .values()
-        .filter_map(|c| c.error.as_ref().map(|e| format!("{}: {e} ({} points computed)", c.spec.id, c.points.len())))
-        .chain(results.traces.values().filter_map(|t| t.error.as_ref().map(|e| format!("{}: {e}", t.spec.id))))
+        .filter_map(|c| {
+            c.error
+                .as_ref()
+                .map(|e| format!("{}: {e} ({} points computed)", c.spec.id, c.points.len()))
+        })
+        .chain(
+            results
+                .traces
+                .values()
+                .filter_map(|t| t.error.as_ref().map(|e| format!("{}: {e}", t.spec.id))),
+        )
         .collect();
     if !failed.is_empty() {
         b.push(Block::H(2, "Curves that did not complete".into()));
@@ -406,7 +529,10 @@ fn write_reports(
     for f in &plan.figures {
         b.push(Block::H(3, f.title.clone()));
         b.push(Block::Img(format!("{}.png", f.id), f.title.clone()));
-        b.push(Block::P(format!("[SVG]({0}.svg) · [CSV]({0}.csv) · [parameters]({0}.json)", f.id)));
+        b.push(Block::P(format!(
+            "[SVG]({0}.svg) · [CSV]({0}.csv) · [parameters]({0}.json)",
+            f.id
+        )));
     }
 
     b.push(Block::H(2, "Parameters".into()));
@@ -415,17 +541,44 @@ fn write_reports(
         vec![
             vec!["teeth z1 = z2".into(), cfg.gear.teeth_pinion.to_string()],
             vec!["module".into(), format!("{} m", cfg.gear.module_m)],
-            vec!["pressure angle".into(), format!("{} deg", cfg.gear.pressure_angle_deg)],
-            vec!["base radius r1 = r2".into(), format!("{} m", cfg.gear.base_radius_pinion_m)],
-            vec!["inertias I1 = I2 = Ii = Io".into(), format!("{} kg m^2", cfg.gear.inertia_pinion_kg_m2)],
-            vec!["total backlash 2b".into(), format!("{} µm", cfg.gear.backlash_m * 1e6)],
-            vec!["mean mesh stiffness k0".into(), format!("{:e} N/m", cfg.mesh.mean_stiffness_n_m)],
-            vec!["contact ratio (reference)".into(), cfg.mesh.contact_ratio.to_string()],
-            vec!["damping ratio zeta (reference)".into(), cfg.mesh.damping_ratio.to_string()],
+            vec![
+                "pressure angle".into(),
+                format!("{} deg", cfg.gear.pressure_angle_deg),
+            ],
+            vec![
+                "base radius r1 = r2".into(),
+                format!("{} m", cfg.gear.base_radius_pinion_m),
+            ],
+            vec![
+                "inertias I1 = I2 = Ii = Io".into(),
+                format!("{} kg m^2", cfg.gear.inertia_pinion_kg_m2),
+            ],
+            vec![
+                "total backlash 2b".into(),
+                format!("{} µm", cfg.gear.backlash_m * 1e6),
+            ],
+            vec![
+                "mean mesh stiffness k0".into(),
+                format!("{:e} N/m", cfg.mesh.mean_stiffness_n_m),
+            ],
+            vec![
+                "contact ratio (reference)".into(),
+                cfg.mesh.contact_ratio.to_string(),
+            ],
+            vec![
+                "damping ratio zeta (reference)".into(),
+                cfg.mesh.damping_ratio.to_string(),
+            ],
             vec!["Fourier terms L".into(), cfg.mesh.fourier_terms.to_string()],
-            vec!["input torque Ti, To = (r2/r1) Ti".into(), format!("{} N m", cfg.load.input_torque_n_m)],
+            vec![
+                "input torque Ti, To = (r2/r1) Ti".into(),
+                format!("{} N m", cfg.load.input_torque_n_m),
+            ],
             vec!["time step".into(), format!("{:e} s", cfg.solver.step_s)],
-            vec!["discard / average".into(), format!("{} / {}", cfg.sweep.discard, cfg.sweep.average)],
+            vec![
+                "discard / average".into(),
+                format!("{} / {}", cfg.sweep.discard, cfg.sweep.average),
+            ],
         ],
     ));
     b.push(Block::H(2, "Derived quantities".into()));
@@ -433,22 +586,69 @@ fn write_reports(
         vec!["quantity".into(), "value".into()],
         vec![
             vec!["base pitch p_b".into(), format!("{:.6e} m", d.base_pitch_m)],
-            vec!["s1, s_b, s_c, s_d".into(), format!("{:.4e}, {:.4e}, {:.4e}, {:.4e} m", d.s1_m, d.sb_m, d.sc_m, d.sd_m)],
-            vec!["k_min, k_max, k_m".into(), format!("{:.4e}, {:.4e}, {:.4e} N/m", d.k_min_n_m, d.k_max_n_m, d.k_m_n_m)],
-            vec!["equivalent mass m_e".into(), format!("{:.5} kg", d.equivalent_mass_kg)],
-            vec!["damping c (Eq. 5)".into(), format!("{:.2} N s/m (system damping ratio {:.4})", d.damping_n_s_m, d.effective_damping_ratio)],
-            vec!["static force F, deflection F/k0".into(), format!("{:.1} N, {:.3} µm", d.static_force_n, d.static_deflection_m * 1e6)],
-            vec!["natural frequency f_n".into(), format!("{:.1} Hz", d.natural_frequency_hz)],
-            vec!["primary resonance f_m = f_n".into(), format!("{:.0} rpm", d.primary_resonance_rpm)],
-            vec!["superharmonic 2 f_m = f_n".into(), format!("{:.0} rpm", d.superharmonic_resonance_rpm)],
-            vec!["parametric f_m = 2 f_n".into(), format!("{:.0} rpm", d.parametric_resonance_rpm)],
+            vec![
+                "s1, s_b, s_c, s_d".into(),
+                format!(
+                    "{:.4e}, {:.4e}, {:.4e}, {:.4e} m",
+                    d.s1_m, d.sb_m, d.sc_m, d.sd_m
+                ),
+            ],
+            vec![
+                "k_min, k_max, k_m".into(),
+                format!(
+                    "{:.4e}, {:.4e}, {:.4e} N/m",
+                    d.k_min_n_m, d.k_max_n_m, d.k_m_n_m
+                ),
+            ],
+            vec![
+                "equivalent mass m_e".into(),
+                format!("{:.5} kg", d.equivalent_mass_kg),
+            ],
+            vec![
+                "damping c (Eq. 5)".into(),
+                format!(
+                    "{:.2} N s/m (system damping ratio {:.4})",
+                    d.damping_n_s_m, d.effective_damping_ratio
+                ),
+            ],
+            vec![
+                "static force F, deflection F/k0".into(),
+                format!(
+                    "{:.1} N, {:.3} µm",
+                    d.static_force_n,
+                    d.static_deflection_m * 1e6
+                ),
+            ],
+            vec![
+                "natural frequency f_n".into(),
+                format!("{:.1} Hz", d.natural_frequency_hz),
+            ],
+            vec![
+                "primary resonance f_m = f_n".into(),
+                format!("{:.0} rpm", d.primary_resonance_rpm),
+            ],
+            vec![
+                "superharmonic 2 f_m = f_n".into(),
+                format!("{:.0} rpm", d.superharmonic_resonance_rpm),
+            ],
+            vec![
+                "parametric f_m = 2 f_n".into(),
+                format!("{:.0} rpm", d.parametric_resonance_rpm),
+            ],
         ],
     ));
-    b.push(Block::H(2, "Configuration of the reference case (TOML)".into()));
+    b.push(Block::H(
+        2,
+        "Configuration of the reference case (TOML)".into(),
+    ));
     b.push(Block::Code(cfg.to_toml_string()));
 
     write_file(out.join("report.md"), &md(&b), written)?;
-    write_file(out.join("report.html"), &html("gearphase: the paper's study", &b), written)?;
+    write_file(
+        out.join("report.html"),
+        &html("gearphase: the paper's study", &b),
+        written,
+    )?;
     let json = serde_json::json!({
         "quick": quick,
         "compute_seconds": compute_s,
@@ -457,12 +657,26 @@ fn write_reports(
         "curves": results.curves.values().map(|c| serde_json::json!({
             "id": c.spec.id, "points": c.points.len(), "error": c.error })).collect::<Vec<_>>(),
     });
-    write_file(out.join("claims.json"), &serde_json::to_string_pretty(&json)?, written)?;
+    write_file(
+        out.join("claims.json"),
+        &serde_json::to_string_pretty(&json)?,
+        written,
+    )?;
     Ok(())
 }
 
-fn print_summary(claims: &[ClaimResult], results: &Results, out: &Path, compute_s: f64, total_s: f64, files: usize) {
-    println!("gearphase paper: {} curves computed in {compute_s:.1} s, {files} files in {total_s:.1} s", results.curves.len());
+fn print_summary(
+    claims: &[ClaimResult],
+    results: &Results,
+    out: &Path,
+    compute_s: f64,
+    total_s: f64,
+    files: usize,
+) {
+    println!(
+        "gearphase paper: {} curves computed in {compute_s:.1} s, {files} files in {total_s:.1} s",
+        results.curves.len()
+    );
     println!();
     println!("{:>3}  {:<15} claim", "#", "verdict");
     for c in claims {

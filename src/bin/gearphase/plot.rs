@@ -51,13 +51,17 @@ macro_rules! render {
         {
             let $root = plotters::prelude::SVGBackend::new(&svg, $size).into_drawing_area();
             $body?;
-            $root.present().map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+            $root
+                .present()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
         }
         let png = stem.with_extension("png");
         {
             let $root = plotters::prelude::BitMapBackend::new(&png, $size).into_drawing_area();
             $body?;
-            $root.present().map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
+            $root
+                .present()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", png.display()))?;
         }
         anyhow::Ok(())
     }};
@@ -78,8 +82,18 @@ pub struct Panel {
 /// Panels of the paper's sweep figures, plus the AC RMS (the vibration itself).
 pub fn sweep_panels(stiffness: bool) -> Vec<Panel> {
     let mut p = vec![
-        Panel { title: "ODTE (Eq. 7)", y_label: "ODTE (µm)", metric: Metric::Odte, scale: 1e6 },
-        Panel { title: "RDTE (Eq. 7)", y_label: "RDTE (µm)", metric: Metric::Rdte, scale: 1e6 },
+        Panel {
+            title: "ODTE (Eq. 7)",
+            y_label: "ODTE (µm)",
+            metric: Metric::Odte,
+            scale: 1e6,
+        },
+        Panel {
+            title: "RDTE (Eq. 7)",
+            y_label: "RDTE (µm)",
+            metric: Metric::Rdte,
+            scale: 1e6,
+        },
     ];
     if stiffness {
         p.push(Panel {
@@ -124,10 +138,15 @@ pub fn sweep_figure<DB: DrawingBackend>(
     let (x0, x1) = range_of(curves.iter().flat_map(|c| c.points.iter().map(|p| p.rpm)));
     for (k, (panel, area)) in panels.iter().zip(areas.iter()).enumerate() {
         let (y0, y1) = range_of(
-            curves.iter().flat_map(|c| c.points.iter().map(|p| panel.metric.of(p) * panel.scale)),
+            curves
+                .iter()
+                .flat_map(|c| c.points.iter().map(|p| panel.metric.of(p) * panel.scale)),
         );
         let mut chart = ChartBuilder::on(area)
-            .caption(format!("({}) {}", (b'a' + k as u8) as char, panel.title), (FONT, 16))
+            .caption(
+                format!("({}) {}", (b'a' + k as u8) as char, panel.title),
+                (FONT, 16),
+            )
             .margin(8)
             .x_label_area_size(38)
             .y_label_area_size(70)
@@ -136,6 +155,7 @@ pub fn sweep_figure<DB: DrawingBackend>(
         chart
             .configure_mesh()
             .x_desc("input speed (rpm)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .y_desc(panel.y_label)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
@@ -160,7 +180,9 @@ pub fn sweep_figure<DB: DrawingBackend>(
                 .draw_series(LineSeries::new(up, col.stroke_width(2)))
                 .map_err(err)?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], col.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 22, y)], col.stroke_width(2))
+                });
             if !down.is_empty() {
                 chart
                     .draw_series(DashedLineSeries::new(down, 6, 4, col.stroke_width(1)))
@@ -189,7 +211,10 @@ pub fn trace_figure<DB: DrawingBackend>(
 ) -> anyhow::Result<()> {
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, (FONT, 20)).map_err(err)?;
-    let tr = t.trace.as_ref().ok_or_else(|| anyhow!("trace {} failed", t.spec.id))?;
+    let tr = t
+        .trace
+        .as_ref()
+        .ok_or_else(|| anyhow!("trace {} failed", t.spec.id))?;
     let areas = root.split_evenly((1, 3));
     let xs: Vec<f64> = tr.samples.iter().map(|s| s.dte_m * 1e6).collect();
     let vs: Vec<f64> = tr.samples.iter().map(|s| s.dte_velocity_m_s).collect();
@@ -211,8 +236,11 @@ pub fn trace_figure<DB: DrawingBackend>(
         .axis_desc_style((FONT, 13))
         .draw()
         .map_err(err)?;
-    c.draw_series(LineSeries::new(xs.iter().copied().zip(vs.iter().copied()), color(0).stroke_width(1)))
-        .map_err(err)?;
+    c.draw_series(LineSeries::new(
+        xs.iter().copied().zip(vs.iter().copied()),
+        color(0).stroke_width(1),
+    ))
+    .map_err(err)?;
 
     // (b) time trace: the last 12 mesh cycles
     let cycles = 12.0;
@@ -227,7 +255,10 @@ pub fn trace_figure<DB: DrawingBackend>(
     let (t0, t1) = range_of(pts.iter().map(|p| p.0));
     let (y0, y1) = range_of(pts.iter().map(|p| p.1));
     let mut c = ChartBuilder::on(&areas[1])
-        .caption(format!("(b) time trace, last {cycles} mesh cycles"), (FONT, 16))
+        .caption(
+            format!("(b) time trace, last {cycles} mesh cycles"),
+            (FONT, 16),
+        )
         .margin(8)
         .x_label_area_size(38)
         .y_label_area_size(60)
@@ -240,7 +271,8 @@ pub fn trace_figure<DB: DrawingBackend>(
         .axis_desc_style((FONT, 13))
         .draw()
         .map_err(err)?;
-    c.draw_series(LineSeries::new(pts, color(0).stroke_width(1))).map_err(err)?;
+    c.draw_series(LineSeries::new(pts, color(0).stroke_width(1)))
+        .map_err(err)?;
 
     // (c) spectrum on the mesh-order axis
     let sp = tr.spectrum(Window::Hann);
@@ -267,8 +299,11 @@ pub fn trace_figure<DB: DrawingBackend>(
         .axis_desc_style((FONT, 13))
         .draw()
         .map_err(err)?;
-    c.draw_series(spec.iter().map(|&(o, a)| PathElement::new(vec![(o, 0.0), (o, a)], color(1).stroke_width(1))))
-        .map_err(err)?;
+    c.draw_series(
+        spec.iter()
+            .map(|&(o, a)| PathElement::new(vec![(o, 0.0), (o, a)], color(1).stroke_width(1))),
+    )
+    .map_err(err)?;
     Ok(())
 }
 
@@ -297,7 +332,12 @@ pub fn waterfall_figure<DB: DrawingBackend>(
     }
     let step = up[1].0 - up[0].0;
     let (x0, x1) = (up[0].0 - step / 2.0, up[up.len() - 1].0 + step / 2.0);
-    let peak = up.iter().flat_map(|(_, s)| s.iter()).copied().fold(0.0, f64::max).max(1e-30);
+    let peak = up
+        .iter()
+        .flat_map(|(_, s)| s.iter())
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-30);
     let floor = peak * 1e-4; // 80 dB below the peak
     let mut chart = ChartBuilder::on(&map_area)
         .margin(10)
@@ -308,6 +348,7 @@ pub fn waterfall_figure<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc("input speed (rpm)")
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .y_desc("mesh order (f / f_m)")
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
@@ -321,7 +362,10 @@ pub fn waterfall_figure<DB: DrawingBackend>(
             s.iter().enumerate().map(move |(i, a)| {
                 let col = ViridisRGB::get_color_normalized(db(*a), -80.0, 0.0);
                 Rectangle::new(
-                    [(rpm - step / 2.0, i as f64 * dh), (rpm + step / 2.0, (i + 1) as f64 * dh)],
+                    [
+                        (rpm - step / 2.0, i as f64 * dh),
+                        (rpm + step / 2.0, (i + 1) as f64 * dh),
+                    ],
                     col.filled(),
                 )
             })
@@ -329,7 +373,10 @@ pub fn waterfall_figure<DB: DrawingBackend>(
         .map_err(err)?;
     for n in 1..axis.max_order as usize {
         chart
-            .draw_series(LineSeries::new(vec![(x0, n as f64), (x1, n as f64)], WHITE.mix(0.35)))
+            .draw_series(LineSeries::new(
+                vec![(x0, n as f64), (x1, n as f64)],
+                WHITE.mix(0.35),
+            ))
             .map_err(err)?;
     }
     let line: Vec<(f64, f64)> = (0..=400)
@@ -359,7 +406,10 @@ pub fn waterfall_figure<DB: DrawingBackend>(
         .map_err(err)?;
     bar.draw_series((0..80).map(|i| {
         let v = -80.0 + i as f64;
-        Rectangle::new([(0.0, v), (1.0, v + 1.0)], ViridisRGB::get_color_normalized(v, -80.0, 0.0).filled())
+        Rectangle::new(
+            [(0.0, v), (1.0, v + 1.0)],
+            ViridisRGB::get_color_normalized(v, -80.0, 0.0).filled(),
+        )
     }))
     .map_err(err)?;
     Ok(())
@@ -376,7 +426,10 @@ pub fn offset_figure<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, (FONT, 20)).map_err(err)?;
     let (_, y1) = range_of(
-        series.iter().flat_map(|s| s.1.iter().map(|p| p.1 * 1e6)).chain(references.iter().map(|r| r.1 * 1e6)),
+        series
+            .iter()
+            .flat_map(|s| s.1.iter().map(|p| p.1 * 1e6))
+            .chain(references.iter().map(|r| r.1 * 1e6)),
     );
     let mut chart = ChartBuilder::on(&root)
         .margin(12)
@@ -400,12 +453,19 @@ pub fn offset_figure<DB: DrawingBackend>(
             .map_err(err)?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], col.stroke_width(2)));
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, col.filled()))).map_err(err)?;
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, col.filled())))
+            .map_err(err)?;
     }
     for (j, (name, v)) in references.iter().enumerate() {
         let col = color(series.len() + j);
         chart
-            .draw_series(DashedLineSeries::new(vec![(0.0, v * 1e6), (1.0, v * 1e6)], 8, 5, col.stroke_width(2)))
+            .draw_series(DashedLineSeries::new(
+                vec![(0.0, v * 1e6), (1.0, v * 1e6)],
+                8,
+                5,
+                col.stroke_width(2),
+            ))
             .map_err(err)?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], col.stroke_width(2)));
