@@ -32,6 +32,7 @@
 
 pub mod analysis;
 pub mod error;
+mod exact;
 pub mod model;
 pub mod paper;
 pub mod params;

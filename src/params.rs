@@ -202,6 +202,9 @@ pub enum Method {
     /// exactly at every stiffness switch and at every backlash boundary crossing, so that no
     /// step straddles a discontinuity. Samples stay at `step_s`.
     Reference,
+    /// Exact piecewise-analytic propagation: closed-form solutions between stiffness switches
+    /// and backlash crossings, every event located to round-off. Samples stay at `step_s`.
+    Exact,
 }
 
 /// Integrator settings.

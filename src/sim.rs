@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::error::{ConfigError, SimError};
+use crate::exact::{Piece, Side};
 use crate::model::{Contact, Model};
 use crate::params::{rad_s_to_rpm, Config, Method};
 use crate::rk5::{dp5_step, System};
@@ -191,6 +192,35 @@ struct StepCache {
     maps: Vec<Option<AffineStep>>,
 }
 
+/// Closed-form pieces and propagators of the exact solver for one speed and one force: per
+/// stiffness segment, the dynamics on each side and the contact propagators over the whole
+/// segment and over one sample step.
+#[derive(Debug, Clone, PartialEq)]
+struct ExactCache {
+    fm: f64,
+    force: f64,
+    h: f64,
+    /// [back, flight, drive] per segment.
+    pieces: Vec<[Piece; 3]>,
+    /// Duration of each segment at this speed, s.
+    durations: Vec<f64>,
+    /// Contact propagators over the segment and over h: [back, drive] each.
+    full: Vec<[[[f64; 2]; 2]; 2]>,
+    step: Vec<[[[f64; 2]; 2]; 2]>,
+    zeros: Vec<f64>,
+}
+
+fn side_index(s: Side) -> usize {
+    match s {
+        Side::Back => 0,
+        Side::Flight => 1,
+        Side::Drive => 2,
+    }
+}
+
+/// Most events one call to the exact solver handles before it reports divergence.
+const MAX_EVENTS: u64 = 100_000_000;
+
 /// A running gear-pair simulation.
 #[derive(Debug, Clone)]
 pub struct Simulation {
@@ -202,6 +232,7 @@ pub struct Simulation {
     fm: f64,
     hint: usize,
     cache: StepCache,
+    exact: Option<Box<ExactCache>>,
 }
 
 /// A DTE beyond this magnitude, m, is taken as divergence: no gear pair deflects a metre.
@@ -244,6 +275,7 @@ impl Simulation {
                 force: f64::NAN,
                 maps: Vec::new(),
             },
+            exact: None,
             inputs,
             model,
         };
@@ -489,6 +521,7 @@ impl Simulation {
                 }
             }
             Method::Reference => self.advance_reference(h),
+            Method::Exact => self.advance_exact(h)?,
         }
         if self.state.dte_m.abs() < DIVERGENCE_LIMIT_M && self.state.dte_velocity_m_s.is_finite() {
             Ok(())
@@ -506,6 +539,14 @@ impl Simulation {
                 value: dt,
                 reason: "must be finite and non-negative".into(),
             });
+        }
+        if self.model.config().solver.method == Method::Exact {
+            self.advance_exact(dt)?;
+            return if self.state.is_finite() && self.state.dte_m.abs() < DIVERGENCE_LIMIT_M {
+                Ok(())
+            } else {
+                Err(self.diverged())
+            };
         }
         let h = self.step_s();
         let ratio = dt / h;
@@ -526,6 +567,7 @@ impl Simulation {
             match self.model.config().solver.method {
                 Method::Rk5 => self.rk5_substep(rest),
                 Method::Reference => self.advance_reference(rest),
+                Method::Exact => self.advance_exact(rest)?,
             }
             if !self.state.is_finite() || self.state.dte_m.abs() >= DIVERGENCE_LIMIT_M {
                 return Err(self.diverged());
@@ -581,6 +623,236 @@ impl Simulation {
             }
             remaining -= h;
         }
+    }
+
+    /// Advances by `n` solver steps without looking at them (a discarded transient): the exact
+    /// solver crosses the interval in one go, from event to event.
+    pub fn advance_steps(&mut self, n: u64) -> Result<(), SimError> {
+        if self.model.config().solver.method == Method::Exact {
+            let h = self.step_s();
+            // In chunks, so that the end lands on the sample grid as step-by-step would.
+            for _ in 0..n / 1000 {
+                self.advance(1000.0 * h)?;
+            }
+            self.advance((n % 1000) as f64 * h)
+        } else {
+            for _ in 0..n {
+                self.step()?;
+            }
+            Ok(())
+        }
+    }
+
+    /// Takes `n` solver steps, calling `f(x, k)` with the DTE and the mesh stiffness after
+    /// each (the averaging window of a sweep). Same results as `n` calls of [`Simulation::step`];
+    /// the exact solver carries a piece that provably stays in contact by one cached 2 x 2
+    /// product per sample.
+    pub fn sample_steps(&mut self, n: u64, mut f: impl FnMut(f64, f64)) -> Result<(), SimError> {
+        if self.model.config().solver.method != Method::Exact {
+            for _ in 0..n {
+                self.step()?;
+                let mut hint = self.hint;
+                let k = self
+                    .model
+                    .stiffness()
+                    .lookup(self.state.mesh_phase, &mut hint);
+                f(self.state.dte_m, k);
+            }
+            return Ok(());
+        }
+        let h = self.step_s();
+        let mut cache = self.exact_cache();
+        let model = Arc::clone(&self.model);
+        let segs = model.stiffness().segments();
+        let b = model.b;
+        // Whether the current piece provably stays on its contact side until its segment ends.
+        let mut safe = false;
+        let mut res = Ok(());
+        for _ in 0..n {
+            let j = self.hint;
+            let seg = segs[j];
+            let phase1 = self.state.mesh_phase + self.fm * h;
+            if safe && self.fm > 0.0 && phase1 < seg.end {
+                let x = self.state.dte_m;
+                let side = Side::of(x, b);
+                let piece = &cache.pieces[j][side_index(side)];
+                let m = &cache.step[j][if side == Side::Back { 0 } else { 1 }];
+                let y = x - piece.xeq();
+                let v = self.state.dte_velocity_m_s;
+                let y1 = [
+                    piece.xeq() + m[0][0] * y + m[0][1] * v,
+                    m[1][0] * y + m[1][1] * v,
+                ];
+                self.finish_substep(y1, h, phase1);
+            } else {
+                if let Err(e) = self.advance_exact_with(&mut cache, h) {
+                    res = Err(e);
+                    break;
+                }
+                model
+                    .stiffness()
+                    .lookup(self.state.mesh_phase, &mut self.hint);
+                let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
+                let side = Side::of(x, b);
+                safe = side != Side::Flight
+                    && cache.pieces[self.hint][side_index(side)].surely_stays(x, v);
+                if !(x.abs() < DIVERGENCE_LIMIT_M && v.is_finite()) {
+                    res = Err(self.diverged());
+                    break;
+                }
+            }
+            f(self.state.dte_m, segs[self.hint].k_n_m);
+        }
+        self.exact = Some(cache);
+        res
+    }
+
+    fn exact_cache(&mut self) -> Box<ExactCache> {
+        let h = self.step_s();
+        if let Some(c) = self.exact.take() {
+            if c.fm == self.fm && c.force == self.force && c.h == h {
+                return c;
+            }
+        }
+        let m = &*self.model;
+        let segs = m.stiffness().segments();
+        let c_sep = if m.damp_separated { m.c } else { 0.0 };
+        let mut cache = ExactCache {
+            fm: self.fm,
+            force: self.force,
+            h,
+            pieces: Vec::with_capacity(segs.len()),
+            durations: Vec::with_capacity(segs.len()),
+            full: Vec::with_capacity(segs.len()),
+            step: Vec::with_capacity(segs.len()),
+            zeros: Vec::new(),
+        };
+        for seg in segs {
+            let p = [
+                Piece::new(Side::Back, seg.k_n_m, m.c, m.inv_me, self.force, m.b),
+                Piece::new(Side::Flight, 0.0, c_sep, m.inv_me, self.force, m.b),
+                Piece::new(Side::Drive, seg.k_n_m, m.c, m.inv_me, self.force, m.b),
+            ];
+            let dur = if self.fm != 0.0 {
+                (seg.end - seg.start) / self.fm.abs()
+            } else {
+                f64::INFINITY
+            };
+            let full = |p: &Piece| {
+                if dur.is_finite() {
+                    p.contact_matrix(dur)
+                } else {
+                    [[0.0; 2]; 2]
+                }
+            };
+            cache.full.push([full(&p[0]), full(&p[2])]);
+            cache
+                .step
+                .push([p[0].contact_matrix(h), p[2].contact_matrix(h)]);
+            cache.durations.push(dur);
+            cache.pieces.push(p);
+        }
+        Box::new(cache)
+    }
+
+    /// Exact propagation over `dt`: closed-form pieces from event to event.
+    fn advance_exact(&mut self, dt: f64) -> Result<(), SimError> {
+        let mut cache = self.exact_cache();
+        let res = self.advance_exact_with(&mut cache, dt);
+        self.exact = Some(cache);
+        res
+    }
+
+    fn advance_exact_with(&mut self, cache: &mut ExactCache, dt: f64) -> Result<(), SimError> {
+        let b = self.model.b;
+        let h = cache.h;
+        let mut remaining = dt;
+        let mut events = 0u64;
+        while remaining > 0.0 {
+            events += 1;
+            if events > MAX_EVENTS {
+                return Err(self.diverged());
+            }
+            let st = self.model.stiffness();
+            let phase = self.state.mesh_phase;
+            st.lookup(phase, &mut self.hint);
+            let j = self.hint;
+            let seg = st.segments()[j];
+            // Time to the next stiffness switch in the direction of travel.
+            let (t_sw, phase_sw) = if self.fm > 0.0 {
+                if phase == seg.start {
+                    (cache.durations[j], seg.end)
+                } else {
+                    ((seg.end - phase) / self.fm, seg.end)
+                }
+            } else if self.fm < 0.0 {
+                ((phase - seg.start) / -self.fm, seg.start - 1e-15)
+            } else {
+                (f64::INFINITY, phase)
+            };
+            let reaches_switch = t_sw <= remaining;
+            let t_piece = if reaches_switch { t_sw } else { remaining };
+            let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
+            let side = Side::of(x, b);
+            let piece = cache.pieces[j][side_index(side)];
+            // The end state of the whole piece, by a cached propagator when the piece is a
+            // whole segment or exactly one sample step.
+            let (x1, v1) = match side {
+                Side::Flight => piece.propagate(x, v, t_piece),
+                _ => {
+                    let k = if side == Side::Back { 0 } else { 1 };
+                    let m = if reaches_switch && phase == seg.start && self.fm > 0.0 {
+                        Some(&cache.full[j][k])
+                    } else if t_piece == h {
+                        Some(&cache.step[j][k])
+                    } else {
+                        None
+                    };
+                    match m {
+                        Some(m) => {
+                            let y = x - piece.xeq();
+                            (
+                                piece.xeq() + m[0][0] * y + m[0][1] * v,
+                                m[1][0] * y + m[1][1] * v,
+                            )
+                        }
+                        None => piece.propagate(x, v, t_piece),
+                    }
+                }
+            };
+            if let Some((tc, new_side)) =
+                piece.first_crossing_to(x, v, t_piece, x1, v1, &mut cache.zeros)
+            {
+                if tc < t_piece {
+                    let (xc, vc) = piece.propagate(x, v, tc);
+                    let xc = Piece::snap(xc, b, new_side);
+                    self.finish_exact(xc, vc, tc, phase + self.fm * tc);
+                    remaining -= tc;
+                    continue;
+                }
+            }
+            let phase_end = if reaches_switch {
+                phase_sw
+            } else {
+                phase + self.fm * t_piece
+            };
+            // A state that ends exactly on a boundary stays on its side.
+            let x1 = if Side::of(x1, b) != side {
+                Piece::snap(x1, b, side)
+            } else {
+                x1
+            };
+            self.finish_exact(x1, v1, t_piece, phase_end);
+            remaining -= t_piece;
+            if !reaches_switch {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    fn finish_exact(&mut self, x: f64, v: f64, dt: f64, phase_end: f64) {
+        self.finish_substep([x, v], dt, phase_end);
     }
 
     fn current_segment(&self) -> crate::stiffness::Segment {

@@ -267,17 +267,12 @@ fn run_point(
     let h = cfg.solver.step_s;
     let b = sim.model().half_backlash_m();
     sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
-    for _ in 0..discard {
-        sim.step()?;
-    }
+    sim.advance_steps(discard)?;
     buf.samples.clear();
     let mut prev = sim.state().dte_m;
     let (mut sum_dx2, mut sum_k, mut sum_kc) = (0.0, 0.0, 0.0);
     let (mut n_sep, mut n_back) = (0usize, 0usize);
-    for _ in 0..average {
-        sim.step()?;
-        let x = sim.state().dte_m;
-        let k = sim.mesh_stiffness();
+    sim.sample_steps(average as u64, |x, k| {
         let dx = x - prev;
         prev = x;
         sum_dx2 += dx * dx;
@@ -291,7 +286,7 @@ fn run_point(
             n_back += 1;
         }
         buf.samples.push(x);
-    }
+    })?;
     let n = average as f64;
     let xs = &buf.samples;
     let mean = xs.iter().sum::<f64>() / n;

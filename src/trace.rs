@@ -98,9 +98,7 @@ pub fn trace(
     }
     check_step_for_speed(cfg, target.max_rpm())?;
     sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
-    for _ in 0..cfg.sweep.discard {
-        sim.step()?;
-    }
+    sim.advance_steps(cfg.sweep.discard)?;
     record(&mut sim, rpm, samples)
 }
 

@@ -22,6 +22,19 @@ pub enum SolverFlag {
     Rk5,
     /// RK5 sub-steps cut at every stiffness switch and backlash crossing (for checking).
     Reference,
+    /// Exact closed-form propagation from event to event (fast; samples every --dt).
+    Exact,
+}
+
+impl SolverFlag {
+    /// The core's method.
+    pub fn method(self) -> Method {
+        match self {
+            SolverFlag::Rk5 => Method::Rk5,
+            SolverFlag::Reference => Method::Reference,
+            SolverFlag::Exact => Method::Exact,
+        }
+    }
 }
 
 /// Damping bases as flags.
@@ -176,10 +189,7 @@ impl ModelArgs {
             cfg.solver.step_s = v;
         }
         if let Some(v) = self.solver {
-            cfg.solver.method = match v {
-                SolverFlag::Rk5 => Method::Rk5,
-                SolverFlag::Reference => Method::Reference,
-            };
+            cfg.solver.method = v.method();
         }
         if let Some(v) = self.discard {
             cfg.sweep.discard = v;

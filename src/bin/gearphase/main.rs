@@ -108,6 +108,9 @@ Example: gearphase paper --out out/paper && xdg-open out/paper/report.html")]
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Integrator for every curve: the paper's RK5, or the exact event-driven solver.
+        #[arg(long, value_enum, default_value = "rk5")]
+        solver: args::SolverFlag,
     },
     /// Sweep the input speed up and/or down, carrying the state from speed to speed, and
     /// write RDTE, ODTE and the other metrics per speed.
@@ -253,7 +256,12 @@ fn progress(total: u64, quiet: bool) -> ProgressBar {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Paper { out, quick, quiet } => paper::run(&out, quick, |n| progress(n, quiet)),
+        Command::Paper {
+            out,
+            quick,
+            quiet,
+            solver,
+        } => paper::run(&out, quick, solver.method(), |n| progress(n, quiet)),
         Command::Sweep {
             rpm,
             direction,
