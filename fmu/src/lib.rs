@@ -1,2 +1,11 @@
-//! GearPair.fmu: the gearphase model as an FMI 2.0 Co-Simulation unit (work in progress:
-//! the C ABI is not written yet).
+//! GearPair.fmu: the gearphase model as an FMI 2.0 Co-Simulation unit.
+//!
+//! - [`vars`]: the one variable table; dispatch, modelDescription.xml and the GUID follow it;
+//! - [`xml`]: modelDescription.xml generated from the table;
+//! - [`instance`]: one instance in safe Rust (state machine, values, FMU states);
+//! - `ffi`: the C ABI, every body inside a panic boundary.
+
+pub mod ffi;
+pub mod instance;
+pub mod vars;
+pub mod xml;

@@ -1,0 +1,794 @@
+//! The FMI 2.0 Co-Simulation C ABI. Every function body runs inside a panic boundary
+//! (`guard`), checks its pointers before touching them, and converts to and from the safe
+//! [`Instance`].
+
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::instance::{Instance, Saved, Status};
+use crate::vars::Kind;
+use crate::xml;
+
+/// fmi2Component.
+pub type Fmi2Component = *mut c_void;
+/// fmi2FMUstate.
+pub type Fmi2FmuState = *mut c_void;
+/// fmi2Boolean.
+pub type Fmi2Boolean = c_int;
+/// fmi2ValueReference.
+pub type Fmi2ValueReference = c_uint;
+
+/// fmi2CallbackLogger.
+pub type Fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
+>;
+
+/// fmi2CallbackFunctions.
+#[repr(C)]
+pub struct Fmi2CallbackFunctions {
+    /// Logger.
+    pub logger: Fmi2CallbackLogger,
+    /// allocateMemory (unused: the FMU uses its own allocator).
+    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    /// freeMemory (unused).
+    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    /// stepFinished (unused: doStep is synchronous).
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    /// Passed back to the logger.
+    pub component_environment: *mut c_void,
+}
+
+const ERROR: c_int = Status::Error as c_int;
+const FATAL: c_int = Status::Fatal as c_int;
+
+/// Runs `f`, turning a panic into `on_panic`.
+fn guard<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
+}
+
+/// The instance behind a component pointer.
+///
+/// # Safety
+/// `c` must be null or a pointer returned by `fmi2Instantiate` and not yet freed.
+unsafe fn inst<'a>(c: Fmi2Component) -> Option<&'a mut Instance> {
+    // SAFETY: by the contract above, a non-null `c` points to a live, exclusively used Instance
+    // (FMI forbids concurrent calls on one instance).
+    unsafe { (c as *mut Instance).as_mut() }
+}
+
+/// A slice from a C array, or None when the pointer is null but the length is not zero.
+///
+/// # Safety
+/// A non-null `p` must point to `n` readable elements.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-null and, by the caller's contract, valid for n elements.
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+/// As [`slice`], mutable.
+///
+/// # Safety
+/// A non-null `p` must point to `n` writable elements.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-null and, by the caller's contract, valid for n elements.
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+/// A Rust string from a C string (lossy), or None for null.
+///
+/// # Safety
+/// A non-null `p` must point to a NUL-terminated string.
+unsafe fn string(p: *const c_char) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-null and NUL-terminated by the caller's contract.
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: *const c_char,
+    fmu_type: c_int,
+    guid: *const c_char,
+    _resource_location: *const c_char,
+    functions: *const Fmi2CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    guard(std::ptr::null_mut(), || {
+        // SAFETY: `functions` is null or points to the master's callback table, which must
+        // outlive the instance (FMI 2.0, 2.1.5).
+        let (logger, env) = match unsafe { functions.as_ref() } {
+            Some(f) => (f.logger, f.component_environment),
+            None => (None, std::ptr::null_mut()),
+        };
+        // SAFETY: null or NUL-terminated, per the FMI contract.
+        let name = unsafe { string(instance_name) }.unwrap_or_default();
+        let name_c = CString::new(name.replace('\0', "")).unwrap_or_default();
+        let log = Box::new(move |status: Status, category: &str, msg: &str| {
+            if let Some(logger) = logger {
+                // printf-style masters format the message: escape every %.
+                let text = msg.replace('%', "%%").replace('\0', "");
+                let text = CString::new(text).unwrap_or_default();
+                let cat = CString::new(category.replace('\0', "")).unwrap_or_default();
+                // SAFETY: the logger comes from the master's callback table, all strings are
+                // NUL-terminated and live for the call, and the message has no conversion
+                // specifiers left.
+                unsafe {
+                    logger(
+                        env,
+                        name_c.as_ptr(),
+                        status as c_int,
+                        cat.as_ptr(),
+                        text.as_ptr(),
+                    )
+                };
+            }
+        });
+        let mut instance = Instance::new(&name, log, logging_on != 0);
+        if instance_name.is_null() || name.is_empty() {
+            instance.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: missing instance name",
+            );
+            return std::ptr::null_mut();
+        }
+        if fmu_type != 1 {
+            instance.log(Status::Error, "logStatusError", "fmi2Instantiate: GearPair is a Co-Simulation FMU only (fmuType must be fmi2CoSimulation)");
+            return std::ptr::null_mut();
+        }
+        // SAFETY: null or NUL-terminated, per the FMI contract.
+        let given = unsafe { string(guid) }.unwrap_or_default();
+        let expected = xml::guid();
+        if given != expected {
+            let m =
+                format!("fmi2Instantiate: GUID {given:?} does not match this FMU's {expected:?}");
+            instance.log(Status::Error, "logStatusError", &m);
+            return std::ptr::null_mut();
+        }
+        Box::into_raw(Box::new(instance)) as Fmi2Component
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+    guard((), || {
+        if !c.is_null() {
+            // SAFETY: `c` came from Box::into_raw in fmi2Instantiate and is freed only once
+            // (the master must not use it afterwards).
+            drop(unsafe { Box::from_raw(c as *mut Instance) });
+        }
+    })
+}
+
+/// Runs `f` on the instance, or returns fmi2Error for a null component.
+unsafe fn with(c: Fmi2Component, f: impl FnOnce(&mut Instance) -> Status) -> c_int {
+    guard(FATAL, || {
+        // SAFETY: forwarded contract of `inst`.
+        match unsafe { inst(c) } {
+            Some(i) => f(i) as c_int,
+            None => ERROR,
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: Fmi2Component,
+    logging_on: Fmi2Boolean,
+    n: usize,
+    categories: *const *const c_char,
+) -> c_int {
+    // SAFETY: `categories` points to n C strings when n > 0 (FMI contract), checked for null.
+    unsafe {
+        with(c, |i| {
+            let Some(list) = slice(categories, n) else {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2SetDebugLogging: categories is null",
+                );
+                return Status::Error;
+            };
+            let names: Vec<String> = list
+                .iter()
+                .map(|&p| string(p).unwrap_or_default())
+                .collect();
+            i.set_debug_logging(logging_on != 0, &names)
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: Fmi2Component,
+    _tolerance_defined: Fmi2Boolean,
+    _tolerance: f64,
+    start_time: f64,
+    stop_time_defined: Fmi2Boolean,
+    stop_time: f64,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            i.setup_experiment(start_time, (stop_time_defined != 0).then_some(stop_time))
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, Instance::enter_initialization) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, Instance::exit_initialization) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, Instance::terminate) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, Instance::reset) }
+}
+
+/// Shared body of the typed getters.
+unsafe fn get_values<T>(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    out: *mut T,
+    kind: Kind,
+    conv: impl Fn(f64) -> T,
+) -> c_int {
+    // SAFETY: `vr` and `out` point to n elements when non-null (FMI contract), checked below.
+    unsafe {
+        with(c, |i| {
+            let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(out, n)) else {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2Get*: null value-reference or value array",
+                );
+                return Status::Error;
+            };
+            let mut tmp = vec![0.0; n];
+            let s = i.get(vrs, kind, &mut tmp);
+            if s == Status::Ok {
+                for (o, x) in out.iter_mut().zip(tmp) {
+                    *o = conv(x);
+                }
+            }
+            s
+        })
+    }
+}
+
+/// Shared body of the typed setters.
+unsafe fn set_values<T: Copy>(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    values: *const T,
+    kind: Kind,
+    conv: impl Fn(T) -> f64,
+) -> c_int {
+    // SAFETY: `vr` and `values` point to n elements when non-null (FMI contract), checked below.
+    unsafe {
+        with(c, |i| {
+            let (Some(vrs), Some(vals)) = (slice(vr, n), slice(values, n)) else {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2Set*: null value-reference or value array",
+                );
+                return Status::Error;
+            };
+            let xs: Vec<f64> = vals.iter().map(|&v| conv(v)).collect();
+            i.set(vrs, kind, &xs)
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetReal(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    value: *mut f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { get_values(c, vr, n, value, Kind::Real, |x| x) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    value: *mut c_int,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { get_values(c, vr, n, value, Kind::Integer, |x| x as c_int) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    value: *mut c_int,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { get_values(c, vr, n, value, Kind::Boolean, |x| c_int::from(x != 0.0)) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: Fmi2Component,
+    _vr: *const c_uint,
+    n: usize,
+    _value: *mut *const c_char,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            if n == 0 {
+                return Status::Ok;
+            }
+            i.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2GetString: GearPair has no String variables",
+            );
+            Status::Error
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    value: *const f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { set_values(c, vr, n, value, Kind::Real, |x| x) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    value: *const c_int,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { set_values(c, vr, n, value, Kind::Integer, f64::from) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: Fmi2Component,
+    vr: *const c_uint,
+    n: usize,
+    value: *const c_int,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        set_values(c, vr, n, value, Kind::Boolean, |b| {
+            f64::from(u8::from(b != 0))
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: Fmi2Component,
+    _vr: *const c_uint,
+    n: usize,
+    _value: *const *const c_char,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            if n == 0 {
+                return Status::Ok;
+            }
+            i.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2SetString: GearPair has no String variables",
+            );
+            Status::Error
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+    // SAFETY: `state` is null or writable (FMI contract), checked; a non-null *state was made by
+    // this function and is reused.
+    unsafe {
+        with(c, |i| {
+            if state.is_null() {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2GetFMUstate: null state pointer",
+                );
+                return Status::Error;
+            }
+            let saved = i.save();
+            let existing = *state as *mut Saved;
+            match existing.as_mut() {
+                Some(s) => *s = saved,
+                None => *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState,
+            }
+            Status::Ok
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> c_int {
+    // SAFETY: a non-null `state` was made by fmi2GetFMUstate or fmi2DeSerializeFMUstate.
+    unsafe {
+        with(c, |i| match (state as *const Saved).as_ref() {
+            Some(s) => i.restore(s),
+            None => {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2SetFMUstate: null state",
+                );
+                Status::Error
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
+    // SAFETY: `state` is null or points to a state pointer made by this FMU (or null).
+    unsafe {
+        with(c, |_| {
+            if !state.is_null() && !(*state).is_null() {
+                drop(Box::from_raw(*state as *mut Saved));
+                *state = std::ptr::null_mut();
+            }
+            Status::Ok
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> c_int {
+    // SAFETY: `state` made by this FMU or null; `size` null or writable.
+    unsafe {
+        with(c, |i| {
+            match ((state as *const Saved).as_ref(), size.as_mut()) {
+                (Some(s), Some(out)) => {
+                    *out = s.to_bytes().len();
+                    Status::Ok
+                }
+                _ => {
+                    i.log(
+                        Status::Error,
+                        "logStatusError",
+                        "fmi2SerializedFMUstateSize: null state or size",
+                    );
+                    Status::Error
+                }
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    bytes: *mut c_char,
+    size: usize,
+) -> c_int {
+    // SAFETY: `state` made by this FMU or null; `bytes` null or writable for `size` bytes.
+    unsafe {
+        with(c, |i| {
+            let Some(s) = (state as *const Saved).as_ref() else {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2SerializeFMUstate: null state",
+                );
+                return Status::Error;
+            };
+            let data = s.to_bytes();
+            match slice_mut(bytes as *mut u8, size) {
+                Some(out) if out.len() == data.len() => {
+                    out.copy_from_slice(&data);
+                    Status::Ok
+                }
+                _ => {
+                    let m = format!(
+                        "fmi2SerializeFMUstate: buffer of {size} bytes, state needs {}",
+                        data.len()
+                    );
+                    i.log(Status::Error, "logStatusError", &m);
+                    Status::Error
+                }
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: Fmi2Component,
+    bytes: *const c_char,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> c_int {
+    // SAFETY: `bytes` null or readable for `size` bytes; `state` null or writable.
+    unsafe {
+        with(c, |i| {
+            let (Some(data), false) = (slice(bytes as *const u8, size), state.is_null()) else {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2DeSerializeFMUstate: null bytes or state",
+                );
+                return Status::Error;
+            };
+            match Saved::from_bytes(data) {
+                Ok(saved) => {
+                    match (*state as *mut Saved).as_mut() {
+                        Some(s) => *s = saved,
+                        None => *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState,
+                    }
+                    Status::Ok
+                }
+                Err(e) => {
+                    let m = format!("fmi2DeSerializeFMUstate: {e}");
+                    i.log(Status::Error, "logStatusError", &m);
+                    Status::Error
+                }
+            }
+        })
+    }
+}
+
+unsafe fn unsupported(c: Fmi2Component, what: &str) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            let m = format!("{what} is not supported by GearPair (providesDirectionalDerivative=false, maxOutputDerivativeOrder=0)");
+            i.log(Status::Error, "logStatusError", &m);
+            Status::Error
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: Fmi2Component,
+    _u: *const c_uint,
+    _nu: usize,
+    _k: *const c_uint,
+    _nk: usize,
+    _dk: *const f64,
+    _du: *mut f64,
+) -> c_int {
+    // SAFETY: forwarded.
+    unsafe { unsupported(c, "fmi2GetDirectionalDerivative") }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: Fmi2Component,
+    _vr: *const c_uint,
+    _n: usize,
+    _o: *const c_int,
+    _v: *const f64,
+) -> c_int {
+    // SAFETY: forwarded.
+    unsafe { unsupported(c, "fmi2SetRealInputDerivatives") }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Fmi2Component,
+    _vr: *const c_uint,
+    _n: usize,
+    _o: *const c_int,
+    _v: *mut f64,
+) -> c_int {
+    // SAFETY: forwarded.
+    unsafe { unsupported(c, "fmi2GetRealOutputDerivatives") }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: Fmi2Component,
+    t: f64,
+    h: f64,
+    _no_set_prior: Fmi2Boolean,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, |i| i.do_step(t, h)) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            i.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2CancelStep: doStep is synchronous and never pending",
+            );
+            Status::Error
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, _kind: c_int, value: *mut c_int) -> c_int {
+    // SAFETY: `value` null or writable.
+    unsafe {
+        with(c, |i| {
+            let _ = value;
+            i.log(
+                Status::Discard,
+                "logStatusWarning",
+                "fmi2GetStatus: no asynchronous step is ever pending",
+            );
+            Status::Discard
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut f64,
+) -> c_int {
+    // SAFETY: `value` null or writable.
+    unsafe {
+        with(c, |i| match (kind, value.as_mut()) {
+            (2, Some(v)) => {
+                *v = i.time();
+                Status::Ok
+            }
+            (_, None) => {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2GetRealStatus: null value",
+                );
+                Status::Error
+            }
+            _ => {
+                i.log(
+                    Status::Discard,
+                    "logStatusWarning",
+                    "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available",
+                );
+                Status::Discard
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: Fmi2Component,
+    _kind: c_int,
+    _value: *mut c_int,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            i.log(
+                Status::Discard,
+                "logStatusWarning",
+                "fmi2GetIntegerStatus: no integer status",
+            );
+            Status::Discard
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut c_int,
+) -> c_int {
+    // SAFETY: `value` null or writable.
+    unsafe {
+        with(c, |i| match (kind, value.as_mut()) {
+            (3, Some(v)) => {
+                *v = 0; // fmi2Terminated: the FMU never asks to stop
+                Status::Ok
+            }
+            (_, None) => {
+                i.log(
+                    Status::Error,
+                    "logStatusError",
+                    "fmi2GetBooleanStatus: null value",
+                );
+                Status::Error
+            }
+            _ => {
+                i.log(
+                    Status::Discard,
+                    "logStatusWarning",
+                    "fmi2GetBooleanStatus: only fmi2Terminated is available",
+                );
+                Status::Discard
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: Fmi2Component,
+    _kind: c_int,
+    _value: *mut *const c_char,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            i.log(
+                Status::Discard,
+                "logStatusWarning",
+                "fmi2GetStringStatus: no string status",
+            );
+            Status::Discard
+        })
+    }
+}

@@ -1,0 +1,500 @@
+//! One FMU instance in safe Rust: the FMI 2.0 co-simulation state machine, value access through
+//! the variable table, and owned, pointer-free FMU states. The C ABI in `ffi` only converts
+//! pointers and calls these methods.
+
+use serde::{Deserialize, Serialize};
+
+use crate::vars::{by_vr, param_get, param_set, Causality, Kind, Role, VARIABLES};
+use gearphase::{Config, Simulation, State};
+
+/// Status codes, as fmi2Status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(C)]
+pub enum Status {
+    /// fmi2OK.
+    Ok = 0,
+    /// fmi2Warning.
+    Warning = 1,
+    /// fmi2Discard.
+    Discard = 2,
+    /// fmi2Error.
+    Error = 3,
+    /// fmi2Fatal.
+    Fatal = 4,
+    /// fmi2Pending.
+    Pending = 5,
+}
+
+/// Where an instance is in its life cycle (FMI 2.0 CS state machine).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    /// After instantiate or reset.
+    Instantiated,
+    /// Between enter and exit of initialization mode.
+    InitializationMode,
+    /// Ready for doStep.
+    StepComplete,
+    /// After terminate.
+    Terminated,
+    /// After an error: only reset, free or get-state calls make sense.
+    Error,
+}
+
+/// Log categories declared in modelDescription.xml.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusError",
+        "Errors: bad calls, bad values, divergence",
+    ),
+    ("logStatusWarning", "Warnings"),
+    (
+        "logEvents",
+        "Life-cycle events: initialization, reset, state restore",
+    ),
+    ("logCalls", "Every call, when debug logging is on"),
+];
+
+/// A log sink: (status, category, message).
+pub type LogFn = Box<dyn FnMut(Status, &str, &str)>;
+
+/// Magic and version at the start of a serialized FMU state.
+pub const STATE_MAGIC: &[u8; 8] = b"GEARPAIR";
+/// Version of the serialized state format.
+pub const STATE_VERSION: u32 = 1;
+
+/// An FMU state: everything needed to continue, as owned data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Saved {
+    phase: Phase,
+    cfg: Config,
+    inputs: [f64; 3],
+    start_time: f64,
+    time: f64,
+    sim: Option<State>,
+}
+
+/// One instance.
+pub struct Instance {
+    /// Instance name from instantiate.
+    pub name: String,
+    log: LogFn,
+    logging_on: bool,
+    categories: Vec<bool>,
+    phase: Phase,
+    cfg: Config,
+    /// input_speed, input_torque, load_torque.
+    inputs: [f64; 3],
+    start_time: f64,
+    time: f64,
+    sim: Option<Simulation>,
+}
+
+impl Instance {
+    /// A new instance with the paper's defaults.
+    pub fn new(name: &str, log: LogFn, logging_on: bool) -> Instance {
+        let cfg = Config::default();
+        let inputs = [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()];
+        Instance {
+            name: name.to_string(),
+            log,
+            logging_on,
+            categories: vec![true; LOG_CATEGORIES.len()],
+            phase: Phase::Instantiated,
+            cfg,
+            inputs,
+            start_time: 0.0,
+            time: 0.0,
+            sim: None,
+        }
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Logs `msg` in `category` (errors and warnings always; others only with debug logging on
+    /// for that category).
+    pub fn log(&mut self, status: Status, category: &str, msg: &str) {
+        let idx = LOG_CATEGORIES.iter().position(|c| c.0 == category);
+        let always = status >= Status::Warning;
+        let enabled = self.logging_on && idx.is_none_or(|i| self.categories[i]);
+        if always || enabled {
+            (self.log)(status, category, msg);
+        }
+    }
+
+    fn error(&mut self, msg: &str) -> Status {
+        self.log(Status::Error, "logStatusError", msg);
+        Status::Error
+    }
+
+    /// fmi2SetDebugLogging.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        self.logging_on = on;
+        if categories.is_empty() {
+            self.categories.iter_mut().for_each(|c| *c = true);
+            return Status::Ok;
+        }
+        self.categories.iter_mut().for_each(|c| *c = false);
+        for c in categories {
+            match LOG_CATEGORIES.iter().position(|k| k.0 == c) {
+                Some(i) => self.categories[i] = true,
+                None => {
+                    let m = format!("fmi2SetDebugLogging: unknown log category {c:?}");
+                    return self.error(&m);
+                }
+            }
+        }
+        Status::Ok
+    }
+
+    fn require(&mut self, call: &str, allowed: &[Phase]) -> Result<(), Status> {
+        if allowed.contains(&self.phase) {
+            Ok(())
+        } else {
+            let m = format!("{call} is not allowed in state {:?}", self.phase);
+            Err(self.error(&m))
+        }
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
+        if let Err(s) = self.require("fmi2SetupExperiment", &[Phase::Instantiated]) {
+            return s;
+        }
+        if !start.is_finite() || stop.is_some_and(|t| !t.is_finite() || t < start) {
+            let m = format!("fmi2SetupExperiment: bad start time {start} or stop time {stop:?}");
+            return self.error(&m);
+        }
+        self.start_time = start;
+        self.time = start;
+        Status::Ok
+    }
+
+    fn build_sim(&mut self) -> Result<(), Status> {
+        let mut cfg = self.cfg.clone();
+        cfg.load.input_torque_n_m = self.inputs[1];
+        cfg.load.load_torque_n_m = Some(self.inputs[2]);
+        match Simulation::new(&cfg) {
+            Ok(mut sim) => {
+                let r = sim
+                    .set_speed_rad_s(self.inputs[0])
+                    .and_then(|()| sim.set_torques(self.inputs[1], self.inputs[2]));
+                if let Err(e) = r {
+                    let m = e.to_string();
+                    return Err(self.error(&m));
+                }
+                self.sim = Some(sim);
+                Ok(())
+            }
+            Err(e) => {
+                let m = format!("invalid parameters: {e}");
+                Err(self.error(&m))
+            }
+        }
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization(&mut self) -> Status {
+        if let Err(s) = self.require("fmi2EnterInitializationMode", &[Phase::Instantiated]) {
+            return s;
+        }
+        self.phase = Phase::InitializationMode;
+        self.log(Status::Ok, "logEvents", "entered initialization mode");
+        Status::Ok
+    }
+
+    /// fmi2ExitInitializationMode: the parameters are fixed and the simulation starts in
+    /// static equilibrium under the input torques.
+    pub fn exit_initialization(&mut self) -> Status {
+        if let Err(s) = self.require("fmi2ExitInitializationMode", &[Phase::InitializationMode]) {
+            return s;
+        }
+        if let Err(s) = self.build_sim() {
+            return s;
+        }
+        self.phase = Phase::StepComplete;
+        self.log(Status::Ok, "logEvents", "initialized");
+        Status::Ok
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.require("fmi2Terminate", &[Phase::StepComplete, Phase::Error]) {
+            return s;
+        }
+        self.phase = Phase::Terminated;
+        Status::Ok
+    }
+
+    /// fmi2Reset: back to the state after instantiate, defaults restored.
+    pub fn reset(&mut self) -> Status {
+        let cfg = Config::default();
+        self.inputs = [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()];
+        self.cfg = cfg;
+        self.sim = None;
+        self.start_time = 0.0;
+        self.time = 0.0;
+        self.phase = Phase::Instantiated;
+        self.log(Status::Ok, "logEvents", "reset");
+        Status::Ok
+    }
+
+    fn value(&mut self, vr: u32, kind: Kind) -> Result<f64, Status> {
+        let Some(var) = by_vr(vr) else {
+            return Err(self.error(&format!("unknown value reference {vr}")));
+        };
+        if var.kind != kind {
+            let m = format!(
+                "value reference {vr} ({}) is {:?}, not {kind:?}",
+                var.name, var.kind
+            );
+            return Err(self.error(&m));
+        }
+        if matches!(var.causality, Causality::Output)
+            && self.sim.is_none()
+            && self.phase != Phase::Instantiated
+        {
+            self.build_sim()?;
+        }
+        let o = self.sim.as_ref().map(|s| s.outputs());
+        Ok(match var.role {
+            Role::Time => self.time,
+            Role::InputSpeed => self.inputs[0],
+            Role::InputTorque => self.inputs[1],
+            Role::LoadTorque => self.inputs[2],
+            Role::Param(p) => param_get(&self.cfg, p),
+            role => {
+                let Some(o) = o else {
+                    let m = format!("{} is not available before initialization mode", var.name);
+                    return Err(self.error(&m));
+                };
+                match role {
+                    Role::Dte => o.dte_m,
+                    Role::DteVelocity => o.dte_velocity_m_s,
+                    Role::MeshForce => o.mesh_force_n,
+                    Role::MeshStiffness => o.mesh_stiffness_n_m,
+                    Role::ContactState => f64::from(o.contact.code()),
+                    Role::Theta1 => o.theta1_rad,
+                    Role::Theta2 => o.theta2_rad,
+                    Role::Omega1 => o.omega1_rad_s,
+                    Role::Omega2 => o.omega2_rad_s,
+                    Role::MeshPhase => o.mesh_phase,
+                    _ => unreachable!("handled above"),
+                }
+            }
+        })
+    }
+
+    /// fmi2GetReal / GetInteger / GetBoolean: values as f64 (converted by the caller).
+    pub fn get(&mut self, vrs: &[u32], kind: Kind, out: &mut [f64]) -> Status {
+        if let Err(s) = self.require(
+            "fmi2Get*",
+            &[
+                Phase::Instantiated,
+                Phase::InitializationMode,
+                Phase::StepComplete,
+                Phase::Terminated,
+                Phase::Error,
+            ],
+        ) {
+            return s;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.value(*vr, kind) {
+                Ok(x) => *o = x,
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    /// fmi2SetReal / SetInteger / SetBoolean, values as f64. Nothing is changed unless every
+    /// value is acceptable.
+    pub fn set(&mut self, vrs: &[u32], kind: Kind, values: &[f64]) -> Status {
+        if let Err(s) = self.require(
+            "fmi2Set*",
+            &[
+                Phase::Instantiated,
+                Phase::InitializationMode,
+                Phase::StepComplete,
+            ],
+        ) {
+            return s;
+        }
+        // Check everything first.
+        for (vr, x) in vrs.iter().zip(values) {
+            let Some(var) = by_vr(*vr) else {
+                return self.error(&format!("unknown value reference {vr}"));
+            };
+            if var.kind != kind {
+                let m = format!(
+                    "value reference {vr} ({}) is {:?}, not {kind:?}",
+                    var.name, var.kind
+                );
+                return self.error(&m);
+            }
+            match var.causality {
+                Causality::Independent | Causality::Output => {
+                    let m = format!("{} is an {:?} and cannot be set", var.name, var.causality);
+                    return self.error(&m);
+                }
+                Causality::Parameter if self.phase == Phase::StepComplete => {
+                    let m = format!("parameter {} cannot be set after initialization", var.name);
+                    return self.error(&m);
+                }
+                _ => {}
+            }
+            let lo = var.min.unwrap_or(f64::NEG_INFINITY);
+            let hi = var.max.unwrap_or(f64::INFINITY);
+            if !x.is_finite() || *x < lo || *x > hi {
+                let m = format!(
+                    "{} = {x} refused: allowed [{lo}, {hi}]; the previous value stays",
+                    var.name
+                );
+                return self.error(&m);
+            }
+        }
+        for (vr, x) in vrs.iter().zip(values) {
+            let var = by_vr(*vr).expect("checked");
+            match var.role {
+                Role::InputSpeed => self.inputs[0] = *x,
+                Role::InputTorque => self.inputs[1] = *x,
+                Role::LoadTorque => self.inputs[2] = *x,
+                Role::Param(p) => param_set(&mut self.cfg, p, *x),
+                _ => {}
+            }
+        }
+        if let Some(sim) = self.sim.as_mut() {
+            let r = sim
+                .set_speed_rad_s(self.inputs[0])
+                .and_then(|()| sim.set_torques(self.inputs[1], self.inputs[2]));
+            if let Err(e) = r {
+                let m = e.to_string();
+                return self.error(&m);
+            }
+        }
+        if self.phase == Phase::InitializationMode
+            && vrs
+                .iter()
+                .any(|vr| matches!(by_vr(*vr).map(|v| v.causality), Some(Causality::Parameter)))
+        {
+            self.sim = None; // rebuilt with the new parameters when next needed
+        }
+        Status::Ok
+    }
+
+    /// fmi2DoStep.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        if let Err(s) = self.require("fmi2DoStep", &[Phase::StepComplete]) {
+            return s;
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.error(&format!(
+                "fmi2DoStep: communication step {h} must be finite and > 0"
+            ));
+        }
+        let tol = 1e-9 * self.time.abs().max(1.0);
+        if !t.is_finite() || (t - self.time).abs() > tol {
+            let m = format!(
+                "fmi2DoStep: communication point {t} does not match the FMU time {}",
+                self.time
+            );
+            return self.error(&m);
+        }
+        let Some(sim) = self.sim.as_mut() else {
+            return self.error("fmi2DoStep: no simulation (internal)");
+        };
+        match sim.advance(h) {
+            Ok(()) => {
+                self.time = t + h;
+                Status::Ok
+            }
+            Err(e) => {
+                self.phase = Phase::Error;
+                let m = format!("fmi2DoStep: {e}");
+                self.error(&m)
+            }
+        }
+    }
+
+    /// Simulation time of the FMU.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn save(&self) -> Saved {
+        Saved {
+            phase: self.phase,
+            cfg: self.cfg.clone(),
+            inputs: self.inputs,
+            start_time: self.start_time,
+            time: self.time,
+            sim: self.sim.as_ref().map(|s| *s.state()),
+        }
+    }
+
+    /// fmi2SetFMUstate.
+    pub fn restore(&mut self, saved: &Saved) -> Status {
+        if let Err(e) = saved.cfg.validate() {
+            let m = format!("FMU state has invalid parameters: {e}");
+            return self.error(&m);
+        }
+        self.phase = saved.phase;
+        self.cfg = saved.cfg.clone();
+        self.inputs = saved.inputs;
+        self.start_time = saved.start_time;
+        self.time = saved.time;
+        self.sim = None;
+        if let Some(st) = saved.sim {
+            if let Err(s) = self.build_sim() {
+                return s;
+            }
+            if let Some(sim) = self.sim.as_mut() {
+                if let Err(e) = sim.set_state(st) {
+                    let m = format!("FMU state rejected: {e}");
+                    return self.error(&m);
+                }
+            }
+        }
+        self.log(Status::Ok, "logEvents", "FMU state restored");
+        Status::Ok
+    }
+}
+
+impl Saved {
+    /// The serialized form: magic, version (u32 LE), JSON.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = STATE_MAGIC.to_vec();
+        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
+        out.extend(serde_json::to_vec(self).unwrap_or_default());
+        out
+    }
+
+    /// Parses and checks a serialized state.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Saved, String> {
+        if bytes.len() < 12 || &bytes[..8] != STATE_MAGIC {
+            return Err("not a GearPair FMU state (bad magic)".into());
+        }
+        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+        if version != STATE_VERSION {
+            return Err(format!(
+                "FMU state format version {version}, this FMU reads {STATE_VERSION}"
+            ));
+        }
+        let saved: Saved =
+            serde_json::from_slice(&bytes[12..]).map_err(|e| format!("corrupt FMU state: {e}"))?;
+        saved
+            .cfg
+            .validate()
+            .map_err(|e| format!("FMU state has invalid parameters: {e}"))?;
+        Ok(saved)
+    }
+}
+
+/// Number of variables (for tests and documentation).
+pub fn variable_count() -> usize {
+    VARIABLES.len()
+}

@@ -1,0 +1,159 @@
+//! modelDescription.xml, generated from the variable table. The shipped file (the repository's
+//! top-level `modelDescription.xml`) is this text; a test fails if they drift apart.
+
+use std::fmt::Write;
+
+use crate::vars::{start_text, Causality, Kind, UNITS, VARIABLES};
+use gearphase::Config;
+
+/// The FMU's model identifier (the name of the shared library).
+pub const MODEL_IDENTIFIER: &str = "GearPair";
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
+    let mut h = seed;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x100_0000_01b3);
+    }
+    h
+}
+
+/// The body of the description without the GUID; the GUID is a hash of it, so any change of
+/// a variable changes the GUID.
+fn body() -> String {
+    let cfg = Config::default();
+    let mut s = String::new();
+    s.push_str("  <CoSimulation modelIdentifier=\"GearPair\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
+    s.push_str("  <UnitDefinitions>\n");
+    for (name, [kg, m, sec, rad], factor, displays) in UNITS {
+        let mut base = String::new();
+        for (k, e) in [("kg", kg), ("m", m), ("s", sec), ("rad", rad)] {
+            if *e != 0 {
+                let _ = write!(base, " {k}=\"{e}\"");
+            }
+        }
+        if *factor != 1.0 {
+            let _ = write!(base, " factor=\"{factor:?}\"");
+        }
+        let _ = write!(
+            s,
+            "    <Unit name=\"{}\">\n      <BaseUnit{base}/>\n",
+            esc(name)
+        );
+        for (d, f) in displays.iter() {
+            let _ = writeln!(s, "      <DisplayUnit name=\"{d}\" factor=\"{f:?}\"/>");
+        }
+        s.push_str("    </Unit>\n");
+    }
+    s.push_str("  </UnitDefinitions>\n");
+    s.push_str("  <LogCategories>\n");
+    for (c, d) in crate::instance::LOG_CATEGORIES {
+        let _ = writeln!(s, "    <Category name=\"{c}\" description=\"{}\"/>", esc(d));
+    }
+    s.push_str("  </LogCategories>\n");
+    s.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"0.1\" stepSize=\"1e-4\"/>\n");
+    s.push_str("  <ModelVariables>\n");
+    for (i, v) in VARIABLES.iter().enumerate() {
+        let (causality, variability, initial) = match v.causality {
+            Causality::Independent => ("independent", "continuous", None),
+            Causality::Input => ("input", "continuous", None),
+            Causality::Output => (
+                "output",
+                if v.kind == Kind::Real {
+                    "continuous"
+                } else {
+                    "discrete"
+                },
+                Some("calculated"),
+            ),
+            Causality::Parameter => ("parameter", "fixed", Some("exact")),
+        };
+        let _ = write!(
+            s,
+            "    <!-- {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{}\" causality=\"{causality}\" variability=\"{variability}\"",
+            i + 1,
+            v.name,
+            v.vr
+        );
+        if let Some(init) = initial {
+            let _ = write!(s, " initial=\"{init}\"");
+        }
+        let _ = write!(s, " description=\"{}\">\n      <", esc(v.description));
+        s.push_str(match v.kind {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+        });
+        if let Some(u) = v.unit {
+            let _ = write!(s, " unit=\"{}\"", esc(u));
+        }
+        if let Some(d) = v.display_unit {
+            let _ = write!(s, " displayUnit=\"{d}\"");
+        }
+        let fmt_num = |x: f64| {
+            if v.kind == Kind::Integer {
+                format!("{}", x as i64)
+            } else {
+                format!("{x:?}")
+            }
+        };
+        if let Some(x) = v.min {
+            let _ = write!(s, " min=\"{}\"", fmt_num(x));
+        }
+        if let Some(x) = v.max {
+            let _ = write!(s, " max=\"{}\"", fmt_num(x));
+        }
+        if let Some(st) = start_text(v, &cfg) {
+            let _ = write!(s, " start=\"{st}\"");
+        }
+        s.push_str("/>\n    </ScalarVariable>\n");
+    }
+    s.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    let outputs: Vec<usize> = VARIABLES
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, _)| i + 1)
+        .collect();
+    for i in &outputs {
+        let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
+    }
+    s.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    for i in &outputs {
+        let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
+    }
+    s.push_str("    </InitialUnknowns>\n  </ModelStructure>\n");
+    s
+}
+
+/// The GUID: a 128-bit hash of the description's body, formatted as a UUID.
+pub fn guid() -> String {
+    let b = body();
+    let h1 = fnv1a(0xcbf2_9ce4_8422_2325, b.as_bytes());
+    let h2 = fnv1a(0x8422_2325_cbf2_9ce4, b.as_bytes());
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        h1 >> 32,
+        (h1 >> 16) & 0xffff,
+        h1 & 0xffff,
+        h2 >> 48,
+        h2 & 0xffff_ffff_ffff
+    )
+}
+
+/// The complete modelDescription.xml.
+pub fn model_description() -> String {
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" modelName=\"GearPair\" guid=\"{}\" description=\"Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase {}); optional half-pitch phasing gear\" generationTool=\"gearphase\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n{}</fmiModelDescription>\n",
+        guid(),
+        env!("CARGO_PKG_VERSION"),
+        body()
+    )
+}

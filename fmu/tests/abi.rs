@@ -1,0 +1,416 @@
+//! Drives the built shared library through its C ABI with libloading, as a master would:
+//! life cycle, stepping, FMU state round trips and every kind of bad call.
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use gearphase_fmu::ffi::{Fmi2CallbackFunctions, Fmi2CallbackLogger};
+use libloading::{Library, Symbol};
+
+static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+extern "C" fn logger(
+    _env: *mut c_void,
+    _name: *const c_char,
+    status: c_int,
+    cat: *const c_char,
+    msg: *const c_char,
+) {
+    // SAFETY: the FMU passes NUL-terminated strings that live for the call.
+    let (cat, msg) = unsafe {
+        (
+            CStr::from_ptr(cat).to_string_lossy(),
+            CStr::from_ptr(msg).to_string_lossy(),
+        )
+    };
+    LOG.lock().unwrap().push(format!("{status} {cat}: {msg}"));
+}
+
+fn last_log() -> String {
+    LOG.lock().unwrap().last().cloned().unwrap_or_default()
+}
+
+fn so_path() -> PathBuf {
+    // target/<profile>/deps/abi-<hash> -> target/<profile>/libgearphase_fmu.so
+    let exe = std::env::current_exe().unwrap();
+    exe.parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("libgearphase_fmu.so")
+}
+
+type Instantiate = unsafe extern "C" fn(
+    *const c_char,
+    c_int,
+    *const c_char,
+    *const c_char,
+    *const Fmi2CallbackFunctions,
+    c_int,
+    c_int,
+) -> *mut c_void;
+type Free = unsafe extern "C" fn(*mut c_void);
+type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
+type Setup = unsafe extern "C" fn(*mut c_void, c_int, f64, f64, c_int, f64) -> c_int;
+type GetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut f64) -> c_int;
+type SetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const f64) -> c_int;
+type GetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut c_int) -> c_int;
+type SetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const c_int) -> c_int;
+type DoStep = unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int;
+type GetState = unsafe extern "C" fn(*mut c_void, *mut *mut c_void) -> c_int;
+type SetState = unsafe extern "C" fn(*mut c_void, *mut c_void) -> c_int;
+type StateSize = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut usize) -> c_int;
+type Serialize = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_char, usize) -> c_int;
+type Deserialize =
+    unsafe extern "C" fn(*mut c_void, *const c_char, usize, *mut *mut c_void) -> c_int;
+
+struct Fmu {
+    lib: Library,
+    callbacks: Box<Fmi2CallbackFunctions>,
+}
+
+const OK: c_int = 0;
+const ERROR: c_int = 3;
+
+impl Fmu {
+    fn load() -> Fmu {
+        // SAFETY: loading our own cdylib, whose initialisers are Rust's (none of ours).
+        let lib = unsafe { Library::new(so_path()) }.expect("built libgearphase_fmu.so");
+        // SAFETY: x86-64 and aarch64 SysV pass the fixed arguments of a variadic call exactly
+        // as for a non-variadic one; the FMU never passes variadic arguments.
+        let logger: Fmi2CallbackLogger = Some(unsafe {
+            std::mem::transmute::<
+                *const (),
+                unsafe extern "C" fn(
+                    *mut c_void,
+                    *const c_char,
+                    c_int,
+                    *const c_char,
+                    *const c_char,
+                    ...
+                ),
+            >(logger as *const ())
+        });
+        let callbacks = Box::new(Fmi2CallbackFunctions {
+            logger,
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: std::ptr::null_mut(),
+        });
+        Fmu { lib, callbacks }
+    }
+
+    fn sym<T>(&self, name: &str) -> Symbol<'_, T> {
+        // SAFETY: the types above mirror fmi2FunctionTypes.h.
+        unsafe { self.lib.get(name.as_bytes()) }.unwrap_or_else(|_| panic!("symbol {name}"))
+    }
+
+    fn instantiate_with(&self, guid: &str) -> *mut c_void {
+        let name = CString::new("gear").unwrap();
+        let guid = CString::new(guid).unwrap();
+        let f: Symbol<Instantiate> = self.sym("fmi2Instantiate");
+        // SAFETY: valid strings and callbacks that outlive the instance.
+        unsafe {
+            f(
+                name.as_ptr(),
+                1,
+                guid.as_ptr(),
+                std::ptr::null(),
+                &*self.callbacks,
+                0,
+                0,
+            )
+        }
+    }
+
+    fn instantiate(&self) -> *mut c_void {
+        let c = self.instantiate_with(&gearphase_fmu::xml::guid());
+        assert!(!c.is_null());
+        c
+    }
+
+    fn call(&self, name: &str, c: *mut c_void) -> c_int {
+        let f: Symbol<Simple> = self.sym(name);
+        // SAFETY: c is a live instance or null (tested on purpose).
+        unsafe { f(c) }
+    }
+
+    fn init(&self, c: *mut c_void) {
+        let f: Symbol<Setup> = self.sym("fmi2SetupExperiment");
+        // SAFETY: live instance.
+        assert_eq!(unsafe { f(c, 0, 0.0, 0.0, 0, 0.0) }, OK);
+        assert_eq!(self.call("fmi2EnterInitializationMode", c), OK);
+        assert_eq!(self.call("fmi2ExitInitializationMode", c), OK);
+    }
+
+    fn get(&self, c: *mut c_void, vrs: &[u32]) -> (c_int, Vec<f64>) {
+        let f: Symbol<GetReal> = self.sym("fmi2GetReal");
+        let mut out = vec![0.0; vrs.len()];
+        // SAFETY: arrays of matching length.
+        let s = unsafe { f(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    }
+
+    fn set(&self, c: *mut c_void, vrs: &[u32], vals: &[f64]) -> c_int {
+        let f: Symbol<SetReal> = self.sym("fmi2SetReal");
+        // SAFETY: arrays of matching length.
+        unsafe { f(c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    fn step(&self, c: *mut c_void, t: f64, h: f64) -> c_int {
+        let f: Symbol<DoStep> = self.sym("fmi2DoStep");
+        // SAFETY: live instance.
+        unsafe { f(c, t, h, 1) }
+    }
+
+    fn free(&self, c: *mut c_void) {
+        let f: Symbol<Free> = self.sym("fmi2FreeInstance");
+        // SAFETY: instance from instantiate, freed once.
+        unsafe { f(c) }
+    }
+}
+
+const SPEED: u32 = 1;
+const DTE: u32 = 10;
+const OUTPUTS: [u32; 9] = [10, 11, 12, 13, 15, 16, 17, 18, 19];
+
+/// Stepping at 3000 rpm through the ABI gives exactly what the core simulator gives for the
+/// same intervals (the FMU adds nothing to the physics).
+#[test]
+fn steps_match_the_core_simulator() {
+    let fmu = Fmu::load();
+    let c = fmu.instantiate();
+    fmu.init(c);
+    let omega = 3000.0 * std::f64::consts::TAU / 60.0;
+    assert_eq!(fmu.set(c, &[SPEED], &[omega]), OK);
+    let mut sim = gearphase::Simulation::new(&gearphase::Config::default()).unwrap();
+    sim.set_speed_rad_s(omega).unwrap();
+    let mut t = 0.0;
+    for _ in 0..200 {
+        assert_eq!(fmu.step(c, t, 1e-3), OK);
+        sim.advance(1e-3).unwrap();
+        t += 1e-3;
+        let (s, v) = fmu.get(c, &OUTPUTS);
+        assert_eq!(s, OK);
+        let o = sim.outputs();
+        assert_eq!(v[0], o.dte_m);
+        assert_eq!(v[2], o.mesh_force_n);
+        assert_eq!(v[8], o.mesh_phase);
+    }
+    let (_, time) = fmu.get(c, &[0]);
+    assert!((time[0] - 0.2).abs() < 1e-12);
+    assert_eq!(fmu.call("fmi2Terminate", c), OK);
+    fmu.free(c);
+}
+
+/// Get/Set FMU state and the serialized form continue bit-identically, in the same instance and
+/// in a fresh one; corrupt bytes are refused with fmi2Error.
+#[test]
+fn fmu_state_round_trips() {
+    let fmu = Fmu::load();
+    let c = fmu.instantiate();
+    fmu.init(c);
+    fmu.set(c, &[SPEED], &[320.0]);
+    let mut t = 0.0;
+    for _ in 0..50 {
+        fmu.step(c, t, 1e-3);
+        t += 1e-3;
+    }
+    let get_state: Symbol<GetState> = fmu.sym("fmi2GetFMUstate");
+    let set_state: Symbol<SetState> = fmu.sym("fmi2SetFMUstate");
+    let size: Symbol<StateSize> = fmu.sym("fmi2SerializedFMUstateSize");
+    let ser: Symbol<Serialize> = fmu.sym("fmi2SerializeFMUstate");
+    let de: Symbol<Deserialize> = fmu.sym("fmi2DeSerializeFMUstate");
+    let mut st: *mut c_void = std::ptr::null_mut();
+    // SAFETY: live instance, state pointer owned by this test.
+    unsafe {
+        assert_eq!(get_state(c, &mut st), OK);
+        let mut n = 0usize;
+        assert_eq!(size(c, st, &mut n), OK);
+        let mut bytes = vec![0 as c_char; n];
+        assert_eq!(ser(c, st, bytes.as_mut_ptr(), n), OK);
+        let t0 = t;
+        let run = |from: f64| {
+            let mut t = from;
+            let mut out = Vec::new();
+            for _ in 0..50 {
+                assert_eq!(fmu.step(c, t, 1e-3), OK);
+                t += 1e-3;
+                out.push(fmu.get(c, &OUTPUTS).1);
+            }
+            out
+        };
+        let first = run(t0);
+        assert_eq!(set_state(c, st), OK);
+        assert_eq!(run(t0), first, "restore in the same instance");
+        // A fresh instance from the serialized bytes.
+        let c2 = fmu.instantiate();
+        let mut st2: *mut c_void = std::ptr::null_mut();
+        assert_eq!(de(c2, bytes.as_ptr(), n, &mut st2), OK);
+        assert_eq!(set_state(c2, st2), OK);
+        let mut t = t0;
+        for row in &first {
+            assert_eq!(fmu.step(c2, t, 1e-3), OK);
+            t += 1e-3;
+            assert_eq!(&fmu.get(c2, &OUTPUTS).1, row, "restore in a fresh instance");
+        }
+        // Corrupt bytes.
+        let mut bad = bytes.clone();
+        bad[0] = b'X' as c_char;
+        let mut st3: *mut c_void = std::ptr::null_mut();
+        assert_eq!(de(c2, bad.as_ptr(), n, &mut st3), ERROR);
+        assert!(last_log().contains("bad magic"), "{}", last_log());
+        let cut = n / 2;
+        assert_eq!(de(c2, bytes.as_ptr(), cut, &mut st3), ERROR);
+        assert!(st3.is_null());
+        let free_state: Symbol<unsafe extern "C" fn(*mut c_void, *mut *mut c_void) -> c_int> =
+            fmu.sym("fmi2FreeFMUstate");
+        assert_eq!(free_state(c, &mut st), OK);
+        assert_eq!(free_state(c2, &mut st2), OK);
+        assert!(st.is_null());
+        fmu.free(c2);
+    }
+    fmu.free(c);
+}
+
+/// Every misuse gives fmi2Error (or fmi2Discard) and a logged message naming the problem;
+/// nothing crashes and the instance stays usable.
+#[test]
+fn bad_calls_are_refused_with_a_message() {
+    let fmu = Fmu::load();
+    assert!(fmu.instantiate_with("{wrong-guid}").is_null());
+    assert!(last_log().contains("GUID"), "{}", last_log());
+
+    assert_eq!(
+        fmu.call("fmi2EnterInitializationMode", std::ptr::null_mut()),
+        ERROR
+    );
+    fmu.free(std::ptr::null_mut());
+
+    let c = fmu.instantiate();
+    assert_eq!(fmu.step(c, 0.0, 1e-3), ERROR);
+    assert!(
+        last_log().contains("fmi2DoStep is not allowed in state Instantiated"),
+        "{}",
+        last_log()
+    );
+    let getr: Symbol<GetReal> = fmu.sym("fmi2GetReal");
+    // SAFETY: deliberately null arrays with n > 0.
+    assert_eq!(
+        unsafe { getr(c, std::ptr::null(), 1, std::ptr::null_mut()) },
+        ERROR
+    );
+    assert!(last_log().contains("null"));
+    assert_eq!(fmu.get(c, &[999]).0, ERROR);
+    assert!(last_log().contains("unknown value reference 999"));
+    let geti: Symbol<GetInt> = fmu.sym("fmi2GetInteger");
+    let mut iv = [0 as c_int];
+    // SAFETY: valid arrays.
+    assert_eq!(
+        unsafe { geti(c, [DTE].as_ptr(), 1, iv.as_mut_ptr()) },
+        ERROR
+    );
+    assert!(
+        last_log().contains("is Real, not Integer"),
+        "{}",
+        last_log()
+    );
+    assert_eq!(fmu.set(c, &[DTE], &[1.0]), ERROR);
+    assert!(last_log().contains("cannot be set"));
+    assert_eq!(fmu.set(c, &[101], &[2.5]), ERROR);
+    assert!(
+        last_log().contains("contact_ratio = 2.5 refused"),
+        "{}",
+        last_log()
+    );
+    assert_eq!(fmu.set(c, &[101], &[1.5]), OK);
+
+    fmu.init(c);
+    assert_eq!(fmu.set(c, &[101], &[1.6]), ERROR);
+    assert!(last_log().contains("cannot be set after initialization"));
+    assert_eq!(fmu.set(c, &[SPEED], &[f64::NAN]), ERROR);
+    assert!(
+        last_log().contains("input_speed = NaN refused"),
+        "{}",
+        last_log()
+    );
+    assert_eq!(fmu.get(c, &[SPEED]).1[0], 0.0, "the last good input stays");
+    assert_eq!(fmu.step(c, 0.5, 1e-3), ERROR);
+    assert!(last_log().contains("does not match the FMU time"));
+    assert_eq!(fmu.step(c, 0.0, 0.0), ERROR);
+    assert_eq!(fmu.step(c, 0.0, -1e-3), ERROR);
+    assert_eq!(fmu.step(c, 0.0, f64::NAN), ERROR);
+    assert_eq!(fmu.step(c, 0.0, 1e-3), OK, "still usable");
+    assert_eq!(fmu.call("fmi2CancelStep", c), ERROR);
+    let setint: Symbol<SetInt> = fmu.sym("fmi2SetInteger");
+    // SAFETY: valid arrays.
+    assert_eq!(
+        unsafe { setint(c, [105].as_ptr(), 1, [10].as_ptr()) },
+        ERROR
+    );
+    // Messages reach printf-style loggers with every % escaped.
+    let dbg: Symbol<
+        unsafe extern "C" fn(*mut c_void, c_int, usize, *const *const c_char) -> c_int,
+    > = fmu.sym("fmi2SetDebugLogging");
+    let cat = CString::new("a%s").unwrap();
+    // SAFETY: one valid category string.
+    assert_eq!(unsafe { dbg(c, 1, 1, [cat.as_ptr()].as_ptr()) }, ERROR);
+    assert!(last_log().contains("\"a%%s\""), "{}", last_log());
+    assert_eq!(fmu.call("fmi2Reset", c), OK);
+    assert_eq!(fmu.get(c, &[101]).1[0], 1.75, "reset restores defaults");
+    fmu.free(c);
+
+    // A diverging state: no backlash inside the parametric instability tongue.
+    let c = fmu.instantiate();
+    assert_eq!(fmu.set(c, &[104], &[0.0]), OK);
+    fmu.init(c);
+    fmu.set(c, &[SPEED], &[3250.0 * std::f64::consts::TAU / 60.0]);
+    let mut status = OK;
+    let mut t = 0.0;
+    for _ in 0..100 {
+        status = fmu.step(c, t, 0.1);
+        if status != OK {
+            break;
+        }
+        t += 0.1;
+    }
+    assert_eq!(status, ERROR);
+    assert!(last_log().contains("diverged"), "{}", last_log());
+    assert_eq!(fmu.step(c, t, 0.1), ERROR, "no stepping after an error");
+    assert_eq!(fmu.call("fmi2Reset", c), OK);
+    fmu.free(c);
+}
+
+/// A thousand instances live at once, independently.
+fn rss_kb() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    s.lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0)
+}
+
+/// A thousand instances live at once, independently, each well under 1 MB.
+#[test]
+fn a_thousand_instances() {
+    let fmu = Fmu::load();
+    let before = rss_kb();
+    let cs: Vec<*mut c_void> = (0..1000).map(|_| fmu.instantiate()).collect();
+    for (i, &c) in cs.iter().enumerate() {
+        fmu.init(c);
+        fmu.set(c, &[SPEED], &[10.0 * i as f64]);
+        assert_eq!(fmu.step(c, 0.0, 1e-4), OK);
+    }
+    let (_, a) = fmu.get(cs[0], &[DTE]);
+    let (_, b) = fmu.get(cs[999], &[SPEED]);
+    assert!(a[0] > 2e-4);
+    assert_eq!(b[0], 9990.0);
+    let per_instance_kb = (rss_kb().saturating_sub(before)) / 1000;
+    assert!(per_instance_kb < 1024, "{per_instance_kb} kB per instance");
+    for c in cs {
+        fmu.free(c);
+    }
+}
