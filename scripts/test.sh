@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every check of the project: formatting, lints, all tests of the workspace, and docs.
-# Installs what the tests need first (nothing beyond the Rust toolchain so far).
+# Runs every check of the project: formatting, lints, docs, all Rust tests, then the FMU under
+# independent masters (fmpy in a Python venv). Installs what the tests need on first use:
+# a venv in .venv with the packages of tests/python/requirements.txt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,8 +14,22 @@ echo "== lints"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked --quiet
-echo "== tests"
+echo "== Rust tests"
 cargo test --workspace --locked 2>&1 | tee "$log"
-# One closing line for the whole run (cargo prints one per test binary).
+
+echo "== packaging GearPair.fmu"
+cargo xtask fmu
+
+echo "== Python test peers"
+venv=.venv
+if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c "import fmpy, numpy, pytest, dask.distributed" 2>/dev/null; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+fi
+GEARPAIR_FMU=target/fmu/GearPair.fmu GEARPHASE_BIN=target/debug/gearphase \
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python 2>&1 | tee -a "$log"
+
+# One closing line for the whole run (cargo prints one per test binary, pytest one).
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
+     /^[0-9]+ (passed|failed)/ && / in [0-9.]+s/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
      END { printf "tests: %d passed, %d failed\n", p, f; exit (f > 0) }' "$log"

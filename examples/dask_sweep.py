@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""A parameter study of GearPair.fmu on dask.distributed.
+
+Each study point (contact ratio x damping ratio, normal or phasing gear) is a speed staircase
+driven through the FMU by fmpy: at each speed the FMU runs for a dwell time and the RMS of the
+DTE about its mean over the second half of the dwell is recorded. Points are independent, so
+they scale out over a dask cluster: a LocalCluster by default, or a running scheduler with
+--scheduler tcp://host:8786.
+
+    python examples/dask_sweep.py --fmu target/fmu/GearPair.fmu --out study.csv
+"""
+
+import argparse
+import csv
+import itertools
+import math
+import sys
+
+import numpy as np
+
+VR_SPEED, VR_DTE = 1, 10
+VR_PHASING, VR_CR, VR_ZETA = 100, 101, 103
+
+
+def staircase(fmu_path, phasing, cr, zeta, rpms, dwell=0.05, step=1e-4):
+    """AC RMS DTE (m) at each speed of `rpms`, one FMU run from rest with the speed stepped up."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(fmu_path)
+    unzipdir = extract(fmu_path)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="GearPair",
+                    instanceName="study")
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.setBoolean([VR_PHASING], [bool(phasing)])
+        fmu.setReal([VR_CR, VR_ZETA], [cr, zeta])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        t = 0.0
+        n = int(round(dwell / step))
+        out = []
+        for rpm in rpms:
+            fmu.setReal([VR_SPEED], [rpm * 2.0 * math.pi / 60.0])
+            xs = []
+            for i in range(n):
+                fmu.doStep(t, step)
+                t += step
+                if i >= n // 2:
+                    xs.append(fmu.getReal([VR_DTE])[0])
+            out.append(float(np.std(xs)))
+        fmu.terminate()
+        return out
+    finally:
+        fmu.freeInstance()
+
+
+def study_points(crs, zetas, gears):
+    return [dict(phasing=g == "phasing", cr=cr, zeta=z) for g, cr, z in itertools.product(gears, crs, zetas)]
+
+
+def run_serial(fmu_path, points, rpms, **kw):
+    return [staircase(fmu_path, p["phasing"], p["cr"], p["zeta"], rpms, **kw) for p in points]
+
+
+def run_dask(client, fmu_path, points, rpms, **kw):
+    futures = [client.submit(staircase, fmu_path, p["phasing"], p["cr"], p["zeta"], rpms, pure=False, **kw)
+               for p in points]
+    return client.gather(futures)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fmu", default="target/fmu/GearPair.fmu")
+    ap.add_argument("--scheduler", help="address of a running dask scheduler (default: a LocalCluster)")
+    ap.add_argument("--workers", type=int, default=2, help="LocalCluster workers")
+    ap.add_argument("--cr", type=float, nargs="+", default=[1.5, 1.75, 1.9])
+    ap.add_argument("--zeta", type=float, nargs="+", default=[0.04, 0.07, 0.1])
+    ap.add_argument("--gear", nargs="+", default=["normal", "phasing"], choices=["normal", "phasing"])
+    ap.add_argument("--rpm", type=float, nargs="+", default=[1000, 2000, 3000, 4000, 5000])
+    ap.add_argument("--dwell", type=float, default=0.05, help="seconds at each speed")
+    ap.add_argument("--out", help="CSV file (default: standard output)")
+    a = ap.parse_args(argv)
+
+    from dask.distributed import Client, LocalCluster
+
+    points = study_points(a.cr, a.zeta, a.gear)
+    if a.scheduler:
+        client = Client(a.scheduler)
+    else:
+        client = Client(LocalCluster(n_workers=a.workers, threads_per_worker=1, dashboard_address=None))
+    with client:
+        results = run_dask(client, a.fmu, points, a.rpm, dwell=a.dwell)
+    f = open(a.out, "w", newline="") if a.out else sys.stdout
+    w = csv.writer(f)
+    w.writerow(["gear", "contact_ratio", "damping_ratio", "rpm", "dte_rms_ac_m"])
+    for p, r in zip(points, results):
+        for rpm, x in zip(a.rpm, r):
+            w.writerow(["phasing" if p["phasing"] else "normal", p["cr"], p["zeta"], rpm, x])
+    if a.out:
+        f.close()
+
+
+if __name__ == "__main__":
+    main()
