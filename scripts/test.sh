@@ -15,10 +15,23 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked --quiet
 echo "== Rust tests"
+# The ABI tests load the shared library itself: build it with the tests' profile first.
+cargo build --locked --profile test --package gearphase-fmu --lib
 cargo test --workspace --locked 2>&1 | tee "$log"
 
 echo "== packaging GearPair.fmu"
 cargo xtask fmu
+
+echo "== second FMI master: fmi-sim (built once, cached outside the tree)"
+tools=${GEARPHASE_TOOLS:-${XDG_CACHE_HOME:-$HOME/.cache}/gearphase/tools}
+if [[ ! -x $tools/bin/fmi-sim ]]; then
+  if ! dpkg -s libclang-dev >/dev/null 2>&1; then
+    sudo=""; [[ $EUID -ne 0 ]] && sudo=sudo
+    $sudo apt-get install -y -q libclang-dev >/dev/null 2>&1 || { $sudo apt-get update -q >/dev/null && $sudo apt-get install -y -q libclang-dev >/dev/null; }
+  fi
+  cargo install --quiet --locked --root "$tools" fmi-sim@0.7.0
+fi
+export FMI_SIM=$tools/bin/fmi-sim
 
 echo "== Python test peers"
 venv=.venv

@@ -498,3 +498,46 @@ impl Saved {
 pub fn variable_count() -> usize {
     VARIABLES.len()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quiet() -> LogFn {
+        Box::new(|_, _, _| {})
+    }
+
+    /// The serialized state reproduces every float exactly (JSON with round-trip parsing) and
+    /// refuses wrong magic, wrong version, truncated or invalid content.
+    #[test]
+    fn serialized_state_round_trips_exactly() {
+        let mut i = Instance::new("t", quiet(), false);
+        assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
+        assert_eq!(i.enter_initialization(), Status::Ok);
+        assert_eq!(
+            i.set(&[1], Kind::Real, &[123.456_789_012_345_67]),
+            Status::Ok
+        );
+        assert_eq!(i.exit_initialization(), Status::Ok);
+        for k in 0..37 {
+            assert_eq!(i.do_step(k as f64 * 1.3e-4, 1.3e-4), Status::Ok);
+        }
+        let saved = i.save();
+        let bytes = saved.to_bytes();
+        assert_eq!(Saved::from_bytes(&bytes).unwrap(), saved);
+        let mut v = bytes.clone();
+        v[8] = 9;
+        assert!(Saved::from_bytes(&v).unwrap_err().contains("version 9"));
+        assert!(Saved::from_bytes(&bytes[..bytes.len() - 3])
+            .unwrap_err()
+            .contains("corrupt"));
+        assert!(Saved::from_bytes(b"GEARPAIR").is_err());
+        let text = String::from_utf8_lossy(&bytes[12..])
+            .replace("\"contact_ratio\":1.75", "\"contact_ratio\":7.5");
+        let mut bad = bytes[..12].to_vec();
+        bad.extend(text.as_bytes());
+        assert!(Saved::from_bytes(&bad)
+            .unwrap_err()
+            .contains("contact_ratio"));
+    }
+}

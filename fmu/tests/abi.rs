@@ -76,7 +76,10 @@ const ERROR: c_int = 3;
 impl Fmu {
     fn load() -> Fmu {
         // SAFETY: loading our own cdylib, whose initialisers are Rust's (none of ours).
-        let lib = unsafe { Library::new(so_path()) }.expect("built libgearphase_fmu.so");
+        let path = so_path();
+        let lib = unsafe { Library::new(&path) }.unwrap_or_else(|e| {
+            panic!("cannot load {}: {e}; build it first: cargo build --profile test -p gearphase-fmu --lib", path.display())
+        });
         // SAFETY: x86-64 and aarch64 SysV pass the fixed arguments of a variadic call exactly
         // as for a non-variadic one; the FMU never passes variadic arguments.
         let logger: Fmi2CallbackLogger = Some(unsafe {
