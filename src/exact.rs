@@ -274,12 +274,16 @@ impl Piece {
                 Side::Flight if x1 < -self.b => (-self.b, Side::Back),
                 _ => return None,
             };
-            return Some((self.refine(x, v, level, 0.0, t_end), side));
+            return Some((self.refine(x, v, level, (0.0, x), (t_end, x1)), side));
         }
         self.velocity_zeros(x, v, t_end, zeros);
-        let mut t_prev = 0.0;
+        let (mut t_prev, mut x_prev) = (0.0, x);
         for &t_next in zeros.iter().chain(std::iter::once(&t_end)) {
-            let (x_next, _) = self.propagate(x, v, t_next);
+            let x_next = if t_next == t_end {
+                x1
+            } else {
+                self.propagate(x, v, t_next).0
+            };
             // x is monotone on [t_prev, t_next]: the side is left in it iff it is left at its
             // end (the start is still inside).
             let hit = match self.side {
@@ -296,9 +300,13 @@ impl Piece {
                 }
             };
             if let Some((level, side)) = hit {
-                return Some((self.refine(x, v, level, t_prev, t_next), side));
+                return Some((
+                    self.refine(x, v, level, (t_prev, x_prev), (t_next, x_next)),
+                    side,
+                ));
             }
             t_prev = t_next;
+            x_prev = x_next;
         }
         None
     }
@@ -315,10 +323,10 @@ impl Piece {
 
     /// The root of x(t) = level in [lo, hi], where x is monotone and changes sign: Newton
     /// steps kept inside the bracket, bisection when a step would leave it.
-    fn refine(&self, x0: f64, v0: f64, level: f64, lo: f64, hi: f64) -> f64 {
-        let (mut lo, mut hi) = (lo, hi);
-        let mut g_lo = self.propagate(x0, v0, lo).0 - level;
-        let mut g_hi = self.propagate(x0, v0, hi).0 - level;
+    /// `lo` and `hi` are (time, x) at the bracket's ends.
+    fn refine(&self, x0: f64, v0: f64, level: f64, lo: (f64, f64), hi: (f64, f64)) -> f64 {
+        let (mut g_lo, mut g_hi) = (lo.1 - level, hi.1 - level);
+        let (mut lo, mut hi) = (lo.0, hi.0);
         if g_hi == 0.0 {
             return hi;
         }
@@ -329,7 +337,8 @@ impl Piece {
         for _ in 0..100 {
             let (x, v) = self.propagate(x0, v0, t);
             let g = x - level;
-            if g == 0.0 {
+            // Within a few ulps of the boundary is the root: the state is snapped onto it.
+            if g.abs() <= 4.0 * f64::EPSILON * level.abs() {
                 return t;
             }
             if (g < 0.0) == rising {
