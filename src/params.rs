@@ -645,6 +645,18 @@ mod tests {
         assert!((d.effective_damping_ratio - 0.07 / 2f64.sqrt()).abs() < 1e-12);
     }
 
+    /// Eq. 5 on the system inertias makes zeta the coupled system's damping ratio exactly.
+    #[test]
+    fn system_inertia_damping_basis() {
+        let mut c = Config::default();
+        c.mesh.damping_basis = DampingBasis::SystemInertias;
+        let d = c.derived();
+        assert!((d.effective_damping_ratio - 0.07).abs() < 1e-15);
+        assert!(
+            (d.damping_n_s_m - 2.0 * 0.07 * (d.k0_n_m * d.equivalent_mass_kg).sqrt()).abs() < 1e-9
+        );
+    }
+
     #[test]
     fn toml_round_trip_and_errors() {
         let cfg = Config::default();

@@ -920,6 +920,47 @@ mod tests {
         );
     }
 
+    /// In separation, damping acts or not as configured: with `in-contact` the flight is free
+    /// (x'' = F/m_e, a parabola), with `always` (Eq. 3 as printed) it is damped.
+    #[test]
+    fn damping_when_separated() {
+        use crate::params::DampingWhen;
+        for (when, method) in [
+            (DampingWhen::InContact, Method::Rk5),
+            (DampingWhen::InContact, Method::Exact),
+            (DampingWhen::Always, Method::Exact),
+        ] {
+            let mut cfg = Config::default();
+            cfg.mesh.damping_when = when;
+            cfg.solver.method = method;
+            let mut sim = Simulation::new(&cfg).unwrap();
+            let (v0, t) = (-0.05, 2e-5);
+            sim.set_state(State {
+                dte_m: 0.0,
+                dte_velocity_m_s: v0,
+                ..*sim.state()
+            })
+            .unwrap();
+            sim.advance(t).unwrap();
+            let d = cfg.derived();
+            let a = d.static_force_n / d.equivalent_mass_kg;
+            let free_v = v0 + a * t;
+            let got = sim.state().dte_velocity_m_s;
+            match when {
+                DampingWhen::InContact => assert!(
+                    (got - free_v).abs() < 1e-12,
+                    "{method:?}: {got} vs {free_v}"
+                ),
+                DampingWhen::Always => {
+                    let g = d.damping_n_s_m / d.equivalent_mass_kg;
+                    let vinf = a / g;
+                    let damped = vinf + (v0 - vinf) * (-g * t).exp();
+                    assert!((got - damped).abs() < 1e-12, "{got} vs {damped}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn bad_inputs_are_refused() {
         let mut sim = Simulation::new(&Config::default()).unwrap();
