@@ -23,6 +23,19 @@ pub struct DampedOscillator {
 }
 
 impl DampedOscillator {
+    /// The reference mesh of `cfg` at constant stiffness `k` (N/m), released at rest from `x0_m`.
+    pub fn of_config(cfg: &crate::Config, k: f64, x0_m: f64) -> DampedOscillator {
+        let d = cfg.derived();
+        DampedOscillator {
+            mass_kg: d.equivalent_mass_kg,
+            damping_n_s_m: d.damping_n_s_m,
+            stiffness_n_m: k,
+            force_n: d.static_force_n,
+            half_backlash_m: d.half_backlash_m,
+            x0_m,
+        }
+    }
+
     /// Static equilibrium b + F/k, m.
     pub fn equilibrium_m(&self) -> f64 {
         self.half_backlash_m + self.force_n / self.stiffness_n_m

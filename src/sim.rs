@@ -826,7 +826,7 @@ impl Simulation {
                 if tc < t_piece {
                     let (xc, vc) = piece.propagate(x, v, tc);
                     let xc = Piece::snap(xc, b, new_side);
-                    self.finish_exact(xc, vc, tc, phase + self.fm * tc);
+                    self.finish_substep([xc, vc], tc, phase + self.fm * tc);
                     remaining -= tc;
                     continue;
                 }
@@ -842,17 +842,13 @@ impl Simulation {
             } else {
                 x1
             };
-            self.finish_exact(x1, v1, t_piece, phase_end);
+            self.finish_substep([x1, v1], t_piece, phase_end);
             remaining -= t_piece;
             if !reaches_switch {
                 break;
             }
         }
         Ok(())
-    }
-
-    fn finish_exact(&mut self, x: f64, v: f64, dt: f64, phase_end: f64) {
-        self.finish_substep([x, v], dt, phase_end);
     }
 
     fn current_segment(&self) -> crate::stiffness::Segment {

@@ -27,14 +27,7 @@ fn exact_equals_closed_form_for_constant_stiffness() {
         ..*sim.state()
     })
     .unwrap();
-    let reference = DampedOscillator {
-        mass_kg: d.equivalent_mass_kg,
-        damping_n_s_m: d.damping_n_s_m,
-        stiffness_n_m: d.k0_n_m,
-        force_n: d.static_force_n,
-        half_backlash_m: d.half_backlash_m,
-        x0_m: x_eq + amp,
-    };
+    let reference = DampedOscillator::of_config(&cfg, d.k0_n_m, x_eq + amp);
     let mut jump = sim.clone();
     let mut worst = 0.0f64;
     for _ in 0..2000 {

@@ -50,14 +50,7 @@ fn free_vibration_matches_closed_form() {
         ..*sim.state()
     })
     .unwrap();
-    let exact = DampedOscillator {
-        mass_kg: d.equivalent_mass_kg,
-        damping_n_s_m: d.damping_n_s_m,
-        stiffness_n_m: d.k0_n_m,
-        force_n: d.static_force_n,
-        half_backlash_m: d.half_backlash_m,
-        x0_m: x_eq + amp,
-    };
+    let exact = DampedOscillator::of_config(&cfg, d.k0_n_m, x_eq + amp);
     // The system damping ratio is zeta / sqrt(2) with the paper's Eq. 5 basis.
     assert!((exact.zeta() - 0.07 / 2f64.sqrt()).abs() < 1e-12);
     assert!((exact.omega_n() / std::f64::consts::TAU - 2716.86).abs() < 0.01);

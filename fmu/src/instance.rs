@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::vars::{by_vr, param_get, param_set, Causality, Kind, Role, VARIABLES};
+use crate::vars::{by_vr, param_get, param_set, Causality, Kind, Role};
 use gearphase::{Config, Simulation, State};
 
 /// Status codes, as fmi2Status.
@@ -492,11 +492,6 @@ impl Saved {
             .map_err(|e| format!("FMU state has invalid parameters: {e}"))?;
         Ok(saved)
     }
-}
-
-/// Number of variables (for tests and documentation).
-pub fn variable_count() -> usize {
-    VARIABLES.len()
 }
 
 #[cfg(test)]
