@@ -1,2 +1,74 @@
-//! gear_pair_node: the gearphase model as a ROS 2 node (work in progress: the node is not
-//! written yet).
+//! # gearphase-ros
+//!
+//! `gear_pair_node`: the gearphase spur-gear-pair model as a live ROS 2 plant, in pure Rust over
+//! `ros2-client` (no ROS installation needed). Speed and torque commands in; DTE, mesh force,
+//! joint states, every internal sample, `/clock` and diagnostics out.
+//!
+//! - [`args`]: `--ros-args` (`-p`, `--params-file`, `-r`, `__ns`, `__node`), names and remaps;
+//! - [`params`]: the parameter table over the core config and the node settings;
+//! - [`plant`]: the simulation as a plant with validated commands (no DDS);
+//! - [`msg`]: the message types and their CDR;
+//! - [`node`]: topics, QoS, parameter services and the paced loop.
+
+#![warn(missing_docs)]
+
+pub mod args;
+pub mod msg;
+pub mod node;
+pub mod params;
+pub mod plant;
+
+/// The text of `gear_pair_node --help`, including the parameter table.
+pub fn help() -> String {
+    use std::fmt::Write;
+    let mut s = String::from(
+        "gear_pair_node: the gearphase spur gear pair as a live ROS 2 plant.
+
+USAGE:
+    gear_pair_node [--help] [--version] [--ros-args [-p NAME:=VALUE]... [--params-file FILE]...
+                   [-r FROM:=TO]... [-r __ns:=/NS] [-r __node:=NAME] [--log-level LEVEL]
+                   [--disable-rosout-logs] [--disable-stdout-logs]]
+
+TOPICS (node in the root namespace; ~ = /gear_pair):
+    in   ~/cmd_speed        std_msgs/Float64           input speed, rad/s
+    in   ~/cmd_torque       std_msgs/Float64           input torque, N m (load follows r2/r1 Ti)
+    in   ~/cmd_load_torque  std_msgs/Float64           load torque, N m (stops following)
+    out  ~/dte              std_msgs/Float64           dynamic transmission error, m
+    out  ~/mesh_force       std_msgs/Float64           mesh force, N
+    out  ~/dte_batch        std_msgs/Float64MultiArray every internal sample since the last
+                                                       message, rows of (time s, DTE m)
+    out  ~/joint_states     sensor_msgs/JointState     pinion and gear: angle, rate, torque
+    out  /clock             rosgraph_msgs/Clock        when real_time_factor = 0 or publish_clock
+    out  /diagnostics       diagnostic_msgs/DiagnosticArray  1 Hz: real-time factor, overruns,
+                                                       rejected commands, resets
+    Outputs are stamped with simulation time at publish_rate (Hz of simulated time). QoS:
+    commands reliable keep-last 10; outputs reliable keep-last 10 (or qos_profile:=sensor_data).
+
+ENVIRONMENT:
+    ROS_DOMAIN_ID    DDS domain (default 0)
+
+EXAMPLES:
+    gear_pair_node --ros-args -p mesh.gear:=phasing -p real_time_factor:=0.5
+    gear_pair_node --ros-args --params-file rig.yaml -r __ns:=/rig -r ~/dte:=/rig/dte
+
+PARAMETERS (settable with -p, a params file, or the ROS 2 parameter services):
+",
+    );
+    for p in params::SPECS {
+        let live = match p.live {
+            params::Live::Yes => "",
+            params::Live::Restart => " [start-up only]",
+            params::Live::ReadOnly => " [read-only]",
+        };
+        let default = params::Settings::default()
+            .get(p.name)
+            .map(|v| format!("{v:?}"))
+            .unwrap_or_default();
+        let _ = writeln!(s, "    {:<32} {}{live}", p.name, p.description);
+        if !p.constraints.is_empty() {
+            let _ = writeln!(s, "    {:<32} ({})", "", p.constraints);
+        }
+        let _ = writeln!(s, "    {:<32} default {default}", "");
+    }
+    s
+}

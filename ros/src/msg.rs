@@ -1,0 +1,192 @@
+//! The ROS 2 messages the node speaks, as serde structs whose fields follow the `.msg`
+//! definitions in order (that order is the CDR layout), and the one place their CDR bytes are
+//! produced for tests.
+
+use ros2_client::builtin_interfaces::Time;
+use ros2_client::{Message, MessageTypeName};
+use serde::{Deserialize, Serialize};
+
+/// `std_msgs/msg/Float64`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Float64 {
+    /// The value.
+    pub data: f64,
+}
+impl Message for Float64 {}
+
+/// `std_msgs/msg/MultiArrayDimension`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MultiArrayDimension {
+    /// Name of the dimension.
+    pub label: String,
+    /// Number of elements along it.
+    pub size: u32,
+    /// Stride of this dimension (elements).
+    pub stride: u32,
+}
+
+/// `std_msgs/msg/MultiArrayLayout`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MultiArrayLayout {
+    /// Dimensions, outermost first.
+    pub dim: Vec<MultiArrayDimension>,
+    /// Padding elements at the front of `data`.
+    pub data_offset: u32,
+}
+
+/// `std_msgs/msg/Float64MultiArray`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Float64MultiArray {
+    /// Layout of `data`.
+    pub layout: MultiArrayLayout,
+    /// Row-major elements.
+    pub data: Vec<f64>,
+}
+impl Message for Float64MultiArray {}
+
+/// `std_msgs/msg/Header`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Time stamp (simulation time).
+    pub stamp: Time,
+    /// Coordinate frame.
+    pub frame_id: String,
+}
+
+/// `sensor_msgs/msg/JointState`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointState {
+    /// Stamp and frame.
+    pub header: Header,
+    /// Joint names.
+    pub name: Vec<String>,
+    /// Positions, rad.
+    pub position: Vec<f64>,
+    /// Velocities, rad/s.
+    pub velocity: Vec<f64>,
+    /// Efforts, N m.
+    pub effort: Vec<f64>,
+}
+impl Message for JointState {}
+
+/// `rosgraph_msgs/msg/Clock`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Clock {
+    /// Current simulation time.
+    pub clock: Time,
+}
+impl Message for Clock {}
+
+/// `diagnostic_msgs/msg/KeyValue`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KeyValue {
+    /// Key.
+    pub key: String,
+    /// Value, as text.
+    pub value: String,
+}
+
+/// `diagnostic_msgs/msg/DiagnosticStatus`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticStatus {
+    /// OK = 0, WARN = 1, ERROR = 2, STALE = 3.
+    pub level: u8,
+    /// Name of the component.
+    pub name: String,
+    /// Human-readable summary.
+    pub message: String,
+    /// Hardware identifier.
+    pub hardware_id: String,
+    /// Measured values.
+    pub values: Vec<KeyValue>,
+}
+
+/// `diagnostic_msgs/msg/DiagnosticArray`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DiagnosticArray {
+    /// Stamp (simulation time).
+    pub header: Header,
+    /// One status per component.
+    pub status: Vec<DiagnosticStatus>,
+}
+impl Message for DiagnosticArray {}
+
+/// Diagnostic levels of `diagnostic_msgs/msg/DiagnosticStatus`.
+pub mod level {
+    /// Everything is fine.
+    pub const OK: u8 = 0;
+    /// Something needs attention (overruns, rejected commands, a reset).
+    pub const WARN: u8 = 1;
+    /// The simulation diverged in the last period.
+    pub const ERROR: u8 = 2;
+}
+
+/// The ROS type names, for topic creation.
+pub fn type_name<T: TypeName>() -> MessageTypeName {
+    let (package, name) = T::ROS_TYPE;
+    MessageTypeName::new(package, name)
+}
+
+/// A message with a known ROS 2 type name.
+pub trait TypeName {
+    /// Package and type name, e.g. `("std_msgs", "Float64")`.
+    const ROS_TYPE: (&'static str, &'static str);
+}
+impl TypeName for Float64 {
+    const ROS_TYPE: (&'static str, &'static str) = ("std_msgs", "Float64");
+}
+impl TypeName for Float64MultiArray {
+    const ROS_TYPE: (&'static str, &'static str) = ("std_msgs", "Float64MultiArray");
+}
+impl TypeName for JointState {
+    const ROS_TYPE: (&'static str, &'static str) = ("sensor_msgs", "JointState");
+}
+impl TypeName for Clock {
+    const ROS_TYPE: (&'static str, &'static str) = ("rosgraph_msgs", "Clock");
+}
+impl TypeName for DiagnosticArray {
+    const ROS_TYPE: (&'static str, &'static str) = ("diagnostic_msgs", "DiagnosticArray");
+}
+
+/// A simulation time in seconds as a ROS `builtin_interfaces/Time` (seconds saturate at the
+/// `i32` range; negative times clamp to zero).
+pub fn time_of(t_s: f64) -> Time {
+    let ns = (t_s.max(0.0) * 1e9).round();
+    let sec = (ns / 1e9).floor();
+    let nanosec = (ns - sec * 1e9).clamp(0.0, 999_999_999.0) as u32;
+    Time::new(sec.min(i32::MAX as f64) as i32, nanosec)
+}
+
+/// The serialized message as it goes on the wire: the 4-byte encapsulation header of plain CDR
+/// little endian (`00 01 00 00`) and the payload, produced by the same serializer the
+/// publishers use.
+pub fn cdr_bytes<T: Serialize>(msg: &T) -> Result<Vec<u8>, String> {
+    use ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
+    let payload = <CDRSerializerAdapter<T> as SerializerAdapter<T>>::to_bytes(msg)
+        .map_err(|e| e.to_string())?;
+    let mut out = vec![0x00, 0x01, 0x00, 0x00];
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: the CDR rule (XCDR1) that an 8-byte field is aligned to 8 from the start of
+    /// the payload, so a lone `float64` follows the header directly.
+    #[test]
+    fn float64_is_header_plus_eight_bytes() {
+        let b = cdr_bytes(&Float64 { data: 1.5 }).unwrap();
+        let mut want = vec![0, 1, 0, 0];
+        want.extend_from_slice(&1.5f64.to_le_bytes());
+        assert_eq!(b, want);
+    }
+
+    #[test]
+    fn time_splits_seconds_and_nanoseconds() {
+        let t = time_of(12.345_678_9);
+        assert_eq!(t.to_nanos(), 12_345_678_900);
+        assert_eq!(time_of(-1.0).to_nanos(), 0);
+    }
+}

@@ -1,0 +1,452 @@
+//! The gear pair as a live plant: the core [`Simulation`] stepped at its internal step, with
+//! validated commands that hold until replaced, every internal sample collected for
+//! `~/dte_batch`, joint states for `~/joint_states`, and recovery from divergence. No DDS here:
+//! the node feeds it commands and publishes what it returns.
+
+use gearphase::{Config, Outputs, SimError, Simulation};
+
+/// Commands in force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Commands {
+    /// Input speed, rad/s.
+    pub speed_rad_s: f64,
+    /// Input torque, N m.
+    pub input_torque_n_m: f64,
+    /// Load torque, N m; `None` follows `r2/r1 * input torque`.
+    pub load_torque_n_m: Option<f64>,
+}
+
+/// Limits on the commands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Smallest accepted speed, rad/s.
+    pub min_speed_rad_s: f64,
+    /// Largest accepted speed, rad/s.
+    pub max_speed_rad_s: f64,
+    /// Largest accepted torque magnitude, N m.
+    pub max_torque_n_m: f64,
+}
+
+/// A command that was refused (the previous one stays in force).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("rejected {what} = {value}: {reason}; keeping {kept}")]
+pub struct Rejected {
+    /// Which command (`cmd_speed`, ...).
+    pub what: &'static str,
+    /// The value received.
+    pub value: f64,
+    /// Why.
+    pub reason: String,
+    /// The value still in force.
+    pub kept: f64,
+}
+
+/// A divergence the plant recovered from by resetting to rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reset {
+    /// Simulated time of the divergence, s.
+    pub time_s: f64,
+    /// Speed command in force then, rad/s.
+    pub speed_rad_s: f64,
+    /// The core's message.
+    pub message: String,
+}
+
+/// Positions, velocities and efforts of the pinion and the gear joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Joints {
+    /// Absolute angles (rigid rotation plus vibration), rad.
+    pub position_rad: [f64; 2],
+    /// Angular velocities (rigid plus vibration), rad/s.
+    pub velocity_rad_s: [f64; 2],
+    /// Applied torques: input on the pinion, load on the gear, N m.
+    pub effort_n_m: [f64; 2],
+}
+
+/// The running model.
+pub struct Plant {
+    sim: Simulation,
+    config: Config,
+    commands: Commands,
+    limits: Limits,
+    /// Internal steps taken since the start (time = steps * h within one configuration).
+    steps: u64,
+    /// Time at which the current step count started (changes when the step size changes).
+    t_base_s: f64,
+    batch: Vec<[f64; 2]>,
+    batch_on: bool,
+}
+
+impl Plant {
+    /// A plant of `config` at rest in static equilibrium, speed 0, the configured torque.
+    pub fn new(config: &Config, limits: Limits) -> Result<Plant, String> {
+        let sim = Simulation::new(config).map_err(|e| e.to_string())?;
+        let commands = Commands {
+            speed_rad_s: 0.0,
+            input_torque_n_m: config.load.input_torque_n_m,
+            load_torque_n_m: config.load.load_torque_n_m,
+        };
+        let mut p = Plant {
+            sim,
+            config: config.clone(),
+            commands,
+            limits,
+            steps: 0,
+            t_base_s: 0.0,
+            batch: Vec::new(),
+            batch_on: true,
+        };
+        p.apply_commands().map_err(|e| e.to_string())?;
+        Ok(p)
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The commands in force.
+    pub fn commands(&self) -> Commands {
+        self.commands
+    }
+
+    /// Changes the command limits (commands already in force stay).
+    pub fn set_limits(&mut self, limits: Limits) {
+        self.limits = limits;
+    }
+
+    /// Turns the collection of samples for `~/dte_batch` on or off.
+    pub fn set_batch(&mut self, on: bool) {
+        self.batch_on = on;
+        if !on {
+            self.batch.clear();
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.sim.state().time_s
+    }
+
+    /// The internal step, s.
+    pub fn step_s(&self) -> f64 {
+        self.sim.step_s()
+    }
+
+    /// Internal steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn load_of(&self, c: &Commands) -> f64 {
+        c.load_torque_n_m.unwrap_or_else(|| {
+            c.input_torque_n_m * self.config.gear.base_radius_gear_m
+                / self.config.gear.base_radius_pinion_m
+        })
+    }
+
+    fn apply_commands(&mut self) -> Result<(), SimError> {
+        let c = self.commands;
+        self.sim.set_speed_rad_s(c.speed_rad_s)?;
+        let load = self.load_of(&c);
+        self.sim.set_torques(c.input_torque_n_m, load)
+    }
+
+    fn check(
+        &self,
+        what: &'static str,
+        v: f64,
+        lo: f64,
+        hi: f64,
+        kept: f64,
+    ) -> Result<(), Rejected> {
+        let reason = if !v.is_finite() {
+            "not a finite number".to_owned()
+        } else if v < lo || v > hi {
+            format!("outside the allowed range [{lo}, {hi}]")
+        } else {
+            return Ok(());
+        };
+        Err(Rejected {
+            what,
+            value: v,
+            reason,
+            kept,
+        })
+    }
+
+    /// Commands the input speed, rad/s.
+    pub fn command_speed(&mut self, v: f64) -> Result<(), Rejected> {
+        let l = self.limits;
+        self.check(
+            "cmd_speed",
+            v,
+            l.min_speed_rad_s,
+            l.max_speed_rad_s,
+            self.commands.speed_rad_s,
+        )?;
+        self.commands.speed_rad_s = v;
+        self.sim.set_speed_rad_s(v).map_err(|e| Rejected {
+            what: "cmd_speed",
+            value: v,
+            reason: e.to_string(),
+            kept: v,
+        })
+    }
+
+    /// Commands the input torque, N m (the load torque follows unless commanded).
+    pub fn command_torque(&mut self, v: f64) -> Result<(), Rejected> {
+        let m = self.limits.max_torque_n_m;
+        self.check("cmd_torque", v, -m, m, self.commands.input_torque_n_m)?;
+        self.commands.input_torque_n_m = v;
+        let load = self.load_of(&self.commands);
+        self.sim.set_torques(v, load).map_err(|e| Rejected {
+            what: "cmd_torque",
+            value: v,
+            reason: e.to_string(),
+            kept: v,
+        })
+    }
+
+    /// Commands the load torque, N m (from then on it no longer follows the input torque).
+    pub fn command_load_torque(&mut self, v: f64) -> Result<(), Rejected> {
+        let m = self.limits.max_torque_n_m;
+        let kept = self.load_of(&self.commands);
+        self.check("cmd_load_torque", v, -m, m, kept)?;
+        self.commands.load_torque_n_m = Some(v);
+        let ti = self.commands.input_torque_n_m;
+        self.sim.set_torques(ti, v).map_err(|e| Rejected {
+            what: "cmd_load_torque",
+            value: v,
+            reason: e.to_string(),
+            kept,
+        })
+    }
+
+    /// Steps until the simulated time reaches `t_s` (to within half a step). On divergence the
+    /// plant resets to rest at speed 0, keeps the time and returns what happened.
+    pub fn advance_to(&mut self, t_s: f64) -> Result<(), Reset> {
+        let h = self.sim.step_s();
+        let target = ((t_s - self.t_base_s) / h + 0.5).floor();
+        let n = if target > self.steps as f64 {
+            target as u64 - self.steps
+        } else {
+            0
+        };
+        if n == 0 {
+            return Ok(());
+        }
+        let result = if self.batch_on {
+            let t0 = self.t_base_s + self.steps as f64 * h;
+            let batch = &mut self.batch;
+            let mut i = 0u64;
+            self.sim.sample_steps(n, |x, _k| {
+                i += 1;
+                batch.push([t0 + i as f64 * h, x]);
+            })
+        } else {
+            self.sim.advance_steps(n)
+        };
+        match result {
+            Ok(()) => {
+                self.steps += n;
+                Ok(())
+            }
+            Err(e) => {
+                let reset = Reset {
+                    time_s: self.sim.state().time_s,
+                    speed_rad_s: self.commands.speed_rad_s,
+                    message: e.to_string(),
+                };
+                self.reset_to_rest(t_s);
+                Err(reset)
+            }
+        }
+    }
+
+    /// Back to static equilibrium at speed 0 (commanded torques kept), at time `t_s`.
+    fn reset_to_rest(&mut self, t_s: f64) {
+        let mut sim = Simulation::from_model(self.sim.model_arc());
+        let mut state = *sim.state();
+        state.time_s = t_s;
+        // A fresh simulation's state is finite; set_state cannot fail on it.
+        let _ = sim.set_state(state);
+        self.sim = sim;
+        self.commands.speed_rad_s = 0.0;
+        // The torques were accepted before; re-applying them cannot fail.
+        let _ = self.apply_commands();
+        self.sim_rebase(t_s);
+        self.batch.clear();
+    }
+
+    fn sim_rebase(&mut self, t_s: f64) {
+        self.t_base_s = t_s;
+        self.steps = 0;
+    }
+
+    /// Takes a new configuration live: the model is rebuilt and the state (DTE, rates, mesh
+    /// phase, time) carries over. `input_torque_changed` makes the config's input torque the
+    /// torque command. Coordinates-changing parameters are refused earlier (see
+    /// [`crate::params::Settings::check_live`]).
+    pub fn reconfigure(
+        &mut self,
+        config: &Config,
+        input_torque_changed: bool,
+    ) -> Result<(), String> {
+        let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
+        let now = self.time_s();
+        sim.set_state(*self.sim.state())
+            .map_err(|e| e.to_string())?;
+        let old = (
+            std::mem::replace(&mut self.sim, sim),
+            self.config.clone(),
+            self.commands,
+        );
+        self.config = config.clone();
+        if input_torque_changed {
+            self.commands.input_torque_n_m = config.load.input_torque_n_m;
+        }
+        if let Err(e) = self.apply_commands() {
+            (self.sim, self.config, self.commands) = old;
+            return Err(e.to_string());
+        }
+        self.sim_rebase(now);
+        Ok(())
+    }
+
+    /// The outputs at the current instant.
+    pub fn outputs(&self) -> Outputs {
+        self.sim.outputs()
+    }
+
+    /// Joint positions, velocities and efforts at the current instant. The rigid rotation is
+    /// the integral of the input speed (from the mesh phase); the gear turns at `z1/z2` of it.
+    pub fn joints(&self) -> Joints {
+        let o = self.sim.outputs();
+        let s = self.sim.state();
+        let g = &self.config.gear;
+        let ratio = g.teeth_pinion as f64 / g.teeth_gear as f64;
+        let pinion =
+            std::f64::consts::TAU * (s.mesh_cycles as f64 + s.mesh_phase) / g.teeth_pinion as f64;
+        let speed = self.commands.speed_rad_s;
+        let load = self.load_of(&self.commands);
+        Joints {
+            position_rad: [pinion + o.theta1_rad, pinion * ratio + o.theta2_rad],
+            velocity_rad_s: [speed + o.omega1_rad_s, speed * ratio + o.omega2_rad_s],
+            effort_n_m: [self.commands.input_torque_n_m, load],
+        }
+    }
+
+    /// The samples `(time s, DTE m)` collected since the last call.
+    pub fn take_batch(&mut self) -> Vec<[f64; 2]> {
+        std::mem::take(&mut self.batch)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gearphase::params::Derived;
+
+    fn limits() -> Limits {
+        Limits {
+            min_speed_rad_s: 0.0,
+            max_speed_rad_s: 1100.0,
+            max_torque_n_m: 1e5,
+        }
+    }
+
+    /// Reference: at zero speed the pair sits in static equilibrium, x = b + F/k(0)
+    /// (MODEL.md, Eq. 3 with x' = x'' = 0), with F = Ti / r1.
+    #[test]
+    fn rest_is_static_equilibrium() {
+        let cfg = Config::default();
+        let mut p = Plant::new(&cfg, limits()).unwrap();
+        p.advance_to(0.01).unwrap();
+        let d = Derived::of(&cfg);
+        let k0 = (p.outputs().mesh_stiffness_n_m).max(1.0);
+        let want = d.half_backlash_m + d.static_force_n / k0;
+        assert!(
+            (p.outputs().dte_m - want).abs() < 1e-12,
+            "{} vs {want}",
+            p.outputs().dte_m
+        );
+        assert_eq!(p.steps(), 1000);
+        let b = p.take_batch();
+        assert_eq!(b.len(), 1000);
+        assert!((b[999][0] - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_commands_are_rejected_and_the_last_good_stays() {
+        let mut p = Plant::new(&Config::default(), limits()).unwrap();
+        p.command_speed(300.0).unwrap();
+        for bad in [f64::NAN, f64::INFINITY, -1.0, 5000.0] {
+            let e = p.command_speed(bad).unwrap_err();
+            assert_eq!(e.kept, 300.0, "{e}");
+        }
+        assert_eq!(p.commands().speed_rad_s, 300.0);
+        assert!(p
+            .command_torque(2e5)
+            .unwrap_err()
+            .to_string()
+            .contains("cmd_torque"));
+        assert!(p.command_load_torque(f64::NAN).is_err());
+        assert_eq!(p.commands().input_torque_n_m, 150.0);
+    }
+
+    /// The effort follows the commands; the load follows To = r2/r1 Ti until commanded.
+    #[test]
+    fn joints_report_commands() {
+        let mut p = Plant::new(&Config::default(), limits()).unwrap();
+        p.command_torque(100.0).unwrap();
+        assert_eq!(p.joints().effort_n_m, [100.0, 100.0]);
+        p.command_speed(100.0).unwrap();
+        p.advance_to(0.1).unwrap();
+        let j = p.joints();
+        // Balanced torques, 0.1 s at 100 rad/s: 10 rad of rigid rotation plus the vibration
+        // angles, of order x / r (DTE with the 0.2 mm backlash offset over 70 mm: 3e-3 rad);
+        // z1 = z2, so the gear turns the same.
+        assert!((j.position_rad[0] - 10.0).abs() < 1e-2, "{j:?}");
+        assert!((j.position_rad[1] - 10.0).abs() < 1e-2, "{j:?}");
+        assert!((j.velocity_rad_s[0] - 100.0).abs() < 1.0, "{j:?}");
+        p.command_load_torque(80.0).unwrap();
+        p.command_torque(120.0).unwrap();
+        assert_eq!(p.joints().effort_n_m, [120.0, 80.0]);
+    }
+
+    /// Zero backlash, zero damping, normal gear inside the f_m = f_n tongue: the linear model is
+    /// parametrically unstable; the plant must reset to rest instead of producing NaN.
+    #[test]
+    fn divergence_resets_to_rest() {
+        let mut cfg = Config::default();
+        cfg.gear.backlash_m = 0.0;
+        cfg.mesh.damping_ratio = 0.0;
+        let d = Derived::of(&cfg);
+        let mut p = Plant::new(&cfg, limits()).unwrap();
+        p.command_speed(gearphase::params::rpm_to_rad_s(d.parametric_resonance_rpm))
+            .unwrap();
+        let r = p.advance_to(200.0).unwrap_err();
+        assert!(r.message.contains("diverged"), "{}", r.message);
+        assert_eq!(p.commands().speed_rad_s, 0.0);
+        assert!(p.outputs().dte_m.is_finite());
+        p.advance_to(200.01).unwrap();
+        assert!(p.outputs().dte_m.abs() < 1e-3);
+    }
+
+    #[test]
+    fn reconfigure_keeps_the_state() {
+        let mut p = Plant::new(&Config::default(), limits()).unwrap();
+        p.command_speed(300.0).unwrap();
+        p.advance_to(0.05).unwrap();
+        let x = p.outputs().dte_m;
+        let mut cfg = p.config().clone();
+        cfg.mesh.damping_ratio = 0.1;
+        p.reconfigure(&cfg, false).unwrap();
+        assert_eq!(p.outputs().dte_m, x);
+        assert!((p.time_s() - 0.05).abs() < 1e-12);
+        p.advance_to(0.06).unwrap();
+        assert!((p.time_s() - 0.06).abs() < 1e-12);
+        assert_eq!(p.commands().speed_rad_s, 300.0);
+    }
+}
