@@ -21,6 +21,7 @@ use ros2_client::rcl_interfaces::{
 use ros2_client::ros2::LogLevel;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
 use ros2_client::service::{Server, ServiceMapping};
+use ros2_client::RmwRequestId;
 use ros2_client::{
     Context, ContextOptions, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
     QosProfile, ServiceTypeName, Subscription,
@@ -582,7 +583,7 @@ impl Loop<'_> {
     fn serve_parameters(&mut self) -> bool {
         let mut changed = false;
         let sv = self.servers;
-        while let Ok(Some((id, req))) = sv.get.receive_request() {
+        while let Some((id, req)) = self.next_request(&sv.get, "get_parameters") {
             let values = req
                 .names
                 .iter()
@@ -598,7 +599,7 @@ impl Loop<'_> {
                 "get_parameters",
             );
         }
-        while let Ok(Some((id, req))) = sv.types.receive_request() {
+        while let Some((id, req)) = self.next_request(&sv.types, "get_parameter_types") {
             let values = req
                 .names
                 .iter()
@@ -614,14 +615,14 @@ impl Loop<'_> {
                 "get_parameter_types",
             );
         }
-        while let Ok(Some((id, req))) = sv.list.receive_request() {
+        while let Some((id, req)) = self.next_request(&sv.list, "list_parameters") {
             let result = list_parameters(&req.prefixes, req.depth);
             self.respond(
                 sv.list.send_response(id, ListParametersResponse { result }),
                 "list_parameters",
             );
         }
-        while let Ok(Some((id, req))) = sv.describe.receive_request() {
+        while let Some((id, req)) = self.next_request(&sv.describe, "describe_parameters") {
             let values = req.names.iter().map(|n| Settings::descriptor(n)).collect();
             self.respond(
                 sv.describe
@@ -629,7 +630,7 @@ impl Loop<'_> {
                 "describe_parameters",
             );
         }
-        while let Ok(Some((id, req))) = sv.set.receive_request() {
+        while let Some((id, req)) = self.next_request(&sv.set, "set_parameters") {
             let mut results = Vec::new();
             for p in req.parameter {
                 let change = vec![(p.name.clone(), ParameterValue::from(p.value))];
@@ -642,7 +643,7 @@ impl Loop<'_> {
                 "set_parameters",
             );
         }
-        while let Ok(Some((id, req))) = sv.set_atomic.receive_request() {
+        while let Some((id, req)) = self.next_request(&sv.set_atomic, "set_parameters_atomically") {
             let change: Vec<_> = req
                 .parameter
                 .into_iter()
@@ -661,6 +662,21 @@ impl Loop<'_> {
             );
         }
         changed
+    }
+
+    fn next_request<Q, R>(&self, server: &Server<Q, R>, service: &str) -> Option<(RmwRequestId, Q)>
+    where
+        Q: ros2_client::Message + Clone + 'static,
+        R: ros2_client::Message + 'static,
+    {
+        match server.receive_request() {
+            Ok(r) => r,
+            Err(e) => {
+                self.log
+                    .warn(&format!("unreadable {service} request: {e:?}"));
+                None
+            }
+        }
     }
 
     fn respond(&self, r: Result<(), impl std::fmt::Debug>, service: &str) {
