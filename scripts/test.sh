@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Runs every check of the project: formatting, lints, docs, all Rust tests, then the FMU under
-# independent masters (fmpy in a Python venv). Installs what the tests need on first use:
-# a venv in .venv with the packages of tests/python/requirements.txt.
+# independent masters (fmpy in a Python venv) and the ROS 2 node against independent DDS and
+# ROS 2 libraries (cyclonedds, rosbags). Installs what the tests need on first use: a venv in
+# .venv with the packages of tests/python/requirements.txt, fmi-sim in a cache directory.
+# Everything that speaks DDS runs inside a private network namespace (scripts/netns-run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -35,12 +37,16 @@ export FMI_SIM=$tools/bin/fmi-sim
 
 echo "== Python test peers"
 venv=.venv
-if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c "import fmpy, numpy, pytest, dask.distributed" 2>/dev/null; then
+if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c "import fmpy, numpy, pytest, dask.distributed, cyclonedds, rosbags" 2>/dev/null; then
   python3 -m venv "$venv"
   "$venv/bin/pip" install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi
 GEARPAIR_FMU=target/fmu/GearPair.fmu GEARPHASE_BIN=target/debug/gearphase \
-  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python 2>&1 | tee -a "$log"
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python --ignore tests/python/test_ros.py 2>&1 | tee -a "$log"
+
+echo "== ROS 2 node against cyclonedds and rosbags (private network namespace)"
+GEARPHASE_ROS_NODE=target/debug/gear_pair_node GEARPHASE_BIN=target/debug/gearphase \
+  scripts/netns-run "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python/test_ros.py 2>&1 | tee -a "$log"
 
 # One closing line for the whole run (cargo prints one per test binary, pytest one).
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }

@@ -8,11 +8,13 @@
 //! - [`params`]: the parameter table over the core config and the node settings;
 //! - [`plant`]: the simulation as a plant with validated commands (no DDS);
 //! - [`msg`]: the message types and their CDR;
-//! - [`node`]: topics, QoS, parameter services and the paced loop.
+//! - [`node`]: topics, QoS, parameter services and the paced loop;
+//! - [`harness`]: start a node and talk to it from Rust test harnesses.
 
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod harness;
 pub mod msg;
 pub mod node;
 pub mod params;

@@ -1,0 +1,187 @@
+//! Driving a `gear_pair_node` from Rust test harnesses: start the process, talk to it over
+//! ros2-client, stop it as Ctrl-C would. Run everything that speaks DDS inside one private
+//! network namespace (`scripts/netns-run`) when the machine's network must not see it.
+
+use crate::msg::{self, DiagnosticArray, Float64, JointState, TypeName};
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use ros2_client::{
+    Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
+};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+/// A running node process.
+pub struct NodeProcess {
+    child: Child,
+}
+
+impl NodeProcess {
+    /// Starts `exe --ros-args ARGS...` with its output passed through.
+    pub fn spawn(exe: &str, ros_args: &[&str]) -> std::io::Result<NodeProcess> {
+        let child = Command::new(exe)
+            .arg("--ros-args")
+            .args(ros_args)
+            .stdin(Stdio::null())
+            .spawn()?;
+        Ok(NodeProcess { child })
+    }
+
+    /// Starts `program ARGS...` (e.g. the node under `taskset`), output passed through.
+    pub fn spawn_command(program: &str, args: &[&str]) -> std::io::Result<NodeProcess> {
+        let child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::null())
+            .spawn()?;
+        Ok(NodeProcess { child })
+    }
+
+    /// Sends SIGTERM and waits up to `timeout` for the exit status (kills it after that).
+    pub fn stop(mut self, timeout: Duration) -> std::io::Result<Option<ExitStatus>> {
+        Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status()?;
+        let t0 = Instant::now();
+        while t0.elapsed() < timeout {
+            if let Some(s) = self.child.try_wait()? {
+                return Ok(Some(s));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        self.child.kill()?;
+        self.child.wait()?;
+        Ok(None)
+    }
+}
+
+impl Drop for NodeProcess {
+    fn drop(&mut self) {
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// A ros2-client peer of the node: readers of its outputs and writers of its commands.
+pub struct Peer {
+    /// The peer's node (its spinner runs on a thread of its own).
+    pub node: Node,
+    /// `~/dte`.
+    pub dte: Subscription<Float64>,
+    /// `~/joint_states`.
+    pub joints: Subscription<JointState>,
+    /// `/diagnostics`.
+    pub diagnostics: Subscription<DiagnosticArray>,
+    /// `~/cmd_speed`.
+    pub cmd_speed: Publisher<Float64>,
+    /// `~/cmd_torque`.
+    pub cmd_torque: Publisher<Float64>,
+}
+
+fn reliable() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability(Reliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        })
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+impl Peer {
+    /// A peer on `domain` of the node whose fully qualified name is `fqn` (e.g. `/gear_pair`).
+    pub fn new(domain: u16, fqn: &str) -> Result<Peer, String> {
+        let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
+            .map_err(|e| format!("{e:?}"))?;
+        let mut node = ctx
+            .new_node(
+                NodeName::new("/", "gear_pair_peer").map_err(|e| format!("{e:?}"))?,
+                NodeOptions::new(),
+            )
+            .map_err(|e| format!("{e:?}"))?;
+        let qos = reliable();
+        fn sub<T: TypeName + serde::de::DeserializeOwned + 'static>(
+            node: &mut Node,
+            name: &str,
+            qos: &QosProfile,
+        ) -> Result<Subscription<T>, String> {
+            let n = Name::parse(name).map_err(|e| format!("{name}: {e:?}"))?;
+            let topic = node
+                .create_topic(&n, msg::type_name::<T>(), qos)
+                .map_err(|e| format!("{e:?}"))?;
+            node.create_subscription::<T>(&topic, Some(qos.clone()))
+                .map_err(|e| format!("{e:?}"))
+        }
+        fn publ(
+            node: &mut Node,
+            name: &str,
+            qos: &QosProfile,
+        ) -> Result<Publisher<Float64>, String> {
+            let n = Name::parse(name).map_err(|e| format!("{name}: {e:?}"))?;
+            let topic = node
+                .create_topic(&n, msg::type_name::<Float64>(), qos)
+                .map_err(|e| format!("{e:?}"))?;
+            node.create_publisher::<Float64>(&topic, Some(qos.clone()))
+                .map_err(|e| format!("{e:?}"))
+        }
+        let dte = sub(&mut node, &format!("{fqn}/dte"), &qos)?;
+        let joints = sub(&mut node, &format!("{fqn}/joint_states"), &qos)?;
+        let diagnostics = sub(&mut node, "/diagnostics", &qos)?;
+        let cmd_speed = publ(&mut node, &format!("{fqn}/cmd_speed"), &qos)?;
+        let cmd_torque = publ(&mut node, &format!("{fqn}/cmd_torque"), &qos)?;
+        let spinner = node.spinner().map_err(|e| format!("{e:?}"))?;
+        std::thread::spawn(move || {
+            let _ = smol::block_on(spinner.spin());
+        });
+        Ok(Peer {
+            node,
+            dte,
+            joints,
+            diagnostics,
+            cmd_speed,
+            cmd_torque,
+        })
+    }
+
+    /// Waits until both command writers have matched the node's readers, plus a grace period
+    /// for the node to match them (a volatile sample sent before that is never delivered).
+    pub fn wait_for_node(&self, timeout: Duration) -> bool {
+        let t0 = Instant::now();
+        while t0.elapsed() < timeout {
+            if self.cmd_speed.get_subscription_count(&self.node) > 0
+                && self.cmd_torque.get_subscription_count(&self.node) > 0
+            {
+                std::thread::sleep(Duration::from_millis(300));
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        false
+    }
+}
+
+/// Takes from `sub` until a message satisfies `pred` or `timeout` passes.
+pub fn wait_for<T: serde::de::DeserializeOwned + 'static>(
+    sub: &Subscription<T>,
+    timeout: Duration,
+    mut pred: impl FnMut(&T) -> bool,
+) -> Option<T> {
+    let t0 = Instant::now();
+    while t0.elapsed() < timeout {
+        match sub.take() {
+            Ok(Some((m, _))) if pred(&m) => return Some(m),
+            Ok(Some(_)) => {}
+            _ => std::thread::sleep(Duration::from_micros(50)),
+        }
+    }
+    None
+}
+
+/// A value of the first status of a diagnostics message.
+pub fn diagnostic<'a>(d: &'a DiagnosticArray, key: &str) -> Option<&'a str> {
+    d.status
+        .first()?
+        .values
+        .iter()
+        .find(|kv| kv.key == key)
+        .map(|kv| kv.value.as_str())
+}
