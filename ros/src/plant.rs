@@ -178,34 +178,28 @@ impl Plant {
     /// Commands the input speed, rad/s.
     pub fn command_speed(&mut self, v: f64) -> Result<(), Rejected> {
         let l = self.limits;
-        self.check(
-            "cmd_speed",
-            v,
-            l.min_speed_rad_s,
-            l.max_speed_rad_s,
-            self.commands.speed_rad_s,
-        )?;
-        self.commands.speed_rad_s = v;
+        let kept = self.commands.speed_rad_s;
+        self.check("cmd_speed", v, l.min_speed_rad_s, l.max_speed_rad_s, kept)?;
         self.sim.set_speed_rad_s(v).map_err(|e| Rejected {
             what: "cmd_speed",
             value: v,
             reason: e.to_string(),
-            kept: v,
-        })
+            kept,
+        })?;
+        self.commands.speed_rad_s = v;
+        Ok(())
     }
 
     /// Commands the input torque, N m (the load torque follows unless commanded).
     pub fn command_torque(&mut self, v: f64) -> Result<(), Rejected> {
         let m = self.limits.max_torque_n_m;
-        self.check("cmd_torque", v, -m, m, self.commands.input_torque_n_m)?;
-        self.commands.input_torque_n_m = v;
-        let load = self.load_of(&self.commands);
-        self.sim.set_torques(v, load).map_err(|e| Rejected {
-            what: "cmd_torque",
-            value: v,
-            reason: e.to_string(),
-            kept: v,
-        })
+        let kept = self.commands.input_torque_n_m;
+        self.check("cmd_torque", v, -m, m, kept)?;
+        let next = Commands {
+            input_torque_n_m: v,
+            ..self.commands
+        };
+        self.set_torques(&next, "cmd_torque", v, kept)
     }
 
     /// Commands the load torque, N m (from then on it no longer follows the input torque).
@@ -213,14 +207,32 @@ impl Plant {
         let m = self.limits.max_torque_n_m;
         let kept = self.load_of(&self.commands);
         self.check("cmd_load_torque", v, -m, m, kept)?;
-        self.commands.load_torque_n_m = Some(v);
-        let ti = self.commands.input_torque_n_m;
-        self.sim.set_torques(ti, v).map_err(|e| Rejected {
-            what: "cmd_load_torque",
-            value: v,
-            reason: e.to_string(),
-            kept,
-        })
+        let next = Commands {
+            load_torque_n_m: Some(v),
+            ..self.commands
+        };
+        self.set_torques(&next, "cmd_load_torque", v, kept)
+    }
+
+    /// Applies the torques of `next`; commits them only if the simulation took them.
+    fn set_torques(
+        &mut self,
+        next: &Commands,
+        what: &'static str,
+        v: f64,
+        kept: f64,
+    ) -> Result<(), Rejected> {
+        let load = self.load_of(next);
+        self.sim
+            .set_torques(next.input_torque_n_m, load)
+            .map_err(|e| Rejected {
+                what,
+                value: v,
+                reason: e.to_string(),
+                kept,
+            })?;
+        self.commands = *next;
+        Ok(())
     }
 
     /// Steps until the simulated time reaches `t_s` (to within half a step). On divergence the
@@ -432,6 +444,52 @@ mod tests {
         assert!(p.outputs().dte_m.is_finite());
         p.advance_to(200.01).unwrap();
         assert!(p.outputs().dte_m.abs() < 1e-3);
+    }
+
+    /// Any stream of commands, special floats included: no panic, outputs stay finite, every
+    /// rejected value leaves the previous command in force.
+    #[test]
+    fn no_command_stream_breaks_it() {
+        let mut p = Plant::new(&Config::default(), limits()).unwrap();
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            1e-300,
+            1099.999,
+            1100.0,
+            1100.0001,
+        ];
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut t = 0.0;
+        for i in 0..3000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let v = if i % 3 == 0 {
+                specials[(seed % specials.len() as u64) as usize]
+            } else {
+                f64::from_bits(seed) // any bit pattern: NaNs, subnormals, huge values
+            };
+            let before = p.commands();
+            let r = match i % 3 {
+                0 => p.command_speed(v),
+                1 => p.command_torque(v),
+                _ => p.command_load_torque(v),
+            };
+            if r.is_err() {
+                assert_eq!(p.commands(), before);
+            }
+            t += 1e-4;
+            let _ = p.advance_to(t);
+            let o = p.outputs();
+            assert!(o.dte_m.is_finite() && o.mesh_force_n.is_finite(), "{o:?}");
+        }
     }
 
     #[test]

@@ -184,3 +184,9 @@ class CycloneSetParametersResponse(IdlStruct, typename="rcl_interfaces::srv::dds
     guid: array[uint8, 8]
     seq: int64
     results: sequence[SetParametersResult]
+
+
+# A payload under the Float64 type name that is too short to be one (1 byte instead of 8).
+@dataclass
+class MalformedFloat64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
+    data: uint8

@@ -330,6 +330,38 @@ def test_bad_commands_rejected_while_publishing_continues(run_node):
     assert node.stop() == 0
 
 
+def test_malformed_command_payload_is_rejected(run_node):
+    """A sample under the right type name whose payload is not a Float64 (one byte): the node
+    cannot decode it, says so, and carries on with the last good command."""
+    node = run_node()
+    peer = Peer().read("/gear_pair/dte", T.Float64).read("/diagnostics", T.DiagnosticArray).start()
+    speed = peer.writer("/gear_pair/cmd_speed")
+    bad = peer.writer("/gear_pair/cmd_speed", T.MalformedFloat64)
+    try:
+        peer.wait_for("/gear_pair/dte")
+        speed.write(T.Float64(150.0))
+        bad.write(T.MalformedFloat64(7))
+        d = peer.wait_for("/diagnostics", lambda m: int(diag_value(m, "rejected_commands")) >= 1, timeout=5)
+        assert float(diag_value(d, "speed_rad_s")) == 150.0
+        peer.wait_for("/gear_pair/dte", after=time.monotonic() + 0.01)
+    finally:
+        peer.close()
+    assert node.stop() == 0
+    assert any("unreadable command" in line for line in node.lines), node.lines
+
+
+def test_sensor_data_qos(run_node):
+    """qos_profile:=sensor_data publishes best effort: a best-effort reader gets the data."""
+    node = run_node("-p", "qos_profile:=sensor_data")
+    best_effort = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5))
+    peer = Peer().read("/gear_pair/dte", T.Float64, best_effort).start()
+    try:
+        peer.wait_for("/gear_pair/dte")
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
 def test_command_flood_does_not_stall(run_node):
     """20 000 speed commands as fast as the peer can write: the node stays paced to real time
     (diagnostics real-time factor at least 0.8) and keeps publishing."""
