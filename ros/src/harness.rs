@@ -3,7 +3,6 @@
 //! network namespace (`scripts/netns-run`) when the machine's network must not see it.
 
 use crate::msg::{self, DiagnosticArray, Float64, JointState, TypeName};
-use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::{
     Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
 };
@@ -78,15 +77,6 @@ pub struct Peer {
     pub cmd_torque: Publisher<Float64>,
 }
 
-fn reliable() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability(Reliability::Reliable {
-            when_full: WhenFull::DEFAULT,
-        })
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 10 })
-}
-
 impl Peer {
     /// A peer on `domain` of the node whose fully qualified name is `fqn` (e.g. `/gear_pair`).
     pub fn new(domain: u16, fqn: &str) -> Result<Peer, String> {
@@ -98,7 +88,8 @@ impl Peer {
                 NodeOptions::new(),
             )
             .map_err(|e| format!("{e:?}"))?;
-        let qos = reliable();
+        // The node's own command QoS: reliable, volatile, keep last 10.
+        let qos = crate::node::command_qos();
         fn sub<T: TypeName + serde::de::DeserializeOwned + 'static>(
             node: &mut Node,
             name: &str,

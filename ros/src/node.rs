@@ -190,7 +190,8 @@ fn output_qos(q: QosChoice) -> QosProfile {
     }
 }
 
-fn command_qos() -> QosProfile {
+/// QoS of the command subscriptions: reliable, volatile, keep last 10 (the ROS default).
+pub(crate) fn command_qos() -> QosProfile {
     QosProfile::subscription_default()
         .reliability(Reliability::Reliable {
             when_full: WhenFull::DEFAULT,
