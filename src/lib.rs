@@ -36,6 +36,7 @@ mod exact;
 pub mod model;
 pub mod paper;
 pub mod params;
+pub mod periodic;
 pub mod reference;
 pub mod rk5;
 pub mod sim;

@@ -2,6 +2,7 @@
 //! phasing gears, from the command line.
 
 mod args;
+mod branch;
 mod output;
 mod paper;
 mod plot;
@@ -195,6 +196,66 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
         /// Output format.
         #[arg(long, value_enum, default_value = "text")]
         format: ParamsFormat,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Follow the periodic orbits in speed (shooting on the mesh period with the exact solver,
+    /// pseudo-arclength continuation around folds), with their Floquet stability, the fold
+    /// speeds where sweeps jump, and the period-two branches born at period doublings.
+    #[command(after_help = "\
+Branch columns: rpm,dte_p2p_m,dte_rms_m,stable,period,branch,spectral_radius (period in mesh
+cycles; stable 1 when every Floquet multiplier is inside the unit circle; branch 0 is the
+period-one branch, then one per period doubling switched to).
+Folds columns: rpm,kind,period,dte_p2p_m (kind: fold, period_doubling, neimark_sacker).
+
+Example: gearphase continue --rpm 500:6500 --out branch.csv --folds folds.csv \\
+                            --plot branch.png --sweep 500:6500:50")]
+    Continue {
+        /// Speed range, FROM:TO rpm (the branch starts at the orbit reached from rest at FROM).
+        #[arg(long, default_value = "500:6500", value_name = "FROM:TO")]
+        rpm: String,
+        /// Branch output (CSV); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Bifurcations output (CSV).
+        #[arg(long, value_name = "FILE")]
+        folds: Option<PathBuf>,
+        /// Plot (PNG and SVG beside it): amplitude vs speed, stable solid, unstable dashed,
+        /// bifurcations marked.
+        #[arg(long, value_name = "FILE.png")]
+        plot: Option<PathBuf>,
+        /// Overlay up and down sweeps on this grid (FROM:TO:STEP rpm) on the plot.
+        #[arg(long, value_name = "FROM:TO:STEP")]
+        sweep: Option<String>,
+        /// Do not switch to period-two branches at period doublings.
+        #[arg(long)]
+        no_switch: bool,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// The linear parametric stability chart (no contact loss): the largest Floquet multiplier
+    /// of the piecewise-constant k(t) over speed and contact ratio (or damping ratio). The
+    /// instability tongues sit near f_m = 2 f_n / r; the phasing gear removes the odd ones.
+    #[command(after_help = "\
+Columns: rpm,contact_ratio|damping_ratio,spectral_radius,unstable.
+
+Example: gearphase stability --rpm 1000:30000:50 --cr 1.0:2.0:0.01 --out chart.csv --plot chart.png")]
+    Stability {
+        /// Speeds, FROM:TO:STEP rpm.
+        #[arg(long, default_value = "1000:30000:50", value_name = "FROM:TO:STEP")]
+        rpm: String,
+        /// Contact ratios, FROM:TO:STEP (the default axis).
+        #[arg(long, value_name = "FROM:TO:STEP", conflicts_with = "zeta_axis")]
+        cr: Option<String>,
+        /// Damping ratios instead of contact ratios, FROM:TO:STEP.
+        #[arg(long, value_name = "FROM:TO:STEP")]
+        zeta_axis: Option<String>,
+        /// Chart output (CSV); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Map (PNG and SVG beside it).
+        #[arg(long, value_name = "FILE.png")]
+        plot: Option<PathBuf>,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -393,6 +454,79 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 })();
                 sink.finish(res)?;
             }
+            Ok(())
+        }
+        Command::Continue {
+            rpm,
+            out,
+            folds,
+            plot,
+            sweep,
+            no_switch,
+            model,
+        } => {
+            let cfg = model.config()?;
+            let range = branch::parse_range(&rpm, "--rpm")?;
+            let grid = sweep.as_deref().map(str::parse::<SpeedGrid>).transpose()?;
+            let c = branch::run_continue(&cfg, range, !no_switch)?;
+            branch::write_branch_csv(&c, out.as_deref())?;
+            if let Some(f) = folds {
+                branch::write_folds_csv(&c, &f)?;
+            }
+            if let Some(p) = plot {
+                let sweeps = match &grid {
+                    Some(g) => branch::overlay_sweeps(&cfg, g)?,
+                    None => Vec::new(),
+                };
+                branch::plot_branch(
+                    &branch::stem_of(&p),
+                    &c,
+                    &sweeps,
+                    "Periodic orbits (shooting + continuation) and sweeps",
+                )?;
+            }
+            eprintln!("gearphase: {}", branch::summary(&c));
+            Ok(())
+        }
+        Command::Stability {
+            rpm,
+            cr,
+            zeta_axis,
+            out,
+            plot,
+            model,
+        } => {
+            let cfg = model.config()?;
+            let rpms = branch::parse_axis(&rpm, "--rpm", 1.0, 1e6)?;
+            let (axis, values) = match (&cr, &zeta_axis) {
+                (_, Some(z)) => (
+                    gearphase::periodic::ChartAxis::DampingRatio,
+                    branch::parse_axis(z, "--zeta-axis", 0.0, 2.0)?,
+                ),
+                (Some(c), None) => (
+                    gearphase::periodic::ChartAxis::ContactRatio,
+                    branch::parse_axis(c, "--cr", 1.0, 2.0)?,
+                ),
+                (None, None) => (
+                    gearphase::periodic::ChartAxis::ContactRatio,
+                    branch::parse_axis("1.0:2.0:0.02", "--cr", 1.0, 2.0)?,
+                ),
+            };
+            if rpms.len() * values.len() > 4_000_000 {
+                return Err(ConfigError::out_of_range(
+                    "--rpm x --cr",
+                    rpms.len() * values.len(),
+                    "at most 4e6 cells",
+                )
+                .into());
+            }
+            let cells = branch::run_stability(&cfg, axis, &rpms, &values)?;
+            branch::write_chart_csv(&cells, axis, out.as_deref())?;
+            if let Some(p) = plot {
+                branch::plot_chart(&branch::stem_of(&p), &cells, &rpms, &values, axis, "Linear parametric stability: unstable where coloured (log of the largest Floquet multiplier)")?;
+            }
+            let unstable = cells.iter().filter(|c| c.spectral_radius > 1.0).count();
+            eprintln!("gearphase: {} cells, {unstable} unstable", cells.len());
             Ok(())
         }
         Command::Params { format, model } => {

@@ -1,0 +1,444 @@
+//! `gearphase continue` and `gearphase stability`: periodic branches with their stability and
+//! folds, and the linear parametric stability chart.
+
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+use gearphase::periodic::{
+    continue_branch, stability_chart, switch_at_period_doubling, Branch, ChartAxis, ChartCell,
+    ContinuationOptions,
+};
+use gearphase::sweep::{sweep, Direction, PointResult, SpeedGrid};
+use gearphase::{Config, ConfigError};
+
+use crate::output::Output;
+use crate::plot;
+use crate::render;
+
+/// Parses `FROM:TO` (rpm).
+pub fn parse_range(s: &str, what: &str) -> Result<(f64, f64), ConfigError> {
+    let bad = || ConfigError::out_of_range(what, s, "FROM:TO with 0 < FROM < TO");
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let (a, b): (f64, f64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if !(a.is_finite() && b.is_finite() && a > 0.0 && b > a) {
+        return Err(bad());
+    }
+    Ok((a, b))
+}
+
+/// All branches of one `continue` run: the period-one branch, then any period-two branches
+/// switched to at its period doublings.
+pub struct Continued {
+    pub branches: Vec<Branch>,
+    pub seconds: f64,
+}
+
+pub fn run_continue(cfg: &Config, rpm: (f64, f64), switch: bool) -> anyhow::Result<Continued> {
+    let t0 = std::time::Instant::now();
+    let opts = ContinuationOptions {
+        rpm_from: rpm.0,
+        rpm_to: rpm.1,
+        ..Default::default()
+    };
+    let main = continue_branch(cfg, &opts)?;
+    let mut branches = vec![];
+    if switch {
+        for b in &main.bifurcations {
+            // Two period doublings bounding one isola lead to the same period-two branch.
+            let covered = branches.iter().any(|o: &Branch| {
+                let (lo, hi) = o.points.iter().fold((f64::INFINITY, 0.0f64), |(l, h), p| {
+                    (l.min(p.rpm), h.max(p.rpm))
+                });
+                (lo - 1.0..=hi + 1.0).contains(&b.rpm)
+            });
+            if covered {
+                continue;
+            }
+            if let Some(sub) = switch_at_period_doubling(cfg, &main, b, &opts)? {
+                branches.push(sub);
+            }
+        }
+    }
+    branches.insert(0, main);
+    Ok(Continued {
+        branches,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+pub fn write_branch_csv(c: &Continued, path: Option<&Path>) -> anyhow::Result<()> {
+    let mut sink = Output::create(path)?;
+    let res = (|| -> anyhow::Result<()> {
+        let mut w = csv::Writer::from_writer(sink.writer());
+        w.write_record([
+            "rpm",
+            "dte_p2p_m",
+            "dte_rms_m",
+            "stable",
+            "period",
+            "branch",
+            "spectral_radius",
+        ])?;
+        for (i, b) in c.branches.iter().enumerate() {
+            for p in &b.points {
+                w.write_record(&[
+                    p.rpm.to_string(),
+                    p.p2p_m.to_string(),
+                    p.rms_m.to_string(),
+                    u8::from(p.stable()).to_string(),
+                    p.period.to_string(),
+                    i.to_string(),
+                    p.spectral_radius().to_string(),
+                ])?;
+            }
+        }
+        w.flush()?;
+        Ok(())
+    })();
+    sink.finish(res)
+}
+
+pub fn write_folds_csv(c: &Continued, path: &Path) -> anyhow::Result<()> {
+    let mut sink = Output::create(Some(path))?;
+    let res = (|| -> anyhow::Result<()> {
+        let mut w = csv::Writer::from_writer(sink.writer());
+        w.write_record(["rpm", "kind", "period", "dte_p2p_m"])?;
+        for b in &c.branches {
+            let period = b.points.first().map_or(1, |p| p.period);
+            for f in &b.bifurcations {
+                w.write_record(&[
+                    f.rpm.to_string(),
+                    f.kind.name().to_string(),
+                    period.to_string(),
+                    f.p2p_m.to_string(),
+                ])?;
+            }
+        }
+        w.flush()?;
+        Ok(())
+    })();
+    sink.finish(res)
+}
+
+/// Up and down sweeps to overlay on the branch plot.
+pub fn overlay_sweeps(cfg: &Config, grid: &SpeedGrid) -> anyhow::Result<Vec<PointResult>> {
+    Ok(sweep(cfg, grid, Direction::Both)?)
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("plot: {e:?}")
+}
+
+/// Peak-to-peak DTE vs speed: stable orbits solid, unstable dashed, bifurcations marked, sweep
+/// points overlaid.
+pub fn branch_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    c: &Continued,
+    sweeps: &[PointResult],
+) -> anyhow::Result<()> {
+    let font = "sans-serif";
+    root.fill(&WHITE).map_err(err)?;
+    let all = c.branches.iter().flat_map(|b| b.points.iter());
+    let (mut x0, mut x1, mut y1) = (f64::INFINITY, 0.0f64, 0.0f64);
+    for p in all {
+        x0 = x0.min(p.rpm);
+        x1 = x1.max(p.rpm);
+        y1 = y1.max(p.p2p_m * 1e6);
+    }
+    for s in sweeps {
+        y1 = y1.max(s.dte_p2p_m * 1e6);
+    }
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (font, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, 0.0..y1 * 1.05)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("input speed (rpm)")
+        .y_desc("peak-to-peak DTE (µm)")
+        .label_style((font, 13))
+        .axis_desc_style((font, 14))
+        .draw()
+        .map_err(err)?;
+    let colors = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+    ];
+    // One legend entry per (period, stability).
+    let mut labelled: Vec<(u32, bool)> = Vec::new();
+    for b in &c.branches {
+        let period = b.points.first().map_or(1, |p| p.period);
+        let col = colors[(period as usize - 1).min(colors.len() - 1)];
+        // Runs of equal stability, each drawn solid (stable) or dashed (unstable).
+        let mut start = 0;
+        for k in 1..=b.points.len() {
+            if k < b.points.len() && b.points[k].stable() == b.points[start].stable() {
+                continue;
+            }
+            let run: Vec<(f64, f64)> = b.points[start..k.min(b.points.len())]
+                .iter()
+                .chain(b.points.get(k))
+                .map(|p| (p.rpm, p.p2p_m * 1e6))
+                .collect();
+            let stable = b.points[start].stable();
+            let label = format!(
+                "period {period}, {}",
+                if stable { "stable" } else { "unstable" }
+            );
+            let first = !labelled.contains(&(period, stable));
+            if first {
+                labelled.push((period, stable));
+            }
+            if stable {
+                let s = chart
+                    .draw_series(LineSeries::new(run, col.stroke_width(2)))
+                    .map_err(err)?;
+                if first {
+                    s.label(label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                    });
+                }
+            } else {
+                let s = chart
+                    .draw_series(DashedLineSeries::new(run, 6, 4, col.stroke_width(1)))
+                    .map_err(err)?;
+                if first {
+                    s.label(label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.mix(0.6))
+                    });
+                }
+            }
+            start = k;
+        }
+        chart
+            .draw_series(
+                b.bifurcations
+                    .iter()
+                    .map(|f| Cross::new((f.rpm, f.p2p_m * 1e6), 6, BLACK.stroke_width(2))),
+            )
+            .map_err(err)?;
+    }
+    for (dir, col, name) in [
+        (Direction::Up, RGBColor(255, 127, 14), "sweep up"),
+        (Direction::Down, RGBColor(148, 103, 189), "sweep down"),
+    ] {
+        let pts: Vec<(f64, f64)> = sweeps
+            .iter()
+            .filter(|p| p.direction == dir)
+            .map(|p| (p.rpm, p.dte_p2p_m * 1e6))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, col.filled())))
+            .map_err(err)?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 3, col.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((font, 13))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+pub fn plot_branch(
+    stem: &Path,
+    c: &Continued,
+    sweeps: &[PointResult],
+    title: &str,
+) -> anyhow::Result<()> {
+    plot::init_fonts()?;
+    render!(stem, (1100, 600), |root| branch_figure(
+        &root, title, c, sweeps
+    ))
+}
+
+/// Parses `FROM:TO:STEP` for a chart axis.
+pub fn parse_axis(s: &str, what: &str, lo: f64, hi: f64) -> Result<Vec<f64>, ConfigError> {
+    let bad = || {
+        ConfigError::out_of_range(
+            what,
+            s,
+            format!("FROM:TO:STEP within [{lo}, {hi}], STEP > 0, at most 5000 values"),
+        )
+    };
+    let parts: Vec<f64> = s
+        .split(':')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    let [a, b, st] = parts[..] else {
+        return Err(bad());
+    };
+    if !(a.is_finite()
+        && b.is_finite()
+        && st.is_finite()
+        && st > 0.0
+        && a <= b
+        && a >= lo
+        && b <= hi)
+    {
+        return Err(bad());
+    }
+    let n = ((b - a) / st + 1e-9).floor() as usize + 1;
+    if n > 5000 {
+        return Err(bad());
+    }
+    Ok((0..n).map(|i| a + i as f64 * st).collect())
+}
+
+pub fn run_stability(
+    cfg: &Config,
+    axis: ChartAxis,
+    rpms: &[f64],
+    values: &[f64],
+) -> anyhow::Result<Vec<ChartCell>> {
+    Ok(stability_chart(cfg, axis, rpms, values)?)
+}
+
+pub fn write_chart_csv(
+    cells: &[ChartCell],
+    axis: ChartAxis,
+    path: Option<&Path>,
+) -> anyhow::Result<()> {
+    let mut sink = Output::create(path)?;
+    let res = (|| -> anyhow::Result<()> {
+        let mut w = csv::Writer::from_writer(sink.writer());
+        let name = match axis {
+            ChartAxis::ContactRatio => "contact_ratio",
+            ChartAxis::DampingRatio => "damping_ratio",
+        };
+        w.write_record(["rpm", name, "spectral_radius", "unstable"])?;
+        for c in cells {
+            w.write_record(&[
+                c.rpm.to_string(),
+                c.value.to_string(),
+                c.spectral_radius.to_string(),
+                u8::from(c.spectral_radius > 1.0).to_string(),
+            ])?;
+        }
+        w.flush()?;
+        Ok(())
+    })();
+    sink.finish(res)
+}
+
+/// The chart as a map: unstable cells coloured by the growth per mesh cycle, stable ones white.
+pub fn chart_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    cells: &[ChartCell],
+    rpms: &[f64],
+    values: &[f64],
+    axis: ChartAxis,
+) -> anyhow::Result<()> {
+    let font = "sans-serif";
+    root.fill(&WHITE).map_err(err)?;
+    let dr = if rpms.len() > 1 {
+        rpms[1] - rpms[0]
+    } else {
+        1.0
+    };
+    let dv = if values.len() > 1 {
+        values[1] - values[0]
+    } else {
+        0.01
+    };
+    let (x0, x1) = (rpms[0] - dr / 2.0, rpms[rpms.len() - 1] + dr / 2.0);
+    let (y0, y1) = (values[0] - dv / 2.0, values[values.len() - 1] + dv / 2.0);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (font, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("input speed (rpm)")
+        .y_desc(match axis {
+            ChartAxis::ContactRatio => "contact ratio CR",
+            ChartAxis::DampingRatio => "damping ratio zeta",
+        })
+        .label_style((font, 13))
+        .axis_desc_style((font, 14))
+        .disable_mesh()
+        .draw()
+        .map_err(err)?;
+    let top = cells
+        .iter()
+        .map(|c| c.spectral_radius.ln())
+        .fold(1e-6, f64::max);
+    chart
+        .draw_series(cells.iter().filter(|c| c.spectral_radius > 1.0).map(|c| {
+            let col = ViridisRGB::get_color_normalized(c.spectral_radius.ln(), 0.0, top);
+            Rectangle::new(
+                [
+                    (c.rpm - dr / 2.0, c.value - dv / 2.0),
+                    (c.rpm + dr / 2.0, c.value + dv / 2.0),
+                ],
+                col.filled(),
+            )
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
+pub fn plot_chart(
+    stem: &Path,
+    cells: &[ChartCell],
+    rpms: &[f64],
+    values: &[f64],
+    axis: ChartAxis,
+    title: &str,
+) -> anyhow::Result<()> {
+    plot::init_fonts()?;
+    render!(stem, (1100, 600), |root| chart_figure(
+        &root, title, cells, rpms, values, axis
+    ))
+}
+
+/// The stem of a plot path (`x.png` -> `x`, writing `x.png` and `x.svg`).
+pub fn stem_of(p: &Path) -> PathBuf {
+    p.with_extension("")
+}
+
+/// Summary line.
+pub fn summary(c: &Continued) -> String {
+    let main = &c.branches[0];
+    let folds: Vec<String> = c
+        .branches
+        .iter()
+        .flat_map(|b| b.bifurcations.iter().map(move |f| (b.points[0].period, f)))
+        .map(|(p, f)| format!("{} {:.1} rpm (period {p})", f.kind.name(), f.rpm))
+        .collect();
+    format!(
+        "{} branch(es), {} orbits, {} maps of one period, {:.3} s; bifurcations: {}",
+        c.branches.len(),
+        c.branches.iter().map(|b| b.points.len()).sum::<usize>(),
+        c.branches
+            .iter()
+            .map(|b| b.map_evaluations)
+            .sum::<u64>()
+            .max(main.map_evaluations),
+        c.seconds,
+        if folds.is_empty() {
+            "none".into()
+        } else {
+            folds.join(", ")
+        }
+    )
+}
