@@ -40,6 +40,9 @@ pub struct Orbit {
     pub mean_m: f64,
     /// Floquet multipliers.
     pub multipliers: [Multiplier; 2],
+    /// The continuation could not follow the branch to this orbit and restarted here from a
+    /// simulated transient (a gap before this point: a grazing or a jump it could not pass).
+    pub after_gap: bool,
 }
 
 impl Orbit {
@@ -101,6 +104,8 @@ pub struct Branch {
     pub newton_iterations: u64,
     /// Evaluations of the one-period map.
     pub map_evaluations: u64,
+    /// Whether the branch reached the end of the speed range.
+    pub complete: bool,
 }
 
 /// How to continue.
@@ -267,17 +272,19 @@ impl Shooter {
         self.start(rpm, x0, v0)?;
         let n = 400 * period as usize;
         let dt = f64::from(period) * self.mesh_period_s(rpm) / n as f64;
+        // Sums about x0 keep the variance free of the cancellation of x^2 ~ (b + F/k)^2.
         let (mut lo, mut hi, mut sum, mut sum2) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0);
         for _ in 0..n {
             self.sim.advance(dt)?;
             let x = self.sim.state().dte_m;
             lo = lo.min(x);
             hi = hi.max(x);
-            sum += x;
-            sum2 += x * x;
+            sum += x - x0;
+            sum2 += (x - x0) * (x - x0);
         }
-        let mean = sum / n as f64;
-        let var = (sum2 / n as f64 - mean * mean).max(0.0);
+        let shift = sum / n as f64;
+        let mean = x0 + shift;
+        let var = (sum2 / n as f64 - shift * shift).max(0.0);
         Ok(Orbit {
             rpm,
             period,
@@ -287,7 +294,24 @@ impl Shooter {
             rms_m: var.sqrt(),
             mean_m: mean,
             multipliers: eigenvalues2(m),
+            after_gap: false,
         })
+    }
+
+    /// The scaled state at mesh phase 0 after `cycles` mesh cycles at `rpm` from the scaled
+    /// state `y` (a sweep's speed step).
+    pub fn settle_from(
+        &mut self,
+        y: [f64; 2],
+        rpm: f64,
+        cycles: u32,
+    ) -> Result<[f64; 2], SimError> {
+        let (x, v) = self.physical(y);
+        self.start(rpm, x, v)?;
+        self.sim
+            .advance(f64::from(cycles) * self.mesh_period_s(rpm))?;
+        let s = *self.sim.state();
+        Ok(self.scaled(s.dte_m, s.dte_velocity_m_s))
     }
 
     /// The scaled state at mesh phase 0 after `cycles` mesh cycles from static equilibrium at
@@ -478,6 +502,13 @@ fn run(
         opts.rpm_from.max(opts.rpm_to),
     );
     let mut ds = opts.ds;
+    let dir = if opts.rpm_to >= opts.rpm_from {
+        1.0
+    } else {
+        -1.0
+    };
+    // The point of the branch farthest along the speed range so far.
+    let mut far = (y, 1000.0 * y[2]);
     while branch.points.len() < opts.max_points {
         // Keep each speed step under the cap.
         let step = ds.min(opts.max_rpm_step / 1000.0 / t[2].abs().max(1e-12));
@@ -505,10 +536,21 @@ fn run(
         }
         if !converged {
             ds *= 0.5;
-            if ds < opts.ds_min {
-                break;
+            if ds >= opts.ds_min {
+                continue;
             }
-            continue;
+            // Stuck (a grazing of the backlash boundary makes the map non-smooth): restart a
+            // speed step beyond the farthest point reached, from the orbit a sweep would reach.
+            match restart(sh, opts, period, far, dir)? {
+                Some((yr, tr, orbit)) => {
+                    (y, t) = (yr, tr);
+                    far = (yr, orbit.rpm);
+                    branch.points.push(orbit);
+                    ds = opts.ds;
+                    continue;
+                }
+                None => break,
+            }
         }
         let (_, j) = sh.residual_jacobian(yc, period)?;
         let mut tn = tangent(j);
@@ -537,12 +579,62 @@ fn run(
             ds = (ds * 1.5).min(opts.ds_max);
         }
         let rpm = 1000.0 * y[2];
+        if (rpm - far.1) * dir > 0.0 {
+            far = (y, rpm);
+        }
         if rpm > hi || rpm < lo {
-            break;
+            if (dir > 0.0 && rpm > hi) || (dir < 0.0 && rpm < lo) {
+                branch.complete = true;
+                break;
+            }
+            // The branch turned back out of the range: go on beyond its farthest point.
+            match restart(sh, opts, period, far, dir)? {
+                Some((yr, tr, orbit)) => {
+                    (y, t) = (yr, tr);
+                    far = (yr, orbit.rpm);
+                    branch.points.push(orbit);
+                    ds = opts.ds;
+                }
+                None => break,
+            }
         }
     }
     branch.map_evaluations = sh.evaluations;
     Ok(branch)
+}
+
+/// A new start `max_rpm_step` beyond `far` (scaled state, rpm): settle from its state at the new
+/// speed as a sweep step would, converge, and return the point, its tangent and its orbit
+/// (marked as after a gap). None when beyond the range or nothing converges.
+#[allow(clippy::type_complexity)]
+fn restart(
+    sh: &mut Shooter,
+    opts: &ContinuationOptions,
+    period: u32,
+    far: ([f64; 3], f64),
+    dir: f64,
+) -> Result<Option<([f64; 3], [f64; 3], Orbit)>, SimError> {
+    let (lo, hi) = (
+        opts.rpm_from.min(opts.rpm_to),
+        opts.rpm_from.max(opts.rpm_to),
+    );
+    let rpm = far.1 + dir * opts.max_rpm_step;
+    if rpm > hi || rpm < lo {
+        return Ok(None);
+    }
+    let guess = sh.settle_from([far.0[0], far.0[1]], rpm, 200 * period)?;
+    let Some(yr) = sh.solve_at(rpm, period, guess)? else {
+        return Ok(None);
+    };
+    let y = [yr[0], yr[1], rpm / 1000.0];
+    let (_, j) = sh.residual_jacobian(y, period)?;
+    let mut t = tangent(j);
+    if t[2] * dir < 0.0 {
+        t = [-t[0], -t[1], -t[2]];
+    }
+    let mut orbit = sh.orbit(rpm, period, yr)?;
+    orbit.after_gap = true;
+    Ok(Some((y, t, orbit)))
 }
 
 /// Appends `b` unless it repeats the last bifurcation of its kind (within 0.5 rpm).
@@ -711,4 +803,99 @@ mod tests {
         let t = tangent([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         assert_eq!(t, [0.0, 0.0, 1.0]);
     }
+}
+
+/// One cell of a two-sub-pair design map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesignCell {
+    /// Phase offset of the second sub-pair, fraction of the base pitch.
+    pub offset: f64,
+    /// Contact ratio of the first sub-pair.
+    pub cr1: f64,
+    /// Contact ratio of the second sub-pair.
+    pub cr2: f64,
+    /// Largest AC RMS DTE of any stable periodic orbit over the speed range, m (NaN when the
+    /// continuation failed).
+    pub peak_rms_m: f64,
+    /// Largest peak-to-peak DTE of any stable periodic orbit over the speed range, m.
+    pub peak_p2p_m: f64,
+    /// Folds found (each fold pair is a multiple-solution region with jumps).
+    pub folds: usize,
+    /// The branch covered the whole speed range without restarts.
+    pub complete: bool,
+}
+
+/// The design map of a gear made of two half-width sub-pairs with contact ratios `cr1` and
+/// `cr_sum - cr1`, the second shifted by `offset` base pitches: for each cell, the period-one
+/// branch is continued over `rpm` and its worst stable response reported. Cells run in
+/// parallel.
+pub fn design_map(
+    cfg: &Config,
+    offsets: &[f64],
+    cr1s: &[f64],
+    cr_sum: f64,
+    rpm: (f64, f64),
+) -> Result<Vec<DesignCell>, ConfigError> {
+    use crate::params::{GearKind, SubPair};
+    use rayon::prelude::*;
+    let mut jobs = Vec::new();
+    for &cr1 in cr1s {
+        for &offset in offsets {
+            let mut c = cfg.clone();
+            c.mesh.gear = GearKind::SubPairs;
+            c.mesh.sub_pairs = vec![
+                SubPair {
+                    width_share: 0.5,
+                    contact_ratio: cr1,
+                    phase: 0.0,
+                },
+                SubPair {
+                    width_share: 0.5,
+                    contact_ratio: cr_sum - cr1,
+                    phase: offset,
+                },
+            ];
+            c.validate()?;
+            jobs.push((offset, cr1, c));
+        }
+    }
+    let opts = ContinuationOptions {
+        rpm_from: rpm.0,
+        rpm_to: rpm.1,
+        ..Default::default()
+    };
+    Ok(jobs
+        .par_iter()
+        .map(|(offset, cr1, c)| {
+            let (peak_rms_m, peak_p2p_m, folds, complete) = match continue_branch(c, &opts) {
+                Ok(b) => {
+                    let stable = b.points.iter().filter(|p| p.stable());
+                    let (r, p) = stable.fold((0.0f64, 0.0f64), |(r, p), o| {
+                        (r.max(o.rms_m), p.max(o.p2p_m))
+                    });
+                    let folds = b
+                        .bifurcations
+                        .iter()
+                        .filter(|f| f.kind == BifurcationKind::Fold)
+                        .count();
+                    (
+                        r,
+                        p,
+                        folds,
+                        b.complete && !b.points.iter().any(|o| o.after_gap),
+                    )
+                }
+                Err(_) => (f64::NAN, f64::NAN, 0, false),
+            };
+            DesignCell {
+                offset: *offset,
+                cr1: *cr1,
+                cr2: cr_sum - cr1,
+                peak_rms_m,
+                peak_p2p_m,
+                folds,
+                complete,
+            }
+        })
+        .collect())
 }

@@ -303,3 +303,97 @@ fn help_teaches() {
         assert!(h.contains(flag), "sweep --help lacks {flag}");
     }
 }
+
+/// `continue`, `stability` and `design` write their documented columns, plots beside, and
+/// refuse bad ranges with status 2.
+#[test]
+fn branch_commands_write_documented_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).display().to_string();
+    let o = gearphase(&[
+        "continue",
+        "--rpm",
+        "2000:3000",
+        "--out",
+        &p("b.csv"),
+        "--folds",
+        &p("f.csv"),
+        "--plot",
+        &p("b.png"),
+        "--sweep",
+        "2000:3000:100",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = std::fs::read_to_string(p("b.csv")).unwrap();
+    assert!(
+        b.starts_with("rpm,dte_p2p_m,dte_rms_m,stable,period,"),
+        "{b}"
+    );
+    assert!(b.lines().count() > 20);
+    let f = std::fs::read_to_string(p("f.csv")).unwrap();
+    assert!(f.starts_with("rpm,kind"), "{f}");
+    assert!(
+        f.contains(",fold,"),
+        "the primary resonance fold near 2670 rpm: {f}"
+    );
+    assert!(std::fs::metadata(p("b.png")).unwrap().len() > 10_000);
+    assert!(std::fs::metadata(p("b.svg")).is_ok());
+
+    let o = gearphase(&[
+        "stability",
+        "--rpm",
+        "5000:8000:100",
+        "--cr",
+        "1.2:1.8:0.2",
+        "--out",
+        &p("c.csv"),
+        "--plot",
+        &p("c.png"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = std::fs::read_to_string(p("c.csv")).unwrap();
+    assert!(
+        c.starts_with("rpm,contact_ratio,spectral_radius,unstable"),
+        "{c}"
+    );
+    assert_eq!(c.lines().count(), 1 + 31 * 4);
+    assert!(
+        c.lines().any(|l| l.ends_with(",1")),
+        "the f_m = 2 f_n tongue is in range"
+    );
+
+    let o = gearphase(&[
+        "design",
+        "--cr1",
+        "1.0:1.5:0.5",
+        "--offset",
+        "0:0.5:0.5",
+        "--rpm",
+        "1000:2000",
+        "--out",
+        &p("d.csv"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let d = std::fs::read_to_string(p("d.csv")).unwrap();
+    assert!(
+        d.starts_with("phase_offset,cr1,cr2,peak_rms_m,peak_p2p_m,folds,complete"),
+        "{d}"
+    );
+    assert_eq!(d.lines().count(), 1 + 4);
+
+    for (args, needle) in [
+        (&["continue", "--rpm", "3000:1000"][..], "--rpm"),
+        (&["continue", "--rpm", "fast"][..], "--rpm"),
+        (&["stability", "--cr", "0.5:1.5:0.1"][..], "--cr"),
+        (&["stability", "--rpm", "1000:2000:0"][..], "--rpm"),
+        (&["design", "--cr-sum", "9"][..], "--cr-sum"),
+        (
+            &["design", "--cr-sum", "3.5", "--cr1", "1.0:1.2:0.1"][..],
+            "mesh.sub_pairs[1].contact_ratio",
+        ),
+    ] {
+        let o = gearphase(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+}

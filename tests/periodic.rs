@@ -276,3 +276,33 @@ fn orbit_is_a_fixed_point_and_attracts() {
     );
     assert!(sh.orbit(rpm, 1, y).unwrap().stable());
 }
+
+/// Reference: with CR1 = 1 and CR2 = 2 each half-width sub-pair has constant stiffness (one
+/// pair and two pairs always in contact), so their sum is constant and no orbit vibrates; at
+/// 1.5 + 1.5 with half a pitch of offset (Eq. 1's interleaving) the same. Elsewhere it does.
+/// (Exact sawtooth: the L = 30 Fourier series rings at the switches and breaks the constancy.)
+#[test]
+fn design_map_is_zero_where_the_stiffness_is_constant() {
+    let mut cfg = Config::default();
+    cfg.mesh.fourier_terms = 0;
+    let cells = gearphase::periodic::design_map(
+        &cfg,
+        &[0.0, 0.25, 0.5],
+        &[1.0, 1.3, 1.5],
+        3.0,
+        (1000.0, 3000.0),
+    )
+    .unwrap();
+    let at = |cr1: f64, off: f64| {
+        cells
+            .iter()
+            .find(|c| c.cr1 == cr1 && c.offset == off)
+            .unwrap()
+    };
+    for off in [0.0, 0.25, 0.5] {
+        assert!(at(1.0, off).peak_p2p_m < 1e-12, "{:?}", at(1.0, off));
+    }
+    assert!(at(1.5, 0.5).peak_p2p_m < 1e-12, "{:?}", at(1.5, 0.5));
+    assert!(at(1.5, 0.0).peak_p2p_m > 1e-6, "{:?}", at(1.5, 0.0));
+    assert!(at(1.3, 0.25).peak_p2p_m > 1e-7, "{:?}", at(1.3, 0.25));
+}

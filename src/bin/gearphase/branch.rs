@@ -5,8 +5,8 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 use gearphase::periodic::{
-    continue_branch, stability_chart, switch_at_period_doubling, Branch, ChartAxis, ChartCell,
-    ContinuationOptions,
+    continue_branch, design_map, stability_chart, switch_at_period_doubling, Branch, ChartAxis,
+    ChartCell, ContinuationOptions, DesignCell,
 };
 use gearphase::sweep::{sweep, Direction, PointResult, SpeedGrid};
 use gearphase::{Config, ConfigError};
@@ -180,12 +180,16 @@ pub fn branch_figure<DB: DrawingBackend>(
         // Runs of equal stability, each drawn solid (stable) or dashed (unstable).
         let mut start = 0;
         for k in 1..=b.points.len() {
-            if k < b.points.len() && b.points[k].stable() == b.points[start].stable() {
+            if k < b.points.len()
+                && b.points[k].stable() == b.points[start].stable()
+                && !b.points[k].after_gap
+            {
                 continue;
             }
+            let joins = b.points.get(k).filter(|p| !p.after_gap);
             let run: Vec<(f64, f64)> = b.points[start..k.min(b.points.len())]
                 .iter()
-                .chain(b.points.get(k))
+                .chain(joins)
                 .map(|p| (p.rpm, p.p2p_m * 1e6))
                 .collect();
             let stable = b.points[start].stable();
@@ -300,6 +304,16 @@ pub fn parse_axis(s: &str, what: &str, lo: f64, hi: f64) -> Result<Vec<f64>, Con
     Ok((0..n).map(|i| a + i as f64 * st).collect())
 }
 
+pub fn run_design(
+    cfg: &Config,
+    offsets: &[f64],
+    cr1s: &[f64],
+    cr_sum: f64,
+    rpm: (f64, f64),
+) -> anyhow::Result<Vec<DesignCell>> {
+    Ok(design_map(cfg, offsets, cr1s, cr_sum, rpm)?)
+}
+
 pub fn run_stability(
     cfg: &Config,
     axis: ChartAxis,
@@ -336,31 +350,29 @@ pub fn write_chart_csv(
     sink.finish(res)
 }
 
-/// The chart as a map: unstable cells coloured by the growth per mesh cycle, stable ones white.
-pub fn chart_figure<DB: DrawingBackend>(
+/// A map of `(x, y, value, flagged)` cells on regular axes `xs` x `ys`: cells with a value are
+/// coloured (viridis over `0..=top`), the others left white; flagged cells get a small ring; a
+/// colour bar on the right.
+#[allow(clippy::too_many_arguments)]
+fn heatmap_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
-    cells: &[ChartCell],
-    rpms: &[f64],
-    values: &[f64],
-    axis: ChartAxis,
+    cells: &[(f64, f64, Option<f64>, bool)],
+    xs: &[f64],
+    ys: &[f64],
+    x_desc: &str,
+    y_desc: &str,
+    bar_desc: &str,
 ) -> anyhow::Result<()> {
     let font = "sans-serif";
     root.fill(&WHITE).map_err(err)?;
-    let dr = if rpms.len() > 1 {
-        rpms[1] - rpms[0]
-    } else {
-        1.0
-    };
-    let dv = if values.len() > 1 {
-        values[1] - values[0]
-    } else {
-        0.01
-    };
-    let (x0, x1) = (rpms[0] - dr / 2.0, rpms[rpms.len() - 1] + dr / 2.0);
-    let (y0, y1) = (values[0] - dv / 2.0, values[values.len() - 1] + dv / 2.0);
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (font, 20))
+    let root = root.titled(title, (font, 18)).map_err(err)?;
+    let (area, bar_area) = root.split_horizontally(root.dim_in_pixel().0 - 110);
+    let step = |v: &[f64], d: f64| if v.len() > 1 { v[1] - v[0] } else { d };
+    let (dx, dy) = (step(xs, 1.0), step(ys, 0.01));
+    let (x0, x1) = (xs[0] - dx / 2.0, xs[xs.len() - 1] + dx / 2.0);
+    let (y0, y1) = (ys[0] - dy / 2.0, ys[ys.len() - 1] + dy / 2.0);
+    let mut chart = ChartBuilder::on(&area)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -368,32 +380,55 @@ pub fn chart_figure<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("input speed (rpm)")
-        .y_desc(match axis {
-            ChartAxis::ContactRatio => "contact ratio CR",
-            ChartAxis::DampingRatio => "damping ratio zeta",
-        })
+        .x_desc(x_desc)
+        .y_desc(y_desc)
         .label_style((font, 13))
         .axis_desc_style((font, 14))
         .disable_mesh()
         .draw()
         .map_err(err)?;
-    let top = cells
-        .iter()
-        .map(|c| c.spectral_radius.ln())
-        .fold(1e-6, f64::max);
+    let top = cells.iter().filter_map(|c| c.2).fold(1e-300, f64::max);
     chart
-        .draw_series(cells.iter().filter(|c| c.spectral_radius > 1.0).map(|c| {
-            let col = ViridisRGB::get_color_normalized(c.spectral_radius.ln(), 0.0, top);
-            Rectangle::new(
-                [
-                    (c.rpm - dr / 2.0, c.value - dv / 2.0),
-                    (c.rpm + dr / 2.0, c.value + dv / 2.0),
-                ],
+        .draw_series(cells.iter().filter_map(|&(x, y, v, _)| {
+            let v = v?;
+            let col = ViridisRGB::get_color_normalized(v, 0.0, top);
+            Some(Rectangle::new(
+                [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
                 col.filled(),
-            )
+            ))
         }))
         .map_err(err)?;
+    chart
+        .draw_series(
+            cells
+                .iter()
+                .filter(|c| c.3)
+                .map(|&(x, y, _, _)| Circle::new((x, y), 4, WHITE.stroke_width(2))),
+        )
+        .map_err(err)?;
+    let mut bar = ChartBuilder::on(&bar_area)
+        .margin(10)
+        .margin_left(5)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(0.0..1.0, 0.0..top)
+        .map_err(err)?;
+    bar.configure_mesh()
+        .disable_x_axis()
+        .disable_mesh()
+        .y_desc(bar_desc)
+        .label_style((font, 12))
+        .axis_desc_style((font, 13))
+        .draw()
+        .map_err(err)?;
+    bar.draw_series((0..100).map(|i| {
+        let v = top * i as f64 / 100.0;
+        Rectangle::new(
+            [(0.0, v), (1.0, v + top / 100.0)],
+            ViridisRGB::get_color_normalized(v, 0.0, top).filled(),
+        )
+    }))
+    .map_err(err)?;
     Ok(())
 }
 
@@ -406,8 +441,93 @@ pub fn plot_chart(
     title: &str,
 ) -> anyhow::Result<()> {
     plot::init_fonts()?;
-    render!(stem, (1100, 600), |root| chart_figure(
-        &root, title, cells, rpms, values, axis
+    let map: Vec<_> = cells
+        .iter()
+        .map(|c| {
+            (
+                c.rpm,
+                c.value,
+                (c.spectral_radius > 1.0).then(|| c.spectral_radius.ln()),
+                false,
+            )
+        })
+        .collect();
+    let y_desc = match axis {
+        ChartAxis::ContactRatio => "contact ratio CR",
+        ChartAxis::DampingRatio => "damping ratio zeta",
+    };
+    render!(stem, (1200, 600), |root| heatmap_figure(
+        &root,
+        title,
+        &map,
+        rpms,
+        values,
+        "input speed (rpm)",
+        y_desc,
+        "ln |mu| per mesh cycle"
+    ))
+}
+
+pub fn write_design_csv(cells: &[DesignCell], path: Option<&Path>) -> anyhow::Result<()> {
+    let mut sink = Output::create(path)?;
+    let res = (|| -> anyhow::Result<()> {
+        let mut w = csv::Writer::from_writer(sink.writer());
+        w.write_record([
+            "phase_offset",
+            "cr1",
+            "cr2",
+            "peak_rms_m",
+            "peak_p2p_m",
+            "folds",
+            "complete",
+        ])?;
+        for c in cells {
+            w.write_record(&[
+                c.offset.to_string(),
+                c.cr1.to_string(),
+                c.cr2.to_string(),
+                c.peak_rms_m.to_string(),
+                c.peak_p2p_m.to_string(),
+                c.folds.to_string(),
+                u8::from(c.complete).to_string(),
+            ])?;
+        }
+        w.flush()?;
+        Ok(())
+    })();
+    sink.finish(res)
+}
+
+pub fn plot_design(
+    stem: &Path,
+    cells: &[DesignCell],
+    offsets: &[f64],
+    cr1s: &[f64],
+    title: &str,
+) -> anyhow::Result<()> {
+    plot::init_fonts()?;
+    let map: Vec<_> = cells
+        .iter()
+        // Rings mark cells whose branch has gaps (restarts past a grazing or a turn out of the
+        // range): their worst response may be missed.
+        .map(|c| {
+            (
+                c.offset,
+                c.cr1,
+                c.peak_rms_m.is_finite().then_some(c.peak_rms_m * 1e6),
+                !c.complete,
+            )
+        })
+        .collect();
+    render!(stem, (1200, 600), |root| heatmap_figure(
+        &root,
+        title,
+        &map,
+        offsets,
+        cr1s,
+        "phase offset of sub-pair 2 (base pitches)",
+        "CR of sub-pair 1",
+        "peak AC RMS DTE (µm)"
     ))
 }
 

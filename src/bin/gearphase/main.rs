@@ -239,10 +239,10 @@ Example: gearphase continue --rpm 500:6500 --out branch.csv --folds folds.csv \\
     #[command(after_help = "\
 Columns: rpm,contact_ratio|damping_ratio,spectral_radius,unstable.
 
-Example: gearphase stability --rpm 1000:30000:50 --cr 1.0:2.0:0.01 --out chart.csv --plot chart.png")]
+Example: gearphase stability --rpm 1000:10000:20 --cr 1.0:2.0:0.01 --out chart.csv --plot chart.png")]
     Stability {
         /// Speeds, FROM:TO:STEP rpm.
-        #[arg(long, default_value = "1000:30000:50", value_name = "FROM:TO:STEP")]
+        #[arg(long, default_value = "1000:10000:20", value_name = "FROM:TO:STEP")]
         rpm: String,
         /// Contact ratios, FROM:TO:STEP (the default axis).
         #[arg(long, value_name = "FROM:TO:STEP", conflicts_with = "zeta_axis")]
@@ -251,6 +251,37 @@ Example: gearphase stability --rpm 1000:30000:50 --cr 1.0:2.0:0.01 --out chart.c
         #[arg(long, value_name = "FROM:TO:STEP")]
         zeta_axis: Option<String>,
         /// Chart output (CSV); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Map (PNG and SVG beside it).
+        #[arg(long, value_name = "FILE.png")]
+        plot: Option<PathBuf>,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Design map for a gear of two half-width sub-pairs: the worst stable response over a
+    /// speed range (period-one branch by continuation) as a function of the phase offset of the
+    /// second sub-pair and the split CR1 + CR2 = CR_SUM.
+    #[command(after_help = "\
+Columns: phase_offset,cr1,cr2,peak_rms_m,peak_p2p_m,folds (folds: turning points of the branch;
+each pair bounds a multiple-solution region with jumps).
+
+Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \\
+                          --out design.csv --plot design.png")]
+    Design {
+        /// CR1 + CR2.
+        #[arg(long, default_value_t = 3.0)]
+        cr_sum: f64,
+        /// Contact ratios of sub-pair 1, FROM:TO:STEP (CR2 = CR_SUM - CR1; both must be in [1, 2]).
+        #[arg(long, default_value = "1.0:1.5:0.05", value_name = "FROM:TO:STEP")]
+        cr1: String,
+        /// Phase offsets of sub-pair 2, FROM:TO:STEP base pitches.
+        #[arg(long, default_value = "0:0.95:0.05", value_name = "FROM:TO:STEP")]
+        offset: String,
+        /// Speed range, FROM:TO rpm.
+        #[arg(long, default_value = "500:6500", value_name = "FROM:TO")]
+        rpm: String,
+        /// Map output (CSV); standard output if absent.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
         /// Map (PNG and SVG beside it).
@@ -527,6 +558,53 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let unstable = cells.iter().filter(|c| c.spectral_radius > 1.0).count();
             eprintln!("gearphase: {} cells, {unstable} unstable", cells.len());
+            Ok(())
+        }
+        Command::Design {
+            cr_sum,
+            cr1,
+            offset,
+            rpm,
+            out,
+            plot,
+            model,
+        } => {
+            let cfg = model.config()?;
+            if !(2.0..=4.0).contains(&cr_sum) {
+                return Err(ConfigError::out_of_range("--cr-sum", cr_sum, "[2, 4]").into());
+            }
+            let cr1s = branch::parse_axis(&cr1, "--cr1", 1.0, 2.0)?;
+            let offsets = branch::parse_axis(&offset, "--offset", -1.0, 2.0)?;
+            let range = branch::parse_range(&rpm, "--rpm")?;
+            if cr1s.len() * offsets.len() > 10_000 {
+                return Err(ConfigError::out_of_range(
+                    "--cr1 x --offset",
+                    cr1s.len() * offsets.len(),
+                    "at most 10000 cells",
+                )
+                .into());
+            }
+            let t0 = Instant::now();
+            let cells = branch::run_design(&cfg, &offsets, &cr1s, cr_sum, range)?;
+            branch::write_design_csv(&cells, out.as_deref())?;
+            if let Some(p) = plot {
+                branch::plot_design(&branch::stem_of(&p), &cells, &offsets, &cr1s, &format!("Two half-width sub-pairs, CR1 + CR2 = {cr_sum}: worst stable AC RMS DTE over {}..{} rpm", range.0, range.1))?;
+            }
+            if let Some(best) = cells
+                .iter()
+                .filter(|c| c.peak_rms_m.is_finite())
+                .min_by(|a, b| a.peak_rms_m.total_cmp(&b.peak_rms_m))
+            {
+                eprintln!(
+                    "gearphase: {} cells in {:.1} s; best: CR {} + {} at offset {}, peak AC RMS {:.3} µm",
+                    cells.len(),
+                    t0.elapsed().as_secs_f64(),
+                    best.cr1,
+                    best.cr2,
+                    best.offset,
+                    best.peak_rms_m * 1e6
+                );
+            }
             Ok(())
         }
         Command::Params { format, model } => {
