@@ -301,7 +301,10 @@ pub fn parse_axis(s: &str, what: &str, lo: f64, hi: f64) -> Result<Vec<f64>, Con
     if n > 5000 {
         return Err(bad());
     }
-    Ok((0..n).map(|i| a + i as f64 * st).collect())
+    // Rounded to 1e-12 so that 0.7 is written 0.7, not 0.7000000000000001.
+    Ok((0..n)
+        .map(|i| ((a + i as f64 * st) * 1e12).round() / 1e12)
+        .collect())
 }
 
 pub fn run_design(

@@ -52,6 +52,7 @@ pub fn run(
     let claims = paper::evaluate(&plan, &results);
     let mut written = Written { files: Vec::new() };
     write_figures(out, &plan, &results, &mut written)?;
+    let periodic = periodic_section(out, &results, &mut written)?;
     let total_s = t.elapsed().as_secs_f64();
     write_reports(
         out,
@@ -61,6 +62,7 @@ pub fn run(
         quick,
         compute_s,
         total_s,
+        periodic,
         &mut written,
     )?;
     bar.finish_and_clear();
@@ -73,6 +75,109 @@ pub fn run(
         written.files.len(),
     );
     Ok(())
+}
+
+/// The speed pairs between which a sweep leaves its branch: consecutive points of one direction
+/// whose peak-to-peak DTE differs by more than a factor 1.5.
+fn sweep_jumps(points: &[gearphase::PointResult], dir: gearphase::Direction) -> Vec<(f64, f64)> {
+    let pts: Vec<_> = points.iter().filter(|p| p.direction == dir).collect();
+    pts.windows(2)
+        .filter(|w| !(1.0 / 1.5..=1.5).contains(&(w[1].dte_p2p_m / w[0].dte_p2p_m)))
+        .map(|w| (w[0].rpm, w[1].rpm))
+        .collect()
+}
+
+/// Periodic orbits of the reference normal gear by continuation over the study's speed range,
+/// beside its sweeps: the figure, the bifurcations as CSV, and the report section.
+fn periodic_section(
+    out: &Path,
+    results: &Results,
+    written: &mut Written,
+) -> anyhow::Result<Vec<Block>> {
+    let mut b = vec![Block::H(
+        2,
+        "Beyond the sweeps: periodic orbits of the normal gear".into(),
+    )];
+    let Some(curve) = results
+        .curves
+        .get("normal-cr1.75")
+        .filter(|c| !c.points.is_empty())
+    else {
+        return Ok(Vec::new());
+    };
+    let g = curve.spec.grid.rpm();
+    let c = match crate::branch::run_continue(&curve.spec.config, (g[0], g[g.len() - 1]), true) {
+        Ok(c) => c,
+        Err(e) => {
+            b.push(Block::P(format!("The continuation failed: {e}.")));
+            return Ok(b);
+        }
+    };
+    let stem = out.join("periodic-normal");
+    crate::branch::plot_branch(
+        &stem,
+        &c,
+        &curve.points,
+        "Normal gear, CR 1.75: periodic orbits (lines) and the study's sweeps (dots)",
+    )?;
+    written.files.push(stem.with_extension("png"));
+    written.files.push(stem.with_extension("svg"));
+    let folds = out.join("periodic-normal-bifurcations.csv");
+    crate::branch::write_folds_csv(&c, &folds)?;
+    written.files.push(folds);
+    b.push(Block::P(format!(
+        "The sweeps show only stable branches and place a jump within one speed step. Shooting on the mesh period with the exact solver and pseudo-arclength continuation in speed (`gearphase continue`) give the whole picture: {} branches (period one, and period two from the period doublings), {} periodic orbits, in {:.2} s. Stable orbits solid, unstable dashed, bifurcations crossed. An up sweep leaves a branch at its upper fold, a down sweep at its lower fold.",
+        c.branches.len(),
+        c.branches.iter().map(|br| br.points.len()).sum::<usize>(),
+        c.seconds
+    )));
+    let fmt = |v: &[(f64, f64)]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.iter()
+                .map(|(a, b)| format!("{a:.0}->{b:.0}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let kinds = |period: u32, kind: gearphase::periodic::BifurcationKind| {
+        let v: Vec<String> = c
+            .branches
+            .iter()
+            .filter(|br| br.points.first().is_some_and(|p| p.period == period))
+            .flat_map(|br| br.bifurcations.iter())
+            .filter(|f| f.kind == kind)
+            .map(|f| format!("{:.1}", f.rpm))
+            .collect();
+        if v.is_empty() {
+            "none".into()
+        } else {
+            format!("{} rpm", v.join(", "))
+        }
+    };
+    use gearphase::periodic::BifurcationKind as K;
+    b.push(Block::List(vec![
+        format!("folds of the period-one branch: {}", kinds(1, K::Fold)),
+        format!("period doublings: {}", kinds(1, K::PeriodDoubling)),
+        format!("folds of the period-two branches: {}", kinds(2, K::Fold)),
+        format!(
+            "sweep jumps up (last -> first speed of the jump, rpm): {}",
+            fmt(&sweep_jumps(&curve.points, gearphase::Direction::Up))
+        ),
+        format!(
+            "sweep jumps down: {}",
+            fmt(&sweep_jumps(&curve.points, gearphase::Direction::Down))
+        ),
+    ]));
+    b.push(Block::Img(
+        "periodic-normal.png".into(),
+        "periodic orbits and sweeps".into(),
+    ));
+    b.push(Block::P(
+        "[SVG](periodic-normal.svg) · [bifurcations CSV](periodic-normal-bifurcations.csv)".into(),
+    ));
+    Ok(b)
 }
 
 fn curves<'a>(results: &'a Results, ids: &[String]) -> anyhow::Result<Vec<&'a CurveResult>> {
@@ -387,6 +492,7 @@ fn write_reports(
     quick: bool,
     compute_s: f64,
     total_s: f64,
+    periodic: Vec<Block>,
     written: &mut Written,
 ) -> anyhow::Result<()> {
     let cfg = &plan.options.base;
@@ -467,6 +573,8 @@ fn write_reports(
         items.push(format!("figures: {}", c.figures.join(", ")));
         b.push(Block::List(items));
     }
+
+    b.extend(periodic);
 
     b.push(Block::H(2, "Model choices".into()));
     let lv = |id: &str| {
