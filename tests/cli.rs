@@ -302,6 +302,33 @@ fn help_teaches() {
     ] {
         assert!(h.contains(flag), "sweep --help lacks {flag}");
     }
+    for (cmd, words) in [
+        (
+            "continue",
+            &[
+                "--rpm",
+                "--folds",
+                "--plot",
+                "--sweep",
+                "Branch columns",
+                "Example",
+            ][..],
+        ),
+        (
+            "stability",
+            &["--cr", "--zeta-axis", "tongues", "Columns", "Example"][..],
+        ),
+        (
+            "design",
+            &["--cr-sum", "--offset", "Columns", "Example"][..],
+        ),
+    ] {
+        let o = gearphase(&[cmd, "--help"]);
+        let h = String::from_utf8(o.stdout).unwrap();
+        for w in words {
+            assert!(h.contains(w), "{cmd} --help lacks {w}");
+        }
+    }
 }
 
 /// `continue`, `stability` and `design` write their documented columns, plots beside, and

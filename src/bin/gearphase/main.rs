@@ -42,6 +42,11 @@ Examples:
   gearphase sweep --gear phasing --cr 1.25 --rpm 1000:4000:50 --format json --out p.json
   gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approach up --out trace.csv \\
                   --spectrum spectrum.csv
+  gearphase continue --plot branch.png --sweep 500:6500:50
+                                                     periodic orbits, folds, stability, with sweeps
+  gearphase stability --cr 1.0:2.0:0.01 --plot chart.png
+                                                     linear parametric instability tongues
+  gearphase design --cr-sum 3.0 --plot design.png    two sub-pairs: phase offset x CR split
   gearphase bench                                    time one 121-point sweep";
 
 #[derive(Debug, Parser)]
