@@ -541,16 +541,11 @@ fn run(
             }
             // Stuck (a grazing of the backlash boundary makes the map non-smooth): restart a
             // speed step beyond the farthest point reached, from the orbit a sweep would reach.
-            match restart(sh, opts, period, far, dir)? {
-                Some((yr, tr, orbit)) => {
-                    (y, t) = (yr, tr);
-                    far = (yr, orbit.rpm);
-                    branch.points.push(orbit);
-                    ds = opts.ds;
-                    continue;
-                }
-                None => break,
+            let r = restart(sh, opts, period, far, dir)?;
+            if !resume(r, (&mut y, &mut t, &mut far), &mut branch, &mut ds, opts) {
+                break;
             }
+            continue;
         }
         let (_, j) = sh.residual_jacobian(yc, period)?;
         let mut tn = tangent(j);
@@ -588,14 +583,9 @@ fn run(
                 break;
             }
             // The branch turned back out of the range: go on beyond its farthest point.
-            match restart(sh, opts, period, far, dir)? {
-                Some((yr, tr, orbit)) => {
-                    (y, t) = (yr, tr);
-                    far = (yr, orbit.rpm);
-                    branch.points.push(orbit);
-                    ds = opts.ds;
-                }
-                None => break,
+            let r = restart(sh, opts, period, far, dir)?;
+            if !resume(r, (&mut y, &mut t, &mut far), &mut branch, &mut ds, opts) {
+                break;
             }
         }
     }
@@ -603,17 +593,38 @@ fn run(
     Ok(branch)
 }
 
+/// A restart point, its tangent and its orbit.
+type Restart = ([f64; 3], [f64; 3], Orbit);
+
+/// Takes a restart into the running continuation (point, tangent, farthest point, step); false
+/// when there is none and the branch ends.
+fn resume(
+    r: Option<Restart>,
+    (y, t, far): (&mut [f64; 3], &mut [f64; 3], &mut ([f64; 3], f64)),
+    branch: &mut Branch,
+    ds: &mut f64,
+    opts: &ContinuationOptions,
+) -> bool {
+    let Some((yr, tr, orbit)) = r else {
+        return false;
+    };
+    (*y, *t) = (yr, tr);
+    *far = (yr, orbit.rpm);
+    branch.points.push(orbit);
+    *ds = opts.ds;
+    true
+}
+
 /// A new start `max_rpm_step` beyond `far` (scaled state, rpm): settle from its state at the new
 /// speed as a sweep step would, converge, and return the point, its tangent and its orbit
 /// (marked as after a gap). None when beyond the range or nothing converges.
-#[allow(clippy::type_complexity)]
 fn restart(
     sh: &mut Shooter,
     opts: &ContinuationOptions,
     period: u32,
     far: ([f64; 3], f64),
     dir: f64,
-) -> Result<Option<([f64; 3], [f64; 3], Orbit)>, SimError> {
+) -> Result<Option<Restart>, SimError> {
     let (lo, hi) = (
         opts.rpm_from.min(opts.rpm_to),
         opts.rpm_from.max(opts.rpm_to),
