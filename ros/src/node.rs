@@ -419,11 +419,17 @@ impl Loop<'_> {
             let period = 1.0 / self.settings.node.publish_rate_hz;
             t_pub += period;
             if rtf > 0.0 {
-                let due = wall0 + Duration::from_secs_f64(((t_pub - sim0) / rtf).max(0.0));
+                // Both spans are bounded (rtf >= 1e-6, publish_rate >= 1 Hz); saturate anyway.
+                let span = |s: f64| {
+                    Duration::try_from_secs_f64(s.max(0.0)).unwrap_or(Duration::from_secs(1 << 32))
+                };
+                let due = wall0
+                    .checked_add(span((t_pub - sim0) / rtf))
+                    .unwrap_or(wall0);
                 let now = Instant::now();
                 if due > now {
                     std::thread::sleep(due - now);
-                } else if now - due > Duration::from_secs_f64(period / rtf) {
+                } else if now - due > span(period / rtf) {
                     self.stats.overruns += 1;
                     // Far behind (a stall, a slow step): start pacing afresh instead of racing.
                     if now - due > Duration::from_millis(100) {
@@ -560,6 +566,10 @@ impl Loop<'_> {
             kv("last_rejected", s.last_reject.clone()),
             kv("resets", s.resets.to_string()),
             kv("publish_failures", s.publish_failures.to_string()),
+            kv(
+                "batch_samples_dropped",
+                self.plant.batch_dropped().to_string(),
+            ),
         ];
         let msg = DiagnosticArray {
             header: Header {

@@ -153,8 +153,8 @@ pub const SPECS: &[Spec] = &[
     spec("solver.reference_substeps", Integer, "RK5 sub-steps per step in reference mode", "", Range::Int(1, 1000), Yes),
     // The node's own.
     spec("config_file", Kind::String, "A gearphase TOML config read at start-up; -p values override it", "", Range::None, ReadOnly),
-    spec("publish_rate", Double, "Rate of ~/dte, ~/mesh_force, ~/joint_states, ~/dte_batch and /clock, Hz of simulated time", "> 0", Range::Float(0.0, 100_000.0), Yes),
-    spec("real_time_factor", Double, "Simulated seconds per wall-clock second (0 = as fast as possible, publishing /clock)", "", Range::Float(0.0, 1e6), Yes),
+    spec("publish_rate", Double, "Rate of ~/dte, ~/mesh_force, ~/joint_states, ~/dte_batch and /clock, Hz of simulated time", "", Range::Float(1.0, 100_000.0), Yes),
+    spec("real_time_factor", Double, "Simulated seconds per wall-clock second (0 = as fast as possible, publishing /clock)", "0, or in [1e-6, 1e6]", Range::Float(0.0, 1e6), Yes),
     spec("min_speed_rad_s", Double, "Smallest accepted ~/cmd_speed, rad/s", "at most max_speed_rad_s", Range::Float(-1e5, 1e5), Yes),
     spec("max_speed_rad_s", Double, "Largest accepted ~/cmd_speed, rad/s", "at least min_speed_rad_s", Range::Float(-1e5, 1e5), Yes),
     spec("max_torque_n_m", Double, "Largest accepted magnitude of ~/cmd_torque and ~/cmd_load_torque, N m", "> 0", Range::Float(0.0, 1e9), Yes),
@@ -548,8 +548,17 @@ fn check_node(n: &NodeSettings) -> Result<(), ParamError> {
             Err(err(name, format!("{v} is outside {l}{lo}, {hi}]")))
         }
     };
-    finite_in("publish_rate", n.publish_rate_hz, 0.0, 100_000.0, true)?;
+    finite_in("publish_rate", n.publish_rate_hz, 1.0, 100_000.0, false)?;
     finite_in("real_time_factor", n.real_time_factor, 0.0, 1e6, false)?;
+    if n.real_time_factor > 0.0 && n.real_time_factor < 1e-6 {
+        return Err(err(
+            "real_time_factor",
+            format!(
+                "{} is neither 0 (unpaced) nor in [1e-6, 1e6]",
+                n.real_time_factor
+            ),
+        ));
+    }
     finite_in("min_speed_rad_s", n.min_speed_rad_s, -1e5, 1e5, false)?;
     finite_in("max_speed_rad_s", n.max_speed_rad_s, -1e5, 1e5, false)?;
     finite_in("max_torque_n_m", n.max_torque_n_m, 0.0, 1e9, true)?;
@@ -751,6 +760,20 @@ mod tests {
             .with(&[("max_speed_rad_s".into(), ParameterValue::Double(-5.0))])
             .unwrap_err();
         assert!(e.reason.contains("above max_speed_rad_s"), "{e}");
+        // Pacing and rate bounds keep every time span of the loop finite.
+        for (name, v) in [
+            ("real_time_factor", 1e-9),
+            ("publish_rate", 0.5),
+            ("publish_rate", 1e9),
+        ] {
+            let e = s
+                .with(&[(name.into(), ParameterValue::Double(v))])
+                .unwrap_err();
+            assert_eq!(e.name, name, "{e}");
+        }
+        assert!(s
+            .with(&[("real_time_factor".into(), ParameterValue::Double(0.0))])
+            .is_ok());
         // Integers widen to doubles, as `ros2 param set x 2` sends an integer.
         let t = s
             .with(&[("gear.backlash_m".into(), ParameterValue::Integer(0))])

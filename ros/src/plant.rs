@@ -75,7 +75,12 @@ pub struct Plant {
     t_base_s: f64,
     batch: Vec<[f64; 2]>,
     batch_on: bool,
+    batch_dropped: u64,
 }
+
+/// Most samples held for one `~/dte_batch` message (16 MB); beyond, samples are counted as
+/// dropped (a tiny step with a slow publish rate would otherwise grow without bound).
+pub const MAX_BATCH: usize = 1 << 20;
 
 impl Plant {
     /// A plant of `config` at rest in static equilibrium, speed 0, the configured torque.
@@ -95,6 +100,7 @@ impl Plant {
             t_base_s: 0.0,
             batch: Vec::new(),
             batch_on: true,
+            batch_dropped: 0,
         };
         p.apply_commands().map_err(|e| e.to_string())?;
         Ok(p)
@@ -250,11 +256,15 @@ impl Plant {
         }
         let result = if self.batch_on {
             let t0 = self.t_base_s + self.steps as f64 * h;
-            let batch = &mut self.batch;
+            let (batch, dropped) = (&mut self.batch, &mut self.batch_dropped);
             let mut i = 0u64;
             self.sim.sample_steps(n, |x, _k| {
                 i += 1;
-                batch.push([t0 + i as f64 * h, x]);
+                if batch.len() < MAX_BATCH {
+                    batch.push([t0 + i as f64 * h, x]);
+                } else {
+                    *dropped += 1;
+                }
             })
         } else {
             self.sim.advance_steps(n)
@@ -347,6 +357,11 @@ impl Plant {
             velocity_rad_s: [speed + o.omega1_rad_s, speed * ratio + o.omega2_rad_s],
             effort_n_m: [self.commands.input_torque_n_m, load],
         }
+    }
+
+    /// Samples not kept for `~/dte_batch` because a message would exceed [`MAX_BATCH`].
+    pub fn batch_dropped(&self) -> u64 {
+        self.batch_dropped
     }
 
     /// The samples `(time s, DTE m)` collected since the last call.
