@@ -424,3 +424,43 @@ fn branch_commands_write_documented_files() {
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// An output that is not a regular file (a FIFO here; `/dev/null` alike) is written in place:
+/// the atomic write-then-rename of regular files must not replace it.
+#[test]
+fn special_file_outputs_are_written_in_place() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    // The reader reports through a channel: were the FIFO replaced, its open would block.
+    let (tx, rx) = std::sync::mpsc::channel();
+    {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || tx.send(std::fs::read_to_string(fifo)));
+    }
+    let o = gearphase(&[
+        "stability",
+        "--rpm",
+        "5000:5100:100",
+        "--cr",
+        "1.5:1.5:0.1",
+        "--out",
+        fifo.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = rx
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("nothing was written to the FIFO")
+        .unwrap();
+    assert!(text.starts_with("rpm,contact_ratio"), "{text}");
+    assert!(
+        std::fs::metadata(&fifo).unwrap().file_type().is_fifo(),
+        "the FIFO was replaced"
+    );
+    assert!(!dir.path().join("pipe.partial").exists());
+}

@@ -9,9 +9,12 @@ use gearphase::stiffness::MeshStiffness;
 use gearphase::Config;
 
 /// Standard output, or a file written under a temporary name and renamed into place only when
-/// everything succeeded (a failed run leaves `FILE.partial` and never a truncated `FILE`).
+/// everything succeeded (a failed run leaves `FILE.partial` and never a truncated `FILE`). A
+/// destination that exists and is not a regular file (`/dev/null`, a FIFO, a terminal) is
+/// written in place: renaming over it would replace the device.
 pub enum Output {
     Stdout(BufWriter<std::io::Stdout>),
+    Special(BufWriter<File>),
     File {
         w: BufWriter<File>,
         tmp: PathBuf,
@@ -23,6 +26,13 @@ impl Output {
     pub fn create(path: Option<&Path>) -> anyhow::Result<Output> {
         match path {
             None => Ok(Output::Stdout(BufWriter::new(std::io::stdout()))),
+            Some(dest) if std::fs::metadata(dest).is_ok_and(|m| !m.is_file() && !m.is_dir()) => {
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(dest)
+                    .with_context(|| format!("cannot open {}", dest.display()))?;
+                Ok(Output::Special(BufWriter::new(f)))
+            }
             Some(dest) => {
                 if let Some(dir) = dest.parent().filter(|d| !d.as_os_str().is_empty()) {
                     std::fs::create_dir_all(dir)
@@ -45,6 +55,7 @@ impl Output {
     pub fn writer(&mut self) -> &mut dyn Write {
         match self {
             Output::Stdout(w) => w,
+            Output::Special(w) => w,
             Output::File { w, .. } => w,
         }
     }
@@ -57,6 +68,11 @@ impl Output {
                 let flushed = w.flush();
                 res?;
                 flushed.context("cannot write standard output")
+            }
+            Output::Special(mut w) => {
+                let flushed = w.flush();
+                res?;
+                flushed.context("cannot write the output")
             }
             Output::File { mut w, tmp, dest } => {
                 let flushed = w.flush();
