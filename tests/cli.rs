@@ -316,7 +316,7 @@ fn help_teaches() {
         ),
         (
             "stability",
-            &["--cr", "--zeta-axis", "tongues", "Columns", "Example"][..],
+            &["--cr-axis", "--zeta-axis", "tongues", "Columns", "Example"][..],
         ),
         (
             "design",
@@ -370,7 +370,7 @@ fn branch_commands_write_documented_files() {
         "stability",
         "--rpm",
         "5000:8000:100",
-        "--cr",
+        "--cr-axis",
         "1.2:1.8:0.2",
         "--out",
         &p("c.csv"),
@@ -411,7 +411,7 @@ fn branch_commands_write_documented_files() {
     for (args, needle) in [
         (&["continue", "--rpm", "3000:1000"][..], "--rpm"),
         (&["continue", "--rpm", "fast"][..], "--rpm"),
-        (&["stability", "--cr", "0.5:1.5:0.1"][..], "--cr"),
+        (&["stability", "--cr-axis", "0.5:1.5:0.1"][..], "--cr-axis"),
         (&["stability", "--rpm", "1000:2000:0"][..], "--rpm"),
         (&["design", "--cr-sum", "9"][..], "--cr-sum"),
         (
@@ -447,7 +447,7 @@ fn special_file_outputs_are_written_in_place() {
         "stability",
         "--rpm",
         "5000:5100:100",
-        "--cr",
+        "--cr-axis",
         "1.5:1.5:0.1",
         "--out",
         fifo.to_str().unwrap(),

@@ -44,7 +44,7 @@ Examples:
                   --spectrum spectrum.csv
   gearphase continue --plot branch.png --sweep 500:6500:50
                                                      periodic orbits, folds, stability, with sweeps
-  gearphase stability --cr 1.0:2.0:0.01 --plot chart.png
+  gearphase stability --cr-axis 1.0:2.0:0.01 --plot chart.png
                                                      linear parametric instability tongues
   gearphase design --cr-sum 3.0 --plot design.png    two sub-pairs: phase offset x CR split
   gearphase bench                                    time one 121-point sweep";
@@ -244,14 +244,15 @@ Example: gearphase continue --rpm 500:6500 --out branch.csv --folds folds.csv \\
     #[command(after_help = "\
 Columns: rpm,contact_ratio|damping_ratio,spectral_radius,unstable.
 
-Example: gearphase stability --rpm 1000:10000:20 --cr 1.0:2.0:0.01 --out chart.csv --plot chart.png")]
+Example: gearphase stability --rpm 1000:10000:20 --cr-axis 1.0:2.0:0.01 --out chart.csv \\
+                           --plot chart.png")]
     Stability {
         /// Speeds, FROM:TO:STEP rpm.
         #[arg(long, default_value = "1000:10000:20", value_name = "FROM:TO:STEP")]
         rpm: String,
-        /// Contact ratios, FROM:TO:STEP (the default axis).
+        /// Contact ratios, FROM:TO:STEP (the default axis, 1.0:2.0:0.02).
         #[arg(long, value_name = "FROM:TO:STEP", conflicts_with = "zeta_axis")]
-        cr: Option<String>,
+        cr_axis: Option<String>,
         /// Damping ratios instead of contact ratios, FROM:TO:STEP.
         #[arg(long, value_name = "FROM:TO:STEP")]
         zeta_axis: Option<String>,
@@ -526,7 +527,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Stability {
             rpm,
-            cr,
+            cr_axis,
             zeta_axis,
             out,
             plot,
@@ -534,18 +535,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let cfg = model.config()?;
             let rpms = branch::parse_axis(&rpm, "--rpm", 1.0, 1e6)?;
-            let (axis, values) = match (&cr, &zeta_axis) {
+            let (axis, values) = match (&cr_axis, &zeta_axis) {
                 (_, Some(z)) => (
                     gearphase::periodic::ChartAxis::DampingRatio,
                     branch::parse_axis(z, "--zeta-axis", 0.0, 2.0)?,
                 ),
                 (Some(c), None) => (
                     gearphase::periodic::ChartAxis::ContactRatio,
-                    branch::parse_axis(c, "--cr", 1.0, 2.0)?,
+                    branch::parse_axis(c, "--cr-axis", 1.0, 2.0)?,
                 ),
                 (None, None) => (
                     gearphase::periodic::ChartAxis::ContactRatio,
-                    branch::parse_axis("1.0:2.0:0.02", "--cr", 1.0, 2.0)?,
+                    branch::parse_axis("1.0:2.0:0.02", "--cr-axis", 1.0, 2.0)?,
                 ),
             };
             if rpms.len() * values.len() > 4_000_000 {
