@@ -267,6 +267,17 @@ impl Shooter {
     /// cycle) and Floquet multipliers.
     pub fn orbit(&mut self, rpm: f64, period: u32, y: [f64; 2]) -> Result<Orbit, SimError> {
         let (_, j) = self.residual_jacobian([y[0], y[1], rpm / 1000.0], period)?;
+        self.orbit_with(rpm, period, y, j)
+    }
+
+    /// [`Shooter::orbit`] with the residual's Jacobian at `y` already computed.
+    fn orbit_with(
+        &mut self,
+        rpm: f64,
+        period: u32,
+        y: [f64; 2],
+        j: [[f64; 3]; 2],
+    ) -> Result<Orbit, SimError> {
         let m = [[j[0][0] + 1.0, j[0][1]], [j[1][0], j[1][1] + 1.0]];
         let (x0, v0) = self.physical(y);
         self.start(rpm, x0, v0)?;
@@ -317,12 +328,8 @@ impl Shooter {
     /// The scaled state at mesh phase 0 after `cycles` mesh cycles from static equilibrium at
     /// `rpm` (a starting guess on the branch a sweep would find).
     pub fn settle(&mut self, rpm: f64, cycles: u32) -> Result<[f64; 2], SimError> {
-        let (x, _) = self.physical([0.0, 0.0]);
-        self.start(rpm, x, 0.0)?;
-        self.sim
-            .advance(f64::from(cycles) * self.mesh_period_s(rpm))?;
-        let s = *self.sim.state();
-        Ok(self.scaled(s.dte_m, s.dte_velocity_m_s))
+        // Scaled (0, 0) is the static equilibrium b + F/k_m at rest.
+        self.settle_from([0.0, 0.0], rpm, cycles)
     }
 }
 
@@ -411,7 +418,7 @@ pub fn continue_branch(cfg: &Config, opts: &ContinuationOptions) -> Result<Branc
     if t[2] * dir < 0.0 {
         t = [-t[0], -t[1], -t[2]];
     }
-    let first = sh.orbit(opts.rpm_from, period, y0)?;
+    let first = sh.orbit_with(opts.rpm_from, period, y0, j)?;
     run(&mut sh, opts, period, y, t, first, None)
 }
 
@@ -552,7 +559,7 @@ fn run(
         if tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2] < 0.0 {
             tn = [-tn[0], -tn[1], -tn[2]];
         }
-        let orbit = sh.orbit(1000.0 * yc[2], period, [yc[0], yc[1]])?;
+        let orbit = sh.orbit_with(1000.0 * yc[2], period, [yc[0], yc[1]], j)?;
         let last = *branch.points.last().expect("the start point");
         // The first step off a branch switch starts with a zero speed component: no fold there.
         if branch.points.len() > 1 || merge_period.is_none() {
@@ -643,7 +650,7 @@ fn restart(
     if t[2] * dir < 0.0 {
         t = [-t[0], -t[1], -t[2]];
     }
-    let mut orbit = sh.orbit(rpm, period, yr)?;
+    let mut orbit = sh.orbit_with(rpm, period, yr, j)?;
     orbit.after_gap = true;
     Ok(Some((y, t, orbit)))
 }

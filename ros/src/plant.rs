@@ -442,6 +442,24 @@ mod tests {
         assert_eq!(p.joints().effort_n_m, [120.0, 80.0]);
     }
 
+    /// Unequal gears pin the kinematics: To = (r2/r1) Ti follows the torque command and the
+    /// gear turns at z1/z2 of the pinion (z1 = 50, z2 = 100, r2 = 2 r1, rigid part to 1e-3 rad).
+    #[test]
+    fn unequal_gears_follow_the_ratios() {
+        let mut cfg = Config::default();
+        cfg.gear.teeth_gear = 100;
+        cfg.gear.base_radius_gear_m = 2.0 * cfg.gear.base_radius_pinion_m;
+        let mut p = Plant::new(&cfg, limits()).unwrap();
+        p.command_torque(100.0).unwrap();
+        assert_eq!(p.joints().effort_n_m, [100.0, 200.0]);
+        p.command_speed(100.0).unwrap();
+        p.advance_to(0.1).unwrap();
+        let j = p.joints();
+        assert!((j.position_rad[0] - 10.0).abs() < 1e-2, "{j:?}");
+        assert!((j.position_rad[1] - 5.0).abs() < 1e-2, "{j:?}");
+        assert!((j.velocity_rad_s[1] - 50.0).abs() < 1.0, "{j:?}");
+    }
+
     /// Zero backlash, zero damping, normal gear inside the f_m = f_n tongue: the linear model is
     /// parametrically unstable; the plant must reset to rest instead of producing NaN.
     #[test]
