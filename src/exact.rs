@@ -39,6 +39,24 @@ impl Side {
     }
 }
 
+/// An affine map of the state (x, v): `m (x, v) + c`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Affine {
+    pub(crate) m: [[f64; 2]; 2],
+    pub(crate) c: [f64; 2],
+}
+
+impl Affine {
+    /// The image of (x, v).
+    #[inline(always)]
+    pub(crate) fn apply(&self, x: f64, v: f64) -> (f64, f64) {
+        (
+            self.m[0][0] * x + self.m[0][1] * v + self.c[0],
+            self.m[1][0] * x + self.m[1][1] * v + self.c[1],
+        )
+    }
+}
+
 /// The constant-coefficient dynamics of one (stiffness, side) piece.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Piece {
@@ -116,6 +134,37 @@ impl Piece {
             (1.0, t)
         };
         [[e * (c + a * s), e * s], [-e * w0sq * s, e * (c - a * s)]]
+    }
+
+    /// The propagator over `t` as an affine map of (x, v): exact, since each piece is linear.
+    pub(crate) fn affine(&self, t: f64) -> Affine {
+        match self.side {
+            Side::Flight => {
+                let g = 2.0 * self.alpha;
+                if g * t < 1e-8 {
+                    Affine {
+                        m: [[1.0, t - 0.5 * g * t * t], [0.0, 1.0 - g * t]],
+                        c: [0.5 * self.acc * t * t, self.acc * t],
+                    }
+                } else {
+                    let e = (-g * t).exp();
+                    let vinf = self.acc / g;
+                    let s = (1.0 - e) / g;
+                    Affine {
+                        m: [[1.0, s], [0.0, e]],
+                        c: [vinf * (t - s), vinf * (1.0 - e)],
+                    }
+                }
+            }
+            _ => {
+                let m = self.contact_matrix(t);
+                let xeq = self.xeq;
+                Affine {
+                    m,
+                    c: [xeq - m[0][0] * xeq, -m[1][0] * xeq],
+                }
+            }
+        }
     }
 
     /// State after `t` from (x, v).
@@ -366,6 +415,67 @@ impl Piece {
             t = next;
         }
         hi
+    }
+}
+
+/// Longest steady-state period, in mesh cycles, that [`CycleWatch`] recognises.
+pub(crate) const MAX_STEADY_PERIOD: usize = 4;
+
+/// How closely a steady state repeats, relative to the size of the state, before the rest of a
+/// discarded transient is skipped: a few tens of ulps.
+pub(crate) const STEADY_TOL: f64 = 1e-14;
+
+/// Watches the state at the start of successive mesh cycles for a periodic steady state.
+///
+/// Over one mesh cycle the exact solver is a fixed map of the state (the same pieces in the same
+/// order, at a fixed speed and force). Once the state at a cycle start repeats the one `p`
+/// cycles earlier to [`STEADY_TOL`] for `2 p` cycles running, the motion is a period-`p` orbit
+/// to within round-off, and whole multiples of `p` cycles leave it unchanged: a transient that
+/// nobody samples can then jump over them. Quasi-periodic and chaotic motion never repeats, so
+/// it is never skipped.
+#[derive(Debug, Clone)]
+pub(crate) struct CycleWatch {
+    ring: [[f64; 2]; MAX_STEADY_PERIOD + 1],
+    pushed: usize,
+    streak: [usize; MAX_STEADY_PERIOD + 1],
+    b: f64,
+    omega: f64,
+}
+
+impl CycleWatch {
+    /// A watch for a model with half backlash `b` whose fastest natural angular frequency is
+    /// `omega` (it scales velocities to displacements).
+    pub(crate) fn new(b: f64, omega: f64) -> CycleWatch {
+        CycleWatch {
+            ring: [[0.0; 2]; MAX_STEADY_PERIOD + 1],
+            pushed: 0,
+            streak: [0; MAX_STEADY_PERIOD + 1],
+            b,
+            omega,
+        }
+    }
+
+    /// Records the state at the start of a mesh cycle. Returns the period, in cycles, once the
+    /// motion has settled on a periodic orbit.
+    pub(crate) fn push(&mut self, x: f64, v: f64) -> Option<usize> {
+        let n = self.pushed;
+        let scale = x.abs().max(self.b).max(v.abs() / self.omega);
+        let (tol_x, tol_v) = (STEADY_TOL * scale, STEADY_TOL * scale * self.omega);
+        let mut found = None;
+        for p in 1..=MAX_STEADY_PERIOD.min(n) {
+            let [x_old, v_old] = self.ring[(n - p) % (MAX_STEADY_PERIOD + 1)];
+            if (x - x_old).abs() <= tol_x && (v - v_old).abs() <= tol_v {
+                self.streak[p] += 1;
+            } else {
+                self.streak[p] = 0;
+            }
+            if found.is_none() && self.streak[p] >= 2 * p {
+                found = Some(p);
+            }
+        }
+        self.ring[n % (MAX_STEADY_PERIOD + 1)] = [x, v];
+        self.pushed += 1;
+        found
     }
 }
 

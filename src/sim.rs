@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::error::{ConfigError, SimError};
-use crate::exact::{Piece, Side};
+use crate::exact::{Affine, CycleWatch, Piece, Side};
 use crate::model::{Contact, Model};
 use crate::params::{rad_s_to_rpm, Config, Method};
 use crate::rk5::{dp5_step, System};
@@ -207,7 +207,32 @@ struct ExactCache {
     /// Contact propagators over the segment and over h: [back, drive] each.
     full: Vec<[[[f64; 2]; 2]; 2]>,
     step: Vec<[[[f64; 2]; 2]; 2]>,
+    /// Maps over h and over `SAMPLE_CHAINS` h: [back, flight, drive] per segment.
+    h_maps: Vec<[[Affine; 2]; 3]>,
     zeros: Vec<f64>,
+}
+
+/// How a closed-form piece of the exact solver ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PieceEnd {
+    /// At a stiffness switch.
+    Switch,
+    /// At a backlash boundary crossing.
+    Crossing,
+    /// At the end of the requested interval.
+    Limit,
+}
+
+/// One closed-form piece: segment, side, duration, end state (snapped to the side it enters)
+/// and unwrapped end phase.
+#[derive(Debug, Clone, Copy)]
+struct PieceStep {
+    j: usize,
+    side: Side,
+    t: f64,
+    end: [f64; 2],
+    phase_end: f64,
+    how: PieceEnd,
 }
 
 fn side_index(s: Side) -> usize {
@@ -217,6 +242,35 @@ fn side_index(s: Side) -> usize {
         Side::Drive => 2,
     }
 }
+
+/// Fills `out` with the DTE of successive samples one step apart, the first at `y0`, by the
+/// one-step map `maps[0]` and the `SAMPLE_CHAINS`-step map `maps[1]`: after the first few
+/// samples, the samples go forward in independent chains, so the loop is not bound by the
+/// latency of one map per sample.
+#[inline(always)]
+fn fill_samples(out: &mut [f64], y0: (f64, f64), maps: &[Affine; 2]) {
+    let len = out.len();
+    let mut chains = [y0; SAMPLE_CHAINS];
+    for i in 1..len.min(SAMPLE_CHAINS) {
+        chains[i] = maps[0].apply(chains[i - 1].0, chains[i - 1].1);
+        out[i] = chains[i].0;
+    }
+    let mut i = SAMPLE_CHAINS;
+    while i + SAMPLE_CHAINS <= len {
+        for (l, y) in chains.iter_mut().enumerate() {
+            *y = maps[1].apply(y.0, y.1);
+            out[i + l] = y.0;
+        }
+        i += SAMPLE_CHAINS;
+    }
+    for (l, y) in chains.iter_mut().take(len.saturating_sub(i)).enumerate() {
+        *y = maps[1].apply(y.0, y.1);
+        out[i + l] = y.0;
+    }
+}
+
+/// Independent sample chains of [`fill_samples`].
+const SAMPLE_CHAINS: usize = 4;
 
 /// Most events one call to the exact solver handles before it reports divergence.
 const MAX_EVENTS: u64 = 100_000_000;
@@ -233,6 +287,10 @@ pub struct Simulation {
     hint: usize,
     cache: StepCache,
     exact: Option<Box<ExactCache>>,
+    steady_skip: bool,
+    skipped_cycles: u64,
+    /// Scratch for the samples of one piece.
+    chunk: Vec<f64>,
 }
 
 /// A DTE beyond this magnitude, m, is taken as divergence: no gear pair deflects a metre.
@@ -276,6 +334,9 @@ impl Simulation {
                 maps: Vec::new(),
             },
             exact: None,
+            steady_skip: true,
+            skipped_cycles: 0,
+            chunk: Vec::new(),
             inputs,
             model,
         };
@@ -625,16 +686,22 @@ impl Simulation {
         }
     }
 
-    /// Advances by `n` solver steps without looking at them (a discarded transient): the exact
-    /// solver crosses the interval in one go, from event to event.
+    /// Advances by `n` solver steps without looking at them (a discarded transient). The exact
+    /// solver crosses the interval from event to event without sampling it and, once the motion
+    /// has settled on a periodic orbit (see [`Simulation::set_steady_skip`]), jumps over whole
+    /// periods of it.
     pub fn advance_steps(&mut self, n: u64) -> Result<(), SimError> {
         if self.model.config().solver.method == Method::Exact {
-            let h = self.step_s();
-            // In chunks, so that the end lands on the sample grid as step-by-step would.
-            for _ in 0..n / 1000 {
-                self.advance(1000.0 * h)?;
+            let dt = n as f64 * self.step_s();
+            let mut cache = self.exact_cache();
+            let res = self.advance_exact_skipping(&mut cache, dt);
+            self.exact = Some(cache);
+            res?;
+            if self.state.is_finite() && self.state.dte_m.abs() < DIVERGENCE_LIMIT_M {
+                Ok(())
+            } else {
+                Err(self.diverged())
             }
-            self.advance((n % 1000) as f64 * h)
         } else {
             for _ in 0..n {
                 self.step()?;
@@ -643,11 +710,35 @@ impl Simulation {
         }
     }
 
+    /// Whether [`Simulation::advance_steps`] with the exact solver may skip whole periods of a
+    /// settled periodic orbit (default: on). The skip begins once the state at the start of a
+    /// mesh cycle repeats the one `p` cycles earlier (`p` up to 4) to 1e-14 of its size for
+    /// `2 p` cycles running; the state it leaves is then the one event-by-event propagation
+    /// gives, up to that round-off. Off, every event is propagated.
+    pub fn set_steady_skip(&mut self, on: bool) {
+        self.steady_skip = on;
+    }
+
     /// Takes `n` solver steps, calling `f(x, k)` with the DTE and the mesh stiffness after
     /// each (the averaging window of a sweep). Same results as `n` calls of [`Simulation::step`];
-    /// the exact solver carries a piece that provably stays in contact by one cached 2 x 2
-    /// product per sample.
+    /// the exact solver evaluates the samples inside each closed-form piece by the piece's
+    /// one-step map instead of handling each step as an event.
     pub fn sample_steps(&mut self, n: u64, mut f: impl FnMut(f64, f64)) -> Result<(), SimError> {
+        self.sample_chunks(n, |xs, k| {
+            for &x in xs {
+                f(x, k)
+            }
+        })
+    }
+
+    /// As [`Simulation::sample_steps`], handing the samples over in runs that share one mesh
+    /// stiffness: `f(xs, k)` with consecutive DTE samples `xs` (oldest first) and their
+    /// stiffness `k`. Runs are never empty; their lengths depend on the solver.
+    pub fn sample_chunks(
+        &mut self,
+        n: u64,
+        mut f: impl FnMut(&[f64], f64),
+    ) -> Result<(), SimError> {
         if self.model.config().solver.method != Method::Exact {
             for _ in 0..n {
                 self.step()?;
@@ -656,55 +747,92 @@ impl Simulation {
                     .model
                     .stiffness()
                     .lookup(self.state.mesh_phase, &mut hint);
-                f(self.state.dte_m, k);
+                f(&[self.state.dte_m], k);
             }
             return Ok(());
         }
-        let h = self.step_s();
         let mut cache = self.exact_cache();
-        let model = Arc::clone(&self.model);
-        let segs = model.stiffness().segments();
-        let b = model.b;
-        // Whether the current piece provably stays on its contact side until its segment ends.
-        let mut safe = false;
-        let mut res = Ok(());
-        for _ in 0..n {
-            let j = self.hint;
-            let seg = segs[j];
-            let phase1 = self.state.mesh_phase + self.fm * h;
-            if safe && self.fm > 0.0 && phase1 < seg.end {
-                let x = self.state.dte_m;
-                let side = Side::of(x, b);
-                let piece = &cache.pieces[j][side_index(side)];
-                let m = &cache.step[j][if side == Side::Back { 0 } else { 1 }];
-                let y = x - piece.xeq();
-                let v = self.state.dte_velocity_m_s;
-                let y1 = [
-                    piece.xeq() + m[0][0] * y + m[0][1] * v,
-                    m[1][0] * y + m[1][1] * v,
-                ];
-                self.finish_substep(y1, h, phase1);
-            } else {
-                if let Err(e) = self.advance_exact_with(&mut cache, h) {
-                    res = Err(e);
-                    break;
-                }
-                model
-                    .stiffness()
-                    .lookup(self.state.mesh_phase, &mut self.hint);
-                let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
-                let side = Side::of(x, b);
-                safe = side != Side::Flight
-                    && cache.pieces[self.hint][side_index(side)].surely_stays(x, v);
-                if !(x.abs() < DIVERGENCE_LIMIT_M && v.is_finite()) {
-                    res = Err(self.diverged());
-                    break;
-                }
-            }
-            f(self.state.dte_m, segs[self.hint].k_n_m);
-        }
+        let mut chunk = std::mem::take(&mut self.chunk);
+        let res = self.sample_exact(&mut cache, n, &mut chunk, &mut f);
+        self.chunk = chunk;
         self.exact = Some(cache);
         res
+    }
+
+    /// The exact solver's sampling: samples at k h (k = 1..=n) from the current instant, each
+    /// evaluated on the closed-form piece that contains it (the first of a piece from the
+    /// piece's start, the others by the piece's one-step map), handed to `f` a piece at a time
+    /// through `chunk`.
+    fn sample_exact(
+        &mut self,
+        cache: &mut ExactCache,
+        n: u64,
+        chunk: &mut Vec<f64>,
+        f: &mut impl FnMut(&[f64], f64),
+    ) -> Result<(), SimError> {
+        let h = cache.h;
+        let model = Arc::clone(&self.model);
+        let segs = model.stiffness().segments();
+        let t_last = n as f64 * h;
+        // Index of the next sample and the offset of the current state from the window start.
+        let (mut k, mut t) = (1u64, 0.0);
+        let mut events = 0u64;
+        while k <= n {
+            events += 1;
+            if events > MAX_EVENTS {
+                return Err(self.diverged());
+            }
+            let limit = t_last - t;
+            if !(limit > 0.0) {
+                // The window ends here to round-off: the remaining samples are this state.
+                let x = self.state.dte_m;
+                let kk = model
+                    .stiffness()
+                    .lookup(self.state.mesh_phase, &mut self.hint);
+                chunk.clear();
+                chunk.resize((n + 1 - k) as usize, x);
+                f(chunk, kk);
+                break;
+            }
+            let (x0, v0) = (self.state.dte_m, self.state.dte_velocity_m_s);
+            let p = self.exact_piece(cache, limit);
+            let stiffness = segs[p.j].k_n_m;
+            let t_end = t + p.t;
+            // The window's last sample is the end state of a piece that the window ends.
+            let last_inside = if p.how == PieceEnd::Limit { n - 1 } else { n };
+            let s = k as f64 * h;
+            if k <= last_inside && s < t_end {
+                // Samples k..k_end (exclusive) lie in [s, t_end).
+                let fit = ((t_end - s) / h).ceil().max(1.0);
+                let mut k_end = (k + fit as u64).min(last_inside + 1);
+                // Round-off in the count: the last sample must lie before t_end.
+                while k_end > k + 1 && (k_end - 1) as f64 * h >= t_end {
+                    k_end -= 1;
+                }
+                let side = side_index(p.side);
+                let (x, v) = cache.pieces[p.j][side].propagate(x0, v0, s - t);
+                // Sized first, so that the states stay in registers through the loop.
+                chunk.clear();
+                chunk.resize((k_end - k) as usize, x);
+                fill_samples(chunk, (x, v), &cache.h_maps[p.j][side]);
+                f(chunk, stiffness);
+                k = k_end;
+            }
+            self.finish_substep(p.end, p.t, p.phase_end);
+            t = t_end;
+            let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
+            if !(x.abs() < DIVERGENCE_LIMIT_M && v.is_finite()) {
+                return Err(self.diverged());
+            }
+            if p.how == PieceEnd::Limit {
+                let kk = model
+                    .stiffness()
+                    .lookup(self.state.mesh_phase, &mut self.hint);
+                f(&[x], kk);
+                k = n + 1;
+            }
+        }
+        Ok(())
     }
 
     fn exact_cache(&mut self) -> Box<ExactCache> {
@@ -725,6 +853,7 @@ impl Simulation {
             durations: Vec::with_capacity(segs.len()),
             full: Vec::with_capacity(segs.len()),
             step: Vec::with_capacity(segs.len()),
+            h_maps: Vec::with_capacity(segs.len()),
             zeros: Vec::new(),
         };
         for seg in segs {
@@ -749,6 +878,9 @@ impl Simulation {
             cache
                 .step
                 .push([p[0].contact_matrix(h), p[2].contact_matrix(h)]);
+            cache
+                .h_maps
+                .push(p.map(|p| [p.affine(h), p.affine(SAMPLE_CHAINS as f64 * h)]));
             cache.durations.push(dur);
             cache.pieces.push(p);
         }
@@ -758,14 +890,66 @@ impl Simulation {
     /// Exact propagation over `dt`: closed-form pieces from event to event.
     fn advance_exact(&mut self, dt: f64) -> Result<(), SimError> {
         let mut cache = self.exact_cache();
-        let res = self.advance_exact_with(&mut cache, dt);
+        let res = self.advance_exact_with(&mut cache, dt, false);
         self.exact = Some(cache);
-        res
+        res.map(|_| ())
     }
 
-    fn advance_exact_with(&mut self, cache: &mut ExactCache, dt: f64) -> Result<(), SimError> {
-        let b = self.model.b;
-        let h = cache.h;
+    /// As [`Simulation::advance_exact`], skipping whole periods of a settled periodic orbit
+    /// (when enabled and the speed is positive).
+    fn advance_exact_skipping(&mut self, cache: &mut ExactCache, dt: f64) -> Result<(), SimError> {
+        if !self.steady_skip || self.fm <= 0.0 {
+            return self.advance_exact_with(cache, dt, false).map(|_| ());
+        }
+        let m = &*self.model;
+        let k_max = m
+            .stiffness()
+            .segments()
+            .iter()
+            .fold(0.0_f64, |a, s| a.max(s.k_n_m));
+        let mut watch = CycleWatch::new(m.b, (k_max * m.inv_me).sqrt().max(f64::MIN_POSITIVE));
+        let mut remaining = dt;
+        loop {
+            remaining = self.advance_exact_with(cache, remaining, true)?;
+            if remaining <= 0.0 {
+                return Ok(());
+            }
+            let Some(period) = watch.push(self.state.dte_m, self.state.dte_velocity_m_s) else {
+                continue;
+            };
+            let period = period as f64;
+            let cycles = ((remaining * self.fm).floor() / period).floor() * period;
+            if cycles >= 1.0 {
+                let span = cycles / self.fm;
+                let s = &mut self.state;
+                s.rigid_kg_m += span * (s.rigid_rate_kg_m_s + 0.5 * span * self.rigid_acc);
+                s.rigid_rate_kg_m_s += span * self.rigid_acc;
+                s.mesh_cycles += cycles as i64;
+                s.time_s += span;
+                self.skipped_cycles += cycles as u64;
+                remaining -= span;
+            }
+            if remaining > 0.0 {
+                self.advance_exact_with(cache, remaining, false)?;
+            }
+            return Ok(());
+        }
+    }
+
+    /// Mesh cycles skipped so far by the exact solver's steady-state skip (a diagnostic).
+    pub fn skipped_cycles(&self) -> u64 {
+        self.skipped_cycles
+    }
+
+    /// Closed-form pieces from event to event over `dt`. With `stop_at_cycle` (and a positive
+    /// speed) it stops early at the first start of a mesh cycle and returns the time left;
+    /// otherwise it returns 0.
+    fn advance_exact_with(
+        &mut self,
+        cache: &mut ExactCache,
+        dt: f64,
+        stop_at_cycle: bool,
+    ) -> Result<f64, SimError> {
         let mut remaining = dt;
         let mut events = 0u64;
         while remaining > 0.0 {
@@ -773,82 +957,113 @@ impl Simulation {
             if events > MAX_EVENTS {
                 return Err(self.diverged());
             }
-            let st = self.model.stiffness();
-            let phase = self.state.mesh_phase;
-            st.lookup(phase, &mut self.hint);
-            let j = self.hint;
-            let seg = st.segments()[j];
-            // Time to the next stiffness switch in the direction of travel.
-            let (t_sw, phase_sw) = if self.fm > 0.0 {
-                if phase == seg.start {
-                    (cache.durations[j], seg.end)
-                } else {
-                    ((seg.end - phase) / self.fm, seg.end)
-                }
-            } else if self.fm < 0.0 {
-                ((phase - seg.start) / -self.fm, seg.start - 1e-15)
-            } else {
-                (f64::INFINITY, phase)
-            };
-            let reaches_switch = t_sw <= remaining;
-            let t_piece = if reaches_switch { t_sw } else { remaining };
-            let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
-            let side = Side::of(x, b);
-            let piece = cache.pieces[j][side_index(side)];
-            // The end state of the whole piece, by a cached propagator when the piece is a
-            // whole segment or exactly one sample step.
-            let (x1, v1) = match side {
-                Side::Flight => piece.propagate(x, v, t_piece),
-                _ => {
-                    let k = if side == Side::Back { 0 } else { 1 };
-                    let m = if reaches_switch && phase == seg.start && self.fm > 0.0 {
-                        Some(&cache.full[j][k])
-                    } else if t_piece == h {
-                        Some(&cache.step[j][k])
-                    } else {
-                        None
-                    };
-                    match m {
-                        Some(m) => {
-                            let y = x - piece.xeq();
-                            (
-                                piece.xeq() + m[0][0] * y + m[0][1] * v,
-                                m[1][0] * y + m[1][1] * v,
-                            )
-                        }
-                        None => piece.propagate(x, v, t_piece),
+            let p = self.exact_piece(cache, remaining);
+            self.finish_substep(p.end, p.t, p.phase_end);
+            remaining -= p.t;
+            match p.how {
+                PieceEnd::Limit => break,
+                PieceEnd::Switch => {
+                    if stop_at_cycle && self.fm > 0.0 && self.state.mesh_phase == 0.0 {
+                        return Ok(remaining.max(0.0));
                     }
                 }
-            };
-            if let Some((tc, new_side)) =
-                piece.first_crossing_to(x, v, t_piece, x1, v1, &mut cache.zeros)
-            {
-                if tc < t_piece {
-                    let (xc, vc) = piece.propagate(x, v, tc);
-                    let xc = Piece::snap(xc, b, new_side);
-                    self.finish_substep([xc, vc], tc, phase + self.fm * tc);
-                    remaining -= tc;
-                    continue;
+                PieceEnd::Crossing => {}
+            }
+        }
+        Ok(0.0)
+    }
+
+    /// The closed-form piece that starts at the current state, at most `limit` seconds long:
+    /// it ends at the next stiffness switch, at the first backlash crossing or at `limit`,
+    /// whichever comes first. The state is not changed (only the segment hint).
+    #[inline]
+    fn exact_piece(&mut self, cache: &mut ExactCache, limit: f64) -> PieceStep {
+        let b = self.model.b;
+        let h = cache.h;
+        let st = self.model.stiffness();
+        let phase = self.state.mesh_phase;
+        st.lookup(phase, &mut self.hint);
+        let j = self.hint;
+        let seg = st.segments()[j];
+        // Time to the next stiffness switch in the direction of travel.
+        let (t_sw, phase_sw) = if self.fm > 0.0 {
+            if phase == seg.start {
+                (cache.durations[j], seg.end)
+            } else {
+                ((seg.end - phase) / self.fm, seg.end)
+            }
+        } else if self.fm < 0.0 {
+            ((phase - seg.start) / -self.fm, seg.start - 1e-15)
+        } else {
+            (f64::INFINITY, phase)
+        };
+        let reaches_switch = t_sw <= limit;
+        let t_piece = if reaches_switch { t_sw } else { limit };
+        let (x, v) = (self.state.dte_m, self.state.dte_velocity_m_s);
+        let side = Side::of(x, b);
+        let piece = cache.pieces[j][side_index(side)];
+        // The end state of the whole piece, by a cached propagator when the piece is a
+        // whole segment or exactly one sample step.
+        let (x1, v1) = match side {
+            Side::Flight => piece.propagate(x, v, t_piece),
+            _ => {
+                let k = if side == Side::Back { 0 } else { 1 };
+                let m = if reaches_switch && phase == seg.start && self.fm > 0.0 {
+                    Some(&cache.full[j][k])
+                } else if t_piece == h {
+                    Some(&cache.step[j][k])
+                } else {
+                    None
+                };
+                match m {
+                    Some(m) => {
+                        let y = x - piece.xeq();
+                        (
+                            piece.xeq() + m[0][0] * y + m[0][1] * v,
+                            m[1][0] * y + m[1][1] * v,
+                        )
+                    }
+                    None => piece.propagate(x, v, t_piece),
                 }
             }
-            let phase_end = if reaches_switch {
+        };
+        if let Some((tc, new_side)) =
+            piece.first_crossing_to(x, v, t_piece, x1, v1, &mut cache.zeros)
+        {
+            if tc < t_piece {
+                let (xc, vc) = piece.propagate(x, v, tc);
+                return PieceStep {
+                    j,
+                    side,
+                    t: tc,
+                    end: [Piece::snap(xc, b, new_side), vc],
+                    phase_end: phase + self.fm * tc,
+                    how: PieceEnd::Crossing,
+                };
+            }
+        }
+        // A state that ends exactly on a boundary stays on its side.
+        let x1 = if Side::of(x1, b) != side {
+            Piece::snap(x1, b, side)
+        } else {
+            x1
+        };
+        PieceStep {
+            j,
+            side,
+            t: t_piece,
+            end: [x1, v1],
+            phase_end: if reaches_switch {
                 phase_sw
             } else {
                 phase + self.fm * t_piece
-            };
-            // A state that ends exactly on a boundary stays on its side.
-            let x1 = if Side::of(x1, b) != side {
-                Piece::snap(x1, b, side)
+            },
+            how: if reaches_switch {
+                PieceEnd::Switch
             } else {
-                x1
-            };
-            self.finish_substep([x1, v1], t_piece, phase_end);
-            remaining -= t_piece;
-            if !reaches_switch {
-                break;
-            }
+                PieceEnd::Limit
+            },
         }
-        Ok(())
     }
 
     fn current_segment(&self) -> crate::stiffness::Segment {

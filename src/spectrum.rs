@@ -1,6 +1,6 @@
-//! Amplitude spectra of sampled signals (rustfft), with a mesh-order axis.
+//! Amplitude spectra of sampled signals (realfft over rustfft), with a mesh-order axis.
 
-use rustfft::{num_complex::Complex, FftPlanner};
+use realfft::{num_complex::Complex, RealFftPlanner};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -37,29 +37,36 @@ impl Spectrum {
     /// Frequency of the largest non-DC peak, refined by a parabola through its neighbours, Hz.
     /// `None` for fewer than 3 bins or a signal without any oscillation.
     pub fn dominant_frequency_hz(&self) -> Option<f64> {
-        let a = &self.amplitude;
-        if a.len() < 3 {
-            return None;
-        }
-        let (i, &peak) = a
-            .iter()
-            .enumerate()
-            .skip(1)
-            .max_by(|x, y| x.1.total_cmp(y.1))?;
-        if peak <= 0.0 || !peak.is_finite() {
-            return None;
-        }
-        let df = self.frequency_hz[1] - self.frequency_hz[0];
-        let mut f = self.frequency_hz[i];
-        if i + 1 < a.len() {
-            let (l, c, r) = (a[i - 1], a[i], a[i + 1]);
-            let den = l - 2.0 * c + r;
-            if den < 0.0 {
-                f += 0.5 * (l - r) / den * df;
-            }
-        }
-        Some(f)
+        let df = match self.frequency_hz.get(1) {
+            Some(f1) => f1 - self.frequency_hz[0],
+            None => return None,
+        };
+        dominant_peak(&self.amplitude, df)
     }
+}
+
+/// The refined frequency of the largest non-DC amplitude, for bins `df` apart.
+fn dominant_peak(a: &[f64], df: f64) -> Option<f64> {
+    if a.len() < 3 {
+        return None;
+    }
+    let (i, &peak) = a
+        .iter()
+        .enumerate()
+        .skip(1)
+        .max_by(|x, y| x.1.total_cmp(y.1))?;
+    if peak <= 0.0 || !peak.is_finite() {
+        return None;
+    }
+    let mut f = i as f64 * df;
+    if i + 1 < a.len() {
+        let (l, c, r) = (a[i - 1], a[i], a[i + 1]);
+        let den = l - 2.0 * c + r;
+        if den < 0.0 {
+            f += 0.5 * (l - r) / den * df;
+        }
+    }
+    Some(f)
 }
 
 /// Amplitude spectrum of `samples` taken every `dt_s` seconds, mean removed.
@@ -67,21 +74,27 @@ pub fn amplitude_spectrum(samples: &[f64], dt_s: f64, window: Window) -> Spectru
     SpectrumWorkspace::default().spectrum(samples, dt_s, window)
 }
 
-/// Reusable FFT plans, taper and buffer, for many spectra of the same length.
+/// Reusable real-input FFT plans, taper and buffers, for many spectra of the same length.
 pub struct SpectrumWorkspace {
-    planner: FftPlanner<f64>,
+    planner: RealFftPlanner<f64>,
     taper: Vec<f64>,
     taper_kind: Option<Window>,
-    buf: Vec<Complex<f64>>,
+    input: Vec<f64>,
+    output: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+    amplitude: Vec<f64>,
 }
 
 impl Default for SpectrumWorkspace {
     fn default() -> Self {
         SpectrumWorkspace {
-            planner: FftPlanner::new(),
+            planner: RealFftPlanner::new(),
             taper: Vec::new(),
             taper_kind: None,
-            buf: Vec::new(),
+            input: Vec::new(),
+            output: Vec::new(),
+            scratch: Vec::new(),
+            amplitude: Vec::new(),
         }
     }
 }
@@ -95,14 +108,35 @@ impl std::fmt::Debug for SpectrumWorkspace {
 }
 
 impl SpectrumWorkspace {
-    /// As [`amplitude_spectrum`], reusing plans, taper and buffer.
+    /// As [`amplitude_spectrum`], reusing plans, taper and buffers.
     pub fn spectrum(&mut self, samples: &[f64], dt_s: f64, window: Window) -> Spectrum {
         let n = samples.len();
+        self.amplitudes(samples, window);
+        let df = 1.0 / (n as f64 * dt_s);
+        Spectrum {
+            frequency_hz: (0..self.amplitude.len()).map(|i| i as f64 * df).collect(),
+            amplitude: self.amplitude.clone(),
+        }
+    }
+
+    /// The same as `self.spectrum(samples, dt_s, window).dominant_frequency_hz()`, without
+    /// building the spectrum.
+    pub fn dominant_frequency_hz(
+        &mut self,
+        samples: &[f64],
+        dt_s: f64,
+        window: Window,
+    ) -> Option<f64> {
+        self.amplitudes(samples, window);
+        dominant_peak(&self.amplitude, 1.0 / (samples.len() as f64 * dt_s))
+    }
+
+    /// The single-sided amplitudes of `samples` (mean removed, tapered) into `self.amplitude`.
+    fn amplitudes(&mut self, samples: &[f64], window: Window) {
+        let n = samples.len();
+        self.amplitude.clear();
         if n == 0 {
-            return Spectrum {
-                frequency_hz: vec![],
-                amplitude: vec![],
-            };
+            return;
         }
         if self.taper.len() != n || self.taper_kind != Some(window) {
             self.taper = (0..n)
@@ -113,34 +147,36 @@ impl SpectrumWorkspace {
                 .collect();
             self.taper_kind = Some(window);
         }
+        let fft = self.planner.plan_fft_forward(n);
         let mean = samples.iter().sum::<f64>() / n as f64;
-        self.buf.clear();
-        self.buf.extend(
+        self.input.clear();
+        self.input.extend(
             samples
                 .iter()
                 .zip(&self.taper)
-                .map(|(&x, &w)| Complex::new((x - mean) * w, 0.0)),
+                .map(|(&x, &w)| (x - mean) * w),
         );
-        self.planner.plan_fft_forward(n).process(&mut self.buf);
-        let bins = n / 2 + 1;
-        let df = 1.0 / (n as f64 * dt_s);
-        let frequency_hz = (0..bins).map(|i| i as f64 * df).collect();
-        let amplitude = self.buf[..bins]
-            .iter()
-            .enumerate()
-            .map(|(i, z)| {
+        self.output.resize(n / 2 + 1, Complex::new(0.0, 0.0));
+        self.scratch
+            .resize(fft.get_scratch_len(), Complex::new(0.0, 0.0));
+        // The lengths are the plan's own, so the transform cannot fail; a zero spectrum is
+        // the fallback all the same.
+        if fft
+            .process_with_scratch(&mut self.input, &mut self.output, &mut self.scratch)
+            .is_err()
+        {
+            self.output.fill(Complex::new(0.0, 0.0));
+        }
+        let inv_n = 1.0 / n as f64;
+        self.amplitude
+            .extend(self.output.iter().enumerate().map(|(i, z)| {
                 let scale = if i == 0 || (n % 2 == 0 && i == n / 2) {
                     1.0
                 } else {
                     2.0
                 };
-                scale * (z.re * z.re + z.im * z.im).sqrt() / n as f64
-            })
-            .collect();
-        Spectrum {
-            frequency_hz,
-            amplitude,
-        }
+                scale * (z.re * z.re + z.im * z.im).sqrt() * inv_n
+            }));
     }
 }
 

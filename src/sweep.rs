@@ -256,6 +256,71 @@ struct PointBuffers {
 }
 
 /// Runs the sweep protocol at one speed on `sim`: set the speed, discard, average.
+/// Sums, extremes and the squared increments of a sample record, in one pass.
+struct Moments {
+    sum: f64,
+    sum_sq: f64,
+    min: f64,
+    max: f64,
+    /// Sum of squared differences of consecutive samples, the first taken from `before`.
+    sum_dx2: f64,
+}
+
+/// Lanes of the accumulators: independent sums that the compiler can keep in vector registers
+/// (a single running sum is bound by the latency of one addition per sample).
+const LANES: usize = 8;
+
+impl Moments {
+    fn of(xs: &[f64], before: f64) -> Moments {
+        let mut sum = [0.0; LANES];
+        let mut sq = [0.0; LANES];
+        let mut dx2 = [0.0; LANES];
+        let mut lo = [f64::INFINITY; LANES];
+        let mut hi = [f64::NEG_INFINITY; LANES];
+        let mut prev = before;
+        let mut chunks = xs.chunks_exact(LANES);
+        for c in &mut chunks {
+            let mut p = [0.0; LANES];
+            p[0] = prev;
+            p[1..].copy_from_slice(&c[..LANES - 1]);
+            for l in 0..LANES {
+                let x = c[l];
+                sum[l] += x;
+                sq[l] += x * x;
+                let d = x - p[l];
+                dx2[l] += d * d;
+                lo[l] = if x < lo[l] { x } else { lo[l] };
+                hi[l] = if x > hi[l] { x } else { hi[l] };
+            }
+            prev = c[LANES - 1];
+        }
+        for &x in chunks.remainder() {
+            sum[0] += x;
+            sq[0] += x * x;
+            dx2[0] += (x - prev) * (x - prev);
+            lo[0] = lo[0].min(x);
+            hi[0] = hi[0].max(x);
+            prev = x;
+        }
+        Moments {
+            sum: sum.iter().sum(),
+            sum_sq: sq.iter().sum(),
+            min: lo.iter().fold(f64::INFINITY, |a, &b| a.min(b)),
+            max: hi.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)),
+            sum_dx2: dx2.iter().sum(),
+        }
+    }
+}
+
+/// The sum of `xs` over [`LANES`] independent partial sums.
+fn sum_lanes(xs: impl Iterator<Item = f64>) -> f64 {
+    let mut acc = [0.0; LANES];
+    for (i, x) in xs.enumerate() {
+        acc[i % LANES] += x;
+    }
+    acc.iter().sum()
+}
+
 fn run_point(
     sim: &mut Simulation,
     direction: Direction,
@@ -269,40 +334,33 @@ fn run_point(
     sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
     sim.advance_steps(discard)?;
     buf.samples.clear();
-    let mut prev = sim.state().dte_m;
-    let (mut sum_dx2, mut sum_k, mut sum_kc) = (0.0, 0.0, 0.0);
+    let x_before = sim.state().dte_m;
+    let (mut sum_k, mut sum_kc) = (0.0, 0.0);
     let (mut n_sep, mut n_back) = (0usize, 0usize);
-    sim.sample_steps(average as u64, |x, k| {
-        let dx = x - prev;
-        prev = x;
-        sum_dx2 += dx * dx;
-        sum_k += k;
-        if x.abs() > b {
-            sum_kc += k;
-        } else {
-            n_sep += 1;
+    sim.sample_chunks(average as u64, |xs, k| {
+        buf.samples.extend_from_slice(xs);
+        let (mut sep, mut back) = (0usize, 0usize);
+        for &x in xs {
+            sep += usize::from(x.abs() <= b);
+            back += usize::from(x < -b);
         }
-        if x < -b {
-            n_back += 1;
-        }
-        buf.samples.push(x);
+        sum_k += k * xs.len() as f64;
+        sum_kc += k * (xs.len() - sep) as f64;
+        n_sep += sep;
+        n_back += back;
     })?;
     let n = average as f64;
     let xs = &buf.samples;
-    let mean = xs.iter().sum::<f64>() / n;
-    let rdte = (xs.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
-    let ac = (xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n).sqrt();
-    let (mn, mx) = xs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
+    let m = Moments::of(xs, x_before);
+    let mean = m.sum / n;
+    let rdte = (m.sum_sq / n).sqrt();
+    let ac = (sum_lanes(xs.iter().map(|x| (x - mean) * (x - mean))) / n).sqrt();
+    let (mn, mx, sum_dx2) = (m.min, m.max, m.sum_dx2);
     let odte = (sum_dx2 / n).sqrt();
     let fm = sim.mesh_frequency_hz();
     let dominant_order = if fm > 0.0 && ac > 0.0 {
         buf.spectrum
-            .spectrum(xs, h, Window::Hann)
-            .dominant_frequency_hz()
+            .dominant_frequency_hz(xs, h, Window::Hann)
             .map(|f| f / fm)
     } else {
         None
