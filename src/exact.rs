@@ -136,12 +136,13 @@ impl Piece {
         [[e * (c + a * s), e * s], [-e * w0sq * s, e * (c - a * s)]]
     }
 
-    /// The propagator over `t` as an affine map of (x, v): exact, since each piece is linear.
+    /// The propagator over `t` (either sign) as an affine map of (x, v): exact, since each
+    /// piece is linear.
     pub(crate) fn affine(&self, t: f64) -> Affine {
         match self.side {
             Side::Flight => {
                 let g = 2.0 * self.alpha;
-                if g * t < 1e-8 {
+                if (g * t).abs() < 1e-8 {
                     Affine {
                         m: [[1.0, t - 0.5 * g * t * t], [0.0, 1.0 - g * t]],
                         c: [0.5 * self.acc * t * t, self.acc * t],
@@ -558,5 +559,69 @@ mod tests {
         assert_eq!(side, Side::Drive);
         let (x, v) = f.propagate(200e-6, -0.05, t);
         assert!((x - 200e-6).abs() < 1e-18 && v > 0.0);
+    }
+
+    /// The affine form of a piece is its propagator (to round-off), for either sign of t, and
+    /// forward then backward is the identity.
+    #[test]
+    fn affine_maps_are_the_propagators() {
+        for p in [
+            contact(),
+            Piece::new(Side::Back, 300e6, 100.0, 1.0 / 1.5858, 2128.6, 200e-6),
+            Piece::new(Side::Flight, 0.0, 2679.8, 1.0 / 1.5858, 2128.6, 200e-6),
+            Piece::new(Side::Flight, 0.0, 0.0, 1.0 / 1.5858, 2128.6, 200e-6),
+        ] {
+            let (x0, v0) = (201e-6, -0.02);
+            for t in [1e-5, 3.7e-4] {
+                let (x1, v1) = p.affine(t).apply(x0, v0);
+                let (xp, vp) = p.propagate(x0, v0, t);
+                assert!(
+                    (x1 - xp).abs() < 1e-18 && (v1 - vp).abs() < 1e-14,
+                    "{p:?} {t}"
+                );
+                let (xb, vb) = p.affine(-t).apply(x1, v1);
+                assert!(
+                    (xb - x0).abs() < 1e-18 && (vb - v0).abs() < 1e-14,
+                    "{p:?} -{t}"
+                );
+            }
+        }
+    }
+
+    /// The watch reports a period-1 orbit once successive cycle starts repeat, a period-2
+    /// orbit when only every other one does, and nothing for motion that never repeats or
+    /// repeats once by chance.
+    #[test]
+    fn cycle_watch_recognises_periodic_states_only() {
+        let (b, omega) = (200e-6, 2e4);
+        // Converging geometrically onto (x*, v*) with multiplier 0.5: the repetition falls
+        // below 1e-14 of 2e-4 after about 35 cycles, and is confirmed on the next.
+        let mut w = CycleWatch::new(b, omega);
+        let found = (0..200).find_map(|n| {
+            let d = 1e-6 * 0.5f64.powi(n);
+            w.push(2.1e-4 + d, 0.01 + omega * d).map(|p| (n, p))
+        });
+        let (n, p) = found.expect("period 1 found");
+        assert_eq!(p, 1);
+        assert!((30..50).contains(&n), "after {n} cycles");
+        // Alternating between two states, converging: period 2.
+        let mut w = CycleWatch::new(b, omega);
+        let found = (0..200).find_map(|n| {
+            let d = 1e-6 * 0.5f64.powi(n);
+            let s = if n % 2 == 0 { 1.0 } else { -1.0 };
+            w.push(2.1e-4 + s * 3e-6 + d, 0.0).map(|p| (n, p))
+        });
+        assert_eq!(found.map(|f| f.1), Some(2));
+        // Quasi-periodic: a rotation by an irrational angle never repeats.
+        let mut w = CycleWatch::new(b, omega);
+        for n in 0..10_000 {
+            let a = n as f64 * std::f64::consts::SQRT_2;
+            assert!(w.push(2.1e-4 + 1e-6 * a.cos(), 0.02 * a.sin()).is_none());
+        }
+        // One chance repetition is not a steady state.
+        let mut w = CycleWatch::new(b, omega);
+        for x in [2.1e-4, 2.2e-4, 2.2e-4, 2.3e-4, 2.4e-4] {
+            assert!(w.push(x, 0.0).is_none());
+        }
     }
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 use crate::error::{ConfigError, SimError};
-use crate::exact::{Affine, CycleWatch, Piece, Side};
+use crate::exact::{Affine, CycleWatch, Piece, Side, MAX_STEADY_PERIOD};
 use crate::model::{Contact, Model};
 use crate::params::{rad_s_to_rpm, Config, Method};
 use crate::rk5::{dp5_step, System};
@@ -212,6 +212,135 @@ struct ExactCache {
     zeros: Vec<f64>,
 }
 
+/// One closed-form piece of a settled periodic orbit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrbitPiece {
+    j: usize,
+    side: Side,
+    /// Duration, s.
+    dur: f64,
+    /// State (x, x') at the start.
+    y0: (f64, f64),
+    /// Fractional mesh phase at the start.
+    phase0: f64,
+    /// Whether the piece begins a mesh cycle.
+    cycle_start: bool,
+}
+
+/// A periodic orbit the exact solver has settled on (at one speed and force), with the
+/// simulation's position on it. It is used only while the simulation's state is exactly the
+/// one it left there, so any change of state or inputs retires it.
+#[derive(Debug, Clone, PartialEq)]
+struct SteadyOrbit {
+    fm: f64,
+    force: f64,
+    /// The pieces of `cycles` mesh cycles, from the start of a cycle.
+    pieces: Vec<OrbitPiece>,
+    cycles: usize,
+    /// Sum of the pieces' durations, s.
+    duration: f64,
+    /// Per piece, the first samples of successive visits (filled when first sampled).
+    chains: Vec<FirstSamples>,
+    /// The position: the piece and the time into it, and the state there.
+    piece: usize,
+    into: f64,
+    at: State,
+}
+
+/// The first sample of one orbit piece on successive visits. Samples are h apart and the orbit
+/// lasts P, so from one visit to the next the first sample moves by delta = Q h - P or by
+/// delta + h (Q = floor(P / h)) relative to the piece's start: the piece's own propagator over
+/// that shift carries the last first sample to the next one, instead of a propagation from the
+/// piece's start (exponentials and sines). Every [`REANCHOR`] visits, and whenever the shift
+/// is neither, it is propagated from the start again, so round-off cannot build up.
+#[derive(Debug, Clone, PartialEq)]
+struct FirstSamples {
+    delta: f64,
+    maps: [Affine; 2],
+    last: Option<(f64, (f64, f64))>,
+    uses: u32,
+}
+
+/// Visits a chain of [`FirstSamples`] serves before it starts again from the piece's start.
+const REANCHOR: u32 = 32;
+
+impl FirstSamples {
+    fn new(piece: &Piece, period: f64, h: f64) -> FirstSamples {
+        let delta = (period / h).floor() * h - period;
+        FirstSamples {
+            delta,
+            maps: [piece.affine(delta), piece.affine(delta + h)],
+            last: None,
+            uses: 0,
+        }
+    }
+
+    /// The state `tau` into the piece that starts at `y0`.
+    #[inline]
+    fn first_sample(&mut self, piece: &Piece, y0: (f64, f64), tau: f64, h: f64) -> (f64, f64) {
+        let tol = 1e-6 * h;
+        let chained = match self.last {
+            Some((t_last, y)) if self.uses < REANCHOR => {
+                let d = tau - t_last;
+                if (d - self.delta).abs() <= tol {
+                    Some(self.maps[0].apply(y.0, y.1))
+                } else if (d - self.delta - h).abs() <= tol {
+                    Some(self.maps[1].apply(y.0, y.1))
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        };
+        let y = match chained {
+            Some(y) => {
+                self.uses += 1;
+                y
+            }
+            None => {
+                self.uses = 0;
+                piece.propagate(y0.0, y0.1, tau)
+            }
+        };
+        self.last = Some((tau, y));
+        y
+    }
+}
+
+impl SteadyOrbit {
+    fn from_cycles<'a>(
+        cycles: impl Iterator<Item = &'a Vec<OrbitPiece>>,
+        period: usize,
+        fm: f64,
+        force: f64,
+    ) -> SteadyOrbit {
+        let pieces: Vec<OrbitPiece> = cycles.flatten().copied().collect();
+        SteadyOrbit {
+            fm,
+            force,
+            duration: pieces.iter().map(|p| p.dur).sum(),
+            pieces,
+            cycles: period,
+            chains: Vec::new(),
+            piece: 0,
+            into: 0.0,
+            at: State {
+                time_s: f64::NAN,
+                dte_m: f64::NAN,
+                dte_velocity_m_s: f64::NAN,
+                rigid_kg_m: f64::NAN,
+                rigid_rate_kg_m_s: f64::NAN,
+                mesh_phase: f64::NAN,
+                mesh_cycles: 0,
+            },
+        }
+    }
+
+    fn holds_at(&self, state: &State, fm: f64, force: f64) -> bool {
+        self.fm == fm && self.force == force && self.at == *state
+    }
+}
+
 /// How a closed-form piece of the exact solver ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum PieceEnd {
@@ -269,6 +398,29 @@ fn fill_samples(out: &mut [f64], y0: (f64, f64), maps: &[Affine; 2]) {
     }
 }
 
+/// Where sampled runs go: appended to `out` (cleared before each run unless `keep`) and
+/// handed to `f` with their stiffness.
+struct Sink<'a, F: FnMut(&[f64], f64) + ?Sized> {
+    out: &'a mut Vec<f64>,
+    keep: bool,
+    f: &'a mut F,
+}
+
+impl<F: FnMut(&[f64], f64) + ?Sized> Sink<'_, F> {
+    /// A run of `len` samples, all `first` and then rewritten by `fill`, at stiffness `k`.
+    /// Sizing the run first keeps the sample states in registers through `fill`.
+    #[inline(always)]
+    fn emit(&mut self, len: usize, first: f64, k: f64, fill: impl FnOnce(&mut [f64])) {
+        if !self.keep {
+            self.out.clear();
+        }
+        let start = self.out.len();
+        self.out.resize(start + len, first);
+        fill(&mut self.out[start..]);
+        (self.f)(&self.out[start..], k);
+    }
+}
+
 /// Independent sample chains of [`fill_samples`].
 const SAMPLE_CHAINS: usize = 4;
 
@@ -291,6 +443,8 @@ pub struct Simulation {
     skipped_cycles: u64,
     /// Scratch for the samples of one piece.
     chunk: Vec<f64>,
+    /// The periodic orbit the exact solver last settled on.
+    steady: Option<Box<SteadyOrbit>>,
 }
 
 /// A DTE beyond this magnitude, m, is taken as divergence: no gear pair deflects a metre.
@@ -337,6 +491,7 @@ impl Simulation {
             steady_skip: true,
             skipped_cycles: 0,
             chunk: Vec::new(),
+            steady: None,
             inputs,
             model,
         };
@@ -739,6 +894,43 @@ impl Simulation {
         n: u64,
         mut f: impl FnMut(&[f64], f64),
     ) -> Result<(), SimError> {
+        let mut chunk = std::mem::take(&mut self.chunk);
+        let res = self.sample_runs(
+            n,
+            &mut Sink {
+                out: &mut chunk,
+                keep: false,
+                f: &mut f,
+            },
+        );
+        self.chunk = chunk;
+        res
+    }
+
+    /// As [`Simulation::sample_chunks`], appending the samples to `out` as well: each run `f`
+    /// sees is the part of `out` just appended.
+    pub fn sample_into(
+        &mut self,
+        n: u64,
+        out: &mut Vec<f64>,
+        mut f: impl FnMut(&[f64], f64),
+    ) -> Result<(), SimError> {
+        self.sample_runs(
+            n,
+            &mut Sink {
+                out,
+                keep: true,
+                f: &mut f,
+            },
+        )
+    }
+
+    /// Samples into `sink`.
+    fn sample_runs<F: FnMut(&[f64], f64)>(
+        &mut self,
+        n: u64,
+        sink: &mut Sink<'_, F>,
+    ) -> Result<(), SimError> {
         if self.model.config().solver.method != Method::Exact {
             for _ in 0..n {
                 self.step()?;
@@ -747,14 +939,20 @@ impl Simulation {
                     .model
                     .stiffness()
                     .lookup(self.state.mesh_phase, &mut hint);
-                f(&[self.state.dte_m], k);
+                sink.emit(1, self.state.dte_m, k, |_| {});
             }
             return Ok(());
         }
         let mut cache = self.exact_cache();
-        let mut chunk = std::mem::take(&mut self.chunk);
-        let res = self.sample_exact(&mut cache, n, &mut chunk, &mut f);
-        self.chunk = chunk;
+        if let Some(mut orbit) = self.steady.take() {
+            if n > 0 && orbit.holds_at(&self.state, self.fm, self.force) {
+                self.replay(&cache, &mut orbit, n as f64 * cache.h, n, sink);
+                self.steady = Some(orbit);
+                self.exact = Some(cache);
+                return Ok(());
+            }
+        }
+        let res = self.sample_exact(&mut cache, n, sink);
         self.exact = Some(cache);
         res
     }
@@ -763,12 +961,11 @@ impl Simulation {
     /// evaluated on the closed-form piece that contains it (the first of a piece from the
     /// piece's start, the others by the piece's one-step map), handed to `f` a piece at a time
     /// through `chunk`.
-    fn sample_exact(
+    fn sample_exact<F: FnMut(&[f64], f64)>(
         &mut self,
         cache: &mut ExactCache,
         n: u64,
-        chunk: &mut Vec<f64>,
-        f: &mut impl FnMut(&[f64], f64),
+        sink: &mut Sink<'_, F>,
     ) -> Result<(), SimError> {
         let h = cache.h;
         let model = Arc::clone(&self.model);
@@ -783,15 +980,13 @@ impl Simulation {
                 return Err(self.diverged());
             }
             let limit = t_last - t;
-            if !(limit > 0.0) {
+            if limit.is_nan() || limit <= 0.0 {
                 // The window ends here to round-off: the remaining samples are this state.
                 let x = self.state.dte_m;
                 let kk = model
                     .stiffness()
                     .lookup(self.state.mesh_phase, &mut self.hint);
-                chunk.clear();
-                chunk.resize((n + 1 - k) as usize, x);
-                f(chunk, kk);
+                sink.emit((n + 1 - k) as usize, x, kk, |_| {});
                 break;
             }
             let (x0, v0) = (self.state.dte_m, self.state.dte_velocity_m_s);
@@ -811,11 +1006,10 @@ impl Simulation {
                 }
                 let side = side_index(p.side);
                 let (x, v) = cache.pieces[p.j][side].propagate(x0, v0, s - t);
-                // Sized first, so that the states stay in registers through the loop.
-                chunk.clear();
-                chunk.resize((k_end - k) as usize, x);
-                fill_samples(chunk, (x, v), &cache.h_maps[p.j][side]);
-                f(chunk, stiffness);
+                let maps = &cache.h_maps[p.j][side];
+                sink.emit((k_end - k) as usize, x, stiffness, |xs| {
+                    fill_samples(xs, (x, v), maps)
+                });
                 k = k_end;
             }
             self.finish_substep(p.end, p.t, p.phase_end);
@@ -828,7 +1022,7 @@ impl Simulation {
                 let kk = model
                     .stiffness()
                     .lookup(self.state.mesh_phase, &mut self.hint);
-                f(&[x], kk);
+                sink.emit(1, x, kk, |_| {});
                 k = n + 1;
             }
         }
@@ -890,16 +1084,32 @@ impl Simulation {
     /// Exact propagation over `dt`: closed-form pieces from event to event.
     fn advance_exact(&mut self, dt: f64) -> Result<(), SimError> {
         let mut cache = self.exact_cache();
-        let res = self.advance_exact_with(&mut cache, dt, false);
+        let res = self.advance_exact_with(&mut cache, dt, false, None);
         self.exact = Some(cache);
         res.map(|_| ())
     }
 
     /// As [`Simulation::advance_exact`], skipping whole periods of a settled periodic orbit
-    /// (when enabled and the speed is positive).
+    /// (when enabled and the speed is positive). Once settled, the orbit's pieces are kept, so
+    /// that the rest of the interval and the samples that follow are evaluated on them without
+    /// locating any event again.
     fn advance_exact_skipping(&mut self, cache: &mut ExactCache, dt: f64) -> Result<(), SimError> {
         if !self.steady_skip || self.fm <= 0.0 {
-            return self.advance_exact_with(cache, dt, false).map(|_| ());
+            return self.advance_exact_with(cache, dt, false, None).map(|_| ());
+        }
+        if let Some(mut orbit) = self.steady.take() {
+            if orbit.holds_at(&self.state, self.fm, self.force) {
+                let whole = (dt / orbit.duration).floor();
+                if whole >= 1.0 {
+                    let span = whole * orbit.duration;
+                    self.jump(span, whole as i64 * orbit.cycles as i64);
+                    self.replay_quietly(cache, &mut orbit, dt - span);
+                } else {
+                    self.replay_quietly(cache, &mut orbit, dt);
+                }
+                self.steady = Some(orbit);
+                return Ok(());
+            }
         }
         let m = &*self.model;
         let k_max = m
@@ -908,32 +1118,144 @@ impl Simulation {
             .iter()
             .fold(0.0_f64, |a, s| a.max(s.k_n_m));
         let mut watch = CycleWatch::new(m.b, (k_max * m.inv_me).sqrt().max(f64::MIN_POSITIVE));
-        let mut remaining = dt;
+        // The pieces of the last few whole cycles, newest last.
+        let mut recent: std::collections::VecDeque<Vec<OrbitPiece>> =
+            std::collections::VecDeque::with_capacity(MAX_STEADY_PERIOD + 1);
+        let mut record = Vec::new();
+        let mut remaining = self.advance_exact_with(cache, dt, true, None)?;
         loop {
-            remaining = self.advance_exact_with(cache, remaining, true)?;
             if remaining <= 0.0 {
                 return Ok(());
             }
-            let Some(period) = watch.push(self.state.dte_m, self.state.dte_velocity_m_s) else {
-                continue;
-            };
-            let period = period as f64;
-            let cycles = ((remaining * self.fm).floor() / period).floor() * period;
-            if cycles >= 1.0 {
-                let span = cycles / self.fm;
-                let s = &mut self.state;
-                s.rigid_kg_m += span * (s.rigid_rate_kg_m_s + 0.5 * span * self.rigid_acc);
-                s.rigid_rate_kg_m_s += span * self.rigid_acc;
-                s.mesh_cycles += cycles as i64;
-                s.time_s += span;
-                self.skipped_cycles += cycles as u64;
-                remaining -= span;
+            if let Some(period) = watch.push(self.state.dte_m, self.state.dte_velocity_m_s) {
+                let mut orbit = SteadyOrbit::from_cycles(
+                    recent.range(recent.len() - period..),
+                    period,
+                    self.fm,
+                    self.force,
+                );
+                let cycles = ((remaining * self.fm).floor() / period as f64).floor();
+                if cycles >= 1.0 {
+                    let span = cycles * orbit.duration;
+                    self.jump(span, cycles as i64 * period as i64);
+                    remaining -= span;
+                }
+                self.replay_quietly(cache, &mut orbit, remaining.max(0.0));
+                self.steady = Some(Box::new(orbit));
+                return Ok(());
             }
-            if remaining > 0.0 {
-                self.advance_exact_with(cache, remaining, false)?;
+            if recent.len() > MAX_STEADY_PERIOD {
+                record = recent.pop_front().unwrap_or_default();
             }
-            return Ok(());
+            record.clear();
+            remaining = self.advance_exact_with(cache, remaining, true, Some(&mut record))?;
+            recent.push_back(std::mem::take(&mut record));
         }
+    }
+
+    /// Moves time, mesh cycles and the rigid-body motion on by `span` seconds (whole periods
+    /// of a settled orbit, which leave the DTE state as it is).
+    fn jump(&mut self, span: f64, cycles: i64) {
+        let s = &mut self.state;
+        s.rigid_kg_m += span * (s.rigid_rate_kg_m_s + 0.5 * span * self.rigid_acc);
+        s.rigid_rate_kg_m_s += span * self.rigid_acc;
+        s.mesh_cycles += cycles;
+        s.time_s += span;
+        self.skipped_cycles += cycles.unsigned_abs();
+    }
+
+    /// [`Simulation::replay`] without samples.
+    fn replay_quietly(&mut self, cache: &ExactCache, orbit: &mut SteadyOrbit, dt: f64) {
+        let mut nothing = |_: &[f64], _: f64| {};
+        let mut sink = Sink {
+            out: &mut Vec::new(),
+            keep: false,
+            f: &mut nothing,
+        };
+        self.replay(cache, orbit, dt, 0, &mut sink);
+    }
+
+    /// Moves along a settled orbit by `dt` seconds from the simulation's position on it,
+    /// evaluating each state on the orbit's recorded pieces. With `n > 0` (and `dt = n h`) it
+    /// also hands the samples at k h, k = 1..=n, to `f` a piece at a time, as
+    /// [`Simulation::sample_exact`] does.
+    fn replay<F: FnMut(&[f64], f64) + ?Sized>(
+        &mut self,
+        cache: &ExactCache,
+        orbit: &mut SteadyOrbit,
+        dt: f64,
+        n: u64,
+        sink: &mut Sink<'_, F>,
+    ) {
+        let h = cache.h;
+        let segs = self.model.stiffness().segments();
+        if n > 0 && orbit.chains.is_empty() {
+            orbit.chains = orbit
+                .pieces
+                .iter()
+                .map(|pc| {
+                    FirstSamples::new(&cache.pieces[pc.j][side_index(pc.side)], orbit.duration, h)
+                })
+                .collect();
+        }
+        let (mut i, mut into) = (orbit.piece, orbit.into);
+        let (mut k, mut t, mut cycles) = (1u64, 0.0, 0i64);
+        let (x, v, phase) = loop {
+            let pc = orbit.pieces[i];
+            let piece = &cache.pieces[pc.j][side_index(pc.side)];
+            let t_end = t + (pc.dur - into);
+            let ends = t_end >= dt;
+            let last_inside = if ends { n.saturating_sub(1) } else { n };
+            let stop = if ends { dt } else { t_end };
+            let s = k as f64 * h;
+            if k <= last_inside && s < stop {
+                let fit = ((stop - s) / h).ceil().max(1.0);
+                let mut k_end = (k + fit as u64).min(last_inside + 1);
+                while k_end > k + 1 && (k_end - 1) as f64 * h >= stop {
+                    k_end -= 1;
+                }
+                let tau = into + (s - t);
+                let (x, v) = orbit.chains[i].first_sample(piece, pc.y0, tau, h);
+                let maps = &cache.h_maps[pc.j][side_index(pc.side)];
+                sink.emit((k_end - k) as usize, x, segs[pc.j].k_n_m, |xs| {
+                    fill_samples(xs, (x, v), maps)
+                });
+                k = k_end;
+            }
+            if ends {
+                let tau = into + (dt - t);
+                let (x, v) = piece.propagate(pc.y0.0, pc.y0.1, tau);
+                let mut phase = pc.phase0 + self.fm * tau;
+                if tau >= pc.dur {
+                    // At the piece's end: the position is the start of the next one.
+                    i = (i + 1) % orbit.pieces.len();
+                    let next = orbit.pieces[i];
+                    cycles += i64::from(next.cycle_start);
+                    (orbit.piece, orbit.into, phase) = (i, 0.0, next.phase0);
+                } else {
+                    (orbit.piece, orbit.into) = (i, tau);
+                    // Inside the piece the phase stays below the cycle's end (round-off).
+                    phase = phase.min(1.0_f64.next_down());
+                }
+                break (x, v, phase);
+            }
+            t = t_end;
+            into = 0.0;
+            i = (i + 1) % orbit.pieces.len();
+            if orbit.pieces[i].cycle_start {
+                cycles += 1;
+            }
+        };
+        self.finish_substep([x, v], dt, phase);
+        self.state.mesh_cycles += cycles;
+        if n > 0 {
+            let k_end = self
+                .model
+                .stiffness()
+                .lookup(self.state.mesh_phase, &mut self.hint);
+            sink.emit(1, x, k_end, |_| {});
+        }
+        orbit.at = self.state;
     }
 
     /// Mesh cycles skipped so far by the exact solver's steady-state skip (a diagnostic).
@@ -949,6 +1271,7 @@ impl Simulation {
         cache: &mut ExactCache,
         dt: f64,
         stop_at_cycle: bool,
+        mut record: Option<&mut Vec<OrbitPiece>>,
     ) -> Result<f64, SimError> {
         let mut remaining = dt;
         let mut events = 0u64;
@@ -958,6 +1281,16 @@ impl Simulation {
                 return Err(self.diverged());
             }
             let p = self.exact_piece(cache, remaining);
+            if let Some(r) = record.as_deref_mut() {
+                r.push(OrbitPiece {
+                    j: p.j,
+                    side: p.side,
+                    dur: p.t,
+                    y0: (self.state.dte_m, self.state.dte_velocity_m_s),
+                    phase0: self.state.mesh_phase,
+                    cycle_start: r.is_empty(),
+                });
+            }
             self.finish_substep(p.end, p.t, p.phase_end);
             remaining -= p.t;
             match p.how {

@@ -69,6 +69,19 @@ fn dominant_peak(a: &[f64], df: f64) -> Option<f64> {
     Some(f)
 }
 
+/// The sum of `xs` over eight independent partial sums (one running sum is bound by the
+/// latency of an addition).
+fn sum(xs: &[f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let mut chunks = xs.chunks_exact(8);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x;
+        }
+    }
+    acc.iter().sum::<f64>() + chunks.remainder().iter().sum::<f64>()
+}
+
 /// Amplitude spectrum of `samples` taken every `dt_s` seconds, mean removed.
 pub fn amplitude_spectrum(samples: &[f64], dt_s: f64, window: Window) -> Spectrum {
     SpectrumWorkspace::default().spectrum(samples, dt_s, window)
@@ -127,16 +140,81 @@ impl SpectrumWorkspace {
         dt_s: f64,
         window: Window,
     ) -> Option<f64> {
-        self.amplitudes(samples, window);
-        dominant_peak(&self.amplitude, 1.0 / (samples.len() as f64 * dt_s))
+        let n = samples.len();
+        let mean = self.transform(samples, window);
+        let bins = &self.output;
+        if bins.len() < 3 || !mean.is_finite() {
+            return None;
+        }
+        let nyquist = if n % 2 == 0 { n / 2 } else { usize::MAX };
+        let scale = |i: usize| if i == nyquist { 1.0 } else { 2.0 };
+        // The largest amplitude is the largest scaled power: no square root per bin, and the
+        // maximum over independent lanes. Ties go to the last bin, as in
+        // `Spectrum::dominant_frequency_hz`.
+        let power = |i: usize| {
+            let z = bins[i];
+            scale(i) * scale(i) * (z.re * z.re + z.im * z.im)
+        };
+        let mut lanes = [f64::NEG_INFINITY; 4];
+        let interior = &bins[1..nyquist.min(bins.len())];
+        let mut chunks = interior.chunks_exact(4);
+        for c in &mut chunks {
+            for (m, z) in lanes.iter_mut().zip(c) {
+                let p = z.re * z.re + z.im * z.im;
+                *m = if p > *m { p } else { *m };
+            }
+        }
+        // The lanes hold |z|^2 of two-sided bins: times 4. The rest (and Nyquist) one by one.
+        let tail = 1 + interior.len() - chunks.remainder().len();
+        let mut best_p = 4.0 * lanes.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        for i in tail..bins.len() {
+            best_p = best_p.max(power(i));
+        }
+        if !(best_p > 0.0 && best_p.is_finite()) {
+            return None;
+        }
+        let best = (1..bins.len()).rev().find(|&i| power(i) == best_p)?;
+        let amp = |i: usize| {
+            let z = bins[i];
+            let s = if i == 0 { 1.0 } else { scale(i) };
+            s * (z.re * z.re + z.im * z.im).sqrt() / n as f64
+        };
+        let df = 1.0 / (n as f64 * dt_s);
+        let mut f = best as f64 * df;
+        if best + 1 < bins.len() {
+            let (l, c, r) = (amp(best - 1), amp(best), amp(best + 1));
+            let den = l - 2.0 * c + r;
+            if den < 0.0 {
+                f += 0.5 * (l - r) / den * df;
+            }
+        }
+        Some(f)
     }
 
     /// The single-sided amplitudes of `samples` (mean removed, tapered) into `self.amplitude`.
     fn amplitudes(&mut self, samples: &[f64], window: Window) {
         let n = samples.len();
+        self.transform(samples, window);
+        let inv_n = 1.0 / n as f64;
         self.amplitude.clear();
+        self.amplitude
+            .extend(self.output.iter().enumerate().map(|(i, z)| {
+                let scale = if i == 0 || (n % 2 == 0 && i == n / 2) {
+                    1.0
+                } else {
+                    2.0
+                };
+                scale * (z.re * z.re + z.im * z.im).sqrt() * inv_n
+            }));
+    }
+
+    /// The real FFT of `samples` (mean removed, tapered) into `self.output`: n / 2 + 1 bins,
+    /// none for no samples. Returns the mean.
+    fn transform(&mut self, samples: &[f64], window: Window) -> f64 {
+        let n = samples.len();
+        self.output.clear();
         if n == 0 {
-            return;
+            return 0.0;
         }
         if self.taper.len() != n || self.taper_kind != Some(window) {
             self.taper = (0..n)
@@ -148,7 +226,7 @@ impl SpectrumWorkspace {
             self.taper_kind = Some(window);
         }
         let fft = self.planner.plan_fft_forward(n);
-        let mean = samples.iter().sum::<f64>() / n as f64;
+        let mean = sum(samples) / n as f64;
         self.input.clear();
         self.input.extend(
             samples
@@ -167,16 +245,7 @@ impl SpectrumWorkspace {
         {
             self.output.fill(Complex::new(0.0, 0.0));
         }
-        let inv_n = 1.0 / n as f64;
-        self.amplitude
-            .extend(self.output.iter().enumerate().map(|(i, z)| {
-                let scale = if i == 0 || (n % 2 == 0 && i == n / 2) {
-                    1.0
-                } else {
-                    2.0
-                };
-                scale * (z.re * z.re + z.im * z.im).sqrt() * inv_n
-            }));
+        mean
     }
 }
 
@@ -219,5 +288,36 @@ mod tests {
         let s = amplitude_spectrum(&x, dt, Window::Hann);
         let peak = s.dominant_frequency_hz().unwrap();
         assert!((peak - f).abs() < 0.25, "peak {peak}");
+    }
+
+    /// The workspace's dominant frequency (no spectrum built) is the spectrum's, for even and
+    /// odd lengths, a peak at Nyquist, ties, and a signal without oscillation.
+    #[test]
+    fn dominant_frequency_without_the_spectrum() {
+        let dt = 1e-4;
+        let mut ws = SpectrumWorkspace::default();
+        let signals: Vec<Vec<f64>> = vec![
+            (0..4000)
+                .map(|i| (2.0 * PI * 1234.56 * i as f64 * dt).cos() + 0.3 * (i as f64).sin())
+                .collect(),
+            (0..3999)
+                .map(|i| (2.0 * PI * 777.0 * i as f64 * dt).sin())
+                .collect(),
+            (0..1000)
+                .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+                .collect(),
+            (0..1000).map(|_| 2.5).collect(),
+            vec![1.0, 2.0],
+        ];
+        for (i, x) in signals.iter().enumerate() {
+            for w in [Window::Rectangular, Window::Hann] {
+                let full = ws.spectrum(x, dt, w).dominant_frequency_hz();
+                let fast = ws.dominant_frequency_hz(x, dt, w);
+                assert_eq!(full, fast, "signal {i}, {w:?}");
+            }
+        }
+        let mut nan = signals[0].clone();
+        nan[7] = f64::NAN;
+        assert_eq!(ws.dominant_frequency_hz(&nan, dt, Window::Hann), None);
     }
 }

@@ -258,8 +258,11 @@ struct PointBuffers {
 /// Runs the sweep protocol at one speed on `sim`: set the speed, discard, average.
 /// Sums, extremes and the squared increments of a sample record, in one pass.
 struct Moments {
-    sum: f64,
-    sum_sq: f64,
+    mean: f64,
+    /// Mean of the squares.
+    mean_sq: f64,
+    /// Variance about the mean.
+    variance: f64,
     min: f64,
     max: f64,
     /// Sum of squared differences of consecutive samples, the first taken from `before`.
@@ -271,54 +274,57 @@ struct Moments {
 const LANES: usize = 8;
 
 impl Moments {
+    /// The moments of `xs` (not empty). The variance is accumulated about the first sample,
+    /// which lies within the signal's range of its mean, so the shift loses nothing to
+    /// cancellation.
     fn of(xs: &[f64], before: f64) -> Moments {
+        let c = xs[0];
         let mut sum = [0.0; LANES];
         let mut sq = [0.0; LANES];
+        let mut dsq = [0.0; LANES];
         let mut dx2 = [0.0; LANES];
         let mut lo = [f64::INFINITY; LANES];
         let mut hi = [f64::NEG_INFINITY; LANES];
         let mut prev = before;
         let mut chunks = xs.chunks_exact(LANES);
-        for c in &mut chunks {
+        for ch in &mut chunks {
             let mut p = [0.0; LANES];
             p[0] = prev;
-            p[1..].copy_from_slice(&c[..LANES - 1]);
+            p[1..].copy_from_slice(&ch[..LANES - 1]);
             for l in 0..LANES {
-                let x = c[l];
-                sum[l] += x;
+                let x = ch[l];
+                let d = x - c;
+                sum[l] += d;
+                dsq[l] += d * d;
                 sq[l] += x * x;
-                let d = x - p[l];
-                dx2[l] += d * d;
+                let dx = x - p[l];
+                dx2[l] += dx * dx;
                 lo[l] = if x < lo[l] { x } else { lo[l] };
                 hi[l] = if x > hi[l] { x } else { hi[l] };
             }
-            prev = c[LANES - 1];
+            prev = ch[LANES - 1];
         }
         for &x in chunks.remainder() {
-            sum[0] += x;
+            let d = x - c;
+            sum[0] += d;
+            dsq[0] += d * d;
             sq[0] += x * x;
             dx2[0] += (x - prev) * (x - prev);
             lo[0] = lo[0].min(x);
             hi[0] = hi[0].max(x);
             prev = x;
         }
+        let n = xs.len() as f64;
+        let mean_d = sum.iter().sum::<f64>() / n;
         Moments {
-            sum: sum.iter().sum(),
-            sum_sq: sq.iter().sum(),
+            mean: c + mean_d,
+            mean_sq: sq.iter().sum::<f64>() / n,
+            variance: (dsq.iter().sum::<f64>() / n - mean_d * mean_d).max(0.0),
             min: lo.iter().fold(f64::INFINITY, |a, &b| a.min(b)),
             max: hi.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)),
             sum_dx2: dx2.iter().sum(),
         }
     }
-}
-
-/// The sum of `xs` over [`LANES`] independent partial sums.
-fn sum_lanes(xs: impl Iterator<Item = f64>) -> f64 {
-    let mut acc = [0.0; LANES];
-    for (i, x) in xs.enumerate() {
-        acc[i % LANES] += x;
-    }
-    acc.iter().sum()
 }
 
 fn run_point(
@@ -337,8 +343,7 @@ fn run_point(
     let x_before = sim.state().dte_m;
     let (mut sum_k, mut sum_kc) = (0.0, 0.0);
     let (mut n_sep, mut n_back) = (0usize, 0usize);
-    sim.sample_chunks(average as u64, |xs, k| {
-        buf.samples.extend_from_slice(xs);
+    sim.sample_into(average as u64, &mut buf.samples, |xs, k| {
         let (mut sep, mut back) = (0usize, 0usize);
         for &x in xs {
             sep += usize::from(x.abs() <= b);
@@ -352,9 +357,7 @@ fn run_point(
     let n = average as f64;
     let xs = &buf.samples;
     let m = Moments::of(xs, x_before);
-    let mean = m.sum / n;
-    let rdte = (m.sum_sq / n).sqrt();
-    let ac = (sum_lanes(xs.iter().map(|x| (x - mean) * (x - mean))) / n).sqrt();
+    let (mean, rdte, ac) = (m.mean, m.mean_sq.sqrt(), m.variance.sqrt());
     let (mn, mx, sum_dx2) = (m.min, m.max, m.sum_dx2);
     let odte = (sum_dx2 / n).sqrt();
     let fm = sim.mesh_frequency_hz();
@@ -560,5 +563,47 @@ mod tests {
             .schedule(Direction::Both);
         let rpms: Vec<f64> = both.iter().map(|p| p.1).collect();
         assert_eq!(rpms, vec![1.0, 2.0, 3.0, 3.0, 2.0, 1.0]);
+    }
+
+    /// The one-pass moments equal the textbook two-pass sums (1e-13 relative) on a record with
+    /// a large offset, an odd length and spikes.
+    #[test]
+    fn moments_in_one_pass() {
+        let xs: Vec<f64> = (0..20_003)
+            .map(|i| {
+                let t = i as f64 * 1e-5;
+                2.03e-4
+                    + 1e-6 * (2.0 * std::f64::consts::PI * 2500.0 * t).sin()
+                    + if i % 997 == 0 { 4e-6 } else { 0.0 }
+            })
+            .collect();
+        let before = 2.02e-4;
+        let m = Moments::of(&xs, before);
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+        let sq = xs.iter().map(|x| x * x).sum::<f64>() / n;
+        let mut prev = before;
+        let dx2: f64 = xs
+            .iter()
+            .map(|&x| {
+                let d = x - prev;
+                prev = x;
+                d * d
+            })
+            .sum();
+        // The sequential reference sums are good to n eps = 2.2e-12 (relative), the two-pass
+        // variance too.
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        assert!(rel(m.mean, mean) < 3e-12);
+        assert!(rel(m.mean_sq, sq) < 3e-12);
+        assert!(rel(m.sum_dx2, dx2) < 3e-12);
+        assert!(rel(m.variance, var) < 3e-12, "{:e}", rel(m.variance, var));
+        let (lo, hi) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        assert_eq!((m.min, m.max), (lo, hi));
     }
 }

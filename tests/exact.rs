@@ -102,6 +102,7 @@ fn exact_paths_agree() {
             .unwrap();
         let mut b = a.clone();
         let mut c = a.clone();
+        let a0 = a.clone();
         let mut xs = Vec::new();
         for _ in 0..5000 {
             a.step().unwrap();
@@ -115,6 +116,19 @@ fn exact_paths_agree() {
         })
         .unwrap();
         assert!(worst < 1e-15, "{rpm}: sample_steps differs by {worst:e}");
+        // The same samples appended to a buffer, runs and all.
+        let mut d = a0.clone();
+        let mut out = vec![-1.0];
+        let mut seen = 0;
+        d.sample_into(5000, &mut out, |run, _| seen += run.len())
+            .unwrap();
+        assert_eq!((out.len(), seen), (5001, 5000), "{rpm}: sample_into");
+        assert_eq!(out[0], -1.0);
+        let worst = out[1..]
+            .iter()
+            .zip(&xs)
+            .fold(0.0f64, |w, (x, y)| w.max((x - y).abs()));
+        assert!(worst < 1e-15, "{rpm}: sample_into differs by {worst:e}");
         c.advance(5000.0 * 1e-5).unwrap();
         assert!(
             (c.state().dte_m - a.state().dte_m).abs() < 1e-13,
@@ -138,5 +152,67 @@ fn exact_cr_1_5_phasing_is_static() {
     cfg.sweep.average = 1000;
     for p in sweep(&cfg, &"1000:5000:2000".parse().unwrap(), Direction::Up).unwrap() {
         assert!(p.dte_p2p_m < 1e-15, "{}: {:e}", p.rpm, p.dte_p2p_m);
+    }
+}
+
+/// The steady-state skip (whole periods of a settled orbit jumped over, the averaging window
+/// evaluated on the orbit's recorded pieces) against propagating every event: a sweep up and
+/// down through contact loss, the jumps, the period-two branch and contact-only speeds gives
+/// the same metrics to 1e-9 (relative; the skip starts once a cycle repeats to 1e-14, and
+/// near a bifurcation the distance to the orbit can be 1 / (1 - |rho|) times that), and the
+/// skip really carries most of the transient.
+#[test]
+fn steady_skip_agrees_with_every_event() {
+    use gearphase::sweep::sweep_with;
+    let cfg = exact(Config::default());
+    let grid = SpeedGrid::from_points(vec![
+        900.0, 1400.0, 2600.0, 2700.0, 2800.0, 3600.0, 3800.0, 5000.0, 6300.0,
+    ])
+    .unwrap();
+    let run = |skip: bool| {
+        let mut sim = Simulation::new(&cfg).unwrap();
+        sim.set_steady_skip(skip);
+        let mut points = Vec::new();
+        sweep_with(&mut sim, &grid, Direction::Both, |p| {
+            points.push(p);
+            Ok::<(), gearphase::SimError>(())
+        })
+        .unwrap();
+        (points, sim.skipped_cycles())
+    };
+    let (fast, skipped) = run(true);
+    let (slow, none) = run(false);
+    assert_eq!(none, 0);
+    // 1 s of transient per point, at 50 rpm / 60 mesh cycles per second.
+    let cycles: f64 = grid
+        .schedule(Direction::Both)
+        .iter()
+        .map(|(_, r)| 50.0 * r / 60.0)
+        .sum();
+    assert!(
+        skipped as f64 > 0.5 * cycles,
+        "skipped {skipped} of {cycles} cycles"
+    );
+    type Metric = (&'static str, fn(&PointResult) -> f64);
+    let metrics: [Metric; 7] = [
+        ("RDTE", |p| p.rdte_m),
+        ("ODTE", |p| p.odte_m),
+        ("AC RMS", |p| p.dte_rms_ac_m),
+        ("p2p", |p| p.dte_p2p_m),
+        ("mean", |p| p.dte_mean_m),
+        ("contact stiffness", |p| p.contact_mean_stiffness_n_m),
+        ("order", |p| p.dominant_order.unwrap_or(0.0)),
+    ];
+    for (a, b) in fast.iter().zip(&slow) {
+        for (name, m) in metrics {
+            let (x, y) = (m(a), m(b));
+            assert!(
+                (x - y).abs() <= 1e-9 * y.abs().max(1e-30),
+                "{:?} {} rpm {name}: skip {x:e}, every event {y:e}",
+                a.direction,
+                a.rpm
+            );
+        }
+        assert!((a.separated_fraction - b.separated_fraction).abs() <= 2.0 / 20_000.0);
     }
 }
