@@ -421,6 +421,13 @@ impl<F: FnMut(&[f64], f64) + ?Sized> Sink<'_, F> {
     }
 }
 
+/// The time of sample `k`, `k h` (through a signed conversion, which is one instruction;
+/// sample counts stay far below 2^63).
+#[inline(always)]
+fn sample_time(k: u64, h: f64) -> f64 {
+    k as i64 as f64 * h
+}
+
 /// Independent sample chains of [`fill_samples`].
 const SAMPLE_CHAINS: usize = 4;
 
@@ -869,9 +876,17 @@ impl Simulation {
     /// settled periodic orbit (default: on). The skip begins once the state at the start of a
     /// mesh cycle repeats the one `p` cycles earlier (`p` up to 4) to 1e-14 of its size for
     /// `2 p` cycles running; the state it leaves is then the one event-by-event propagation
-    /// gives, up to that round-off. Off, every event is propagated.
+    /// gives, up to that round-off (more near a bifurcation, where the orbit attracts slowly:
+    /// 1e-14 / (1 - |rho|) for a Floquet multiplier rho). The orbit's pieces are kept, and the
+    /// samples that follow ([`Simulation::sample_steps`] and the like, from exactly the state
+    /// the skip left) are evaluated on them without locating any event. Quasi-periodic and
+    /// chaotic motion never repeats and is always propagated event by event; so is everything
+    /// when this is off.
     pub fn set_steady_skip(&mut self, on: bool) {
         self.steady_skip = on;
+        if !on {
+            self.steady = None;
+        }
     }
 
     /// Takes `n` solver steps, calling `f(x, k)` with the DTE and the mesh stiffness after
@@ -945,7 +960,7 @@ impl Simulation {
         }
         let mut cache = self.exact_cache();
         if let Some(mut orbit) = self.steady.take() {
-            if n > 0 && orbit.holds_at(&self.state, self.fm, self.force) {
+            if n > 0 && self.steady_skip && orbit.holds_at(&self.state, self.fm, self.force) {
                 self.replay(&cache, &mut orbit, n as f64 * cache.h, n, sink);
                 self.steady = Some(orbit);
                 self.exact = Some(cache);
@@ -995,13 +1010,13 @@ impl Simulation {
             let t_end = t + p.t;
             // The window's last sample is the end state of a piece that the window ends.
             let last_inside = if p.how == PieceEnd::Limit { n - 1 } else { n };
-            let s = k as f64 * h;
+            let s = sample_time(k, h);
             if k <= last_inside && s < t_end {
                 // Samples k..k_end (exclusive) lie in [s, t_end).
                 let fit = ((t_end - s) / h).ceil().max(1.0);
-                let mut k_end = (k + fit as u64).min(last_inside + 1);
+                let mut k_end = (k + fit as i64 as u64).min(last_inside + 1);
                 // Round-off in the count: the last sample must lie before t_end.
-                while k_end > k + 1 && (k_end - 1) as f64 * h >= t_end {
+                while k_end > k + 1 && sample_time(k_end - 1, h) >= t_end {
                     k_end -= 1;
                 }
                 let side = side_index(p.side);
@@ -1207,11 +1222,11 @@ impl Simulation {
             let ends = t_end >= dt;
             let last_inside = if ends { n.saturating_sub(1) } else { n };
             let stop = if ends { dt } else { t_end };
-            let s = k as f64 * h;
+            let s = sample_time(k, h);
             if k <= last_inside && s < stop {
                 let fit = ((stop - s) / h).ceil().max(1.0);
-                let mut k_end = (k + fit as u64).min(last_inside + 1);
-                while k_end > k + 1 && (k_end - 1) as f64 * h >= stop {
+                let mut k_end = (k + fit as i64 as u64).min(last_inside + 1);
+                while k_end > k + 1 && sample_time(k_end - 1, h) >= stop {
                     k_end -= 1;
                 }
                 let tau = into + (s - t);

@@ -155,25 +155,36 @@ impl SpectrumWorkspace {
             let z = bins[i];
             scale(i) * scale(i) * (z.re * z.re + z.im * z.im)
         };
-        let mut lanes = [f64::NEG_INFINITY; 4];
         let interior = &bins[1..nyquist.min(bins.len())];
+        // Per lane the largest |z|^2 and its last index, then the last of the lanes' best.
+        let mut lanes = [(f64::NEG_INFINITY, 0usize); 4];
         let mut chunks = interior.chunks_exact(4);
-        for c in &mut chunks {
-            for (m, z) in lanes.iter_mut().zip(c) {
+        for (c_i, c) in (&mut chunks).enumerate() {
+            for (l, (m, z)) in lanes.iter_mut().zip(c).enumerate() {
                 let p = z.re * z.re + z.im * z.im;
-                *m = if p > *m { p } else { *m };
+                if p >= m.0 {
+                    *m = (p, 1 + 4 * c_i + l);
+                }
             }
         }
+        let (mut best_p, mut best) = lanes.iter().fold((f64::NEG_INFINITY, 0), |a, &(p, i)| {
+            if p > a.0 || (p == a.0 && i > a.1) {
+                (p, i)
+            } else {
+                a
+            }
+        });
         // The lanes hold |z|^2 of two-sided bins: times 4. The rest (and Nyquist) one by one.
-        let tail = 1 + interior.len() - chunks.remainder().len();
-        let mut best_p = 4.0 * lanes.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-        for i in tail..bins.len() {
-            best_p = best_p.max(power(i));
+        best_p *= 4.0;
+        for i in 1 + interior.len() - chunks.remainder().len()..bins.len() {
+            let p = power(i);
+            if p >= best_p {
+                (best_p, best) = (p, i);
+            }
         }
         if !(best_p > 0.0 && best_p.is_finite()) {
             return None;
         }
-        let best = (1..bins.len()).rev().find(|&i| power(i) == best_p)?;
         let amp = |i: usize| {
             let z = bins[i];
             let s = if i == 0 { 1.0 } else { scale(i) };

@@ -4,6 +4,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::str::FromStr;
+use std::sync::mpsc;
 use std::sync::Arc;
 
 use crate::error::{ConfigError, SimError};
@@ -249,13 +250,6 @@ pub const POINT_COLUMNS: &[&str] = &[
     "dominant_order",
 ];
 
-/// Reusable per-sweep buffers: the sample window and the FFT planner.
-struct PointBuffers {
-    samples: Vec<f64>,
-    spectrum: SpectrumWorkspace,
-}
-
-/// Runs the sweep protocol at one speed on `sim`: set the speed, discard, average.
 /// Sums, extremes and the squared increments of a sample record, in one pass.
 struct Moments {
     mean: f64,
@@ -327,23 +321,43 @@ impl Moments {
     }
 }
 
-fn run_point(
+/// What the simulation side of one point hands to its metrics: the averaged samples and the
+/// sums taken while sampling.
+struct RawPoint {
+    direction: Direction,
+    rpm: f64,
+    /// Mesh frequency, Hz.
+    fm: f64,
+    /// Sample interval, s.
+    h: f64,
+    /// DTE just before the first sample, m.
+    x_before: f64,
+    sum_k: f64,
+    sum_kc: f64,
+    n_sep: usize,
+    n_back: usize,
+    samples: Vec<f64>,
+}
+
+/// Runs the sweep protocol at one speed on `sim`: set the speed, discard, sample (into
+/// `samples`, cleared first).
+fn simulate_point(
     sim: &mut Simulation,
     direction: Direction,
     rpm: f64,
-    buf: &mut PointBuffers,
-) -> Result<PointResult, SimError> {
+    mut samples: Vec<f64>,
+) -> Result<RawPoint, SimError> {
     let cfg = sim.model().config();
-    let (discard, average) = (cfg.sweep.discard, cfg.sweep.average as usize);
+    let (discard, average) = (cfg.sweep.discard, cfg.sweep.average);
     let h = cfg.solver.step_s;
     let b = sim.model().half_backlash_m();
     sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
     sim.advance_steps(discard)?;
-    buf.samples.clear();
+    samples.clear();
     let x_before = sim.state().dte_m;
     let (mut sum_k, mut sum_kc) = (0.0, 0.0);
     let (mut n_sep, mut n_back) = (0usize, 0usize);
-    sim.sample_into(average as u64, &mut buf.samples, |xs, k| {
+    sim.sample_into(average, &mut samples, |xs, k| {
         let (mut sep, mut back) = (0usize, 0usize);
         for &x in xs {
             sep += usize::from(x.abs() <= b);
@@ -354,42 +368,57 @@ fn run_point(
         n_sep += sep;
         n_back += back;
     })?;
-    let n = average as f64;
-    let xs = &buf.samples;
-    let m = Moments::of(xs, x_before);
+    Ok(RawPoint {
+        direction,
+        rpm,
+        fm: sim.mesh_frequency_hz(),
+        h,
+        x_before,
+        sum_k,
+        sum_kc,
+        n_sep,
+        n_back,
+        samples,
+    })
+}
+
+/// The metrics of one point from its samples (the FFT of the dominant order included).
+fn finish_point(raw: &RawPoint, spectrum: &mut SpectrumWorkspace) -> PointResult {
+    let xs = &raw.samples;
+    let n = xs.len() as f64;
+    let h = raw.h;
+    let m = Moments::of(xs, raw.x_before);
     let (mean, rdte, ac) = (m.mean, m.mean_sq.sqrt(), m.variance.sqrt());
-    let (mn, mx, sum_dx2) = (m.min, m.max, m.sum_dx2);
-    let odte = (sum_dx2 / n).sqrt();
-    let fm = sim.mesh_frequency_hz();
-    let dominant_order = if fm > 0.0 && ac > 0.0 {
-        buf.spectrum
+    let odte = (m.sum_dx2 / n).sqrt();
+    let dominant_order = if raw.fm > 0.0 && ac > 0.0 {
+        spectrum
             .dominant_frequency_hz(xs, h, Window::Hann)
-            .map(|f| f / fm)
+            .map(|f| f / raw.fm)
     } else {
         None
     };
-    Ok(PointResult {
-        direction,
-        rpm,
+    PointResult {
+        direction: raw.direction,
+        rpm: raw.rpm,
         rdte_m: rdte,
         odte_m: odte,
         odte_rate_m_s: odte / h,
         dte_rms_ac_m: ac,
-        dte_p2p_m: mx - mn,
-        dte_min_m: mn,
-        dte_max_m: mx,
+        dte_p2p_m: m.max - m.min,
+        dte_min_m: m.min,
+        dte_max_m: m.max,
         dte_mean_m: mean,
-        mean_stiffness_n_m: sum_k / n,
-        contact_mean_stiffness_n_m: sum_kc / n,
-        separated_fraction: n_sep as f64 / n,
-        back_side_fraction: n_back as f64 / n,
+        mean_stiffness_n_m: raw.sum_k / n,
+        contact_mean_stiffness_n_m: raw.sum_kc / n,
+        separated_fraction: raw.n_sep as f64 / n,
+        back_side_fraction: raw.n_back as f64 / n,
         dominant_order,
-    })
+    }
 }
 
 /// Sweeps `sim` over `grid` in `direction`, calling `on_point` with each point as soon as it is
 /// done (so results stream and memory stays flat). The state carries over from point to point;
-/// `on_point` may stop the sweep by returning an error.
+/// `on_point` may stop the sweep by returning an error. Uses [`default_sweep_threads`].
 pub fn sweep_with<E: From<SimError>>(
     sim: &mut Simulation,
     grid: &SpeedGrid,
@@ -405,18 +434,72 @@ pub fn sweep_with_samples<E: From<SimError>>(
     sim: &mut Simulation,
     grid: &SpeedGrid,
     direction: Direction,
+    on_point: impl FnMut(PointResult, &[f64]) -> Result<(), E>,
+) -> Result<(), E> {
+    sweep_with_threads(sim, grid, direction, default_sweep_threads(), on_point)
+}
+
+/// Threads one sweep uses unless told: two (see [`sweep_with_threads`]) when the machine has
+/// them and the sweep is not itself one of many run in parallel (on a rayon worker, as in
+/// [`sweep_many`]), otherwise one.
+pub fn default_sweep_threads() -> usize {
+    if rayon::current_thread_index().is_some() {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get().min(2))
+    }
+}
+
+/// As [`sweep_with_samples`] on `threads` threads. With one, each point is simulated and then
+/// measured. With two (or more), the metrics of a finished point (moments and the FFT of its
+/// dominant order) are computed, and `on_point` called, on the calling thread while the
+/// simulation goes on to the next points on a second one (at most two points ahead). Either
+/// way the results are the same, bit for bit, and arrive in visiting order.
+pub fn sweep_with_threads<E: From<SimError>>(
+    sim: &mut Simulation,
+    grid: &SpeedGrid,
+    direction: Direction,
+    threads: usize,
     mut on_point: impl FnMut(PointResult, &[f64]) -> Result<(), E>,
 ) -> Result<(), E> {
     check_step_for_speed(sim.model().config(), grid.max_rpm()).map_err(SimError::from)?;
-    let mut buf = PointBuffers {
-        samples: Vec::with_capacity(sim.model().config().sweep.average as usize),
-        spectrum: SpectrumWorkspace::default(),
-    };
-    for (dir, rpm) in grid.schedule(direction) {
-        let p = run_point(sim, dir, rpm, &mut buf)?;
-        on_point(p, &buf.samples)?;
+    let average = sim.model().config().sweep.average as usize;
+    let schedule = grid.schedule(direction);
+    let mut spectrum = SpectrumWorkspace::default();
+    if threads < 2 || schedule.len() < 2 {
+        let mut samples = Vec::with_capacity(average);
+        for (dir, rpm) in schedule {
+            let raw = simulate_point(sim, dir, rpm, samples)?;
+            on_point(finish_point(&raw, &mut spectrum), &raw.samples)?;
+            samples = raw.samples;
+        }
+        return Ok(());
     }
-    Ok(())
+    std::thread::scope(|scope| {
+        let (points_tx, points_rx) = mpsc::sync_channel::<Result<RawPoint, SimError>>(1);
+        let (spare_tx, spare_rx) = mpsc::channel::<Vec<f64>>();
+        scope.spawn(move || {
+            for (dir, rpm) in schedule {
+                let samples = spare_rx
+                    .try_recv()
+                    .unwrap_or_else(|_| Vec::with_capacity(average));
+                let raw = simulate_point(sim, dir, rpm, samples);
+                let failed = raw.is_err();
+                // A closed channel means the receiving side stopped: stop too.
+                if points_tx.send(raw).is_err() || failed {
+                    return;
+                }
+            }
+        });
+        // Returning (on an error) drops the receiver, which ends the simulating thread.
+        for raw in points_rx {
+            let raw = raw?;
+            on_point(finish_point(&raw, &mut spectrum), &raw.samples)?;
+            // The simulating thread may have finished: then the buffer is not needed.
+            let _ = spare_tx.send(raw.samples);
+        }
+        Ok(())
+    })
 }
 
 /// Sweeps a fresh simulation of `cfg` (from static equilibrium) and collects the points.
@@ -605,5 +688,59 @@ mod tests {
                 (a.min(x), b.max(x))
             });
         assert_eq!((m.min, m.max), (lo, hi));
+    }
+
+    /// One or two threads: the same points bit for bit, in order, with the same samples and
+    /// the same final state; an error from `on_point` or a divergence stops both after the same
+    /// points.
+    #[test]
+    fn two_threads_give_the_same_sweep() {
+        use crate::params::Method;
+        let mut cfg = Config::default();
+        cfg.sweep.discard = 5_000;
+        cfg.sweep.average = 2_000;
+        let grid = SpeedGrid::range(1000.0, 4000.0, 250.0).unwrap();
+        for method in [Method::Rk5, Method::Exact] {
+            cfg.solver.method = method;
+            let run = |threads: usize, stop_after: usize| {
+                let mut sim = Simulation::new(&cfg).unwrap();
+                let mut seen = Vec::new();
+                let res = sweep_with_threads(&mut sim, &grid, Direction::Both, threads, |p, xs| {
+                    seen.push((p, xs.to_vec()));
+                    if seen.len() == stop_after {
+                        Err(SimError::BadInput {
+                            name: "stop",
+                            value: 0.0,
+                            reason: "enough".into(),
+                        })
+                    } else {
+                        Ok(())
+                    }
+                });
+                (res.is_ok(), seen, *sim.state())
+            };
+            let one = run(1, usize::MAX);
+            assert!(one.0 && one.1.len() == 2 * grid.rpm().len());
+            assert_eq!(one, run(2, usize::MAX), "{method:?}");
+            let (ok, seen, _) = run(2, 5);
+            assert!(!ok && seen.len() == 5);
+            assert_eq!(seen, run(1, 5).1);
+        }
+        // No damping, no backlash, at the f_m = 2 f_n parametric resonance: the second point
+        // diverges.
+        cfg.mesh.damping_ratio = 0.0;
+        cfg.gear.backlash_m = 0.0;
+        let resonance = cfg.derived().parametric_resonance_rpm;
+        let grid = SpeedGrid::from_points(vec![1000.0, resonance, resonance + 100.0]).unwrap();
+        for threads in [1, 2] {
+            let mut sim = Simulation::new(&cfg).unwrap();
+            let mut points = 0;
+            let res = sweep_with_threads(&mut sim, &grid, Direction::Up, threads, |_, _| {
+                points += 1;
+                Ok::<(), SimError>(())
+            });
+            assert!(matches!(res, Err(SimError::Diverged { .. })), "{res:?}");
+            assert_eq!(points, 1);
+        }
     }
 }

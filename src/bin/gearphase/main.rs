@@ -16,7 +16,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use args::ModelArgs;
-use gearphase::sweep::{sweep_with, Direction, SpeedGrid, POINT_COLUMNS};
+use gearphase::sweep::{sweep_with, sweep_with_threads, Direction, SpeedGrid, POINT_COLUMNS};
 use gearphase::trace::{trace, Approach, TRACE_COLUMNS};
 use gearphase::{spectrum::Window, ConfigError, Simulation};
 use output::Output;
@@ -296,8 +296,9 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
         #[command(flatten)]
         model: ModelArgs,
     },
-    /// Time one sweep on one core (default: 121 points, 500..6500 rpm step 50, paper defaults:
-    /// 1.45e7 RK5 steps) and report ns per step and peak memory.
+    /// Time one sweep (default: 121 points, 500..6500 rpm step 50, paper defaults: 1.45e7 RK5
+    /// steps) and report ns per step and peak memory. On one thread unless --sweep-threads 2,
+    /// which overlaps each point's metrics with the next point's simulation, as `sweep` does.
     Bench {
         /// Speed grid, rpm.
         #[arg(
@@ -310,6 +311,10 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
         /// Repetitions (the best is reported).
         #[arg(long, default_value_t = 3)]
         repeat: u32,
+        /// Threads of the sweep: 1 (simulation, then metrics, point by point) or 2 (metrics of
+        /// each point beside the simulation of the next).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+        sweep_threads: u8,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -634,7 +639,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Bench { rpm, repeat, model } => {
+        Command::Bench {
+            rpm,
+            repeat,
+            sweep_threads,
+            model,
+        } => {
             let cfg = model.config()?;
             let grid: SpeedGrid = rpm.parse()?;
             gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
@@ -645,10 +655,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 let mut sim = Simulation::new(&cfg)?;
                 let t = Instant::now();
                 let mut last = 0.0;
-                sweep_with(&mut sim, &grid, Direction::Up, |p| {
-                    last = p.rpm;
-                    Ok::<(), gearphase::SimError>(())
-                })
+                sweep_with_threads(
+                    &mut sim,
+                    &grid,
+                    Direction::Up,
+                    usize::from(sweep_threads),
+                    |p, _| {
+                        last = p.rpm;
+                        Ok::<(), gearphase::SimError>(())
+                    },
+                )
                 .context("benchmark sweep")?;
                 let s = t.elapsed().as_secs_f64();
                 best = best.min(s);
