@@ -204,6 +204,8 @@ pub enum Method {
     Reference,
     /// Exact piecewise-analytic propagation: closed-form solutions between stiffness switches
     /// and backlash crossings, every event located to round-off. Samples stay at `step_s`.
+    /// Discarded transients that settle on a periodic orbit skip whole periods of it (see
+    /// [`crate::Simulation::set_steady_skip`]).
     Exact,
 }
 

@@ -22,7 +22,8 @@ pub enum SolverFlag {
     Rk5,
     /// RK5 sub-steps cut at every stiffness switch and backlash crossing (for checking).
     Reference,
-    /// Exact closed-form propagation from event to event (fast; samples every --dt).
+    /// Exact closed-form propagation from event to event, samples every --dt; a discarded
+    /// transient that settles on a periodic orbit skips whole periods of it (about 10x RK5).
     Exact,
 }
 
