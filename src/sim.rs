@@ -428,6 +428,23 @@ fn sample_time(k: u64, h: f64) -> f64 {
     k as i64 as f64 * h
 }
 
+/// The samples k, k + 1, .. (up to `last`) whose times lie before `stop`: the end of that run
+/// (exclusive), or `None` if sample k itself is not before `stop`.
+#[inline(always)]
+fn samples_before(k: u64, last: u64, stop: f64, h: f64) -> Option<u64> {
+    let s = sample_time(k, h);
+    if k > last || s >= stop {
+        return None;
+    }
+    let fit = ((stop - s) / h).ceil().max(1.0);
+    let mut k_end = (k + fit as i64 as u64).min(last + 1);
+    // Round-off in the count: the last sample must lie before `stop`.
+    while k_end > k + 1 && sample_time(k_end - 1, h) >= stop {
+        k_end -= 1;
+    }
+    Some(k_end)
+}
+
 /// Independent sample chains of [`fill_samples`].
 const SAMPLE_CHAINS: usize = 4;
 
@@ -1011,14 +1028,7 @@ impl Simulation {
             // The window's last sample is the end state of a piece that the window ends.
             let last_inside = if p.how == PieceEnd::Limit { n - 1 } else { n };
             let s = sample_time(k, h);
-            if k <= last_inside && s < t_end {
-                // Samples k..k_end (exclusive) lie in [s, t_end).
-                let fit = ((t_end - s) / h).ceil().max(1.0);
-                let mut k_end = (k + fit as i64 as u64).min(last_inside + 1);
-                // Round-off in the count: the last sample must lie before t_end.
-                while k_end > k + 1 && sample_time(k_end - 1, h) >= t_end {
-                    k_end -= 1;
-                }
+            if let Some(k_end) = samples_before(k, last_inside, t_end, h) {
                 let side = side_index(p.side);
                 let (x, v) = cache.pieces[p.j][side].propagate(x0, v0, s - t);
                 let maps = &cache.h_maps[p.j][side];
@@ -1223,12 +1233,7 @@ impl Simulation {
             let last_inside = if ends { n.saturating_sub(1) } else { n };
             let stop = if ends { dt } else { t_end };
             let s = sample_time(k, h);
-            if k <= last_inside && s < stop {
-                let fit = ((stop - s) / h).ceil().max(1.0);
-                let mut k_end = (k + fit as i64 as u64).min(last_inside + 1);
-                while k_end > k + 1 && sample_time(k_end - 1, h) >= stop {
-                    k_end -= 1;
-                }
+            if let Some(k_end) = samples_before(k, last_inside, stop, h) {
                 let tau = into + (s - t);
                 let (x, v) = orbit.chains[i].first_sample(piece, pc.y0, tau, h);
                 let maps = &cache.h_maps[pc.j][side_index(pc.side)];
