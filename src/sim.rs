@@ -1128,7 +1128,7 @@ impl Simulation {
                 if whole >= 1.0 {
                     let span = whole * orbit.duration;
                     self.jump(span, whole as i64 * orbit.cycles as i64);
-                    self.replay_quietly(cache, &mut orbit, dt - span);
+                    self.replay_quietly(cache, &mut orbit, (dt - span).max(0.0));
                 } else {
                     self.replay_quietly(cache, &mut orbit, dt);
                 }
@@ -1159,10 +1159,10 @@ impl Simulation {
                     self.fm,
                     self.force,
                 );
-                let cycles = ((remaining * self.fm).floor() / period as f64).floor();
-                if cycles >= 1.0 {
-                    let span = cycles * orbit.duration;
-                    self.jump(span, cycles as i64 * period as i64);
+                let orbits = ((remaining * self.fm).floor() / period as f64).floor();
+                if orbits >= 1.0 {
+                    let span = orbits * orbit.duration;
+                    self.jump(span, orbits as i64 * period as i64);
                     remaining -= span;
                 }
                 self.replay_quietly(cache, &mut orbit, remaining.max(0.0));

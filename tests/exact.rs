@@ -216,3 +216,51 @@ fn steady_skip_agrees_with_every_event() {
         assert!((a.separated_fraction - b.separated_fraction).abs() <= 2.0 / 20_000.0);
     }
 }
+
+/// Further transients and windows at the same speed continue on the settled orbit: whole
+/// periods, a remainder and then samples agree with propagating every event (1e-8 of the
+/// DTE's range, the round-off of the event-by-event time base), for a speed with contact loss
+/// and one without.
+#[test]
+fn settled_orbit_carries_on() {
+    for rpm in [2800.0, 4000.0] {
+        let mut fast = Simulation::new(&exact(Config::default())).unwrap();
+        fast.set_speed_rad_s(rpm * std::f64::consts::TAU / 60.0)
+            .unwrap();
+        let mut slow = fast.clone();
+        slow.set_steady_skip(false);
+        let mut windows = [Vec::new(), Vec::new()];
+        for (sim, xs) in [&mut fast, &mut slow].into_iter().zip(&mut windows) {
+            sim.advance_steps(100_000).unwrap();
+            sim.advance_steps(12_345).unwrap();
+            sim.sample_steps(3_000, |x, _| xs.push(x)).unwrap();
+            sim.advance_steps(777).unwrap();
+            sim.sample_steps(3_000, |x, _| xs.push(x)).unwrap();
+        }
+        // Settled, a further transient jumps whole orbits at once (the watch would propagate
+        // at least three cycles first).
+        let mut again = fast.clone();
+        let before = again.skipped_cycles();
+        again.advance_steps(12_345).unwrap();
+        let cycles = (0.12345 * 50.0 * rpm / 60.0_f64).floor() as u64;
+        assert!(
+            again.skipped_cycles() - before >= cycles - 1,
+            "{rpm}: not carried on"
+        );
+        let [a, b] = &windows;
+        let range =
+            b.iter().fold(0.0f64, |m, x| m.max(*x)) - b.iter().fold(1.0f64, |m, x| m.min(*x));
+        let worst = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |w, (x, y)| w.max((x - y).abs()));
+        // Event by event, the mesh phase gathers round-off from some 1e5 pieces: the two time
+        // bases end up to 1e-9 cycles apart (measured 2e-10 to 5e-10), which moves a sample
+        // by up to pi * range * 1e-9 on the mesh harmonic.
+        let (sa, sb) = (fast.state(), slow.state());
+        assert_eq!(sa.mesh_cycles, sb.mesh_cycles);
+        assert!((sa.mesh_phase - sb.mesh_phase).abs() < 1e-9, "{rpm}: phase");
+        assert!((sa.time_s - sb.time_s).abs() < 1e-12, "{rpm}: time");
+        assert!(worst < 1e-8 * range, "{rpm}: {worst:e} of {range:e}");
+    }
+}
