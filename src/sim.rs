@@ -991,8 +991,7 @@ impl Simulation {
 
     /// The exact solver's sampling: samples at k h (k = 1..=n) from the current instant, each
     /// evaluated on the closed-form piece that contains it (the first of a piece from the
-    /// piece's start, the others by the piece's one-step map), handed to `f` a piece at a time
-    /// through `chunk`.
+    /// piece's start, the others by the piece's one-step maps), into `sink` a piece at a time.
     fn sample_exact<F: FnMut(&[f64], f64)>(
         &mut self,
         cache: &mut ExactCache,
@@ -1202,7 +1201,7 @@ impl Simulation {
 
     /// Moves along a settled orbit by `dt` seconds from the simulation's position on it,
     /// evaluating each state on the orbit's recorded pieces. With `n > 0` (and `dt = n h`) it
-    /// also hands the samples at k h, k = 1..=n, to `f` a piece at a time, as
+    /// also hands the samples at k h, k = 1..=n, to `sink` a piece at a time, as
     /// [`Simulation::sample_exact`] does.
     fn replay<F: FnMut(&[f64], f64) + ?Sized>(
         &mut self,
