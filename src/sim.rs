@@ -428,6 +428,12 @@ fn sample_time(k: u64, h: f64) -> f64 {
     k as i64 as f64 * h
 }
 
+/// A sample within this fraction of a step of a piece's end is taken as falling on the event
+/// and belongs to the next piece: a sample on a stiffness switch has the stiffness that starts
+/// there (as a step that lands on the switch phase does), whatever the round-off in the two
+/// times. That matters where the sample grid meets the switches exactly, every cycle.
+const AT_EVENT: f64 = 1e-6;
+
 /// The samples k, k + 1, .. (up to `last`) whose times lie before `stop`: the end of that run
 /// (exclusive), or `None` if sample k itself is not before `stop`.
 #[inline(always)]
@@ -1014,9 +1020,7 @@ impl Simulation {
             if limit.is_nan() || limit <= 0.0 {
                 // The window ends here to round-off: the remaining samples are this state.
                 let x = self.state.dte_m;
-                let kk = model
-                    .stiffness()
-                    .lookup(self.state.mesh_phase, &mut self.hint);
+                let kk = self.sample_stiffness(h);
                 sink.emit((n + 1 - k) as usize, x, kk, |_| {});
                 break;
             }
@@ -1027,7 +1031,12 @@ impl Simulation {
             // The window's last sample is the end state of a piece that the window ends.
             let last_inside = if p.how == PieceEnd::Limit { n - 1 } else { n };
             let s = sample_time(k, h);
-            if let Some(k_end) = samples_before(k, last_inside, t_end, h) {
+            let stop = if p.how == PieceEnd::Limit {
+                t_end
+            } else {
+                t_end - AT_EVENT * h
+            };
+            if let Some(k_end) = samples_before(k, last_inside, stop, h) {
                 let side = side_index(p.side);
                 let (x, v) = cache.pieces[p.j][side].propagate(x0, v0, s - t);
                 let maps = &cache.h_maps[p.j][side];
@@ -1043,9 +1052,7 @@ impl Simulation {
                 return Err(self.diverged());
             }
             if p.how == PieceEnd::Limit {
-                let kk = model
-                    .stiffness()
-                    .lookup(self.state.mesh_phase, &mut self.hint);
+                let kk = self.sample_stiffness(h);
                 sink.emit(1, x, kk, |_| {});
                 k = n + 1;
             }
@@ -1230,7 +1237,7 @@ impl Simulation {
             let t_end = t + (pc.dur - into);
             let ends = t_end >= dt;
             let last_inside = if ends { n.saturating_sub(1) } else { n };
-            let stop = if ends { dt } else { t_end };
+            let stop = if ends { dt } else { t_end - AT_EVENT * h };
             let s = sample_time(k, h);
             if let Some(k_end) = samples_before(k, last_inside, stop, h) {
                 let tau = into + (s - t);
@@ -1268,13 +1275,23 @@ impl Simulation {
         self.finish_substep([x, v], dt, phase);
         self.state.mesh_cycles += cycles;
         if n > 0 {
-            let k_end = self
-                .model
-                .stiffness()
-                .lookup(self.state.mesh_phase, &mut self.hint);
+            let k_end = self.sample_stiffness(h);
             sink.emit(1, x, k_end, |_| {});
         }
         orbit.at = self.state;
+    }
+
+    /// The stiffness of a sample at the current state: that of the segment it is in, or of the
+    /// next one in the direction of travel when the phase is within [`AT_EVENT`] of a step of
+    /// its switch (see there).
+    fn sample_stiffness(&mut self, h: f64) -> f64 {
+        let mut phase = self.state.mesh_phase + AT_EVENT * h * self.fm;
+        if phase >= 1.0 {
+            phase -= 1.0;
+        } else if phase < 0.0 {
+            phase += 1.0;
+        }
+        self.model.stiffness().lookup(phase, &mut self.hint)
     }
 
     /// Mesh cycles skipped so far by the exact solver's steady-state skip (a diagnostic).

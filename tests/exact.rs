@@ -264,3 +264,32 @@ fn settled_orbit_carries_on() {
         assert!(worst < 1e-8 * range, "{rpm}: {worst:e} of {range:e}");
     }
 }
+
+/// A sample that falls on a stiffness switch takes the stiffness that starts there, as a step
+/// that lands on the switch phase does, whatever the round-off in the two times. With 50 teeth
+/// at 1200 rpm and h = 1e-5 s, f_m h = 1/100: every 100th sample sits on the switch at phase 0,
+/// so of each 100 samples exactly 26 (phases 0.00 to 0.25) lie in the double-contact segment
+/// [0, 0.255) of CR 1.255: 2600 of 10 000, from rest and on the settled orbit (replayed).
+#[test]
+fn samples_on_switches_take_the_new_stiffness() {
+    let mut cfg = exact(Config::default());
+    cfg.mesh.contact_ratio = 1.255;
+    cfg.mesh.fourier_terms = 0;
+    for settle in [false, true] {
+        let mut sim = Simulation::new(&cfg).unwrap();
+        let segs = sim.model().stiffness().segments().to_vec();
+        assert_eq!((segs.len(), segs[0].start), (2, 0.0));
+        let k_double = segs[0].k_n_m;
+        sim.set_speed_rad_s(1200.0 * std::f64::consts::TAU / 60.0)
+            .unwrap();
+        if settle {
+            // 1000 whole cycles: back at phase 0 (to round-off), on the settled orbit.
+            sim.advance_steps(100_000).unwrap();
+            assert!(sim.skipped_cycles() > 900);
+        }
+        let mut double = 0;
+        sim.sample_steps(10_000, |_, k| double += usize::from(k == k_double))
+            .unwrap();
+        assert_eq!(double, 2600, "settled: {settle}");
+    }
+}
