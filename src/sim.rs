@@ -1309,6 +1309,11 @@ impl Simulation {
         stop_at_cycle: bool,
         mut record: Option<&mut Vec<OrbitPiece>>,
     ) -> Result<f64, SimError> {
+        // While the mesh turns, the time left is counted from the mesh phase still to go, not
+        // by subtracting piece durations: that would add up their round-off (1e5 pieces in a
+        // second at speed), and the mesh phase, which the dynamics see, would drift with it.
+        let (c0, target) = (self.state.mesh_cycles, self.state.mesh_phase + self.fm * dt);
+        let by_phase = self.fm != 0.0 && target.is_finite();
         let mut remaining = dt;
         let mut events = 0u64;
         while remaining > 0.0 {
@@ -1328,7 +1333,12 @@ impl Simulation {
                 });
             }
             self.finish_substep(p.end, p.t, p.phase_end);
-            remaining -= p.t;
+            remaining = if by_phase {
+                let done = (self.state.mesh_cycles - c0) as f64 + self.state.mesh_phase;
+                (target - done) / self.fm
+            } else {
+                remaining - p.t
+            };
             match p.how {
                 PieceEnd::Limit => break,
                 PieceEnd::Switch => {

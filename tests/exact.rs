@@ -293,3 +293,21 @@ fn samples_on_switches_take_the_new_stiffness() {
         assert_eq!(double, 2600, "settled: {settle}");
     }
 }
+
+/// The time base: event by event over a 1 s transient (some 1e4 pieces with contact loss at
+/// 2800 rpm), the mesh phase lands on f_m t to 1e-12 cycles (it is counted, not summed from
+/// piece durations), with and without the steady-state skip.
+#[test]
+fn mesh_phase_does_not_drift() {
+    for skip in [false, true] {
+        let mut sim = Simulation::new(&exact(Config::default())).unwrap();
+        sim.set_steady_skip(skip);
+        // 50 teeth at 2880 rpm: f_m = 2400 Hz, 2400 whole cycles in 1 s.
+        sim.set_speed_rad_s(2880.0 * std::f64::consts::TAU / 60.0)
+            .unwrap();
+        sim.advance_steps(100_000).unwrap();
+        let s = sim.state();
+        let off = (s.mesh_cycles as f64 - 2400.0) + s.mesh_phase;
+        assert!(off.abs() < 1e-12, "skip {skip}: {off:e} cycles");
+    }
+}
