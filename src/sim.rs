@@ -204,9 +204,8 @@ struct ExactCache {
     pieces: Vec<[Piece; 3]>,
     /// Duration of each segment at this speed, s.
     durations: Vec<f64>,
-    /// Contact propagators over the segment and over h: [back, drive] each.
+    /// Contact propagators over the whole segment: [back, drive] each.
     full: Vec<[[[f64; 2]; 2]; 2]>,
-    step: Vec<[[[f64; 2]; 2]; 2]>,
     /// Maps over h and over `SAMPLE_CHAINS` h: [back, flight, drive] per segment.
     h_maps: Vec<[[Affine; 2]; 3]>,
     zeros: Vec<f64>,
@@ -1077,7 +1076,6 @@ impl Simulation {
             pieces: Vec::with_capacity(segs.len()),
             durations: Vec::with_capacity(segs.len()),
             full: Vec::with_capacity(segs.len()),
-            step: Vec::with_capacity(segs.len()),
             h_maps: Vec::with_capacity(segs.len()),
             zeros: Vec::new(),
         };
@@ -1100,9 +1098,6 @@ impl Simulation {
                 }
             };
             cache.full.push([full(&p[0]), full(&p[2])]);
-            cache
-                .step
-                .push([p[0].contact_matrix(h), p[2].contact_matrix(h)]);
             cache
                 .h_maps
                 .push(p.map(|p| [p.affine(h), p.affine(SAMPLE_CHAINS as f64 * h)]));
@@ -1382,29 +1377,19 @@ impl Simulation {
         let side = Side::of(x, b);
         let piece = cache.pieces[j][side_index(side)];
         // The end state of the whole piece, by a cached propagator when the piece is a
-        // whole segment or exactly one sample step.
-        let (x1, v1) = match side {
-            Side::Flight => piece.propagate(x, v, t_piece),
-            _ => {
-                let k = if side == Side::Back { 0 } else { 1 };
-                let m = if reaches_switch && phase == seg.start && self.fm > 0.0 {
-                    Some(&cache.full[j][k])
-                } else if t_piece == h {
-                    Some(&cache.step[j][k])
-                } else {
-                    None
-                };
-                match m {
-                    Some(m) => {
-                        let y = x - piece.xeq();
-                        (
-                            piece.xeq() + m[0][0] * y + m[0][1] * v,
-                            m[1][0] * y + m[1][1] * v,
-                        )
-                    }
-                    None => piece.propagate(x, v, t_piece),
-                }
-            }
+        // whole segment in contact or exactly one sample step.
+        let whole_segment = reaches_switch && phase == seg.start && self.fm > 0.0;
+        let (x1, v1) = if side != Side::Flight && whole_segment {
+            let m = &cache.full[j][if side == Side::Back { 0 } else { 1 }];
+            let y = x - piece.xeq();
+            (
+                piece.xeq() + m[0][0] * y + m[0][1] * v,
+                m[1][0] * y + m[1][1] * v,
+            )
+        } else if t_piece == h {
+            cache.h_maps[j][side_index(side)][0].apply(x, v)
+        } else {
+            piece.propagate(x, v, t_piece)
         };
         if let Some((tc, new_side)) =
             piece.first_crossing_to(x, v, t_piece, x1, v1, &mut cache.zeros)

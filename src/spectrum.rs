@@ -58,15 +58,32 @@ fn dominant_peak(a: &[f64], df: f64) -> Option<f64> {
     if peak <= 0.0 || !peak.is_finite() {
         return None;
     }
+    Some(refine_peak(i, a.len(), |j| a[j], df))
+}
+
+/// The frequency of bin `i` (of `bins`, `df` apart), moved to the vertex of the parabola through
+/// the amplitudes `amp` of it and its neighbours when that is a maximum.
+fn refine_peak(i: usize, bins: usize, amp: impl Fn(usize) -> f64, df: f64) -> f64 {
     let mut f = i as f64 * df;
-    if i + 1 < a.len() {
-        let (l, c, r) = (a[i - 1], a[i], a[i + 1]);
+    if i + 1 < bins {
+        let (l, c, r) = (amp(i - 1), amp(i), amp(i + 1));
         let den = l - 2.0 * c + r;
         if den < 0.0 {
             f += 0.5 * (l - r) / den * df;
         }
     }
-    Some(f)
+    f
+}
+
+/// The single-sided peak amplitude of bin `i` of an `n`-sample real FFT.
+#[inline]
+fn bin_amplitude(i: usize, z: Complex<f64>, n: usize) -> f64 {
+    let scale = if i == 0 || (n % 2 == 0 && i == n / 2) {
+        1.0
+    } else {
+        2.0
+    };
+    scale * (z.re * z.re + z.im * z.im).sqrt() / n as f64
 }
 
 /// The sum of `xs` over eight independent partial sums (one running sum is bound by the
@@ -185,38 +202,26 @@ impl SpectrumWorkspace {
         if !(best_p > 0.0 && best_p.is_finite()) {
             return None;
         }
-        let amp = |i: usize| {
-            let z = bins[i];
-            let s = if i == 0 { 1.0 } else { scale(i) };
-            s * (z.re * z.re + z.im * z.im).sqrt() / n as f64
-        };
         let df = 1.0 / (n as f64 * dt_s);
-        let mut f = best as f64 * df;
-        if best + 1 < bins.len() {
-            let (l, c, r) = (amp(best - 1), amp(best), amp(best + 1));
-            let den = l - 2.0 * c + r;
-            if den < 0.0 {
-                f += 0.5 * (l - r) / den * df;
-            }
-        }
-        Some(f)
+        Some(refine_peak(
+            best,
+            bins.len(),
+            |i| bin_amplitude(i, bins[i], n),
+            df,
+        ))
     }
 
     /// The single-sided amplitudes of `samples` (mean removed, tapered) into `self.amplitude`.
     fn amplitudes(&mut self, samples: &[f64], window: Window) {
         let n = samples.len();
         self.transform(samples, window);
-        let inv_n = 1.0 / n as f64;
         self.amplitude.clear();
-        self.amplitude
-            .extend(self.output.iter().enumerate().map(|(i, z)| {
-                let scale = if i == 0 || (n % 2 == 0 && i == n / 2) {
-                    1.0
-                } else {
-                    2.0
-                };
-                scale * (z.re * z.re + z.im * z.im).sqrt() * inv_n
-            }));
+        self.amplitude.extend(
+            self.output
+                .iter()
+                .enumerate()
+                .map(|(i, &z)| bin_amplitude(i, z, n)),
+        );
     }
 
     /// The real FFT of `samples` (mean removed, tapered) into `self.output`: n / 2 + 1 bins,
