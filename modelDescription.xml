@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{1430b4f6-95d2-9811-0496-0e3fd03aba72}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{aec56fb6-5c9e-9fa0-1f6e-187a36550ca3}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GearPair" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -34,7 +34,50 @@
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
     </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="Pa">
+      <BaseUnit kg="1" m="-1" s="-2"/>
+    </Unit>
+    <Unit name="kg/m3">
+      <BaseUnit kg="1" m="-3"/>
+    </Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="GearKind" description="mesh.gear">
+      <Enumeration>
+        <Item name="normal" value="1"/>
+        <Item name="phasing" value="2"/>
+        <Item name="sub-pairs" value="3"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="DampingBasis" description="mesh.damping_basis">
+      <Enumeration>
+        <Item name="gear-inertias" value="1"/>
+        <Item name="system-inertias" value="2"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="DampingWhen" description="mesh.damping_when">
+      <Enumeration>
+        <Item name="always" value="1"/>
+        <Item name="in-contact" value="2"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="ToothStiffnessBasis" description="mesh.tooth_stiffness_basis">
+      <Enumeration>
+        <Item name="mean-per-sub-pair" value="1"/>
+        <Item name="equal-tooth-stiffness" value="2"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="SolverMethod" description="solver.method">
+      <Enumeration>
+        <Item name="rk5" value="1"/>
+        <Item name="reference" value="2"/>
+        <Item name="exact" value="3"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: bad calls, bad values, divergence"/>
     <Category name="logStatusWarning" description="Warnings"/>
@@ -52,11 +95,11 @@
       <Real unit="rad/s" displayUnit="rpm" min="-100000.0" max="100000.0" start="0.0"/>
     </ScalarVariable>
     <!-- 3 -->
-    <ScalarVariable name="input_torque" valueReference="2" causality="input" variability="continuous" description="Input torque Ti on the pinion">
+    <ScalarVariable name="input_torque" valueReference="2" causality="input" variability="continuous" description="Input torque on the pinion (Ti; load.input_torque_n_m)">
       <Real unit="N.m" min="-1000000000.0" max="1000000000.0" start="150.0"/>
     </ScalarVariable>
     <!-- 4 -->
-    <ScalarVariable name="load_torque" valueReference="3" causality="input" variability="continuous" description="Load torque To on gear 2 (the paper: (r2/r1) Ti)">
+    <ScalarVariable name="load_torque" valueReference="3" causality="input" variability="continuous" description="Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value)">
       <Real unit="N.m" min="-1000000000.0" max="1000000000.0" start="150.0"/>
     </ScalarVariable>
     <!-- 5 -->
@@ -100,76 +143,304 @@
       <Real min="0.0" max="1.0"/>
     </ScalarVariable>
     <!-- 15 -->
-    <ScalarVariable name="phasing" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="Half-pitch phasing gear (two half-width pairs) instead of the normal gear">
-      <Boolean start="false"/>
+    <ScalarVariable name="gear.teeth_pinion" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="Teeth of the pinion (gear 1); sets the tooth mesh frequency z1 n / 60 (z1)">
+      <Integer min="5" max="1000" start="50"/>
     </ScalarVariable>
     <!-- 16 -->
-    <ScalarVariable name="contact_ratio" valueReference="101" causality="parameter" variability="fixed" initial="exact" description="Contact ratio CR">
-      <Real min="1.0" max="2.0" start="1.75"/>
+    <ScalarVariable name="gear.teeth_gear" valueReference="101" causality="parameter" variability="fixed" initial="exact" description="Teeth of gear 2 (z2)">
+      <Integer min="5" max="1000" start="50"/>
     </ScalarVariable>
     <!-- 17 -->
-    <ScalarVariable name="mesh_stiffness_mean" valueReference="102" causality="parameter" variability="fixed" initial="exact" description="Mean mesh stiffness k0">
-      <Real unit="N/m" min="1.0" max="10000000000000.0" start="462100000.0"/>
-    </ScalarVariable>
-    <!-- 18 -->
-    <ScalarVariable name="damping_ratio" valueReference="103" causality="parameter" variability="fixed" initial="exact" description="Mesh damping ratio zeta (Eq. 5, gear inertias)">
-      <Real min="0.0" max="2.0" start="0.07"/>
-    </ScalarVariable>
-    <!-- 19 -->
-    <ScalarVariable name="backlash" valueReference="104" causality="parameter" variability="fixed" initial="exact" description="Total backlash 2b">
-      <Real unit="m" min="0.0" max="0.1" start="0.0004"/>
-    </ScalarVariable>
-    <!-- 20 -->
-    <ScalarVariable name="fourier_terms" valueReference="105" causality="parameter" variability="fixed" initial="exact" description="Fourier terms L of s(t) (Eq. 6); 0 = exact sawtooth">
-      <Integer min="0" max="2000" start="30"/>
-    </ScalarVariable>
-    <!-- 21 -->
-    <ScalarVariable name="solver_step" valueReference="106" causality="parameter" variability="fixed" initial="exact" description="Internal solver step">
-      <Real unit="s" min="1e-9" max="0.01" start="1e-5"/>
-    </ScalarVariable>
-    <!-- 22 -->
-    <ScalarVariable name="solver" valueReference="107" causality="parameter" variability="fixed" initial="exact" description="0 = fixed-step RK5 (the paper's), 1 = exact event-driven">
-      <Integer min="0" max="1" start="0"/>
-    </ScalarVariable>
-    <!-- 23 -->
-    <ScalarVariable name="teeth_pinion" valueReference="108" causality="parameter" variability="fixed" initial="exact" description="Teeth of the pinion (sets the mesh frequency)">
-      <Integer min="5" max="1000" start="50"/>
-    </ScalarVariable>
-    <!-- 24 -->
-    <ScalarVariable name="teeth_gear" valueReference="109" causality="parameter" variability="fixed" initial="exact" description="Teeth of gear 2">
-      <Integer min="5" max="1000" start="50"/>
-    </ScalarVariable>
-    <!-- 25 -->
-    <ScalarVariable name="module" valueReference="110" causality="parameter" variability="fixed" initial="exact" description="Module">
+    <ScalarVariable name="gear.module_m" valueReference="102" causality="parameter" variability="fixed" initial="exact" description="Module (m)">
       <Real unit="m" min="1e-6" max="1.0" start="0.003"/>
     </ScalarVariable>
-    <!-- 26 -->
-    <ScalarVariable name="pressure_angle" valueReference="111" causality="parameter" variability="fixed" initial="exact" description="Pressure angle">
+    <!-- 18 -->
+    <ScalarVariable name="gear.pressure_angle_deg" valueReference="103" causality="parameter" variability="fixed" initial="exact" description="Pressure angle (alpha)">
       <Real unit="deg" min="1.0" max="44.0" start="20.0"/>
     </ScalarVariable>
-    <!-- 27 -->
-    <ScalarVariable name="base_radius_pinion" valueReference="112" causality="parameter" variability="fixed" initial="exact" description="Base radius r1">
+    <!-- 19 -->
+    <ScalarVariable name="gear.face_width_m" valueReference="104" causality="parameter" variability="fixed" initial="exact" description="Face width of the normal gear (Table 1; not used by the dynamics) (w)">
+      <Real unit="m" min="1e-6" max="10.0" start="0.02"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="gear.youngs_modulus_pa" valueReference="105" causality="parameter" variability="fixed" initial="exact" description="Young's modulus (Table 1; not used by the dynamics) (E)">
+      <Real unit="Pa" min="1.0" max="10000000000000.0" start="207000000000.0"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="gear.density_kg_m3" valueReference="106" causality="parameter" variability="fixed" initial="exact" description="Density (Table 1; not used by the dynamics) (rho)">
+      <Real unit="kg/m3" min="0.001" max="100000.0" start="7600.0"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="gear.gear_mass_kg" valueReference="107" causality="parameter" variability="fixed" initial="exact" description="Mass of one gear (Table 1; not used by the dynamics) (m_g)">
+      <Real unit="kg" min="1e-6" max="1000000.0" start="2.8"/>
+    </ScalarVariable>
+    <!-- 23 -->
+    <ScalarVariable name="gear.base_radius_pinion_m" valueReference="108" causality="parameter" variability="fixed" initial="exact" description="Base radius of the pinion (r1)">
       <Real unit="m" min="1e-6" max="100.0" start="0.07047"/>
+    </ScalarVariable>
+    <!-- 24 -->
+    <ScalarVariable name="gear.base_radius_gear_m" valueReference="109" causality="parameter" variability="fixed" initial="exact" description="Base radius of gear 2 (r2)">
+      <Real unit="m" min="1e-6" max="100.0" start="0.07047"/>
+    </ScalarVariable>
+    <!-- 25 -->
+    <ScalarVariable name="gear.inertia_pinion_kg_m2" valueReference="110" causality="parameter" variability="fixed" initial="exact" description="Mass moment of inertia of the pinion (I1)">
+      <Real unit="kg.m2" min="1e-12" max="1000000000.0" start="0.007875"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="gear.inertia_gear_kg_m2" valueReference="111" causality="parameter" variability="fixed" initial="exact" description="Mass moment of inertia of gear 2 (I2)">
+      <Real unit="kg.m2" min="1e-12" max="1000000000.0" start="0.007875"/>
+    </ScalarVariable>
+    <!-- 27 -->
+    <ScalarVariable name="gear.inertia_driver_kg_m2" valueReference="112" causality="parameter" variability="fixed" initial="exact" description="Inertia of the driver lumped on the input shaft (Ii)">
+      <Real unit="kg.m2" min="0.0" max="1000000000.0" start="0.007875"/>
     </ScalarVariable>
     <!-- 28 -->
-    <ScalarVariable name="base_radius_gear" valueReference="113" causality="parameter" variability="fixed" initial="exact" description="Base radius r2">
-      <Real unit="m" min="1e-6" max="100.0" start="0.07047"/>
+    <ScalarVariable name="gear.inertia_load_kg_m2" valueReference="113" causality="parameter" variability="fixed" initial="exact" description="Inertia of the load lumped on the output shaft (Io)">
+      <Real unit="kg.m2" min="0.0" max="1000000000.0" start="0.007875"/>
     </ScalarVariable>
     <!-- 29 -->
-    <ScalarVariable name="inertia_pinion" valueReference="114" causality="parameter" variability="fixed" initial="exact" description="Pinion inertia I1">
-      <Real unit="kg.m2" min="1e-12" max="1000000000.0" start="0.007875"/>
+    <ScalarVariable name="gear.backlash_m" valueReference="114" causality="parameter" variability="fixed" initial="exact" description="Total backlash along the line of action (Eq. 4 uses half of it, b) (2b)">
+      <Real unit="m" displayUnit="um" min="0.0" max="0.1" start="0.0004"/>
     </ScalarVariable>
     <!-- 30 -->
-    <ScalarVariable name="inertia_gear" valueReference="115" causality="parameter" variability="fixed" initial="exact" description="Gear 2 inertia I2">
-      <Real unit="kg.m2" min="1e-12" max="1000000000.0" start="0.007875"/>
+    <ScalarVariable name="mesh.gear" valueReference="115" causality="parameter" variability="fixed" initial="exact" description="Mesh stiffness function: one full-width pair, the half-pitch phasing gear (Eq. 1), or general sub-pairs (normal, phasing, sub-pairs)">
+      <Enumeration declaredType="GearKind" min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- 31 -->
-    <ScalarVariable name="inertia_driver" valueReference="116" causality="parameter" variability="fixed" initial="exact" description="Driver inertia Ii lumped on the input shaft">
-      <Real unit="kg.m2" min="0.0" max="1000000000.0" start="0.007875"/>
+    <ScalarVariable name="mesh.mean_stiffness_n_m" valueReference="116" causality="parameter" variability="fixed" initial="exact" description="Mean mesh stiffness over a mesh cycle (k0)">
+      <Real unit="N/m" min="1.0" max="10000000000000.0" start="462100000.0"/>
     </ScalarVariable>
     <!-- 32 -->
-    <ScalarVariable name="inertia_load" valueReference="117" causality="parameter" variability="fixed" initial="exact" description="Load inertia Io lumped on the output shaft">
-      <Real unit="kg.m2" min="0.0" max="1000000000.0" start="0.007875"/>
+    <ScalarVariable name="mesh.contact_ratio" valueReference="117" causality="parameter" variability="fixed" initial="exact" description="Contact ratio (normal and phasing gears) (CR)">
+      <Real min="1.0" max="2.0" start="1.75"/>
+    </ScalarVariable>
+    <!-- 33 -->
+    <ScalarVariable name="mesh.damping_ratio" valueReference="118" causality="parameter" variability="fixed" initial="exact" description="Mesh damping ratio of Eq. 5 (zeta)">
+      <Real min="0.0" max="2.0" start="0.07"/>
+    </ScalarVariable>
+    <!-- 34 -->
+    <ScalarVariable name="mesh.damping_basis" valueReference="119" causality="parameter" variability="fixed" initial="exact" description="Inertias Eq. 5 uses to turn the damping ratio into a coefficient (gear-inertias, system-inertias)">
+      <Enumeration declaredType="DampingBasis" min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 35 -->
+    <ScalarVariable name="mesh.damping_when" valueReference="120" causality="parameter" variability="fixed" initial="exact" description="When the mesh damping force acts (always, in-contact)">
+      <Enumeration declaredType="DampingWhen" min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 36 -->
+    <ScalarVariable name="mesh.fourier_terms" valueReference="121" causality="parameter" variability="fixed" initial="exact" description="Fourier terms of s(t) in Eq. 6; 0 is the exact sawtooth (L)">
+      <Integer min="0" max="2000" start="30"/>
+    </ScalarVariable>
+    <!-- 37 -->
+    <ScalarVariable name="mesh.tooth_stiffness_basis" valueReference="122" causality="parameter" variability="fixed" initial="exact" description="How each sub-pair's single-tooth stiffness is set (sub-pairs only) (mean-per-sub-pair, equal-tooth-stiffness)">
+      <Enumeration declaredType="ToothStiffnessBasis" min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 38 -->
+    <ScalarVariable name="solver.method" valueReference="125" causality="parameter" variability="fixed" initial="exact" description="Time integration: the paper's fixed-step RK5, a reference mode cut at every event, or the exact event-driven solver (rk5, reference, exact)">
+      <Enumeration declaredType="SolverMethod" min="1" max="3" start="1"/>
+    </ScalarVariable>
+    <!-- 39 -->
+    <ScalarVariable name="solver.step_s" valueReference="126" causality="parameter" variability="fixed" initial="exact" description="Time step: the RK5 step and the sample interval of every output (at most 1/omega_max) (h)">
+      <Real unit="s" min="1e-9" max="0.01" start="1e-5"/>
+    </ScalarVariable>
+    <!-- 40 -->
+    <ScalarVariable name="solver.reference_substeps" valueReference="127" causality="parameter" variability="fixed" initial="exact" description="RK5 sub-steps per step in the reference mode">
+      <Integer min="1" max="1000" start="8"/>
+    </ScalarVariable>
+    <!-- 41 -->
+    <ScalarVariable name="mesh.sub_pair_count" valueReference="200" causality="parameter" variability="fixed" initial="exact" description="Number of sub-pairs used from the slots mesh.sub_pairs[1..16] (mesh.gear = sub-pairs)">
+      <Integer min="0" max="16" start="0"/>
+    </ScalarVariable>
+    <!-- 42 -->
+    <ScalarVariable name="mesh.sub_pairs[1].width_share" valueReference="300" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 43 -->
+    <ScalarVariable name="mesh.sub_pairs[1].contact_ratio" valueReference="301" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 44 -->
+    <ScalarVariable name="mesh.sub_pairs[1].phase" valueReference="302" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 45 -->
+    <ScalarVariable name="mesh.sub_pairs[2].width_share" valueReference="310" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 46 -->
+    <ScalarVariable name="mesh.sub_pairs[2].contact_ratio" valueReference="311" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 47 -->
+    <ScalarVariable name="mesh.sub_pairs[2].phase" valueReference="312" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 48 -->
+    <ScalarVariable name="mesh.sub_pairs[3].width_share" valueReference="320" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 49 -->
+    <ScalarVariable name="mesh.sub_pairs[3].contact_ratio" valueReference="321" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 50 -->
+    <ScalarVariable name="mesh.sub_pairs[3].phase" valueReference="322" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 51 -->
+    <ScalarVariable name="mesh.sub_pairs[4].width_share" valueReference="330" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 52 -->
+    <ScalarVariable name="mesh.sub_pairs[4].contact_ratio" valueReference="331" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 53 -->
+    <ScalarVariable name="mesh.sub_pairs[4].phase" valueReference="332" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 54 -->
+    <ScalarVariable name="mesh.sub_pairs[5].width_share" valueReference="340" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 55 -->
+    <ScalarVariable name="mesh.sub_pairs[5].contact_ratio" valueReference="341" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 56 -->
+    <ScalarVariable name="mesh.sub_pairs[5].phase" valueReference="342" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 57 -->
+    <ScalarVariable name="mesh.sub_pairs[6].width_share" valueReference="350" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 58 -->
+    <ScalarVariable name="mesh.sub_pairs[6].contact_ratio" valueReference="351" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 59 -->
+    <ScalarVariable name="mesh.sub_pairs[6].phase" valueReference="352" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 60 -->
+    <ScalarVariable name="mesh.sub_pairs[7].width_share" valueReference="360" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 61 -->
+    <ScalarVariable name="mesh.sub_pairs[7].contact_ratio" valueReference="361" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 62 -->
+    <ScalarVariable name="mesh.sub_pairs[7].phase" valueReference="362" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 63 -->
+    <ScalarVariable name="mesh.sub_pairs[8].width_share" valueReference="370" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 64 -->
+    <ScalarVariable name="mesh.sub_pairs[8].contact_ratio" valueReference="371" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 65 -->
+    <ScalarVariable name="mesh.sub_pairs[8].phase" valueReference="372" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 66 -->
+    <ScalarVariable name="mesh.sub_pairs[9].width_share" valueReference="380" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 67 -->
+    <ScalarVariable name="mesh.sub_pairs[9].contact_ratio" valueReference="381" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 68 -->
+    <ScalarVariable name="mesh.sub_pairs[9].phase" valueReference="382" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 69 -->
+    <ScalarVariable name="mesh.sub_pairs[10].width_share" valueReference="390" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 70 -->
+    <ScalarVariable name="mesh.sub_pairs[10].contact_ratio" valueReference="391" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 71 -->
+    <ScalarVariable name="mesh.sub_pairs[10].phase" valueReference="392" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 72 -->
+    <ScalarVariable name="mesh.sub_pairs[11].width_share" valueReference="400" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 73 -->
+    <ScalarVariable name="mesh.sub_pairs[11].contact_ratio" valueReference="401" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 74 -->
+    <ScalarVariable name="mesh.sub_pairs[11].phase" valueReference="402" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 75 -->
+    <ScalarVariable name="mesh.sub_pairs[12].width_share" valueReference="410" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 76 -->
+    <ScalarVariable name="mesh.sub_pairs[12].contact_ratio" valueReference="411" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 77 -->
+    <ScalarVariable name="mesh.sub_pairs[12].phase" valueReference="412" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 78 -->
+    <ScalarVariable name="mesh.sub_pairs[13].width_share" valueReference="420" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 79 -->
+    <ScalarVariable name="mesh.sub_pairs[13].contact_ratio" valueReference="421" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 80 -->
+    <ScalarVariable name="mesh.sub_pairs[13].phase" valueReference="422" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 81 -->
+    <ScalarVariable name="mesh.sub_pairs[14].width_share" valueReference="430" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 82 -->
+    <ScalarVariable name="mesh.sub_pairs[14].contact_ratio" valueReference="431" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 83 -->
+    <ScalarVariable name="mesh.sub_pairs[14].phase" valueReference="432" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 84 -->
+    <ScalarVariable name="mesh.sub_pairs[15].width_share" valueReference="440" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 85 -->
+    <ScalarVariable name="mesh.sub_pairs[15].contact_ratio" valueReference="441" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 86 -->
+    <ScalarVariable name="mesh.sub_pairs[15].phase" valueReference="442" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 87 -->
+    <ScalarVariable name="mesh.sub_pairs[16].width_share" valueReference="450" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
+      <Real min="1e-6" max="1.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 88 -->
+    <ScalarVariable name="mesh.sub_pairs[16].contact_ratio" valueReference="451" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
+      <Real min="1.0" max="2.0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 89 -->
+    <ScalarVariable name="mesh.sub_pairs[16].phase" valueReference="452" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
+      <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -18,8 +18,17 @@ import sys
 
 import numpy as np
 
-VR_SPEED, VR_DTE = 1, 10
-VR_PHASING, VR_CR, VR_ZETA = 100, 101, 103
+
+def value_references(md):
+    """Value reference of every variable, by name (the names are the FMU's contract, the
+    numbers are not)."""
+    return {v.name: v.valueReference for v in md.modelVariables}
+
+
+def enumeration_item(md, variable, item):
+    """The integer of `item` in the enumeration type of `variable`."""
+    var = next(v for v in md.modelVariables if v.name == variable)
+    return next(i.value for i in var.declaredType.items if i.name == item)
 
 
 def staircase(fmu_path, phasing, cr, zeta, rpms, dwell=0.05, step=1e-4):
@@ -28,27 +37,29 @@ def staircase(fmu_path, phasing, cr, zeta, rpms, dwell=0.05, step=1e-4):
     from fmpy.fmi2 import FMU2Slave
 
     md = read_model_description(fmu_path)
+    vr = value_references(md)
+    gear = enumeration_item(md, "mesh.gear", "phasing" if phasing else "normal")
     unzipdir = extract(fmu_path)
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="GearPair",
                     instanceName="study")
     fmu.instantiate()
     try:
         fmu.setupExperiment(startTime=0.0)
-        fmu.setBoolean([VR_PHASING], [bool(phasing)])
-        fmu.setReal([VR_CR, VR_ZETA], [cr, zeta])
+        fmu.setInteger([vr["mesh.gear"]], [int(gear)])
+        fmu.setReal([vr["mesh.contact_ratio"], vr["mesh.damping_ratio"]], [cr, zeta])
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
         t = 0.0
         n = int(round(dwell / step))
         out = []
         for rpm in rpms:
-            fmu.setReal([VR_SPEED], [rpm * 2.0 * math.pi / 60.0])
+            fmu.setReal([vr["input_speed"]], [rpm * 2.0 * math.pi / 60.0])
             xs = []
             for i in range(n):
                 fmu.doStep(t, step)
                 t += step
                 if i >= n // 2:
-                    xs.append(fmu.getReal([VR_DTE])[0])
+                    xs.append(fmu.getReal([vr["dte"]])[0])
             out.append(float(np.std(xs)))
         fmu.terminate()
         return out

@@ -16,6 +16,22 @@ pub enum ConfigError {
         /// The allowed range or set, formatted for humans (e.g. `[1, 2]`).
         allowed: String,
     },
+    /// A value of the wrong type for its field (a name where a number belongs).
+    #[error("invalid {field} = {value}: expected {expected}")]
+    WrongType {
+        /// Dotted path of the field.
+        field: String,
+        /// What the field takes (`a real number`).
+        expected: &'static str,
+        /// The offending value, formatted for humans.
+        value: String,
+    },
+    /// A path that names no field of the schema.
+    #[error("unknown field {field}")]
+    UnknownField {
+        /// The path as given.
+        field: String,
+    },
     /// A TOML document that does not parse or does not fit the schema.
     #[error("config {origin}: {message}")]
     Parse {
@@ -27,6 +43,16 @@ pub enum ConfigError {
 }
 
 impl ConfigError {
+    /// The dotted path of the field the error is about, if it is about one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ConfigError::OutOfRange { field, .. }
+            | ConfigError::WrongType { field, .. }
+            | ConfigError::UnknownField { field } => Some(field),
+            ConfigError::Parse { .. } => None,
+        }
+    }
+
     /// Builds an [`ConfigError::OutOfRange`] from displayable parts.
     pub fn out_of_range(
         field: impl Into<String>,

@@ -5,6 +5,8 @@
 //! pair of half-width gears that cancels most of the stiffness variation.
 //!
 //! The model is the paper's (see `MODEL.md` for how it is read):
+//! - [`schema`]: the one parameter schema (path, unit, range, description, live flag of every
+//!   field) that validation, the FMU's variables and the ROS 2 node's parameters all read;
 //! - [`params`]: Table 1 and section 4 as one validated [`Config`], and the derived quantities;
 //! - [`stiffness`]: the rectangular stiffness of the normal gear, Eq. 1 for the phasing gear and
 //!   general sub-pairs, driven by s(t) of Eq. 6 (L Fourier terms or the exact sawtooth);
@@ -39,6 +41,7 @@ pub mod params;
 pub mod periodic;
 pub mod reference;
 pub mod rk5;
+pub mod schema;
 pub mod sim;
 pub mod spectrum;
 pub mod stiffness;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 use crate::error::ConfigError;
+use crate::schema;
 
 /// Geometry, inertias and backlash of the gear pair (Table 1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -266,30 +267,7 @@ pub struct Config {
     pub sweep: SweepParams,
 }
 
-/// Largest number of Fourier terms accepted for s(t).
-pub const MAX_FOURIER_TERMS: u32 = 2000;
-/// Largest number of sub-pairs of a generalised phasing gear.
-pub const MAX_SUB_PAIRS: usize = 16;
-
-fn check(field: &str, value: f64, lo: f64, hi: f64, allowed: &str) -> Result<(), ConfigError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError::out_of_range(field, value, allowed))
-    }
-}
-
-fn check_pos(field: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
-    if value.is_finite() && value > 0.0 && value <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError::out_of_range(
-            field,
-            value,
-            format!("(0, {hi:e}]"),
-        ))
-    }
-}
+pub use crate::schema::{MAX_FOURIER_TERMS, MAX_SUB_PAIRS};
 
 impl Config {
     /// Parses a TOML document (tables `gear`, `mesh`, `load`, `solver`, `sweep`; every key
@@ -308,63 +286,15 @@ impl Config {
         toml::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// Checks every field against its allowed range.
+    /// Checks every field against its allowed range (the rows of [`crate::schema`]), then
+    /// the rules that tie fields together: a `sub-pairs` gear has 1 to
+    /// [`MAX_SUB_PAIRS`] sub-pairs whose width shares sum to one, and the step resolves the
+    /// stiffest mode (`omega_max h <= 1`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let g = &self.gear;
-        for (f, v) in [
-            ("gear.teeth_pinion", g.teeth_pinion),
-            ("gear.teeth_gear", g.teeth_gear),
-        ] {
-            if !(5..=1000).contains(&v) {
-                return Err(ConfigError::out_of_range(f, v, "5..=1000"));
-            }
+        for f in schema::FIELDS {
+            f.check(f.name, &f.get(self))?;
         }
-        check_pos("gear.module_m", g.module_m, 1.0)?;
-        if !(g.pressure_angle_deg.is_finite()
-            && g.pressure_angle_deg > 0.0
-            && g.pressure_angle_deg < 45.0)
-        {
-            return Err(ConfigError::out_of_range(
-                "gear.pressure_angle_deg",
-                g.pressure_angle_deg,
-                "(0, 45)",
-            ));
-        }
-        check_pos("gear.face_width_m", g.face_width_m, 10.0)?;
-        check_pos("gear.youngs_modulus_pa", g.youngs_modulus_pa, 1e13)?;
-        check_pos("gear.density_kg_m3", g.density_kg_m3, 1e5)?;
-        check_pos("gear.gear_mass_kg", g.gear_mass_kg, 1e6)?;
-        check_pos("gear.base_radius_pinion_m", g.base_radius_pinion_m, 100.0)?;
-        check_pos("gear.base_radius_gear_m", g.base_radius_gear_m, 100.0)?;
-        check_pos("gear.inertia_pinion_kg_m2", g.inertia_pinion_kg_m2, 1e9)?;
-        check_pos("gear.inertia_gear_kg_m2", g.inertia_gear_kg_m2, 1e9)?;
-        check(
-            "gear.inertia_driver_kg_m2",
-            g.inertia_driver_kg_m2,
-            0.0,
-            1e9,
-            "[0, 1e9]",
-        )?;
-        check(
-            "gear.inertia_load_kg_m2",
-            g.inertia_load_kg_m2,
-            0.0,
-            1e9,
-            "[0, 1e9]",
-        )?;
-        check("gear.backlash_m", g.backlash_m, 0.0, 0.1, "[0, 0.1]")?;
-
         let m = &self.mesh;
-        check_pos("mesh.mean_stiffness_n_m", m.mean_stiffness_n_m, 1e13)?;
-        check("mesh.contact_ratio", m.contact_ratio, 1.0, 2.0, "[1, 2]")?;
-        check("mesh.damping_ratio", m.damping_ratio, 0.0, 2.0, "[0, 2]")?;
-        if m.fourier_terms > MAX_FOURIER_TERMS {
-            return Err(ConfigError::out_of_range(
-                "mesh.fourier_terms",
-                m.fourier_terms,
-                format!("0 (exact sawtooth) or 1..={MAX_FOURIER_TERMS}"),
-            ));
-        }
         if m.gear == GearKind::SubPairs {
             let n = m.sub_pairs.len();
             if n == 0 || n > MAX_SUB_PAIRS {
@@ -374,31 +304,8 @@ impl Config {
                     format!("1..={MAX_SUB_PAIRS} sub-pairs when mesh.gear = \"sub-pairs\""),
                 ));
             }
-            let mut total = 0.0;
-            for (i, p) in m.sub_pairs.iter().enumerate() {
-                check(
-                    &format!("mesh.sub_pairs[{i}].width_share"),
-                    p.width_share,
-                    f64::MIN_POSITIVE,
-                    1.0,
-                    "(0, 1]",
-                )?;
-                check(
-                    &format!("mesh.sub_pairs[{i}].contact_ratio"),
-                    p.contact_ratio,
-                    1.0,
-                    2.0,
-                    "[1, 2]",
-                )?;
-                check(
-                    &format!("mesh.sub_pairs[{i}].phase"),
-                    p.phase,
-                    -1e6,
-                    1e6,
-                    "a finite fraction of the base pitch",
-                )?;
-                total += p.width_share;
-            }
+            schema::SUB_PAIRS.check_all(self)?;
+            let total: f64 = m.sub_pairs.iter().map(|p| p.width_share).sum();
             if (total - 1.0).abs() > 1e-9 {
                 return Err(ConfigError::out_of_range(
                     "mesh.sub_pairs[*].width_share (sum)",
@@ -407,55 +314,18 @@ impl Config {
                 ));
             }
         }
-
-        let l = &self.load;
-        check(
-            "load.input_torque_n_m",
-            l.input_torque_n_m,
-            -1e9,
-            1e9,
-            "[-1e9, 1e9]",
-        )?;
-        if let Some(to) = l.load_torque_n_m {
-            check("load.load_torque_n_m", to, -1e9, 1e9, "[-1e9, 1e9]")?;
-        }
-
-        let s = &self.solver;
-        check_pos("solver.step_s", s.step_s, 1e-2)?;
-        if !(1..=1000).contains(&s.reference_substeps) {
-            return Err(ConfigError::out_of_range(
-                "solver.reference_substeps",
-                s.reference_substeps,
-                "1..=1000",
-            ));
-        }
         // Stability and resolution of the fastest mode: omega_max h <= 1 keeps RK5 accurate.
         let d = self.derived();
         let omega_max = (d.k_max_n_m / d.equivalent_mass_kg).sqrt();
-        if omega_max * s.step_s > 1.0 {
+        if omega_max * self.solver.step_s > 1.0 {
             return Err(ConfigError::out_of_range(
                 "solver.step_s",
-                s.step_s,
+                self.solver.step_s,
                 format!(
-                    "(0, {:.3e}] (at most 1/omega_max; omega_max = sqrt(k_max/m_e) = {omega_max:.4e} rad/s)",
+                    "[{}, {:.3e}] (at most 1/omega_max; omega_max = sqrt(k_max/m_e) = {omega_max:.4e} rad/s)",
+                    schema::fmt_number(schema::MIN_STEP_S),
                     1.0 / omega_max
                 ),
-            ));
-        }
-
-        let w = &self.sweep;
-        if w.discard > 1_000_000_000 {
-            return Err(ConfigError::out_of_range(
-                "sweep.discard",
-                w.discard,
-                "0..=1e9",
-            ));
-        }
-        if !(2..=100_000_000).contains(&w.average) {
-            return Err(ConfigError::out_of_range(
-                "sweep.average",
-                w.average,
-                "2..=1e8",
             ));
         }
         Ok(())

@@ -479,8 +479,7 @@ pub struct Simulation {
 /// A DTE beyond this magnitude, m, is taken as divergence: no gear pair deflects a metre.
 pub const DIVERGENCE_LIMIT_M: f64 = 1.0;
 
-/// Largest input speed accepted, rad/s (about 1e6 rpm).
-pub const MAX_SPEED_RAD_S: f64 = 1.0e5;
+pub use crate::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
 
 impl Simulation {
     /// A simulation of `cfg` at rest in static equilibrium under the configured torques, at
@@ -589,14 +588,14 @@ impl Simulation {
         Ok(())
     }
 
-    /// Sets input and load torque, N m (finite, magnitude at most 1e9).
+    /// Sets input and load torque, N m (finite, magnitude at most [`MAX_TORQUE_N_M`]).
     pub fn set_torques(&mut self, input_n_m: f64, load_n_m: f64) -> Result<(), SimError> {
         for (name, v) in [("input_torque", input_n_m), ("load_torque", load_n_m)] {
-            if !v.is_finite() || v.abs() > 1e9 {
+            if !v.is_finite() || v.abs() > MAX_TORQUE_N_M {
                 return Err(SimError::BadInput {
                     name,
                     value: v,
-                    reason: "must be finite with magnitude at most 1e9 N m".into(),
+                    reason: format!("must be finite with magnitude at most {MAX_TORQUE_N_M:e} N m"),
                 });
             }
         }

@@ -10,9 +10,25 @@
 #include <stdint.h>
 
 /**
- * Version of the serialized state format.
+ * Version of the serialized state format (2: the parameters with their sub-pair slots).
  */
-#define STATE_VERSION 1
+#define STATE_VERSION 2
+
+/**
+ * Value reference of the first parameter; a scalar field's is this plus its row in
+ * [`gearphase::schema::FIELDS`].
+ */
+#define VR_PARAMS 100
+
+/**
+ * Value reference of `mesh.sub_pair_count`.
+ */
+#define VR_SUB_PAIR_COUNT 200
+
+/**
+ * Value reference of `mesh.sub_pairs[1].*`; slot `i` field `j` is this plus `10 i + j`.
+ */
+#define VR_SUB_PAIRS 300
 
 /**
  * fmi2Component.

@@ -4,8 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::vars::{by_vr, param_get, param_set, Causality, Kind, Role};
-use gearphase::{Config, Simulation, State};
+use crate::vars::{by_vr, Causality, Kind, Params, Role};
+use gearphase::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
+use gearphase::{Simulation, State};
 
 /// Status codes, as fmi2Status.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -59,14 +60,14 @@ pub type LogFn = Box<dyn FnMut(Status, &str, &str)>;
 
 /// Magic and version at the start of a serialized FMU state.
 pub const STATE_MAGIC: &[u8; 8] = b"GEARPAIR";
-/// Version of the serialized state format.
-pub const STATE_VERSION: u32 = 1;
+/// Version of the serialized state format (2: the parameters with their sub-pair slots).
+pub const STATE_VERSION: u32 = 2;
 
 /// An FMU state: everything needed to continue, as owned data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Saved {
     phase: Phase,
-    cfg: Config,
+    params: Params,
     inputs: [f64; 3],
     start_time: f64,
     time: f64,
@@ -81,7 +82,7 @@ pub struct Instance {
     logging_on: bool,
     categories: Vec<bool>,
     phase: Phase,
-    cfg: Config,
+    params: Params,
     /// input_speed, input_torque, load_torque.
     inputs: [f64; 3],
     start_time: f64,
@@ -92,15 +93,15 @@ pub struct Instance {
 impl Instance {
     /// A new instance with the paper's defaults.
     pub fn new(name: &str, log: LogFn, logging_on: bool) -> Instance {
-        let cfg = Config::default();
-        let inputs = [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()];
+        let params = Params::default();
+        let inputs = default_inputs(&params);
         Instance {
             name: name.to_string(),
             log,
             logging_on,
             categories: vec![true; LOG_CATEGORIES.len()],
             phase: Phase::Instantiated,
-            cfg,
+            params,
             inputs,
             start_time: 0.0,
             time: 0.0,
@@ -173,25 +174,12 @@ impl Instance {
     }
 
     fn build_sim(&mut self) -> Result<(), Status> {
-        let mut cfg = self.cfg.clone();
-        cfg.load.input_torque_n_m = self.inputs[1];
-        cfg.load.load_torque_n_m = Some(self.inputs[2]);
-        match Simulation::new(&cfg) {
-            Ok(mut sim) => {
-                let r = sim
-                    .set_speed_rad_s(self.inputs[0])
-                    .and_then(|()| sim.set_torques(self.inputs[1], self.inputs[2]));
-                if let Err(e) = r {
-                    let m = e.to_string();
-                    return Err(self.error(&m));
-                }
+        match new_sim(&self.params, self.inputs) {
+            Ok(sim) => {
                 self.sim = Some(sim);
                 Ok(())
             }
-            Err(e) => {
-                let m = format!("invalid parameters: {e}");
-                Err(self.error(&m))
-            }
+            Err(m) => Err(self.error(&m)),
         }
     }
 
@@ -230,9 +218,8 @@ impl Instance {
 
     /// fmi2Reset: back to the state after instantiate, defaults restored.
     pub fn reset(&mut self) -> Status {
-        let cfg = Config::default();
-        self.inputs = [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()];
-        self.cfg = cfg;
+        self.params = Params::default();
+        self.inputs = default_inputs(&self.params);
         self.sim = None;
         self.start_time = 0.0;
         self.time = 0.0;
@@ -264,7 +251,7 @@ impl Instance {
             Role::InputSpeed => self.inputs[0],
             Role::InputTorque => self.inputs[1],
             Role::LoadTorque => self.inputs[2],
-            Role::Param(p) => param_get(&self.cfg, p),
+            Role::Param(p) => self.params.get(p),
             role => {
                 let Some(o) = o else {
                     let m = format!("{} is not available before initialization mode", var.name);
@@ -346,26 +333,48 @@ impl Instance {
                 }
                 _ => {}
             }
-            let lo = var.min.unwrap_or(f64::NEG_INFINITY);
-            let hi = var.max.unwrap_or(f64::INFINITY);
-            if !x.is_finite() || *x < lo || *x > hi {
-                let m = format!(
-                    "{} = {x} refused: allowed [{lo}, {hi}]; the previous value stays",
-                    var.name
-                );
+            let checked = match var.role {
+                Role::Param(p) => Params::check(p, &var.name, *x),
+                _ => {
+                    let lo = var.min.unwrap_or(f64::NEG_INFINITY);
+                    let hi = var.max.unwrap_or(f64::INFINITY);
+                    if x.is_finite() && *x >= lo && *x <= hi {
+                        Ok(())
+                    } else {
+                        Err(format!(
+                            "invalid {} = {x}: allowed [{}, {}]",
+                            var.name,
+                            gearphase::schema::fmt_number(lo),
+                            gearphase::schema::fmt_number(hi)
+                        ))
+                    }
+                }
+            };
+            if let Err(e) = checked {
+                let m = format!("{e}; refused, the previous value stays");
                 return self.error(&m);
             }
         }
+        // Then apply, on a copy, so that nothing is half-applied.
+        let mut params = self.params.clone();
+        let mut inputs = self.inputs;
         for (vr, x) in vrs.iter().zip(values) {
-            let var = by_vr(*vr).expect("checked");
+            let Some(var) = by_vr(*vr) else { continue };
             match var.role {
-                Role::InputSpeed => self.inputs[0] = *x,
-                Role::InputTorque => self.inputs[1] = *x,
-                Role::LoadTorque => self.inputs[2] = *x,
-                Role::Param(p) => param_set(&mut self.cfg, p, *x),
+                Role::InputSpeed => inputs[0] = *x,
+                Role::InputTorque => inputs[1] = *x,
+                Role::LoadTorque => inputs[2] = *x,
+                Role::Param(p) => {
+                    if let Err(e) = params.set(p, &var.name, *x) {
+                        let m = format!("{e}; refused, the previous value stays");
+                        return self.error(&m);
+                    }
+                }
                 _ => {}
             }
         }
+        self.params = params;
+        self.inputs = inputs;
         if let Some(sim) = self.sim.as_mut() {
             let r = sim
                 .set_speed_rad_s(self.inputs[0])
@@ -428,7 +437,7 @@ impl Instance {
     pub fn save(&self) -> Saved {
         Saved {
             phase: self.phase,
-            cfg: self.cfg.clone(),
+            params: self.params.clone(),
             inputs: self.inputs,
             start_time: self.start_time,
             time: self.time,
@@ -436,31 +445,25 @@ impl Instance {
         }
     }
 
-    /// fmi2SetFMUstate.
+    /// fmi2SetFMUstate: the whole state is checked first (parameters, inputs, times, phase,
+    /// simulation state); a refused state leaves the instance exactly as it was.
     pub fn restore(&mut self, saved: &Saved) -> Status {
-        if let Err(e) = saved.cfg.validate() {
-            let m = format!("FMU state has invalid parameters: {e}");
-            return self.error(&m);
-        }
-        self.phase = saved.phase;
-        self.cfg = saved.cfg.clone();
-        self.inputs = saved.inputs;
-        self.start_time = saved.start_time;
-        self.time = saved.time;
-        self.sim = None;
-        if let Some(st) = saved.sim {
-            if let Err(s) = self.build_sim() {
-                return s;
+        match saved.check() {
+            Ok(sim) => {
+                self.phase = saved.phase;
+                self.params = saved.params.clone();
+                self.inputs = saved.inputs;
+                self.start_time = saved.start_time;
+                self.time = saved.time;
+                self.sim = sim;
+                self.log(Status::Ok, "logEvents", "FMU state restored");
+                Status::Ok
             }
-            if let Some(sim) = self.sim.as_mut() {
-                if let Err(e) = sim.set_state(st) {
-                    let m = format!("FMU state rejected: {e}");
-                    return self.error(&m);
-                }
+            Err(e) => {
+                let m = format!("FMU state rejected, the instance is unchanged: {e}");
+                self.error(&m)
             }
         }
-        self.log(Status::Ok, "logEvents", "FMU state restored");
-        Status::Ok
     }
 }
 
@@ -486,12 +489,72 @@ impl Saved {
         }
         let saved: Saved =
             serde_json::from_slice(&bytes[12..]).map_err(|e| format!("corrupt FMU state: {e}"))?;
-        saved
-            .cfg
-            .validate()
-            .map_err(|e| format!("FMU state has invalid parameters: {e}"))?;
+        saved.check()?;
         Ok(saved)
     }
+
+    /// Checks every part of the state and builds the simulation it describes (`None` where
+    /// the phase has none).
+    fn check(&self) -> Result<Option<Simulation>, String> {
+        if !self.params.well_formed() {
+            return Err("the sub-pair slots are malformed".into());
+        }
+        self.params
+            .config()
+            .map_err(|e| format!("invalid parameters: {e}"))?;
+        for (name, x, lim) in [
+            ("input_speed", self.inputs[0], MAX_SPEED_RAD_S),
+            ("input_torque", self.inputs[1], MAX_TORQUE_N_M),
+            ("load_torque", self.inputs[2], MAX_TORQUE_N_M),
+        ] {
+            if !(x.is_finite() && x.abs() <= lim) {
+                return Err(format!("{name} = {x}: allowed [{:e}, {lim:e}]", -lim));
+            }
+        }
+        if !(self.start_time.is_finite() && self.time.is_finite() && self.time >= self.start_time)
+        {
+            return Err(format!(
+                "times: start {} and current {} must be finite, current not before start",
+                self.start_time, self.time
+            ));
+        }
+        let needs_sim = matches!(self.phase, Phase::StepComplete | Phase::Terminated);
+        match (self.sim, needs_sim) {
+            (None, true) => Err(format!(
+                "phase {:?} needs a simulation state and the FMU state has none",
+                self.phase
+            )),
+            (None, false) => Ok(None),
+            (Some(st), _) => {
+                let mut sim = new_sim(&self.params, self.inputs)?;
+                sim.set_state(st).map_err(|e| format!("simulation state: {e}"))?;
+                Ok(Some(sim))
+            }
+        }
+    }
+}
+
+/// The default inputs of `params`: at rest under the configured torques.
+fn default_inputs(params: &Params) -> [f64; 3] {
+    [
+        0.0,
+        params.cfg.load.input_torque_n_m,
+        params.cfg.load_torque_n_m(),
+    ]
+}
+
+/// A simulation of `params` at rest in static equilibrium under `inputs`.
+fn new_sim(params: &Params, inputs: [f64; 3]) -> Result<Simulation, String> {
+    let mut cfg = params
+        .config()
+        .map_err(|e| format!("invalid parameters: {e}"))?;
+    cfg.load.input_torque_n_m = inputs[1];
+    cfg.load.load_torque_n_m = Some(inputs[2]);
+    let mut sim = Simulation::new(&cfg).map_err(|e| format!("invalid parameters: {e}"))?;
+    sim.set_speed_rad_s(inputs[0])
+        .and_then(|()| sim.set_torques(inputs[1], inputs[2]))
+        .map_err(|e| e.to_string())?;
+    Ok(sim)
 }
 
 #[cfg(test)]

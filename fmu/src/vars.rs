@@ -1,7 +1,14 @@
 //! The one variable table behind the FMU: get/set dispatch, modelDescription.xml and the GUID
-//! all come from [`VARIABLES`].
+//! all come from [`VARIABLES`]. Its parameters are the core schema's rows
+//! ([`gearphase::schema`]): name, unit, range, description and start value come from there;
+//! this table adds only what is FMI's own (value reference, causality, variability).
 
+use std::sync::LazyLock;
+
+use gearphase::params::SubPair;
+use gearphase::schema::{self, Field, Kind as SchemaKind, Scope, Value, MAX_SPEED_RAD_S};
 use gearphase::Config;
+use serde::{Deserialize, Serialize};
 
 /// FMI base type of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,56 +69,49 @@ pub enum Role {
     Param(Param),
 }
 
-/// Parameters, each a field of the core configuration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A model parameter: a row of the core's schema ([`gearphase::schema`]).
+#[derive(Debug, Clone, Copy)]
 pub enum Param {
-    /// Half-pitch phasing gear instead of the normal gear.
-    Phasing,
-    /// Contact ratio.
-    ContactRatio,
-    /// Mean mesh stiffness k0.
-    MeanStiffness,
-    /// Mesh damping ratio.
-    DampingRatio,
-    /// Total backlash 2b.
-    Backlash,
-    /// Fourier terms of s(t), 0 = exact sawtooth.
-    FourierTerms,
-    /// Solver step.
-    SolverStep,
-    /// 0 = RK5 (the paper's), 1 = exact event-driven.
-    Solver,
-    /// Teeth of the pinion.
-    TeethPinion,
-    /// Teeth of gear 2.
-    TeethGear,
-    /// Module.
-    Module,
-    /// Pressure angle, degrees.
-    PressureAngle,
-    /// Base radius r1.
-    BaseRadiusPinion,
-    /// Base radius r2.
-    BaseRadiusGear,
-    /// I1.
-    InertiaPinion,
-    /// I2.
-    InertiaGear,
-    /// Ii.
-    InertiaDriver,
-    /// Io.
-    InertiaLoad,
+    /// A scalar field of the configuration.
+    Field(&'static Field<Config>),
+    /// The number of sub-pairs taken from the slots (`mesh.sub_pairs` length).
+    SubPairCount,
+    /// Field `field` of sub-pair slot `index` (0-based; named 1-based).
+    SubPair {
+        /// 0-based slot.
+        index: usize,
+        /// The element row.
+        field: &'static Field<SubPair>,
+    },
+}
+
+impl Eq for Param {}
+
+impl PartialEq for Param {
+    fn eq(&self, other: &Param) -> bool {
+        match (self, other) {
+            (Param::Field(a), Param::Field(b)) => a.name == b.name,
+            (Param::SubPairCount, Param::SubPairCount) => true,
+            (
+                Param::SubPair { index: i, field: f },
+                Param::SubPair { index: j, field: g },
+            ) => i == j && f.name == g.name,
+            _ => false,
+        }
+    }
 }
 
 /// One row of the table.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Var {
-    /// Name in modelDescription.xml.
-    pub name: &'static str,
+    /// Name in modelDescription.xml (FMI structured naming: the schema's path).
+    pub name: String,
     /// Value reference.
     pub vr: u32,
-    /// Base type.
+    /// Base type as accessed (an enumeration is read and written as Integer).
     pub kind: Kind,
+    /// Declared enumeration type of an Integer accessed as an Enumeration, if any.
+    pub enumeration: Option<&'static str>,
     /// Causality.
     pub causality: Causality,
     /// Model meaning.
@@ -125,12 +125,12 @@ pub struct Var {
     /// Allowed range (Real and Integer).
     pub max: Option<f64>,
     /// Description.
-    pub description: &'static str,
+    pub description: String,
 }
 
 #[allow(clippy::too_many_arguments)] // a table row constructor: one argument per column
-const fn v(
-    name: &'static str,
+fn v(
+    name: &str,
     vr: u32,
     kind: Kind,
     causality: Causality,
@@ -138,447 +138,271 @@ const fn v(
     unit: Option<&'static str>,
     min: Option<f64>,
     max: Option<f64>,
-    description: &'static str,
+    description: &str,
 ) -> Var {
     Var {
-        name,
+        name: name.to_string(),
         vr,
         kind,
+        enumeration: None,
         causality,
         role,
         unit,
         display_unit: None,
         min,
         max,
-        description,
+        description: description.to_string(),
     }
 }
 
 use Causality::*;
 use Kind::*;
 
-/// Every variable of GearPair.fmu, in modelDescription order.
-pub const VARIABLES: &[Var] = &[
-    v(
-        "time",
-        0,
-        Real,
-        Independent,
-        Role::Time,
-        Some("s"),
-        None,
-        None,
-        "Simulation time",
-    ),
+/// Value reference of the first parameter; a scalar field's is this plus its row in
+/// [`gearphase::schema::FIELDS`].
+pub const VR_PARAMS: u32 = 100;
+/// Value reference of `mesh.sub_pair_count`.
+pub const VR_SUB_PAIR_COUNT: u32 = 200;
+/// Value reference of `mesh.sub_pairs[1].*`; slot `i` field `j` is this plus `10 i + j`.
+pub const VR_SUB_PAIRS: u32 = 300;
+
+/// The name of a choice field's enumeration type in modelDescription.xml.
+pub fn enumeration_name(f: &Field<Config>) -> &'static str {
+    match f.name {
+        "mesh.gear" => "GearKind",
+        "mesh.damping_basis" => "DampingBasis",
+        "mesh.damping_when" => "DampingWhen",
+        "mesh.tooth_stiffness_basis" => "ToothStiffnessBasis",
+        "solver.method" => "SolverMethod",
+        _ => "Choice",
+    }
+}
+
+fn unit_of(u: &'static str) -> Option<&'static str> {
+    (!u.is_empty()).then_some(u)
+}
+
+fn param_var<T>(name: String, vr: u32, f: &Field<T>, role: Role) -> Var {
+    let (kind, min, max) = match f.kind {
+        SchemaKind::Real | SchemaKind::OptionalReal => (Real, Some(f.min), Some(f.max)),
+        SchemaKind::Integer => (Integer, Some(f.min), Some(f.max)),
+        SchemaKind::Choice(names) => (Integer, Some(1.0), Some(names.len() as f64)),
+    };
+    let mut description = f.description.to_string();
+    if !f.symbol.is_empty() {
+        description = format!("{description} ({})", f.symbol);
+    }
     Var {
-        display_unit: Some("rpm"),
-        ..v(
-            "input_speed",
-            1,
-            Real,
-            Input,
-            Role::InputSpeed,
-            Some("rad/s"),
-            Some(-1.0e5),
-            Some(1.0e5),
-            "Input (pinion) speed; the mesh phase integrates it",
-        )
-    },
-    v(
-        "input_torque",
-        2,
-        Real,
-        Input,
-        Role::InputTorque,
-        Some("N.m"),
-        Some(-1.0e9),
-        Some(1.0e9),
-        "Input torque Ti on the pinion",
-    ),
-    v(
-        "load_torque",
-        3,
-        Real,
-        Input,
-        Role::LoadTorque,
-        Some("N.m"),
-        Some(-1.0e9),
-        Some(1.0e9),
-        "Load torque To on gear 2 (the paper: (r2/r1) Ti)",
-    ),
-    v(
-        "dte",
-        10,
-        Real,
-        Output,
-        Role::Dte,
-        Some("m"),
-        None,
-        None,
-        "Dynamic transmission error x = r1 theta1 - r2 theta2 (includes the backlash offset b)",
-    ),
-    v(
-        "dte_velocity",
-        11,
-        Real,
-        Output,
-        Role::DteVelocity,
-        Some("m/s"),
-        None,
-        None,
-        "Rate of the DTE",
-    ),
-    v(
-        "mesh_force",
-        12,
-        Real,
-        Output,
-        Role::MeshForce,
-        Some("N"),
-        None,
-        None,
-        "Mesh force k(t) beta(x) + c x'",
-    ),
-    v(
-        "mesh_stiffness",
-        13,
-        Real,
-        Output,
-        Role::MeshStiffness,
-        Some("N/m"),
-        None,
-        None,
-        "Mesh stiffness k(t)",
-    ),
-    v(
-        "contact_state",
-        14,
-        Integer,
-        Output,
-        Role::ContactState,
-        None,
-        Some(-1.0),
-        Some(1.0),
-        "1 drive-side contact, 0 separated, -1 back-side contact",
-    ),
-    v(
-        "theta1",
-        15,
-        Real,
-        Output,
-        Role::Theta1,
-        Some("rad"),
-        None,
-        None,
-        "Pinion vibration angle about rigid rotation",
-    ),
-    v(
-        "theta2",
-        16,
-        Real,
-        Output,
-        Role::Theta2,
-        Some("rad"),
-        None,
-        None,
-        "Gear 2 vibration angle about rigid rotation",
-    ),
-    v(
-        "omega1",
-        17,
-        Real,
-        Output,
-        Role::Omega1,
-        Some("rad/s"),
-        None,
-        None,
-        "Pinion vibration rate about rigid rotation",
-    ),
-    v(
-        "omega2",
-        18,
-        Real,
-        Output,
-        Role::Omega2,
-        Some("rad/s"),
-        None,
-        None,
-        "Gear 2 vibration rate about rigid rotation",
-    ),
-    v(
-        "mesh_phase",
-        19,
-        Real,
-        Output,
-        Role::MeshPhase,
-        None,
-        Some(0.0),
-        Some(1.0),
-        "Fractional mesh phase, mesh cycles",
-    ),
-    v(
-        "phasing",
-        100,
-        Boolean,
-        Parameter,
-        Role::Param(Param::Phasing),
-        None,
-        None,
-        None,
-        "Half-pitch phasing gear (two half-width pairs) instead of the normal gear",
-    ),
-    v(
-        "contact_ratio",
-        101,
-        Real,
-        Parameter,
-        Role::Param(Param::ContactRatio),
-        None,
-        Some(1.0),
-        Some(2.0),
-        "Contact ratio CR",
-    ),
-    v(
-        "mesh_stiffness_mean",
-        102,
-        Real,
-        Parameter,
-        Role::Param(Param::MeanStiffness),
-        Some("N/m"),
-        Some(1.0),
-        Some(1.0e13),
-        "Mean mesh stiffness k0",
-    ),
-    v(
-        "damping_ratio",
-        103,
-        Real,
-        Parameter,
-        Role::Param(Param::DampingRatio),
-        None,
-        Some(0.0),
-        Some(2.0),
-        "Mesh damping ratio zeta (Eq. 5, gear inertias)",
-    ),
-    v(
-        "backlash",
-        104,
-        Real,
-        Parameter,
-        Role::Param(Param::Backlash),
-        Some("m"),
-        Some(0.0),
-        Some(0.1),
-        "Total backlash 2b",
-    ),
-    v(
-        "fourier_terms",
-        105,
+        display_unit: (name == "gear.backlash_m").then_some("um"),
+        ..v(&name, vr, kind, Parameter, role, unit_of(f.unit), min, max, &description)
+    }
+}
+
+fn build() -> Vec<Var> {
+    let ti = schema::field("load.input_torque_n_m").expect("schema row");
+    let to = schema::field("load.load_torque_n_m").expect("schema row");
+    let mut out = vec![
+        v("time", 0, Real, Independent, Role::Time, Some("s"), None, None, "Simulation time"),
+        Var {
+            display_unit: Some("rpm"),
+            ..v(
+                "input_speed",
+                1,
+                Real,
+                Input,
+                Role::InputSpeed,
+                Some("rad/s"),
+                Some(-MAX_SPEED_RAD_S),
+                Some(MAX_SPEED_RAD_S),
+                "Input (pinion) speed; the mesh phase integrates it",
+            )
+        },
+        v("input_torque", 2, Real, Input, Role::InputTorque, Some("N.m"), Some(ti.min), Some(ti.max),
+            &format!("{} ({}; load.input_torque_n_m)", ti.description, ti.symbol)),
+        v("load_torque", 3, Real, Input, Role::LoadTorque, Some("N.m"), Some(to.min), Some(to.max),
+            "Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value)"),
+        v("dte", 10, Real, Output, Role::Dte, Some("m"), None, None,
+            "Dynamic transmission error x = r1 theta1 - r2 theta2 (includes the backlash offset b)"),
+        v("dte_velocity", 11, Real, Output, Role::DteVelocity, Some("m/s"), None, None, "Rate of the DTE"),
+        v("mesh_force", 12, Real, Output, Role::MeshForce, Some("N"), None, None, "Mesh force k(t) beta(x) + c x'"),
+        v("mesh_stiffness", 13, Real, Output, Role::MeshStiffness, Some("N/m"), None, None, "Mesh stiffness k(t)"),
+        v("contact_state", 14, Integer, Output, Role::ContactState, None, Some(-1.0), Some(1.0),
+            "1 drive-side contact, 0 separated, -1 back-side contact"),
+        v("theta1", 15, Real, Output, Role::Theta1, Some("rad"), None, None, "Pinion vibration angle about rigid rotation"),
+        v("theta2", 16, Real, Output, Role::Theta2, Some("rad"), None, None, "Gear 2 vibration angle about rigid rotation"),
+        v("omega1", 17, Real, Output, Role::Omega1, Some("rad/s"), None, None, "Pinion vibration rate about rigid rotation"),
+        v("omega2", 18, Real, Output, Role::Omega2, Some("rad/s"), None, None, "Gear 2 vibration rate about rigid rotation"),
+        v("mesh_phase", 19, Real, Output, Role::MeshPhase, None, Some(0.0), Some(1.0), "Fractional mesh phase, mesh cycles"),
+    ];
+    for (i, f) in schema::FIELDS.iter().enumerate() {
+        if f.scope != Scope::Model {
+            continue;
+        }
+        let mut var = param_var(f.name.to_string(), VR_PARAMS + i as u32, f, Role::Param(Param::Field(f)));
+        if let SchemaKind::Choice(names) = f.kind {
+            var.enumeration = Some(enumeration_name(f));
+            var.description = format!("{} ({})", f.description, names.join(", "));
+        }
+        out.push(var);
+    }
+    let list = &schema::SUB_PAIRS;
+    out.push(v(
+        "mesh.sub_pair_count",
+        VR_SUB_PAIR_COUNT,
         Integer,
         Parameter,
-        Role::Param(Param::FourierTerms),
+        Role::Param(Param::SubPairCount),
         None,
         Some(0.0),
-        Some(2000.0),
-        "Fourier terms L of s(t) (Eq. 6); 0 = exact sawtooth",
-    ),
-    v(
-        "solver_step",
-        106,
-        Real,
-        Parameter,
-        Role::Param(Param::SolverStep),
-        Some("s"),
-        Some(1.0e-9),
-        Some(1.0e-2),
-        "Internal solver step",
-    ),
-    v(
-        "solver",
-        107,
-        Integer,
-        Parameter,
-        Role::Param(Param::Solver),
-        None,
-        Some(0.0),
-        Some(1.0),
-        "0 = fixed-step RK5 (the paper's), 1 = exact event-driven",
-    ),
-    v(
-        "teeth_pinion",
-        108,
-        Integer,
-        Parameter,
-        Role::Param(Param::TeethPinion),
-        None,
-        Some(5.0),
-        Some(1000.0),
-        "Teeth of the pinion (sets the mesh frequency)",
-    ),
-    v(
-        "teeth_gear",
-        109,
-        Integer,
-        Parameter,
-        Role::Param(Param::TeethGear),
-        None,
-        Some(5.0),
-        Some(1000.0),
-        "Teeth of gear 2",
-    ),
-    v(
-        "module",
-        110,
-        Real,
-        Parameter,
-        Role::Param(Param::Module),
-        Some("m"),
-        Some(1.0e-6),
-        Some(1.0),
-        "Module",
-    ),
-    v(
-        "pressure_angle",
-        111,
-        Real,
-        Parameter,
-        Role::Param(Param::PressureAngle),
-        Some("deg"),
-        Some(1.0),
-        Some(44.0),
-        "Pressure angle",
-    ),
-    v(
-        "base_radius_pinion",
-        112,
-        Real,
-        Parameter,
-        Role::Param(Param::BaseRadiusPinion),
-        Some("m"),
-        Some(1.0e-6),
-        Some(100.0),
-        "Base radius r1",
-    ),
-    v(
-        "base_radius_gear",
-        113,
-        Real,
-        Parameter,
-        Role::Param(Param::BaseRadiusGear),
-        Some("m"),
-        Some(1.0e-6),
-        Some(100.0),
-        "Base radius r2",
-    ),
-    v(
-        "inertia_pinion",
-        114,
-        Real,
-        Parameter,
-        Role::Param(Param::InertiaPinion),
-        Some("kg.m2"),
-        Some(1.0e-12),
-        Some(1.0e9),
-        "Pinion inertia I1",
-    ),
-    v(
-        "inertia_gear",
-        115,
-        Real,
-        Parameter,
-        Role::Param(Param::InertiaGear),
-        Some("kg.m2"),
-        Some(1.0e-12),
-        Some(1.0e9),
-        "Gear 2 inertia I2",
-    ),
-    v(
-        "inertia_driver",
-        116,
-        Real,
-        Parameter,
-        Role::Param(Param::InertiaDriver),
-        Some("kg.m2"),
-        Some(0.0),
-        Some(1.0e9),
-        "Driver inertia Ii lumped on the input shaft",
-    ),
-    v(
-        "inertia_load",
-        117,
-        Real,
-        Parameter,
-        Role::Param(Param::InertiaLoad),
-        Some("kg.m2"),
-        Some(0.0),
-        Some(1.0e9),
-        "Load inertia Io lumped on the output shaft",
-    ),
-];
+        Some(list.max_len as f64),
+        &format!("Number of sub-pairs used from the slots mesh.sub_pairs[1..{}] (mesh.gear = sub-pairs)", list.max_len),
+    ));
+    for index in 0..list.max_len {
+        for (j, f) in list.fields.iter().enumerate() {
+            out.push(param_var(
+                list.path(index, f),
+                VR_SUB_PAIRS + 10 * index as u32 + j as u32,
+                f,
+                Role::Param(Param::SubPair { index, field: f }),
+            ));
+        }
+    }
+    out
+}
+
+/// Every variable of GearPair.fmu, in modelDescription order.
+pub static VARIABLES: LazyLock<Vec<Var>> = LazyLock::new(build);
 
 /// The row of value reference `vr`.
 pub fn by_vr(vr: u32) -> Option<&'static Var> {
     VARIABLES.iter().find(|v| v.vr == vr)
 }
 
-/// A parameter's value in `cfg`, as f64 (Booleans 0/1).
-pub fn param_get(cfg: &Config, p: Param) -> f64 {
-    use gearphase::params::{GearKind, Method};
-    let g = &cfg.gear;
-    let m = &cfg.mesh;
-    match p {
-        Param::Phasing => f64::from(u8::from(m.gear == GearKind::Phasing)),
-        Param::ContactRatio => m.contact_ratio,
-        Param::MeanStiffness => m.mean_stiffness_n_m,
-        Param::DampingRatio => m.damping_ratio,
-        Param::Backlash => g.backlash_m,
-        Param::FourierTerms => f64::from(m.fourier_terms),
-        Param::SolverStep => cfg.solver.step_s,
-        Param::Solver => f64::from(u8::from(cfg.solver.method == Method::Exact)),
-        Param::TeethPinion => f64::from(g.teeth_pinion),
-        Param::TeethGear => f64::from(g.teeth_gear),
-        Param::Module => g.module_m,
-        Param::PressureAngle => g.pressure_angle_deg,
-        Param::BaseRadiusPinion => g.base_radius_pinion_m,
-        Param::BaseRadiusGear => g.base_radius_gear_m,
-        Param::InertiaPinion => g.inertia_pinion_kg_m2,
-        Param::InertiaGear => g.inertia_gear_kg_m2,
-        Param::InertiaDriver => g.inertia_driver_kg_m2,
-        Param::InertiaLoad => g.inertia_load_kg_m2,
+/// The parameters of one instance: the configuration and the sub-pair slots (the slots past
+/// `sub_pair_count` are kept so that shrinking and growing the count loses nothing).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    /// The configuration (its `mesh.sub_pairs` is ignored: the slots hold them).
+    pub cfg: Config,
+    /// Sub-pair slots.
+    pub slots: Vec<SubPair>,
+    /// How many slots are used.
+    pub sub_pair_count: usize,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        let cfg = Config::default();
+        let mut slots = cfg.mesh.sub_pairs.clone();
+        let count = slots.len();
+        let mut c = cfg.clone();
+        schema::SUB_PAIRS.resize(&mut c, schema::SUB_PAIRS.max_len).ok();
+        slots.extend_from_slice(&c.mesh.sub_pairs[count..]);
+        Params {
+            cfg,
+            slots,
+            sub_pair_count: count,
+        }
     }
 }
 
-/// Sets a parameter in `cfg` (range checks happen when the configuration is validated; the
-/// table's min/max are checked by the caller first).
-pub fn param_set(cfg: &mut Config, p: Param, x: f64) {
-    use gearphase::params::{GearKind, Method};
-    let g = &mut cfg.gear;
-    let m = &mut cfg.mesh;
-    match p {
-        Param::Phasing => {
-            m.gear = if x != 0.0 {
-                GearKind::Phasing
-            } else {
-                GearKind::Normal
+impl Params {
+    /// The configuration the simulation runs: slots `..sub_pair_count` as the sub-pairs,
+    /// validated by the core.
+    pub fn config(&self) -> Result<Config, gearphase::ConfigError> {
+        let mut c = self.cfg.clone();
+        c.mesh.sub_pairs = self.slots[..self.sub_pair_count.min(self.slots.len())].to_vec();
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The slots have the schema's number of elements and the count fits.
+    pub fn well_formed(&self) -> bool {
+        self.slots.len() == schema::SUB_PAIRS.max_len && self.sub_pair_count <= self.slots.len()
+    }
+
+    /// A parameter's value, as f64 (an enumeration's 1-based item).
+    pub fn get(&self, p: Param) -> f64 {
+        match p {
+            Param::Field(f) => value_to_f64(f, &f.get(&self.cfg)),
+            Param::SubPairCount => self.sub_pair_count as f64,
+            Param::SubPair { index, field } => self
+                .slots
+                .get(index)
+                .map_or(f64::NAN, |s| value_to_f64(field, &field.get(s))),
+        }
+    }
+
+    /// Checks `x` for parameter `p` against the schema (type and range), naming `name`.
+    pub fn check(p: Param, name: &str, x: f64) -> Result<(), String> {
+        match p {
+            Param::Field(f) => f.check(name, &f64_to_value(f, x)).map(|_| ()),
+            Param::SubPair { field, .. } => field.check(name, &f64_to_value(field, x)).map(|_| ()),
+            Param::SubPairCount => {
+                if x.fract() == 0.0 && (0.0..=schema::SUB_PAIRS.max_len as f64).contains(&x) {
+                    Ok(())
+                } else {
+                    Err(gearphase::ConfigError::out_of_range(
+                        name,
+                        x,
+                        format!("[0, {}]", schema::SUB_PAIRS.max_len),
+                    ))
+                }
             }
         }
-        Param::ContactRatio => m.contact_ratio = x,
-        Param::MeanStiffness => m.mean_stiffness_n_m = x,
-        Param::DampingRatio => m.damping_ratio = x,
-        Param::Backlash => g.backlash_m = x,
-        Param::FourierTerms => m.fourier_terms = x as u32,
-        Param::SolverStep => cfg.solver.step_s = x,
-        Param::Solver => cfg.solver.method = if x != 0.0 { Method::Exact } else { Method::Rk5 },
-        Param::TeethPinion => g.teeth_pinion = x as u32,
-        Param::TeethGear => g.teeth_gear = x as u32,
-        Param::Module => g.module_m = x,
-        Param::PressureAngle => g.pressure_angle_deg = x,
-        Param::BaseRadiusPinion => g.base_radius_pinion_m = x,
-        Param::BaseRadiusGear => g.base_radius_gear_m = x,
-        Param::InertiaPinion => g.inertia_pinion_kg_m2 = x,
-        Param::InertiaGear => g.inertia_gear_kg_m2 = x,
-        Param::InertiaDriver => g.inertia_driver_kg_m2 = x,
-        Param::InertiaLoad => g.inertia_load_kg_m2 = x,
+        .map_err(|e| e.to_string())
+    }
+
+    /// Sets parameter `p` (after [`Params::check`]); a refused value changes nothing.
+    pub fn set(&mut self, p: Param, name: &str, x: f64) -> Result<(), String> {
+        Self::check(p, name, x)?;
+        match p {
+            Param::Field(f) => f.set(name, &mut self.cfg, &f64_to_value(f, x)).map_err(|e| e.to_string()),
+            Param::SubPairCount => {
+                self.sub_pair_count = x as usize;
+                Ok(())
+            }
+            Param::SubPair { index, field } => match self.slots.get_mut(index) {
+                Some(slot) => field.set(name, slot, &f64_to_value(field, x)).map_err(|e| e.to_string()),
+                None => Err(format!("{name}: no such sub-pair slot")),
+            },
+        }
+    }
+}
+
+/// A field's value as the FMI number: reals as they are, integers exactly, a choice as its
+/// 1-based item.
+fn value_to_f64<T>(f: &Field<T>, v: &Value) -> f64 {
+    match (f.kind, v) {
+        (_, Value::Real(x)) => *x,
+        (_, Value::Integer(i)) => *i as f64,
+        (SchemaKind::Choice(names), Value::Choice(s)) => {
+            names.iter().position(|n| n == s).map_or(f64::NAN, |i| (i + 1) as f64)
+        }
+        _ => f64::NAN,
+    }
+}
+
+/// The schema value of an FMI number for field `f` (a non-integer for an Integer field, or an
+/// item outside the enumeration, gives a value the schema refuses).
+fn f64_to_value<T>(f: &Field<T>, x: f64) -> Value {
+    match f.kind {
+        SchemaKind::Real | SchemaKind::OptionalReal => Value::Real(x),
+        SchemaKind::Integer => {
+            if x.fract() == 0.0 && x.abs() < 9.0e15 {
+                Value::Integer(x as i64)
+            } else {
+                Value::Real(x)
+            }
+        }
+        SchemaKind::Choice(names) => {
+            let i = x as i64;
+            if x.fract() == 0.0 && i >= 1 && (i as usize) <= names.len() {
+                Value::Choice(names[i as usize - 1].to_string())
+            } else {
+                Value::Choice(format!("item {x}"))
+            }
+        }
     }
 }
 
@@ -598,15 +422,18 @@ pub const UNITS: &[UnitDef] = &[
     ("rad", [0, 0, 0, 1], 1.0, &[]),
     ("deg", [0, 0, 0, 1], 0.017453292519943295, &[]),
     ("kg.m2", [1, 2, 0, 0], 1.0, &[]),
+    ("kg", [1, 0, 0, 0], 1.0, &[]),
+    ("Pa", [1, -1, -2, 0], 1.0, &[]),
+    ("kg/m3", [1, -3, 0, 0], 1.0, &[]),
 ];
 
-/// The start value of a variable for the reference configuration, formatted for the XML.
-pub fn start_text(var: &Var, cfg: &Config) -> Option<String> {
+/// The start value of a variable for the default parameters, formatted for the XML.
+pub fn start_text(var: &Var, params: &Params) -> Option<String> {
     let x = match var.role {
         Role::InputSpeed => 0.0,
-        Role::InputTorque => cfg.load.input_torque_n_m,
-        Role::LoadTorque => cfg.load_torque_n_m(),
-        Role::Param(p) => param_get(cfg, p),
+        Role::InputTorque => params.cfg.load.input_torque_n_m,
+        Role::LoadTorque => params.cfg.load_torque_n_m(),
+        Role::Param(p) => params.get(p),
         _ => return None,
     };
     Some(match var.kind {

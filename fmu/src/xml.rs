@@ -3,8 +3,8 @@
 
 use std::fmt::Write;
 
-use crate::vars::{start_text, Causality, Kind, UNITS, VARIABLES};
-use gearphase::Config;
+use crate::vars::{enumeration_name, start_text, Causality, Kind, Params, UNITS, VARIABLES};
+use gearphase::schema::{self, Kind as SchemaKind};
 
 /// The FMU's model identifier (the name of the shared library).
 pub const MODEL_IDENTIFIER: &str = "GearPair";
@@ -28,7 +28,7 @@ fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
 /// The body of the description without the GUID; the GUID is a hash of it, so any change of
 /// a variable changes the GUID.
 fn body() -> String {
-    let cfg = Config::default();
+    let params = Params::default();
     let mut s = String::new();
     s.push_str("  <CoSimulation modelIdentifier=\"GearPair\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
     s.push_str("  <UnitDefinitions>\n");
@@ -53,6 +53,22 @@ fn body() -> String {
         s.push_str("    </Unit>\n");
     }
     s.push_str("  </UnitDefinitions>\n");
+    s.push_str("  <TypeDefinitions>\n");
+    for f in schema::FIELDS {
+        if let SchemaKind::Choice(names) = f.kind {
+            let _ = writeln!(
+                s,
+                "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
+                enumeration_name(f),
+                esc(f.name)
+            );
+            for (i, n) in names.iter().enumerate() {
+                let _ = writeln!(s, "        <Item name=\"{}\" value=\"{}\"/>", esc(n), i + 1);
+            }
+            s.push_str("      </Enumeration>\n    </SimpleType>\n");
+        }
+    }
+    s.push_str("  </TypeDefinitions>\n");
     s.push_str("  <LogCategories>\n");
     for (c, d) in crate::instance::LOG_CATEGORIES {
         let _ = writeln!(s, "    <Category name=\"{c}\" description=\"{}\"/>", esc(d));
@@ -79,18 +95,21 @@ fn body() -> String {
             s,
             "    <!-- {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{}\" causality=\"{causality}\" variability=\"{variability}\"",
             i + 1,
-            v.name,
+            esc(&v.name),
             v.vr
         );
         if let Some(init) = initial {
             let _ = write!(s, " initial=\"{init}\"");
         }
-        let _ = write!(s, " description=\"{}\">\n      <", esc(v.description));
-        s.push_str(match v.kind {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
-        });
+        let _ = write!(s, " description=\"{}\">\n      <", esc(&v.description));
+        match (v.kind, v.enumeration) {
+            (Kind::Integer, Some(t)) => {
+                let _ = write!(s, "Enumeration declaredType=\"{t}\"");
+            }
+            (Kind::Real, _) => s.push_str("Real"),
+            (Kind::Integer, None) => s.push_str("Integer"),
+            (Kind::Boolean, _) => s.push_str("Boolean"),
+        }
         if let Some(u) = v.unit {
             let _ = write!(s, " unit=\"{}\"", esc(u));
         }
@@ -110,7 +129,7 @@ fn body() -> String {
         if let Some(x) = v.max {
             let _ = write!(s, " max=\"{}\"", fmt_num(x));
         }
-        if let Some(st) = start_text(v, &cfg) {
+        if let Some(st) = start_text(v, &params) {
             let _ = write!(s, " start=\"{st}\"");
         }
         s.push_str("/>\n    </ScalarVariable>\n");
@@ -151,7 +170,7 @@ pub fn guid() -> String {
 /// The complete modelDescription.xml.
 pub fn model_description() -> String {
     format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" modelName=\"GearPair\" guid=\"{}\" description=\"Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase {}); optional half-pitch phasing gear\" generationTool=\"gearphase\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n{}</fmiModelDescription>\n",
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" modelName=\"GearPair\" guid=\"{}\" description=\"Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase {}); optional half-pitch phasing gear\" generationTool=\"gearphase\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n{}</fmiModelDescription>\n",
         guid(),
         env!("CARGO_PKG_VERSION"),
         body()

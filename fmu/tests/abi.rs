@@ -27,6 +27,15 @@ extern "C" fn logger(
     LOG.lock().unwrap().push(format!("{status} {cat}: {msg}"));
 }
 
+/// The value reference of variable `name` in the FMU's table.
+fn vr(name: &str) -> c_uint {
+    gearphase_fmu::vars::VARIABLES
+        .iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .vr
+}
+
 fn last_log() -> String {
     LOG.lock().unwrap().last().cloned().unwrap_or_default()
 }
@@ -322,20 +331,20 @@ fn bad_calls_are_refused_with_a_message() {
     );
     assert_eq!(fmu.set(c, &[DTE], &[1.0]), ERROR);
     assert!(last_log().contains("cannot be set"));
-    assert_eq!(fmu.set(c, &[101], &[2.5]), ERROR);
+    assert_eq!(fmu.set(c, &[vr("mesh.contact_ratio")], &[2.5]), ERROR);
     assert!(
-        last_log().contains("contact_ratio = 2.5 refused"),
+        last_log().contains("mesh.contact_ratio = 2.5: allowed [1, 2]; refused"),
         "{}",
         last_log()
     );
-    assert_eq!(fmu.set(c, &[101], &[1.5]), OK);
+    assert_eq!(fmu.set(c, &[vr("mesh.contact_ratio")], &[1.5]), OK);
 
     fmu.init(c);
-    assert_eq!(fmu.set(c, &[101], &[1.6]), ERROR);
+    assert_eq!(fmu.set(c, &[vr("mesh.contact_ratio")], &[1.6]), ERROR);
     assert!(last_log().contains("cannot be set after initialization"));
     assert_eq!(fmu.set(c, &[SPEED], &[f64::NAN]), ERROR);
     assert!(
-        last_log().contains("input_speed = NaN refused"),
+        last_log().contains("input_speed = NaN: allowed [-1e5, 1e5]; refused"),
         "{}",
         last_log()
     );
@@ -350,7 +359,7 @@ fn bad_calls_are_refused_with_a_message() {
     let setint: Symbol<SetInt> = fmu.sym("fmi2SetInteger");
     // SAFETY: valid arrays.
     assert_eq!(
-        unsafe { setint(c, [105].as_ptr(), 1, [10].as_ptr()) },
+        unsafe { setint(c, [vr("mesh.fourier_terms")].as_ptr(), 1, [10].as_ptr()) },
         ERROR
     );
     // Messages reach printf-style loggers with every % escaped.
@@ -362,12 +371,12 @@ fn bad_calls_are_refused_with_a_message() {
     assert_eq!(unsafe { dbg(c, 1, 1, [cat.as_ptr()].as_ptr()) }, ERROR);
     assert!(last_log().contains("\"a%%s\""), "{}", last_log());
     assert_eq!(fmu.call("fmi2Reset", c), OK);
-    assert_eq!(fmu.get(c, &[101]).1[0], 1.75, "reset restores defaults");
+    assert_eq!(fmu.get(c, &[vr("mesh.contact_ratio")]).1[0], 1.75, "reset restores defaults");
     fmu.free(c);
 
     // A diverging state: no backlash inside the parametric instability tongue.
     let c = fmu.instantiate();
-    assert_eq!(fmu.set(c, &[104], &[0.0]), OK);
+    assert_eq!(fmu.set(c, &[vr("gear.backlash_m")], &[0.0]), OK);
     fmu.init(c);
     fmu.set(c, &[SPEED], &[3250.0 * std::f64::consts::TAU / 60.0]);
     let mut status = OK;

@@ -51,17 +51,18 @@ fn parsed_xml_matches_the_table() {
         .collect();
     assert_eq!(vars.len(), VARIABLES.len());
     let mut output_indices = Vec::new();
-    for (i, (node, row)) in vars.iter().zip(VARIABLES).enumerate() {
-        assert_eq!(node.attribute("name"), Some(row.name));
+    for (i, (node, row)) in vars.iter().zip(VARIABLES.iter()).enumerate() {
+        assert_eq!(node.attribute("name"), Some(row.name.as_str()));
         assert_eq!(
             node.attribute("valueReference"),
             Some(row.vr.to_string().as_str())
         );
         let ty = node.children().find(|n| n.is_element()).unwrap();
-        let want = match row.kind {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
+        let want = match (row.kind, row.enumeration) {
+            (Kind::Integer, Some(_)) => "Enumeration",
+            (Kind::Real, _) => "Real",
+            (Kind::Integer, None) => "Integer",
+            (Kind::Boolean, _) => "Boolean",
         };
         assert_eq!(ty.tag_name().name(), want, "{}", row.name);
         let causality = node.attribute("causality").unwrap();

@@ -56,14 +56,14 @@ EXAMPLES:
 PARAMETERS (settable with -p, a params file, or the ROS 2 parameter services):
 ",
     );
-    for p in params::SPECS {
+    for p in params::SPECS.iter() {
         let live = match p.live {
             params::Live::Yes => "",
             params::Live::Restart => " [start-up only]",
             params::Live::ReadOnly => " [read-only]",
         };
         let default = params::Settings::default()
-            .get(p.name)
+            .get(&p.name)
             .map(|v| format!("{v:?}"))
             .unwrap_or_default();
         let _ = writeln!(s, "    {:<32} {}{live}", p.name, p.description);

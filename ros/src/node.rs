@@ -768,8 +768,8 @@ fn set_result(r: Result<(), ParamError>) -> raw::SetParametersResult {
 pub fn list_parameters(prefixes: &[String], depth: u64) -> ListParametersResult {
     let mut names = Vec::new();
     let mut found_prefixes = Vec::new();
-    for s in crate::params::SPECS {
-        let n = s.name;
+    for s in crate::params::SPECS.iter() {
+        let n = s.name.as_str();
         let rel = if prefixes.is_empty() {
             Some(n)
         } else {

@@ -7,11 +7,15 @@
 //! produces a new, validated `Settings` or an error naming the parameter, the value and the
 //! allowed range; nothing is half-applied.
 
-use gearphase::params::{MAX_FOURIER_TERMS, MAX_SUB_PAIRS};
-use gearphase::Config;
+use std::sync::LazyLock;
+
+use gearphase::params::SubPair;
+use gearphase::schema::{
+    self, Field, Kind as SchemaKind, Live as SchemaLive, Scope, Value, MAX_SUB_PAIRS,
+};
+use gearphase::{Config, ConfigError};
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType};
 use ros2_client::ParameterValue;
-use serde_json::Value;
 
 /// How a running node treats a change of a parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,8 +70,7 @@ impl Kind {
     }
 }
 
-/// The advertised numeric range of a parameter (informational for numbers that the core
-/// validates itself; the core's check is the authority).
+/// The advertised numeric range of a parameter (for model parameters, the core schema's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Range {
     /// None advertised.
@@ -78,93 +81,164 @@ pub enum Range {
     Float(f64, f64),
 }
 
-/// One parameter of the table.
+/// Where a parameter's value lives.
 #[derive(Debug, Clone, Copy)]
+pub enum Source {
+    /// A scalar field of the core config (a row of [`gearphase::schema::FIELDS`]).
+    Field(&'static Field<Config>),
+    /// One field of every sub-pair, as an array (`mesh.sub_pairs.width_share`).
+    SubPairs(&'static Field<SubPair>),
+    /// A setting of the node itself.
+    Node,
+}
+
+/// One parameter of the table.
+#[derive(Debug, Clone)]
 pub struct Spec {
     /// Parameter name (dotted for the model's tables).
-    pub name: &'static str,
+    pub name: String,
     /// Declared type.
     pub kind: Kind,
     /// What it is, with unit.
-    pub description: &'static str,
-    /// Constraints in words (choices, exclusive bounds).
-    pub constraints: &'static str,
+    pub description: String,
+    /// Constraints in words (choices, bounds, lengths).
+    pub constraints: String,
     /// Advertised range.
     pub range: Range,
     /// Whether a running node takes a change.
     pub live: Live,
+    /// Where the value lives.
+    pub source: Source,
 }
 
-const fn spec(
-    name: &'static str,
+/// Longest accepted string parameter (and each element of a string array), bytes.
+pub const MAX_STRING_BYTES: usize = 256;
+
+fn node_spec(
+    name: &str,
     kind: Kind,
-    description: &'static str,
-    constraints: &'static str,
+    description: &str,
+    constraints: &str,
     range: Range,
     live: Live,
 ) -> Spec {
     Spec {
-        name,
+        name: name.to_owned(),
         kind,
-        description,
-        constraints,
+        description: description.to_owned(),
+        constraints: constraints.to_owned(),
         range,
         live,
+        source: Source::Node,
     }
 }
 
-use Kind::{Bool, Double, DoubleArray, Integer, StringArray};
-use Live::{ReadOnly, Restart, Yes};
+fn with_unit(description: &str, symbol: &str, unit: &str) -> String {
+    let mut d = description.to_owned();
+    if !symbol.is_empty() {
+        d = format!("{d}, {symbol}");
+    }
+    if !unit.is_empty() {
+        d = format!("{d}, {unit}");
+    }
+    d
+}
 
-const MAX_FT: i64 = MAX_FOURIER_TERMS as i64;
+fn model_spec(f: &'static Field<Config>) -> Spec {
+    let (kind, range, constraints) = match f.kind {
+        SchemaKind::Real | SchemaKind::OptionalReal => {
+            (Kind::Double, Range::Float(f.min, f.max), String::new())
+        }
+        SchemaKind::Integer => (
+            Kind::Integer,
+            Range::Int(f.min as i64, f.max as i64),
+            String::new(),
+        ),
+        SchemaKind::Choice(_) => (Kind::String, Range::None, f.allowed()),
+    };
+    let mut constraints = constraints;
+    if f.name == "solver.step_s" {
+        constraints = "at most 1/omega_max of the configured mesh".into();
+    }
+    if f.name == "load.input_torque_n_m" {
+        constraints = "the initial ~/cmd_torque; setting it commands it".into();
+    }
+    Spec {
+        name: f.name.to_owned(),
+        kind,
+        description: with_unit(f.description, f.symbol, f.unit),
+        constraints,
+        range,
+        live: match f.live {
+            SchemaLive::Yes => Live::Yes,
+            SchemaLive::Start => Live::Restart,
+        },
+        source: Source::Field(f),
+    }
+}
 
-/// Every parameter the node declares: the model's first (names as in the TOML config of the
-/// `gearphase` CLI), then the node's own.
-pub const SPECS: &[Spec] = &[
-    spec("gear.teeth_pinion", Integer, "Teeth on the pinion, z1", "", Range::Int(5, 1000), Restart),
-    spec("gear.teeth_gear", Integer, "Teeth on the gear, z2", "", Range::Int(5, 1000), Restart),
-    spec("gear.module_m", Double, "Module, m", "> 0", Range::Float(0.0, 1.0), Restart),
-    spec("gear.pressure_angle_deg", Double, "Pressure angle, degrees", "strictly between 0 and 45", Range::Float(0.0, 45.0), Restart),
-    spec("gear.face_width_m", Double, "Face width, m (Table 1; not used by the dynamics)", "> 0", Range::Float(0.0, 10.0), Yes),
-    spec("gear.youngs_modulus_pa", Double, "Young's modulus, Pa (Table 1; not used by the dynamics)", "> 0", Range::Float(0.0, 1e13), Yes),
-    spec("gear.density_kg_m3", Double, "Density, kg/m^3 (Table 1; not used by the dynamics)", "> 0", Range::Float(0.0, 1e5), Yes),
-    spec("gear.gear_mass_kg", Double, "Mass of one gear, kg (Table 1; not used by the dynamics)", "> 0", Range::Float(0.0, 1e6), Yes),
-    spec("gear.base_radius_pinion_m", Double, "Base radius of the pinion, r1, m", "> 0", Range::Float(0.0, 100.0), Restart),
-    spec("gear.base_radius_gear_m", Double, "Base radius of the gear, r2, m", "> 0", Range::Float(0.0, 100.0), Restart),
-    spec("gear.inertia_pinion_kg_m2", Double, "Pinion inertia I1, kg m^2", "> 0", Range::Float(0.0, 1e9), Restart),
-    spec("gear.inertia_gear_kg_m2", Double, "Gear inertia I2, kg m^2", "> 0", Range::Float(0.0, 1e9), Restart),
-    spec("gear.inertia_driver_kg_m2", Double, "Driver inertia Im, kg m^2", "", Range::Float(0.0, 1e9), Restart),
-    spec("gear.inertia_load_kg_m2", Double, "Load inertia IL, kg m^2", "", Range::Float(0.0, 1e9), Restart),
-    spec("gear.backlash_m", Double, "Total backlash 2b along the line of action, m", "", Range::Float(0.0, 0.1), Yes),
-    spec("mesh.gear", Kind::String, "Mesh stiffness function", "one of: normal, phasing, sub-pairs", Range::None, Yes),
-    spec("mesh.mean_stiffness_n_m", Double, "Mean mesh stiffness km, N/m", "> 0", Range::Float(0.0, 1e13), Yes),
-    spec("mesh.contact_ratio", Double, "Contact ratio CR", "", Range::Float(1.0, 2.0), Yes),
-    spec("mesh.damping_ratio", Double, "Mesh damping ratio zeta (Eq. 5)", "", Range::Float(0.0, 2.0), Yes),
-    spec("mesh.damping_basis", Kind::String, "Inertias Eq. 5 uses for the damping coefficient", "one of: gear-inertias, system-inertias", Range::None, Yes),
-    spec("mesh.damping_when", Kind::String, "When the mesh damping force acts", "one of: always, in-contact", Range::None, Yes),
-    spec("mesh.fourier_terms", Integer, "Fourier terms L of s(t), Eq. 6 (0 = exact sawtooth)", "", Range::Int(0, MAX_FT), Yes),
-    spec("mesh.sub_pairs.width_share", DoubleArray, "Width share of each sub-pair (mesh.gear = sub-pairs)", "each in (0, 1], summing to 1; set the three mesh.sub_pairs.* arrays together (set_parameters_atomically) to change their length", Range::None, Yes),
-    spec("mesh.sub_pairs.contact_ratio", DoubleArray, "Contact ratio of each sub-pair", "each in [1, 2]", Range::None, Yes),
-    spec("mesh.sub_pairs.phase", DoubleArray, "Phase of each sub-pair, fraction of the base pitch", "finite", Range::None, Yes),
-    spec("mesh.tooth_stiffness_basis", Kind::String, "How each sub-pair's tooth stiffness is set", "one of: mean-per-sub-pair, equal-tooth-stiffness", Range::None, Yes),
-    spec("load.input_torque_n_m", Double, "Input torque Ti, N m (the initial ~/cmd_torque; setting it commands it)", "", Range::Float(-1e9, 1e9), Yes),
-    spec("solver.method", Kind::String, "Time integration", "one of: rk5, exact, reference", Range::None, Yes),
-    spec("solver.step_s", Double, "Internal step and sample interval, s", "> 0 and at most 1/omega_max", Range::Float(0.0, 1e-2), Yes),
-    spec("solver.reference_substeps", Integer, "RK5 sub-steps per step in reference mode", "", Range::Int(1, 1000), Yes),
-    // The node's own.
-    spec("config_file", Kind::String, "A gearphase TOML config read at start-up; -p values override it", "", Range::None, ReadOnly),
-    spec("publish_rate", Double, "Rate of ~/dte, ~/mesh_force, ~/joint_states, ~/dte_batch and /clock, Hz of simulated time", "", Range::Float(1.0, 100_000.0), Yes),
-    spec("real_time_factor", Double, "Simulated seconds per wall-clock second (0 = as fast as possible, publishing /clock)", "0, or in [1e-6, 1e6]", Range::Float(0.0, 1e6), Yes),
-    spec("min_speed_rad_s", Double, "Smallest accepted ~/cmd_speed, rad/s", "at most max_speed_rad_s", Range::Float(-1e5, 1e5), Yes),
-    spec("max_speed_rad_s", Double, "Largest accepted ~/cmd_speed, rad/s", "at least min_speed_rad_s", Range::Float(-1e5, 1e5), Yes),
-    spec("max_torque_n_m", Double, "Largest accepted magnitude of ~/cmd_torque and ~/cmd_load_torque, N m", "> 0", Range::Float(0.0, 1e9), Yes),
-    spec("publish_batch", Bool, "Publish ~/dte_batch (every internal sample)", "", Range::None, Yes),
-    spec("publish_clock", Bool, "Publish /clock also when paced (always on when real_time_factor = 0)", "", Range::None, Yes),
-    spec("frame_id", Kind::String, "frame_id of the stamped messages", "", Range::None, Yes),
-    spec("joint_names", StringArray, "Names of the pinion and gear joints in ~/joint_states", "exactly two names", Range::None, Yes),
-    spec("qos_profile", Kind::String, "QoS of the outputs", "one of: reliable (keep last 10), sensor_data (best effort, keep last 5)", Range::None, ReadOnly),
-    spec("service_mapping", Kind::String, "Request/reply layout of the parameter services", "one of: enhanced (rmw_fastrtps, RustDDS), cyclone (rmw_cyclonedds)", Range::None, ReadOnly),
-];
+fn sub_pair_spec(f: &'static Field<SubPair>) -> Spec {
+    let list = &schema::SUB_PAIRS;
+    Spec {
+        name: format!("{}.{}", list.name, f.name),
+        kind: Kind::DoubleArray,
+        description: format!("{} (one entry per sub-pair; mesh.gear = sub-pairs)", with_unit(f.description, f.symbol, f.unit)),
+        constraints: format!(
+            "each in {}; at most {} entries; set the {} arrays together \
+             (set_parameters_atomically) to change their length",
+            f.allowed(),
+            list.max_len,
+            list.fields
+                .iter()
+                .map(|g| format!("{}.{}", list.name, g.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        range: Range::None,
+        live: Live::Yes,
+        source: Source::SubPairs(f),
+    }
+}
+
+fn build_specs() -> Vec<Spec> {
+    use Kind::{Bool, Double, StringArray};
+    use Live::{ReadOnly, Yes};
+    let mut out = Vec::new();
+    for f in schema::FIELDS {
+        // The load torque is a command (~/cmd_load_torque; by default To = r2/r1 Ti), and the
+        // sweep table is the command line's protocol, not the model.
+        let model = f.scope == Scope::Model
+            || (f.scope == Scope::Input && f.kind == SchemaKind::Real);
+        if model {
+            out.push(model_spec(f));
+        }
+        if f.name == "mesh.fourier_terms" {
+            out.extend(schema::SUB_PAIRS.fields.iter().map(sub_pair_spec));
+        }
+    }
+    let speed = schema::MAX_SPEED_RAD_S;
+    let torque = schema::MAX_TORQUE_N_M;
+    let strings = format!("at most {MAX_STRING_BYTES} bytes");
+    out.extend([
+        node_spec("config_file", Kind::String, "A gearphase TOML config read at start-up; -p values override it", "", Range::None, ReadOnly),
+        node_spec("publish_rate", Double, "Rate of ~/dte, ~/mesh_force, ~/joint_states, ~/dte_batch and /clock, Hz of simulated time", "", Range::Float(1.0, 100_000.0), Yes),
+        node_spec("real_time_factor", Double, "Simulated seconds per wall-clock second (0 = as fast as possible, publishing /clock)", "0, or in [1e-6, 1e6]", Range::Float(0.0, 1e6), Yes),
+        node_spec("min_speed_rad_s", Double, "Smallest accepted ~/cmd_speed, rad/s", "at most max_speed_rad_s", Range::Float(-speed, speed), Yes),
+        node_spec("max_speed_rad_s", Double, "Largest accepted ~/cmd_speed, rad/s", "at least min_speed_rad_s", Range::Float(-speed, speed), Yes),
+        node_spec("max_torque_n_m", Double, "Largest accepted magnitude of ~/cmd_torque and ~/cmd_load_torque, N m", "> 0", Range::Float(0.0, torque), Yes),
+        node_spec("publish_batch", Bool, "Publish ~/dte_batch (every internal sample)", "", Range::None, Yes),
+        node_spec("publish_clock", Bool, "Publish /clock also when paced (always on when real_time_factor = 0)", "", Range::None, Yes),
+        node_spec("frame_id", Kind::String, "frame_id of the stamped messages", &strings, Range::None, Yes),
+        node_spec("joint_names", StringArray, "Names of the pinion and gear joints in ~/joint_states", &format!("exactly two names, each {strings}"), Range::None, Yes),
+        node_spec("qos_profile", Kind::String, "QoS of the outputs", "one of: reliable (keep last 10), sensor_data (best effort, keep last 5)", Range::None, ReadOnly),
+        node_spec("service_mapping", Kind::String, "Request/reply layout of the parameter services", "one of: enhanced (rmw_fastrtps, RustDDS), cyclone (rmw_cyclonedds)", Range::None, ReadOnly),
+    ]);
+    out
+}
+
+/// Every parameter the node declares: the model's first (the core schema's rows, named as in
+/// the TOML config of the `gearphase` CLI), then the node's own.
+pub static SPECS: LazyLock<Vec<Spec>> = LazyLock::new(build_specs);
 
 /// The spec of `name`, if declared.
 pub fn spec_of(name: &str) -> Option<&'static Spec> {
@@ -264,12 +338,6 @@ fn err(name: &str, reason: impl Into<String>) -> ParamError {
     }
 }
 
-fn pointer(name: &str) -> String {
-    format!("/{}", name.replace('.', "/"))
-}
-
-const SUB_PAIR_FIELDS: [&str; 3] = ["width_share", "contact_ratio", "phase"];
-
 fn describe_value(v: &ParameterValue) -> String {
     match v {
         ParameterValue::NotSet => "not set".into(),
@@ -303,7 +371,7 @@ fn coerce(spec: &Spec, value: &ParameterValue) -> Result<ParameterValue, ParamEr
         (Kind::DoubleArray, P::StringArray(a)) if a.is_empty() => P::DoubleArray(Vec::new()),
         _ => {
             return Err(err(
-                spec.name,
+                &spec.name,
                 format!(
                     "expected a {} value, got {}",
                     spec.kind.name(),
@@ -318,27 +386,20 @@ fn coerce(spec: &Spec, value: &ParameterValue) -> Result<ParameterValue, ParamEr
 impl Settings {
     /// The current value of parameter `name`.
     pub fn get(&self, name: &str) -> Option<ParameterValue> {
-        let spec = spec_of(name)?;
-        if let Some(v) = self.node_get(name) {
-            return Some(v);
+        match spec_of(name)?.source {
+            Source::Node => self.node_get(name),
+            Source::Field(f) => Some(to_ros(&f.get(&self.config))),
+            Source::SubPairs(f) => Some(ParameterValue::DoubleArray(
+                schema::SUB_PAIRS
+                    .items(&self.config)
+                    .iter()
+                    .map(|p| match f.get(p) {
+                        Value::Real(x) => x,
+                        _ => f64::NAN,
+                    })
+                    .collect(),
+            )),
         }
-        let json = serde_json::to_value(&self.config).ok()?;
-        if let Some(field) = name.strip_prefix("mesh.sub_pairs.") {
-            let pairs = json.pointer("/mesh/sub_pairs")?.as_array()?;
-            let vals = pairs
-                .iter()
-                .map(|p| p.get(field).and_then(Value::as_f64).unwrap_or(f64::NAN))
-                .collect();
-            return Some(ParameterValue::DoubleArray(vals));
-        }
-        let v = json.pointer(&pointer(name))?;
-        Some(match spec.kind {
-            Kind::Bool => ParameterValue::Boolean(v.as_bool()?),
-            Kind::Integer => ParameterValue::Integer(v.as_i64()?),
-            Kind::Double => ParameterValue::Double(v.as_f64()?),
-            Kind::String => ParameterValue::String(v.as_str()?.to_owned()),
-            Kind::DoubleArray | Kind::StringArray => return None,
-        })
     }
 
     fn node_get(&self, name: &str) -> Option<ParameterValue> {
@@ -377,7 +438,12 @@ impl Settings {
     pub fn all(&self) -> Vec<(&'static str, ParameterValue)> {
         SPECS
             .iter()
-            .map(|s| (s.name, self.get(s.name).unwrap_or(ParameterValue::NotSet)))
+            .map(|s| {
+                (
+                    s.name.as_str(),
+                    self.get(&s.name).unwrap_or(ParameterValue::NotSet),
+                )
+            })
             .collect()
     }
 
@@ -386,9 +452,9 @@ impl Settings {
     /// accepted here (start-up); [`Settings::check_live`] guards a running node.
     pub fn with(&self, changes: &[(String, ParameterValue)]) -> Result<Settings, ParamError> {
         let mut node = self.node.clone();
-        let mut json =
-            serde_json::to_value(&self.config).map_err(|e| err("config", e.to_string()))?;
-        let mut touched_model = None;
+        let mut config = self.config.clone();
+        let mut arrays: Vec<(&'static Field<SubPair>, &str, Vec<f64>)> = Vec::new();
+        let mut touched_model = false;
         for (name, value) in changes {
             let spec = spec_of(name).ok_or_else(|| {
                 err(
@@ -397,32 +463,38 @@ impl Settings {
                 )
             })?;
             let value = coerce(spec, value)?;
-            if set_node(&mut node, name, &value)? {
-                continue;
+            match spec.source {
+                Source::Node => {
+                    set_node(&mut node, name, &value)?;
+                }
+                Source::Field(f) => {
+                    touched_model = true;
+                    f.set(f.name, &mut config, &from_ros(&value))
+                        .map_err(|e| config_err(&e))?;
+                }
+                Source::SubPairs(f) => {
+                    let ParameterValue::DoubleArray(vals) = value else {
+                        return Err(err(name, "expected a double array"));
+                    };
+                    if vals.len() > MAX_SUB_PAIRS {
+                        return Err(err(
+                            name,
+                            format!("{} entries, at most {MAX_SUB_PAIRS} sub-pairs", vals.len()),
+                        ));
+                    }
+                    touched_model = true;
+                    arrays.retain(|(g, _, _)| g.name != f.name);
+                    arrays.push((f, name, vals));
+                }
             }
-            touched_model = Some(name.clone());
-            set_model_json(&mut json, name, &value)?;
         }
         check_node(&node)?;
-        if let Some(name) = changes
-            .iter()
-            .map(|c| c.0.as_str())
-            .find(|n| n.starts_with("mesh.sub_pairs."))
-        {
-            check_sub_pairs(&mut json, name)?;
+        if !arrays.is_empty() {
+            set_sub_pairs(&mut config, &arrays)?;
         }
-        let config = match touched_model {
-            None => self.config.clone(),
-            Some(last) => {
-                let cfg: Config =
-                    serde_json::from_value(json).map_err(|e| err(&last, e.to_string()))?;
-                cfg.validate().map_err(|e| {
-                    let msg = e.to_string();
-                    err(model_field_of(&msg).unwrap_or(&last), msg)
-                })?;
-                cfg
-            }
-        };
+        if touched_model {
+            config.validate().map_err(|e| config_err(&e))?;
+        }
         Ok(Settings { config, node })
     }
 
@@ -466,7 +538,7 @@ impl Settings {
             constraints.push_str("set at start-up only");
         }
         ParameterDescriptor {
-            name: s.name.to_owned(),
+            name: s.name.clone(),
             param_type: s.kind.ros_type(),
             description: s.description.to_owned(),
             additional_constraints: constraints,
@@ -478,13 +550,99 @@ impl Settings {
     }
 }
 
-/// The `field` named at the start of a core `ConfigError` message ("mesh.contact_ratio = ...").
-fn model_field_of(msg: &str) -> Option<&'static str> {
-    SPECS
+/// A core error as a parameter error: the parameter is the field the error names (for a
+/// sub-pair element, `mesh.sub_pairs[2].phase`, the array parameter `mesh.sub_pairs.phase`).
+fn config_err(e: &ConfigError) -> ParamError {
+    let field = e.field().unwrap_or("config");
+    let list = schema::SUB_PAIRS.name;
+    let name = match field.strip_prefix(list).and_then(|r| r.strip_prefix('[')) {
+        Some(rest) => match rest.split_once("].") {
+            Some((_, f)) => format!("{list}.{f}"),
+            None => list.to_owned(),
+        },
+        None if field.starts_with(list) => list.to_owned(),
+        None => field.to_owned(),
+    };
+    let name = if spec_of(&name).is_some() {
+        name
+    } else {
+        format!("{list}.width_share")
+    };
+    err(&name, e.to_string())
+}
+
+/// A core value as a ROS parameter value.
+fn to_ros(v: &Value) -> ParameterValue {
+    match v {
+        Value::Real(x) => ParameterValue::Double(*x),
+        Value::Integer(i) => ParameterValue::Integer(*i),
+        Value::Choice(s) => ParameterValue::String(s.clone()),
+        Value::Unset => ParameterValue::NotSet,
+    }
+}
+
+/// A ROS parameter value (already coerced to its spec's kind) as a core value.
+fn from_ros(v: &ParameterValue) -> Value {
+    match v {
+        ParameterValue::Double(x) => Value::Real(*x),
+        ParameterValue::Integer(i) => Value::Integer(*i),
+        ParameterValue::String(s) => Value::Choice(s.clone()),
+        _ => Value::Unset,
+    }
+}
+
+/// Applies the sub-pair arrays: the arrays not given keep their current entries, and all
+/// three must then have one length, which becomes the number of sub-pairs.
+fn set_sub_pairs(
+    config: &mut Config,
+    arrays: &[(&'static Field<SubPair>, &str, Vec<f64>)],
+) -> Result<(), ParamError> {
+    let list = &schema::SUB_PAIRS;
+    let current: Vec<Vec<f64>> = list
+        .fields
         .iter()
-        .map(|s| s.name)
-        .filter(|n| msg.contains(n))
-        .max_by_key(|n| n.len())
+        .map(|f| {
+            arrays
+                .iter()
+                .find(|(g, _, _)| g.name == f.name)
+                .map(|(_, _, v)| v.clone())
+                .unwrap_or_else(|| {
+                    list.items(config)
+                        .iter()
+                        .map(|p| match f.get(p) {
+                            Value::Real(x) => x,
+                            _ => f64::NAN,
+                        })
+                        .collect()
+                })
+        })
+        .collect();
+    let name = arrays[arrays.len() - 1].1;
+    let n = current[0].len();
+    if current.iter().any(|v| v.len() != n) {
+        let lens: Vec<String> = current.iter().map(|v| v.len().to_string()).collect();
+        let names: Vec<&str> = list.fields.iter().map(|f| f.name).collect();
+        return Err(err(
+            name,
+            format!(
+                "the {}.{{{}}} arrays must have equal length (now {}); set them together with \
+                 set_parameters_atomically",
+                list.name,
+                names.join(", "),
+                lens.join(" / ")
+            ),
+        ));
+    }
+    list.resize(config, n).map_err(|e| config_err(&e))?;
+    for (f, vals) in list.fields.iter().zip(&current) {
+        for (i, x) in vals.iter().enumerate() {
+            let path = list.path(i, f);
+            config
+                .set(&path, &Value::Real(*x))
+                .map_err(|e| config_err(&e))?;
+        }
+    }
+    Ok(())
 }
 
 fn set_node(n: &mut NodeSettings, name: &str, v: &ParameterValue) -> Result<bool, ParamError> {
@@ -502,6 +660,16 @@ fn set_node(n: &mut NodeSettings, name: &str, v: &ParameterValue) -> Result<bool
             )),
         }
     };
+    let short = |s: &String| -> Result<String, ParamError> {
+        if s.len() <= MAX_STRING_BYTES {
+            Ok(s.clone())
+        } else {
+            Err(err(
+                name,
+                format!("{} bytes, at most {MAX_STRING_BYTES}", s.len()),
+            ))
+        }
+    };
     match (name, v) {
         ("config_file", P::String(s)) => n.config_file = s.clone(),
         ("publish_rate", P::Double(d)) => n.publish_rate_hz = *d,
@@ -511,7 +679,7 @@ fn set_node(n: &mut NodeSettings, name: &str, v: &ParameterValue) -> Result<bool
         ("max_torque_n_m", P::Double(d)) => n.max_torque_n_m = *d,
         ("publish_batch", P::Boolean(b)) => n.publish_batch = *b,
         ("publish_clock", P::Boolean(b)) => n.publish_clock = *b,
-        ("frame_id", P::String(s)) => n.frame_id = s.clone(),
+        ("frame_id", P::String(s)) => n.frame_id = short(s)?,
         ("joint_names", P::StringArray(a)) => {
             let [a, b] = a.as_slice() else {
                 return Err(err(
@@ -519,7 +687,7 @@ fn set_node(n: &mut NodeSettings, name: &str, v: &ParameterValue) -> Result<bool
                     format!("needs exactly two names, got {}", a.len()),
                 ));
             };
-            n.joint_names = [a.clone(), b.clone()];
+            n.joint_names = [short(a)?, short(b)?];
         }
         ("qos_profile", v) => {
             n.qos = match choice(v, &["reliable", "sensor_data"])?.as_str() {
@@ -574,102 +742,10 @@ fn check_node(n: &NodeSettings) -> Result<(), ParamError> {
     Ok(())
 }
 
-fn set_model_json(json: &mut Value, name: &str, v: &ParameterValue) -> Result<(), ParamError> {
-    use ParameterValue as P;
-    if let Some(field) = name.strip_prefix("mesh.sub_pairs.") {
-        let P::DoubleArray(vals) = v else {
-            return Err(err(name, "expected a double array"));
-        };
-        if vals.len() > MAX_SUB_PAIRS {
-            return Err(err(
-                name,
-                format!("{} entries, at most {MAX_SUB_PAIRS} sub-pairs", vals.len()),
-            ));
-        }
-        let pairs = json
-            .pointer_mut("/mesh/sub_pairs")
-            .and_then(Value::as_array_mut)
-            .ok_or_else(|| err(name, "config has no mesh.sub_pairs"))?;
-        // Grow with placeholders (NaN fails validation unless the other arrays are set too).
-        while pairs.len() < vals.len() {
-            let mut o = serde_json::Map::new();
-            for f in SUB_PAIR_FIELDS {
-                o.insert(f.into(), Value::from(f64::NAN));
-            }
-            pairs.push(Value::Object(o));
-        }
-        for (i, p) in pairs.iter_mut().enumerate() {
-            let Some(o) = p.as_object_mut() else { continue };
-            match vals.get(i) {
-                Some(&x) => {
-                    o.insert(field.into(), finite_json(name, x)?);
-                }
-                None => {
-                    o.insert(field.into(), Value::Null);
-                }
-            }
-        }
-        return Ok(());
-    }
-    let slot = json
-        .pointer_mut(&pointer(name))
-        .ok_or_else(|| err(name, "not a field of the model config"))?;
-    *slot = match v {
-        P::Boolean(b) => Value::from(*b),
-        P::Integer(i) => Value::from(*i),
-        P::Double(d) => finite_json(name, *d)?,
-        P::String(s) => Value::from(s.clone()),
-        other => {
-            return Err(err(
-                name,
-                format!("unsupported value {}", describe_value(other)),
-            ))
-        }
-    };
-    Ok(())
-}
-
-/// After all changes: the three sub-pair arrays must describe the same number of sub-pairs.
-fn check_sub_pairs(json: &mut Value, name: &str) -> Result<(), ParamError> {
-    let Some(pairs) = json
-        .pointer_mut("/mesh/sub_pairs")
-        .and_then(Value::as_array_mut)
-    else {
-        return Ok(());
-    };
-    let set = |p: &Value, f: &str| {
-        p.get(f)
-            .and_then(Value::as_f64)
-            .is_some_and(|x| !x.is_nan())
-    };
-    let lens: Vec<usize> = SUB_PAIR_FIELDS
-        .iter()
-        .map(|f| pairs.iter().take_while(|p| set(p, f)).count())
-        .collect();
-    let n = lens.iter().copied().max().unwrap_or(0);
-    pairs.truncate(n);
-    if lens.iter().any(|&l| l != n) {
-        return Err(err(
-            name,
-            format!(
-                "the mesh.sub_pairs.{{width_share, contact_ratio, phase}} arrays must have equal \
-                 length (now {} / {} / {}); set them together with set_parameters_atomically",
-                lens[0], lens[1], lens[2]
-            ),
-        ));
-    }
-    Ok(())
-}
-
-fn finite_json(name: &str, x: f64) -> Result<Value, ParamError> {
-    serde_json::Number::from_f64(x)
-        .map(Value::Number)
-        .ok_or_else(|| err(name, format!("{x} is not a finite number")))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::Value;
 
     fn leaves(prefix: &str, v: &Value, out: &mut Vec<String>) {
         match v {
@@ -684,8 +760,8 @@ mod tests {
                 }
             }
             Value::Array(_) if prefix == "mesh.sub_pairs" => {
-                for f in SUB_PAIR_FIELDS {
-                    out.push(format!("{prefix}.{f}"));
+                for f in schema::SUB_PAIRS.fields {
+                    out.push(format!("{prefix}.{}", f.name));
                 }
             }
             _ => out.push(prefix.to_owned()),
@@ -709,11 +785,11 @@ mod tests {
             assert!(spec_of(n).is_some(), "config field {n} has no parameter");
         }
         let s = Settings::default();
-        for spec in SPECS {
-            assert!(s.get(spec.name).is_some(), "{} has no value", spec.name);
+        for spec in SPECS.iter() {
+            assert!(s.get(&spec.name).is_some(), "{} has no value", spec.name);
             if spec.name.contains('.') {
                 assert!(
-                    names.iter().any(|n| n == spec.name),
+                    names.iter().any(|n| *n == spec.name),
                     "{} is not a config field",
                     spec.name
                 );

@@ -147,7 +147,7 @@ fn reference_result() -> Result<(String, String, String)> {
 
 fn documentation() -> String {
     let mut rows = String::new();
-    for v in VARIABLES {
+    for v in VARIABLES.iter() {
         rows.push_str(&format!(
             "<tr><td>{}</td><td>{}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td></tr>\n",
             v.name,

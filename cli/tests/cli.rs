@@ -416,7 +416,7 @@ fn branch_commands_write_documented_files() {
         (&["design", "--cr-sum", "9"][..], "--cr-sum"),
         (
             &["design", "--cr-sum", "3.5", "--cr1", "1.0:1.2:0.1"][..],
-            "mesh.sub_pairs[1].contact_ratio",
+            "mesh.sub_pairs[2].contact_ratio",
         ),
     ] {
         let o = gearphase(args);
