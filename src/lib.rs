@@ -4,7 +4,7 @@
 //! backlash and mesh damping, and of its "phasing gear" remedy: a second, half-pitch-phased
 //! pair of half-width gears that cancels most of the stiffness variation.
 //!
-//! The model is the paper's (see `MODEL.md` for how it is read):
+//! The model is the paper's (see `docs/MODEL.md` for how it is read):
 //! - [`schema`]: the one parameter schema (path, unit, range, description, live flag of every
 //!   field) that validation, the FMU's variables and the ROS 2 node's parameters all read;
 //! - [`params`]: Table 1 and section 4 as one validated [`Config`], and the derived quantities;
@@ -34,7 +34,7 @@
 
 pub mod analysis;
 pub mod error;
-mod exact;
+
 pub mod model;
 pub mod paper;
 pub mod params;

@@ -698,7 +698,7 @@ impl Verdict {
 /// One claim of the paper judged against the computation.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClaimResult {
-    /// Number in `MODEL.md`'s list (1..=11).
+    /// Number in `docs/MODEL.md`'s list (1..=11).
     pub number: u32,
     /// The claim, as the paper makes it.
     pub claim: String,
@@ -767,7 +767,7 @@ fn total_width(b: &[Band], step: f64) -> f64 {
     b.iter().map(|b| b.width_rpm() + step).sum()
 }
 
-/// Evaluates the eleven claims of `MODEL.md` on the study's results.
+/// Evaluates the eleven claims of `docs/MODEL.md` on the study's results.
 pub fn evaluate(plan: &Plan, results: &Results) -> Vec<ClaimResult> {
     let d = plan.options.base.derived();
     let cx = Ctx {
@@ -832,7 +832,7 @@ pub fn evaluate(plan: &Plan, results: &Results) -> Vec<ClaimResult> {
     out
 }
 
-/// The claims, as `MODEL.md` lists them.
+/// The claims, as `docs/MODEL.md` lists them.
 pub fn claim_texts() -> [&'static str; 11] {
     [
         "Normal gear: jumps at the primary resonance and at the superharmonic resonance.",

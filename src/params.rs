@@ -371,7 +371,7 @@ impl Config {
     }
 }
 
-/// Quantities derived from a [`Config`] (section 2 to 4 and `MODEL.md`).
+/// Quantities derived from a [`Config`] (section 2 to 4 and `docs/MODEL.md`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Derived {
     /// Transverse base pitch p_b = pi m cos(alpha), m.
@@ -489,7 +489,7 @@ pub fn rad_s_to_rpm(rad_s: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// MODEL.md "Derived quantities": p_b = 8.856e-3 m, f_n = 2717 Hz, primary resonance near
+    /// docs/MODEL.md "Derived quantities": p_b = 8.856e-3 m, f_n = 2717 Hz, primary resonance near
     /// 3260 rpm (paper: "around 3250 RPM"), superharmonic near 1630 rpm, parametric near 6520.
     #[test]
     fn reference_derived_quantities() {

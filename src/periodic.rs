@@ -13,8 +13,8 @@
 //! so that all three are of order one.
 
 use crate::error::SimError;
-use crate::exact::{Piece, Side};
 use crate::params::{rpm_to_rad_s, Config, Method};
+use crate::sim::exact::closed_form::{Piece, Side};
 use crate::sim::{Simulation, State};
 use crate::ConfigError;
 

@@ -362,13 +362,13 @@ impl Config {
             Path::Scalar(f) => f.set(path, self, value),
             Path::SubPair { index, field, path } => {
                 let n = SUB_PAIRS.items(self).len();
-                let item = SUB_PAIRS
-                    .element_mut(self, index)
-                    .ok_or_else(|| ConfigError::out_of_range(
+                let item = SUB_PAIRS.element_mut(self, index).ok_or_else(|| {
+                    ConfigError::out_of_range(
                         path,
                         value,
                         format!("an element of {} ({n} elements)", SUB_PAIRS.name),
-                    ))?;
+                    )
+                })?;
                 field.set(path, item, value)
             }
         }
@@ -419,10 +419,20 @@ macro_rules! choice {
     };
 }
 
-choice!(GearKind, [Normal = "normal", Phasing = "phasing", SubPairs = "sub-pairs"]);
+choice!(
+    GearKind,
+    [
+        Normal = "normal",
+        Phasing = "phasing",
+        SubPairs = "sub-pairs"
+    ]
+);
 choice!(
     DampingBasis,
-    [GearInertias = "gear-inertias", SystemInertias = "system-inertias"]
+    [
+        GearInertias = "gear-inertias",
+        SystemInertias = "system-inertias"
+    ]
 );
 choice!(DampingWhen, [Always = "always", InContact = "in-contact"]);
 choice!(
@@ -432,7 +442,10 @@ choice!(
         EqualToothStiffness = "equal-tooth-stiffness"
     ]
 );
-choice!(Method, [Rk5 = "rk5", Reference = "reference", Exact = "exact"]);
+choice!(
+    Method,
+    [Rk5 = "rk5", Reference = "reference", Exact = "exact"]
+);
 
 fn real(v: &Value) -> f64 {
     match v {
@@ -623,11 +636,24 @@ pub static SUB_PAIRS: List<SubPair> = List {
     max_len: MAX_SUB_PAIRS,
     description: "Sub-pairs of a generalised phasing gear (mesh.gear = sub-pairs)",
     fields: &[
-        sub_real!("width_share", [1e-6, 1.0],
-            "Share of the total face width (the shares sum to 1)", width_share),
-        sub_real!("contact_ratio", [1.0, 2.0], "Contact ratio of this sub-pair", contact_ratio),
-        sub_real!("phase", [-1e6, 1e6],
-            "Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)", phase),
+        sub_real!(
+            "width_share",
+            [1e-6, 1.0],
+            "Share of the total face width (the shares sum to 1)",
+            width_share
+        ),
+        sub_real!(
+            "contact_ratio",
+            [1.0, 2.0],
+            "Contact ratio of this sub-pair",
+            contact_ratio
+        ),
+        sub_real!(
+            "phase",
+            [-1e6, 1e6],
+            "Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)",
+            phase
+        ),
     ],
     live: Live::Yes,
     items: |c| &c.mesh.sub_pairs,
@@ -681,14 +707,18 @@ mod tests {
             }
         }
         let mut names = Vec::new();
-        leaves("", &serde_json::to_value(Config::default()).unwrap(), &mut names);
+        leaves(
+            "",
+            &serde_json::to_value(Config::default()).unwrap(),
+            &mut names,
+        );
         let lists = [SUB_PAIRS.name];
         let mut rows: Vec<String> = FIELDS.iter().map(|f| f.name.to_string()).collect();
         rows.extend(lists.iter().map(|s| s.to_string()));
         names.sort();
         rows.sort();
         assert_eq!(names, rows);
-        let p = serde_json::to_value(SUB_PAIRS.new_item.clone()()).unwrap();
+        let p = serde_json::to_value((SUB_PAIRS.new_item)()).unwrap();
         let mut keys: Vec<&str> = p.as_object().unwrap().keys().map(|k| k.as_str()).collect();
         let mut fields: Vec<&str> = SUB_PAIRS.fields.iter().map(|f| f.name).collect();
         keys.sort();
@@ -759,7 +789,10 @@ mod tests {
         assert_eq!(c.mesh.sub_pairs[1].phase, 0.5);
         assert_eq!(c.get("mesh.sub_pairs[2].phase"), Some(Value::Real(0.5)));
         assert_eq!(c.get("mesh.sub_pairs[3].phase"), None);
-        assert_eq!(SUB_PAIRS.path(0, &SUB_PAIRS.fields[2]), "mesh.sub_pairs[1].phase");
+        assert_eq!(
+            SUB_PAIRS.path(0, &SUB_PAIRS.fields[2]),
+            "mesh.sub_pairs[1].phase"
+        );
         for bad in [
             "mesh.sub_pairs[0].phase",
             "mesh.sub_pairs[x].phase",
@@ -780,7 +813,10 @@ mod tests {
         let e = c
             .with(&[("mesh.contact_ratio", Value::Real(2.5))])
             .unwrap_err();
-        assert_eq!(e.to_string(), "invalid mesh.contact_ratio = 2.5: allowed [1, 2]");
+        assert_eq!(
+            e.to_string(),
+            "invalid mesh.contact_ratio = 2.5: allowed [1, 2]"
+        );
         let d = Config::default()
             .with(&[
                 ("mesh.gear", Value::Choice("phasing".into())),

@@ -411,7 +411,7 @@ mod tests {
     }
 
     /// Section 2: with a rectangular stiffness and an exact sawtooth, the CR = 1.5 phasing gear
-    /// has constant stiffness k0; with L = 30 it has short k_max pulses where s < 0 (MODEL.md).
+    /// has constant stiffness k0; with L = 30 it has short k_max pulses where s < 0 (docs/MODEL.md).
     #[test]
     fn cr_1_5_phasing_constant_only_with_exact_sawtooth() {
         let exact = MeshStiffness::new(&cfg(GearKind::Phasing, 1.5, 0));

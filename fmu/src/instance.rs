@@ -511,8 +511,7 @@ impl Saved {
                 return Err(format!("{name} = {x}: allowed [{:e}, {lim:e}]", -lim));
             }
         }
-        if !(self.start_time.is_finite() && self.time.is_finite() && self.time >= self.start_time)
-        {
+        if !(self.start_time.is_finite() && self.time.is_finite() && self.time >= self.start_time) {
             return Err(format!(
                 "times: start {} and current {} must be finite, current not before start",
                 self.start_time, self.time
@@ -527,7 +526,8 @@ impl Saved {
             (None, false) => Ok(None),
             (Some(st), _) => {
                 let mut sim = new_sim(&self.params, self.inputs)?;
-                sim.set_state(st).map_err(|e| format!("simulation state: {e}"))?;
+                sim.set_state(st)
+                    .map_err(|e| format!("simulation state: {e}"))?;
                 Ok(Some(sim))
             }
         }

@@ -92,10 +92,9 @@ impl PartialEq for Param {
         match (self, other) {
             (Param::Field(a), Param::Field(b)) => a.name == b.name,
             (Param::SubPairCount, Param::SubPairCount) => true,
-            (
-                Param::SubPair { index: i, field: f },
-                Param::SubPair { index: j, field: g },
-            ) => i == j && f.name == g.name,
+            (Param::SubPair { index: i, field: f }, Param::SubPair { index: j, field: g }) => {
+                i == j && f.name == g.name
+            }
             _ => false,
         }
     }
@@ -194,7 +193,17 @@ fn param_var<T>(name: String, vr: u32, f: &Field<T>, role: Role) -> Var {
     }
     Var {
         display_unit: (name == "gear.backlash_m").then_some("um"),
-        ..v(&name, vr, kind, Parameter, role, unit_of(f.unit), min, max, &description)
+        ..v(
+            &name,
+            vr,
+            kind,
+            Parameter,
+            role,
+            unit_of(f.unit),
+            min,
+            max,
+            &description,
+        )
     }
 }
 
@@ -202,7 +211,17 @@ fn build() -> Vec<Var> {
     let ti = schema::field("load.input_torque_n_m").expect("schema row");
     let to = schema::field("load.load_torque_n_m").expect("schema row");
     let mut out = vec![
-        v("time", 0, Real, Independent, Role::Time, Some("s"), None, None, "Simulation time"),
+        v(
+            "time",
+            0,
+            Real,
+            Independent,
+            Role::Time,
+            Some("s"),
+            None,
+            None,
+            "Simulation time",
+        ),
         Var {
             display_unit: Some("rpm"),
             ..v(
@@ -217,28 +236,149 @@ fn build() -> Vec<Var> {
                 "Input (pinion) speed; the mesh phase integrates it",
             )
         },
-        v("input_torque", 2, Real, Input, Role::InputTorque, Some("N.m"), Some(ti.min), Some(ti.max),
-            &format!("{} ({}; load.input_torque_n_m)", ti.description, ti.symbol)),
-        v("load_torque", 3, Real, Input, Role::LoadTorque, Some("N.m"), Some(to.min), Some(to.max),
-            "Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value)"),
-        v("dte", 10, Real, Output, Role::Dte, Some("m"), None, None,
-            "Dynamic transmission error x = r1 theta1 - r2 theta2 (includes the backlash offset b)"),
-        v("dte_velocity", 11, Real, Output, Role::DteVelocity, Some("m/s"), None, None, "Rate of the DTE"),
-        v("mesh_force", 12, Real, Output, Role::MeshForce, Some("N"), None, None, "Mesh force k(t) beta(x) + c x'"),
-        v("mesh_stiffness", 13, Real, Output, Role::MeshStiffness, Some("N/m"), None, None, "Mesh stiffness k(t)"),
-        v("contact_state", 14, Integer, Output, Role::ContactState, None, Some(-1.0), Some(1.0),
-            "1 drive-side contact, 0 separated, -1 back-side contact"),
-        v("theta1", 15, Real, Output, Role::Theta1, Some("rad"), None, None, "Pinion vibration angle about rigid rotation"),
-        v("theta2", 16, Real, Output, Role::Theta2, Some("rad"), None, None, "Gear 2 vibration angle about rigid rotation"),
-        v("omega1", 17, Real, Output, Role::Omega1, Some("rad/s"), None, None, "Pinion vibration rate about rigid rotation"),
-        v("omega2", 18, Real, Output, Role::Omega2, Some("rad/s"), None, None, "Gear 2 vibration rate about rigid rotation"),
-        v("mesh_phase", 19, Real, Output, Role::MeshPhase, None, Some(0.0), Some(1.0), "Fractional mesh phase, mesh cycles"),
+        v(
+            "input_torque",
+            2,
+            Real,
+            Input,
+            Role::InputTorque,
+            Some("N.m"),
+            Some(ti.min),
+            Some(ti.max),
+            &format!("{} ({}; load.input_torque_n_m)", ti.description, ti.symbol),
+        ),
+        v(
+            "load_torque",
+            3,
+            Real,
+            Input,
+            Role::LoadTorque,
+            Some("N.m"),
+            Some(to.min),
+            Some(to.max),
+            "Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value)",
+        ),
+        v(
+            "dte",
+            10,
+            Real,
+            Output,
+            Role::Dte,
+            Some("m"),
+            None,
+            None,
+            "Dynamic transmission error x = r1 theta1 - r2 theta2 (includes the backlash offset b)",
+        ),
+        v(
+            "dte_velocity",
+            11,
+            Real,
+            Output,
+            Role::DteVelocity,
+            Some("m/s"),
+            None,
+            None,
+            "Rate of the DTE",
+        ),
+        v(
+            "mesh_force",
+            12,
+            Real,
+            Output,
+            Role::MeshForce,
+            Some("N"),
+            None,
+            None,
+            "Mesh force k(t) beta(x) + c x'",
+        ),
+        v(
+            "mesh_stiffness",
+            13,
+            Real,
+            Output,
+            Role::MeshStiffness,
+            Some("N/m"),
+            None,
+            None,
+            "Mesh stiffness k(t)",
+        ),
+        v(
+            "contact_state",
+            14,
+            Integer,
+            Output,
+            Role::ContactState,
+            None,
+            Some(-1.0),
+            Some(1.0),
+            "1 drive-side contact, 0 separated, -1 back-side contact",
+        ),
+        v(
+            "theta1",
+            15,
+            Real,
+            Output,
+            Role::Theta1,
+            Some("rad"),
+            None,
+            None,
+            "Pinion vibration angle about rigid rotation",
+        ),
+        v(
+            "theta2",
+            16,
+            Real,
+            Output,
+            Role::Theta2,
+            Some("rad"),
+            None,
+            None,
+            "Gear 2 vibration angle about rigid rotation",
+        ),
+        v(
+            "omega1",
+            17,
+            Real,
+            Output,
+            Role::Omega1,
+            Some("rad/s"),
+            None,
+            None,
+            "Pinion vibration rate about rigid rotation",
+        ),
+        v(
+            "omega2",
+            18,
+            Real,
+            Output,
+            Role::Omega2,
+            Some("rad/s"),
+            None,
+            None,
+            "Gear 2 vibration rate about rigid rotation",
+        ),
+        v(
+            "mesh_phase",
+            19,
+            Real,
+            Output,
+            Role::MeshPhase,
+            None,
+            Some(0.0),
+            Some(1.0),
+            "Fractional mesh phase, mesh cycles",
+        ),
     ];
     for (i, f) in schema::FIELDS.iter().enumerate() {
         if f.scope != Scope::Model {
             continue;
         }
-        let mut var = param_var(f.name.to_string(), VR_PARAMS + i as u32, f, Role::Param(Param::Field(f)));
+        let mut var = param_var(
+            f.name.to_string(),
+            VR_PARAMS + i as u32,
+            f,
+            Role::Param(Param::Field(f)),
+        );
         if let SchemaKind::Choice(names) = f.kind {
             var.enumeration = Some(enumeration_name(f));
             var.description = format!("{} ({})", f.description, names.join(", "));
@@ -255,7 +395,10 @@ fn build() -> Vec<Var> {
         None,
         Some(0.0),
         Some(list.max_len as f64),
-        &format!("Number of sub-pairs used from the slots mesh.sub_pairs[1..{}] (mesh.gear = sub-pairs)", list.max_len),
+        &format!(
+            "Number of sub-pairs used from the slots mesh.sub_pairs[1..{}] (mesh.gear = sub-pairs)",
+            list.max_len
+        ),
     ));
     for index in 0..list.max_len {
         for (j, f) in list.fields.iter().enumerate() {
@@ -296,7 +439,9 @@ impl Default for Params {
         let mut slots = cfg.mesh.sub_pairs.clone();
         let count = slots.len();
         let mut c = cfg.clone();
-        schema::SUB_PAIRS.resize(&mut c, schema::SUB_PAIRS.max_len).ok();
+        schema::SUB_PAIRS
+            .resize(&mut c, schema::SUB_PAIRS.max_len)
+            .ok();
         slots.extend_from_slice(&c.mesh.sub_pairs[count..]);
         Params {
             cfg,
@@ -357,13 +502,17 @@ impl Params {
     pub fn set(&mut self, p: Param, name: &str, x: f64) -> Result<(), String> {
         Self::check(p, name, x)?;
         match p {
-            Param::Field(f) => f.set(name, &mut self.cfg, &f64_to_value(f, x)).map_err(|e| e.to_string()),
+            Param::Field(f) => f
+                .set(name, &mut self.cfg, &f64_to_value(f, x))
+                .map_err(|e| e.to_string()),
             Param::SubPairCount => {
                 self.sub_pair_count = x as usize;
                 Ok(())
             }
             Param::SubPair { index, field } => match self.slots.get_mut(index) {
-                Some(slot) => field.set(name, slot, &f64_to_value(field, x)).map_err(|e| e.to_string()),
+                Some(slot) => field
+                    .set(name, slot, &f64_to_value(field, x))
+                    .map_err(|e| e.to_string()),
                 None => Err(format!("{name}: no such sub-pair slot")),
             },
         }
@@ -376,9 +525,10 @@ fn value_to_f64<T>(f: &Field<T>, v: &Value) -> f64 {
     match (f.kind, v) {
         (_, Value::Real(x)) => *x,
         (_, Value::Integer(i)) => *i as f64,
-        (SchemaKind::Choice(names), Value::Choice(s)) => {
-            names.iter().position(|n| n == s).map_or(f64::NAN, |i| (i + 1) as f64)
-        }
+        (SchemaKind::Choice(names), Value::Choice(s)) => names
+            .iter()
+            .position(|n| n == s)
+            .map_or(f64::NAN, |i| (i + 1) as f64),
         _ => f64::NAN,
     }
 }

@@ -371,7 +371,11 @@ fn bad_calls_are_refused_with_a_message() {
     assert_eq!(unsafe { dbg(c, 1, 1, [cat.as_ptr()].as_ptr()) }, ERROR);
     assert!(last_log().contains("\"a%%s\""), "{}", last_log());
     assert_eq!(fmu.call("fmi2Reset", c), OK);
-    assert_eq!(fmu.get(c, &[vr("mesh.contact_ratio")]).1[0], 1.75, "reset restores defaults");
+    assert_eq!(
+        fmu.get(c, &[vr("mesh.contact_ratio")]).1[0],
+        1.75,
+        "reset restores defaults"
+    );
     fmu.free(c);
 
     // A diverging state: no backlash inside the parametric instability tongue.

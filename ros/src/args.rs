@@ -4,7 +4,7 @@
 //! `/gear_pair/dte`).
 
 use ros2_client::ParameterValue;
-use serde_yaml::Value as Yaml;
+use serde_yaml_ng::Value as Yaml;
 use std::path::{Path, PathBuf};
 
 /// A command-line or parameter-file error, naming what was wrong.
@@ -177,7 +177,8 @@ pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Cli, ArgError> {
 /// A parameter value written as YAML, as `ros2 run ... -p` reads it: `true`, `3`, `2.5`,
 /// `[1.0, 2.0]`, `text`.
 pub fn parse_value(text: &str) -> Result<ParameterValue, ArgError> {
-    let y: Yaml = serde_yaml::from_str(text).map_err(|e| bad(format!("not a YAML value: {e}")))?;
+    let y: Yaml =
+        serde_yaml_ng::from_str(text).map_err(|e| bad(format!("not a YAML value: {e}")))?;
     yaml_to_param(&y)
 }
 
@@ -251,7 +252,7 @@ fn yaml_to_param(y: &Yaml) -> Result<ParameterValue, ArgError> {
 pub fn load_params_file(path: &Path, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ArgError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("--params-file {}: {e}", path.display())))?;
-    let doc: Yaml = serde_yaml::from_str(&text)
+    let doc: Yaml = serde_yaml_ng::from_str(&text)
         .map_err(|e| bad(format!("--params-file {}: {e}", path.display())))?;
     let Yaml::Mapping(top) = doc else {
         return Err(bad(format!(

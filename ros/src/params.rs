@@ -182,7 +182,10 @@ fn sub_pair_spec(f: &'static Field<SubPair>) -> Spec {
     Spec {
         name: format!("{}.{}", list.name, f.name),
         kind: Kind::DoubleArray,
-        description: format!("{} (one entry per sub-pair; mesh.gear = sub-pairs)", with_unit(f.description, f.symbol, f.unit)),
+        description: format!(
+            "{} (one entry per sub-pair; mesh.gear = sub-pairs)",
+            with_unit(f.description, f.symbol, f.unit)
+        ),
         constraints: format!(
             "each in {}; at most {} entries; set the {} arrays together \
              (set_parameters_atomically) to change their length",
@@ -207,8 +210,8 @@ fn build_specs() -> Vec<Spec> {
     for f in schema::FIELDS {
         // The load torque is a command (~/cmd_load_torque; by default To = r2/r1 Ti), and the
         // sweep table is the command line's protocol, not the model.
-        let model = f.scope == Scope::Model
-            || (f.scope == Scope::Input && f.kind == SchemaKind::Real);
+        let model =
+            f.scope == Scope::Model || (f.scope == Scope::Input && f.kind == SchemaKind::Real);
         if model {
             out.push(model_spec(f));
         }
@@ -789,7 +792,7 @@ mod tests {
             assert!(s.get(&spec.name).is_some(), "{} has no value", spec.name);
             if spec.name.contains('.') {
                 assert!(
-                    names.iter().any(|n| *n == spec.name),
+                    names.contains(&spec.name),
                     "{} is not a config field",
                     spec.name
                 );

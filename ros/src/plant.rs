@@ -384,7 +384,7 @@ mod tests {
     }
 
     /// Reference: at zero speed the pair sits in static equilibrium, x = b + F/k(0)
-    /// (MODEL.md, Eq. 3 with x' = x'' = 0), with F = Ti / r1.
+    /// (docs/MODEL.md, Eq. 3 with x' = x'' = 0), with F = Ti / r1.
     #[test]
     fn rest_is_static_equilibrium() {
         let cfg = Config::default();

@@ -1,0 +1,702 @@
+//! The time-stepping simulation object shared by sweeps, traces, the FMU and the ROS node.
+//!
+//! A [`Simulation`] owns its whole state as plain data ([`State`]), takes inputs (speed and
+//! torques) that hold until changed, and advances by any interval. The mesh phase integrates
+//! the input speed, so a speed change never makes the stiffness jump in phase.
+//!
+//! The solvers live beside this file, one module each, and share the [`Core`] (model, state,
+//! inputs and the quantities derived from them): [`rk5`] (the paper's fixed-step RK5 with its
+//! affine-step cache), [`reference`] (RK5 sub-steps cut at every event) and [`exact`] (the
+//! event-driven closed-form solver, its maths and its driver). A [`Stepper`] holds the chosen
+//! solver with its caches; the public methods dispatch to it once each.
+
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+use crate::error::{ConfigError, SimError};
+use crate::model::{Contact, Model};
+use crate::params::{rad_s_to_rpm, Config, Method};
+
+pub(crate) mod exact;
+mod reference;
+mod rk5;
+
+/// The complete dynamic state: everything needed to continue a run bit-identically.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Dynamic transmission error x = r1 theta1 - r2 theta2, m.
+    pub dte_m: f64,
+    /// x', m/s.
+    pub dte_velocity_m_s: f64,
+    /// Rigid-body coordinate q = J1 theta1 / r1 + J2 theta2 / r2, kg m.
+    pub rigid_kg_m: f64,
+    /// q', kg m/s.
+    pub rigid_rate_kg_m_s: f64,
+    /// Fractional mesh phase in [0, 1), mesh cycles.
+    pub mesh_phase: f64,
+    /// Whole mesh cycles completed.
+    pub mesh_cycles: i64,
+}
+
+impl State {
+    fn is_finite(&self) -> bool {
+        self.time_s.is_finite()
+            && self.dte_m.is_finite()
+            && self.dte_velocity_m_s.is_finite()
+            && self.rigid_kg_m.is_finite()
+            && self.rigid_rate_kg_m_s.is_finite()
+            && self.mesh_phase.is_finite()
+    }
+}
+
+/// Inputs that hold until changed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Input (pinion) speed, rad/s.
+    pub speed_rad_s: f64,
+    /// Input torque Ti, N m.
+    pub input_torque_n_m: f64,
+    /// Load torque To, N m.
+    pub load_torque_n_m: f64,
+}
+
+/// Everything observable at the current instant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Outputs {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// DTE x, m.
+    pub dte_m: f64,
+    /// x', m/s.
+    pub dte_velocity_m_s: f64,
+    /// Mesh force k(t) beta(x) + c x', N.
+    pub mesh_force_n: f64,
+    /// Mesh stiffness k(t), N/m.
+    pub mesh_stiffness_n_m: f64,
+    /// Contact state.
+    pub contact: Contact,
+    /// Pinion vibration angle about rigid rotation, rad.
+    pub theta1_rad: f64,
+    /// Gear 2 vibration angle about rigid rotation, rad.
+    pub theta2_rad: f64,
+    /// Pinion vibration rate, rad/s.
+    pub omega1_rad_s: f64,
+    /// Gear 2 vibration rate, rad/s.
+    pub omega2_rad_s: f64,
+    /// Fractional mesh phase, mesh cycles.
+    pub mesh_phase: f64,
+}
+
+/// Where sampled runs go: appended to `out` (cleared before each run unless `keep`) and
+/// handed to `f` with their stiffness.
+pub(crate) struct Sink<'a, F: FnMut(&[f64], f64) + ?Sized> {
+    pub(crate) out: &'a mut Vec<f64>,
+    pub(crate) keep: bool,
+    pub(crate) f: &'a mut F,
+}
+
+impl<F: FnMut(&[f64], f64) + ?Sized> Sink<'_, F> {
+    /// A run of `len` samples, all `first` and then rewritten by `fill`, at stiffness `k`.
+    /// Sizing the run first keeps the sample states in registers through `fill`.
+    #[inline(always)]
+    pub(crate) fn emit(&mut self, len: usize, first: f64, k: f64, fill: impl FnOnce(&mut [f64])) {
+        if !self.keep {
+            self.out.clear();
+        }
+        let start = self.out.len();
+        self.out.resize(start + len, first);
+        fill(&mut self.out[start..]);
+        (self.f)(&self.out[start..], k);
+    }
+}
+
+/// A running gear-pair simulation.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    core: Core,
+    stepper: Stepper,
+    /// Scratch for the samples of one piece.
+    chunk: Vec<f64>,
+}
+
+/// What every solver reads and advances: the compiled model, the state, the inputs and the
+/// quantities derived from them.
+#[derive(Debug, Clone)]
+pub(crate) struct Core {
+    model: Arc<Model>,
+    state: State,
+    inputs: Inputs,
+    /// Static transmitted force F under the current torques, N.
+    force: f64,
+    /// Acceleration of the rigid coordinate q under the current torques.
+    rigid_acc: f64,
+    /// Mesh frequency at the current speed, Hz.
+    fm: f64,
+    /// Stiffness segment of the last lookup (a hint for the next one).
+    hint: usize,
+}
+
+/// The solver of a simulation, with its caches.
+#[derive(Debug, Clone)]
+enum Stepper {
+    /// The paper's fixed-step RK5, with its affine-step cache.
+    Rk5(rk5::Rk5),
+    /// RK5 sub-steps cut at every stiffness switch and backlash crossing.
+    Reference,
+    /// The exact event-driven solver, with its closed-form pieces and settled orbit.
+    Exact(Box<exact::Exact>),
+}
+
+/// A DTE beyond this magnitude, m, is taken as divergence: no gear pair deflects a metre.
+pub const DIVERGENCE_LIMIT_M: f64 = 1.0;
+
+pub use crate::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
+
+impl Simulation {
+    /// A simulation of `cfg` at rest in static equilibrium under the configured torques, at
+    /// zero speed, time 0 and mesh phase 0.
+    pub fn new(cfg: &Config) -> Result<Simulation, ConfigError> {
+        Ok(Self::from_model(Arc::new(Model::new(cfg)?)))
+    }
+
+    /// A simulation of an already compiled model (cheap: the model is shared).
+    pub fn from_model(model: Arc<Model>) -> Simulation {
+        let cfg = model.config();
+        let inputs = Inputs {
+            speed_rad_s: 0.0,
+            input_torque_n_m: cfg.load.input_torque_n_m,
+            load_torque_n_m: cfg.load_torque_n_m(),
+        };
+        let mut sim = Simulation {
+            core: Core {
+                state: State {
+                    time_s: 0.0,
+                    dte_m: 0.0,
+                    dte_velocity_m_s: 0.0,
+                    rigid_kg_m: 0.0,
+                    rigid_rate_kg_m_s: 0.0,
+                    mesh_phase: 0.0,
+                    mesh_cycles: 0,
+                },
+                force: 0.0,
+                rigid_acc: 0.0,
+                fm: 0.0,
+                hint: 0,
+                inputs,
+                model,
+            },
+            stepper: Stepper::Rk5(rk5::Rk5::new()),
+            chunk: Vec::new(),
+        };
+        sim.stepper = Stepper::new(sim.core.model.config().solver.method);
+        sim.apply_inputs();
+        let c = &mut sim.core;
+        c.state.dte_m = c.model.static_dte(c.force, c.model.stiffness().at(0.0));
+        sim
+    }
+
+    fn apply_inputs(&mut self) {
+        let i = self.core.inputs;
+        self.core.force = self
+            .core
+            .model
+            .static_force(i.input_torque_n_m, i.load_torque_n_m);
+        self.core.rigid_acc = self
+            .core
+            .model
+            .rigid_acceleration(i.input_torque_n_m, i.load_torque_n_m);
+        self.core.fm = self.core.model.mesh_frequency_hz(i.speed_rad_s);
+    }
+
+    /// The compiled model.
+    pub fn model(&self) -> &Model {
+        &self.core.model
+    }
+
+    /// A shared handle on the compiled model.
+    pub fn model_arc(&self) -> Arc<Model> {
+        Arc::clone(&self.core.model)
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.core.state
+    }
+
+    /// Replaces the state (e.g. an FMU state restore); refuses non-finite values.
+    pub fn set_state(&mut self, state: State) -> Result<(), SimError> {
+        if !state.is_finite() || !(0.0..1.0).contains(&state.mesh_phase) {
+            return Err(SimError::BadInput {
+                name: "state",
+                value: f64::NAN,
+                reason: "state must be finite with mesh_phase in [0, 1)".into(),
+            });
+        }
+        self.core.state = state;
+        Ok(())
+    }
+
+    /// The current inputs.
+    pub fn inputs(&self) -> &Inputs {
+        &self.core.inputs
+    }
+
+    /// Sets the input speed, rad/s (finite, |speed| <= [`MAX_SPEED_RAD_S`]).
+    pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
+        if !speed.is_finite() || speed.abs() > MAX_SPEED_RAD_S {
+            return Err(SimError::BadInput {
+                name: "input_speed",
+                value: speed,
+                reason: format!("must be finite with magnitude at most {MAX_SPEED_RAD_S} rad/s"),
+            });
+        }
+        self.core.inputs.speed_rad_s = speed;
+        self.apply_inputs();
+        Ok(())
+    }
+
+    /// Sets input and load torque, N m (finite, magnitude at most [`MAX_TORQUE_N_M`]).
+    pub fn set_torques(&mut self, input_n_m: f64, load_n_m: f64) -> Result<(), SimError> {
+        for (name, v) in [("input_torque", input_n_m), ("load_torque", load_n_m)] {
+            if !v.is_finite() || v.abs() > MAX_TORQUE_N_M {
+                return Err(SimError::BadInput {
+                    name,
+                    value: v,
+                    reason: format!("must be finite with magnitude at most {MAX_TORQUE_N_M:e} N m"),
+                });
+            }
+        }
+        self.core.inputs.input_torque_n_m = input_n_m;
+        self.core.inputs.load_torque_n_m = load_n_m;
+        self.apply_inputs();
+        Ok(())
+    }
+
+    /// The solver step, s (also the sample interval of sweeps and traces).
+    pub fn step_s(&self) -> f64 {
+        self.core.step_s()
+    }
+
+    /// Mesh frequency at the current speed, Hz.
+    pub fn mesh_frequency_hz(&self) -> f64 {
+        self.core.fm
+    }
+
+    /// Stiffness at the current mesh phase, N/m.
+    pub fn mesh_stiffness(&self) -> f64 {
+        self.core.model.stiffness().at(self.core.state.mesh_phase)
+    }
+
+    /// Everything observable now.
+    pub fn outputs(&self) -> Outputs {
+        let s = &self.core.state;
+        let m = &self.core.model;
+        let k = self.mesh_stiffness();
+        let (theta1, theta2) = m.thetas(s.dte_m, s.rigid_kg_m);
+        let (omega1, omega2) = m.thetas(s.dte_velocity_m_s, s.rigid_rate_kg_m_s);
+        Outputs {
+            time_s: s.time_s,
+            dte_m: s.dte_m,
+            dte_velocity_m_s: s.dte_velocity_m_s,
+            mesh_force_n: m.mesh_force(k, s.dte_m, s.dte_velocity_m_s),
+            mesh_stiffness_n_m: k,
+            contact: m.contact(s.dte_m),
+            theta1_rad: theta1,
+            theta2_rad: theta2,
+            omega1_rad_s: omega1,
+            omega2_rad_s: omega2,
+            mesh_phase: s.mesh_phase,
+        }
+    }
+
+    /// Advances by one solver step (one sample interval). Returns an error, leaving the
+    /// diverged state in place for inspection, if the state became non-finite.
+    #[inline]
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let h = self.core.step_s();
+        self.stepper.whole_step(&mut self.core, h)?;
+        self.core.check()
+    }
+
+    /// Advances by `dt` seconds: whole solver steps, then one last partial step when `dt` is
+    /// not a multiple of the step. `dt` must be finite and >= 0.
+    pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
+        if !dt.is_finite() || dt < 0.0 {
+            return Err(SimError::BadInput {
+                name: "dt",
+                value: dt,
+                reason: "must be finite and non-negative".into(),
+            });
+        }
+        if let Stepper::Exact(ex) = &mut self.stepper {
+            ex.advance(&mut self.core, dt)?;
+            return self.core.check_all();
+        }
+        let h = self.core.step_s();
+        let ratio = dt / h;
+        let mut whole = ratio.floor();
+        let mut rest = dt - whole * h;
+        // A remainder within round-off of a whole step is that step; one within round-off of
+        // zero is nothing.
+        if rest > h * (1.0 - 1e-9) {
+            whole += 1.0;
+            rest = 0.0;
+        } else if rest < h * 1e-9 {
+            rest = 0.0;
+        }
+        for _ in 0..whole as u64 {
+            self.step()?;
+        }
+        if rest > 0.0 {
+            self.stepper.partial_step(&mut self.core, rest)?;
+            self.core.check_all()?;
+        }
+        Ok(())
+    }
+
+    /// Advances by `n` solver steps without looking at them (a discarded transient). The exact
+    /// solver crosses the interval from event to event without sampling it and, once the motion
+    /// has settled on a periodic orbit (see [`Simulation::set_steady_skip`]), jumps over whole
+    /// periods of it.
+    pub fn advance_steps(&mut self, n: u64) -> Result<(), SimError> {
+        if let Stepper::Exact(ex) = &mut self.stepper {
+            ex.advance_steps(&mut self.core, n)?;
+            return self.core.check_all();
+        }
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Whether [`Simulation::advance_steps`] with the exact solver may skip whole periods of a
+    /// settled periodic orbit (default: on). The skip begins once the state at the start of a
+    /// mesh cycle repeats the one `p` cycles earlier (`p` up to 4) to 1e-14 of its size for
+    /// `2 p` cycles running; the state it leaves is then the one event-by-event propagation
+    /// gives, up to that round-off (more near a bifurcation, where the orbit attracts slowly:
+    /// 1e-14 / (1 - |rho|) for a Floquet multiplier rho). The orbit's pieces are kept, and the
+    /// samples that follow ([`Simulation::sample_steps`] and the like, from exactly the state
+    /// the skip left) are evaluated on them without locating any event. Quasi-periodic and
+    /// chaotic motion never repeats and is always propagated event by event; so is everything
+    /// when this is off. The other solvers have nothing to skip.
+    pub fn set_steady_skip(&mut self, on: bool) {
+        if let Stepper::Exact(ex) = &mut self.stepper {
+            ex.set_steady_skip(on);
+        }
+    }
+
+    /// Takes `n` solver steps, calling `f(x, k)` with the DTE and the mesh stiffness after
+    /// each (the averaging window of a sweep). Same results as `n` calls of [`Simulation::step`];
+    /// the exact solver evaluates the samples inside each closed-form piece by the piece's
+    /// one-step map instead of handling each step as an event.
+    pub fn sample_steps(&mut self, n: u64, mut f: impl FnMut(f64, f64)) -> Result<(), SimError> {
+        self.sample_chunks(n, |xs, k| {
+            for &x in xs {
+                f(x, k)
+            }
+        })
+    }
+
+    /// As [`Simulation::sample_steps`], handing the samples over in runs that share one mesh
+    /// stiffness: `f(xs, k)` with consecutive DTE samples `xs` (oldest first) and their
+    /// stiffness `k`. Runs are never empty; their lengths depend on the solver.
+    pub fn sample_chunks(
+        &mut self,
+        n: u64,
+        mut f: impl FnMut(&[f64], f64),
+    ) -> Result<(), SimError> {
+        let mut chunk = std::mem::take(&mut self.chunk);
+        let res = self.sample_runs(
+            n,
+            &mut Sink {
+                out: &mut chunk,
+                keep: false,
+                f: &mut f,
+            },
+        );
+        self.chunk = chunk;
+        res
+    }
+
+    /// As [`Simulation::sample_chunks`], appending the samples to `out` as well: each run `f`
+    /// sees is the part of `out` just appended.
+    pub fn sample_into(
+        &mut self,
+        n: u64,
+        out: &mut Vec<f64>,
+        mut f: impl FnMut(&[f64], f64),
+    ) -> Result<(), SimError> {
+        self.sample_runs(
+            n,
+            &mut Sink {
+                out,
+                keep: true,
+                f: &mut f,
+            },
+        )
+    }
+
+    /// Samples into `sink`.
+    fn sample_runs<F: FnMut(&[f64], f64)>(
+        &mut self,
+        n: u64,
+        sink: &mut Sink<'_, F>,
+    ) -> Result<(), SimError> {
+        if let Stepper::Exact(ex) = &mut self.stepper {
+            return ex.sample_runs(&mut self.core, n, sink);
+        }
+        for _ in 0..n {
+            self.step()?;
+            let c = &mut self.core;
+            let mut hint = c.hint;
+            let k = c.model.stiffness().lookup(c.state.mesh_phase, &mut hint);
+            sink.emit(1, c.state.dte_m, k, |_| {});
+        }
+        Ok(())
+    }
+
+    /// Mesh cycles skipped so far by the exact solver's steady-state skip (a diagnostic).
+    pub fn skipped_cycles(&self) -> u64 {
+        match &self.stepper {
+            Stepper::Exact(ex) => ex.skipped_cycles(),
+            _ => 0,
+        }
+    }
+}
+
+impl Core {
+    /// The solver step, s.
+    #[inline]
+    pub(crate) fn step_s(&self) -> f64 {
+        self.model.config().solver.step_s
+    }
+
+    pub(crate) fn diverged(&self) -> SimError {
+        SimError::Diverged {
+            time_s: self.state.time_s,
+            speed_rpm: rad_s_to_rpm(self.inputs.speed_rad_s),
+        }
+    }
+
+    /// Ok while the DTE is finite and below [`DIVERGENCE_LIMIT_M`] and its rate finite.
+    #[inline]
+    fn check(&self) -> Result<(), SimError> {
+        if self.state.dte_m.abs() < DIVERGENCE_LIMIT_M && self.state.dte_velocity_m_s.is_finite() {
+            Ok(())
+        } else {
+            Err(self.diverged())
+        }
+    }
+
+    /// Ok while the whole state is finite and the DTE below [`DIVERGENCE_LIMIT_M`].
+    fn check_all(&self) -> Result<(), SimError> {
+        if self.state.is_finite() && self.state.dte_m.abs() < DIVERGENCE_LIMIT_M {
+            Ok(())
+        } else {
+            Err(self.diverged())
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn finish_substep(&mut self, y: [f64; 2], h: f64, mut phase: f64) {
+        let s = &mut self.state;
+        s.dte_m = y[0];
+        s.dte_velocity_m_s = y[1];
+        s.rigid_kg_m += h * (s.rigid_rate_kg_m_s + 0.5 * h * self.rigid_acc);
+        s.rigid_rate_kg_m_s += h * self.rigid_acc;
+        if !(0.0..1.0).contains(&phase) {
+            let whole = phase.floor();
+            phase -= whole;
+            s.mesh_cycles += whole as i64;
+            if phase >= 1.0 {
+                phase = 0.0;
+                s.mesh_cycles += 1;
+            }
+        }
+        s.mesh_phase = phase;
+        s.time_s += h;
+    }
+}
+
+impl Core {
+    /// The stiffness segment of the current mesh phase.
+    pub(crate) fn current_segment(&self) -> crate::stiffness::Segment {
+        let segs = self.model.stiffness().segments();
+        let mut hint = self.hint;
+        self.model
+            .stiffness()
+            .lookup(self.state.mesh_phase, &mut hint);
+        segs[hint]
+    }
+}
+
+impl Stepper {
+    /// The stepper of `method`, with empty caches.
+    fn new(method: Method) -> Stepper {
+        match method {
+            Method::Rk5 => Stepper::Rk5(rk5::Rk5::new()),
+            Method::Reference => Stepper::Reference,
+            Method::Exact => Stepper::Exact(Box::default()),
+        }
+    }
+
+    /// One whole solver step of length `h` (no divergence check).
+    #[inline(always)]
+    fn whole_step(&mut self, core: &mut Core, h: f64) -> Result<(), SimError> {
+        match self {
+            Stepper::Rk5(r) => {
+                if !r.affine_step(core, h) {
+                    core.rk5_substep(h)
+                }
+            }
+            Stepper::Reference => core.advance_reference(h),
+            Stepper::Exact(ex) => ex.advance(core, h)?,
+        }
+        Ok(())
+    }
+
+    /// The last, partial step of an interval, `rest < h` (no divergence check).
+    fn partial_step(&mut self, core: &mut Core, rest: f64) -> Result<(), SimError> {
+        match self {
+            Stepper::Rk5(_) => core.rk5_substep(rest),
+            Stepper::Reference => core.advance_reference(rest),
+            Stepper::Exact(ex) => ex.advance(core, rest)?,
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{rpm_to_rad_s, GearKind};
+
+    /// The affine fast path is the RK5 step itself, only evaluated as a map: stepping with it
+    /// and with the stage-by-stage formula gives the same trajectory to round-off (1e-12 of
+    /// the DTE), through stiffness switches and contact loss.
+    #[test]
+    fn affine_path_equals_stagewise_rk5() {
+        for gear in [GearKind::Normal, GearKind::Phasing] {
+            let mut cfg = Config::default();
+            cfg.mesh.gear = gear;
+            let mut fast = Simulation::new(&cfg).unwrap();
+            fast.set_speed_rad_s(rpm_to_rad_s(3101.3)).unwrap();
+            let mut slow = fast.clone();
+            let h = fast.step_s();
+            let mut used = 0;
+            let mut separated = 0;
+            for _ in 0..20_000 {
+                fast.step().unwrap();
+                slow.core.rk5_substep(h);
+                if fast.core.state.dte_m.abs() <= fast.core.model.b {
+                    separated += 1;
+                }
+                used += 1;
+                let d = (fast.core.state.dte_m - slow.core.state.dte_m).abs();
+                assert!(
+                    d < 1e-12 * fast.core.state.dte_m.abs(),
+                    "{gear:?} step {used}: {d:e}"
+                );
+            }
+            if gear == GearKind::Normal {
+                assert!(separated > 1000, "the run should lose contact: {separated}");
+            }
+        }
+    }
+
+    /// A linear mesh (no backlash) inside a parametric instability tongue grows without
+    /// bound; the simulator reports divergence with time and speed instead of returning
+    /// absurd numbers.
+    #[test]
+    fn divergence_is_reported() {
+        let mut cfg = Config::default();
+        cfg.gear.backlash_m = 0.0;
+        let mut sim = Simulation::new(&cfg).unwrap();
+        sim.set_speed_rad_s(rpm_to_rad_s(3250.0)).unwrap();
+        let err = sim.advance(10.0).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("diverged") && msg.contains("3250.0 rpm"),
+            "{msg}"
+        );
+    }
+
+    /// In separation, damping acts or not as configured: with `in-contact` the flight is free
+    /// (x'' = F/m_e, a parabola), with `always` (Eq. 3 as printed) it is damped.
+    #[test]
+    fn damping_when_separated() {
+        use crate::params::DampingWhen;
+        for (when, method) in [
+            (DampingWhen::InContact, Method::Rk5),
+            (DampingWhen::InContact, Method::Exact),
+            (DampingWhen::Always, Method::Exact),
+        ] {
+            let mut cfg = Config::default();
+            cfg.mesh.damping_when = when;
+            cfg.solver.method = method;
+            let mut sim = Simulation::new(&cfg).unwrap();
+            let (v0, t) = (-0.05, 2e-5);
+            sim.set_state(State {
+                dte_m: 0.0,
+                dte_velocity_m_s: v0,
+                ..*sim.state()
+            })
+            .unwrap();
+            sim.advance(t).unwrap();
+            let d = cfg.derived();
+            let a = d.static_force_n / d.equivalent_mass_kg;
+            let free_v = v0 + a * t;
+            let got = sim.state().dte_velocity_m_s;
+            match when {
+                DampingWhen::InContact => assert!(
+                    (got - free_v).abs() < 1e-12,
+                    "{method:?}: {got} vs {free_v}"
+                ),
+                DampingWhen::Always => {
+                    let g = d.damping_n_s_m / d.equivalent_mass_kg;
+                    let vinf = a / g;
+                    let damped = vinf + (v0 - vinf) * (-g * t).exp();
+                    assert!((got - damped).abs() < 1e-12, "{got} vs {damped}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_refused() {
+        let mut sim = Simulation::new(&Config::default()).unwrap();
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(sim.set_speed_rad_s(v).is_err());
+            assert!(sim.set_torques(v, 0.0).is_err());
+            assert!(sim.set_torques(0.0, v).is_err());
+            assert!(sim.advance(v).is_err());
+        }
+        assert!(sim.set_speed_rad_s(1e10).is_err());
+        assert!(sim.set_torques(1e10, 0.0).is_err());
+        assert!(sim.advance(-1.0).is_err());
+        assert_eq!(sim.inputs().speed_rad_s, 0.0);
+        let mut bad = *sim.state();
+        bad.mesh_phase = 1.5;
+        assert!(sim.set_state(bad).is_err());
+    }
+
+    /// advance() over an interval that is not a multiple of the step ends exactly at the
+    /// requested time, and the state round-trips through serde.
+    #[test]
+    fn advance_partial_steps_and_state_round_trip() {
+        let mut sim = Simulation::new(&Config::default()).unwrap();
+        sim.set_speed_rad_s(rpm_to_rad_s(1234.0)).unwrap();
+        sim.advance(1.234_567e-3).unwrap();
+        assert!((sim.state().time_s - 1.234_567e-3).abs() < 1e-15);
+        let json = serde_json::to_string(sim.state()).unwrap();
+        let back: State = serde_json::from_str(&json).unwrap();
+        assert_eq!(&back, sim.state());
+        let mut other = sim.clone();
+        other.set_state(back).unwrap();
+        sim.advance(0.01).unwrap();
+        other.advance(0.01).unwrap();
+        assert_eq!(sim.state(), other.state());
+    }
+}
