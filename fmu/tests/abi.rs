@@ -430,3 +430,107 @@ fn a_thousand_instances() {
         fmu.free(c);
     }
 }
+
+/// The FMU's parameters are the core schema's rows: each has the row's range as min/max, and
+/// through the C ABI each bound is taken and read back, one step beyond each is refused with the
+/// value unchanged (FMI Real, Integer and Enumeration alike), exactly as the core's own check
+/// decides (`Field::check`, the reference).
+#[test]
+fn schema_bounds_through_the_abi() {
+    use gearphase::schema::{self, Kind as SchemaKind, Scope, Value};
+    use gearphase_fmu::vars::{Param, Role, VARIABLES};
+    let fmu = Fmu::load();
+    let seti: Symbol<SetInt> = fmu.sym("fmi2SetInteger");
+    let geti: Symbol<GetInt> = fmu.sym("fmi2GetInteger");
+    let mut checked = 0;
+    for f in schema::FIELDS.iter().filter(|f| f.scope == Scope::Model) {
+        let var = VARIABLES
+            .iter()
+            .find(|v| v.name == f.name)
+            .unwrap_or_else(|| panic!("schema row {} is not an FMU variable", f.name));
+        assert!(matches!(var.role, Role::Param(Param::Field(g)) if g.name == f.name));
+        let c = fmu.instantiate();
+        let (probes, beyond): (Vec<f64>, Vec<f64>) = match f.kind {
+            SchemaKind::Choice(names) => {
+                assert_eq!((var.min, var.max), (Some(1.0), Some(names.len() as f64)));
+                (
+                    (1..=names.len()).map(|i| i as f64).collect(),
+                    vec![0.0, names.len() as f64 + 1.0],
+                )
+            }
+            SchemaKind::Integer => {
+                assert_eq!((var.min, var.max), (Some(f.min), Some(f.max)), "{}", f.name);
+                (vec![f.min, f.max], vec![f.min - 1.0, f.max + 1.0])
+            }
+            _ => {
+                assert_eq!((var.min, var.max), (Some(f.min), Some(f.max)), "{}", f.name);
+                let d = |x: f64| x.abs().max(1e-300) * 1e-9;
+                (vec![f.min, f.max], vec![f.min - d(f.min), f.max + d(f.max)])
+            }
+        };
+        let integer = var.kind == gearphase_fmu::vars::Kind::Integer;
+        let set = |x: f64| -> c_int {
+            if integer {
+                // SAFETY: one value for one value reference.
+                unsafe { seti(c, [var.vr].as_ptr(), 1, [x as c_int].as_ptr()) }
+            } else {
+                fmu.set(c, &[var.vr], &[x])
+            }
+        };
+        let get = || -> f64 {
+            if integer {
+                let mut out = [0 as c_int];
+                // SAFETY: one value for one value reference.
+                assert_eq!(
+                    unsafe { geti(c, [var.vr].as_ptr(), 1, out.as_mut_ptr()) },
+                    OK
+                );
+                f64::from(out[0])
+            } else {
+                fmu.get(c, &[var.vr]).1[0]
+            }
+        };
+        for x in probes {
+            assert_eq!(set(x), OK, "{} = {x}: {}", f.name, last_log());
+            assert_eq!(get(), x, "{}", f.name);
+        }
+        let before = get();
+        for x in beyond {
+            let core = match f.kind {
+                SchemaKind::Choice(_) => Value::Choice(format!("item {x}")),
+                SchemaKind::Integer => Value::Integer(x as i64),
+                _ => Value::Real(x),
+            };
+            assert!(
+                f.check(f.name, &core).is_err(),
+                "the core takes {} = {x}",
+                f.name
+            );
+            assert_eq!(set(x), ERROR, "{} = {x} accepted", f.name);
+            assert!(last_log().contains(f.name), "{}", last_log());
+            assert_eq!(get(), before, "{}: a refused value changed it", f.name);
+        }
+        fmu.free(c);
+        checked += 1;
+    }
+    // The sub-pair slots take the element rows' ranges.
+    let list = &schema::SUB_PAIRS;
+    for (j, f) in list.fields.iter().enumerate() {
+        for i in [0, list.max_len - 1] {
+            let name = list.path(i, f);
+            let var = VARIABLES.iter().find(|v| v.name == name).unwrap();
+            assert_eq!((var.min, var.max), (Some(f.min), Some(f.max)), "{name}");
+            assert_eq!(
+                var.vr,
+                gearphase_fmu::vars::VR_SUB_PAIRS + 10 * i as u32 + j as u32
+            );
+            let c = fmu.instantiate();
+            assert_eq!(fmu.set(c, &[var.vr], &[f.max]), OK);
+            assert_eq!(fmu.set(c, &[var.vr], &[f.max * (1.0 + 1e-9) + 1e-9]), ERROR);
+            assert!(last_log().contains(&name), "{}", last_log());
+            assert_eq!(fmu.get(c, &[var.vr]).1[0], f.max);
+            fmu.free(c);
+        }
+    }
+    assert!(checked >= 20, "{checked} rows checked");
+}

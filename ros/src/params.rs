@@ -917,4 +917,71 @@ mod tests {
         assert_eq!(d.floating_point_range[0].to_value, 2.0);
         assert!(!d.description.is_empty());
     }
+
+    /// The node's model parameters are the schema's rows: same range in the descriptor, and
+    /// for each bound and one step beyond it the node accepts exactly what the core accepts
+    /// for the whole config (`Config::with`, the reference), naming the same field when not.
+    #[test]
+    fn model_parameters_agree_with_the_core() {
+        use gearphase::schema::{Kind as K, Value as V};
+        let s = Settings::default();
+        let mut checked = 0;
+        for spec in SPECS.iter() {
+            let Source::Field(f) = spec.source else {
+                continue;
+            };
+            let d = Settings::descriptor(&spec.name);
+            let probes: Vec<(V, ParameterValue)> = match f.kind {
+                K::Real => {
+                    assert_eq!(d.floating_point_range[0].from_value, f.min, "{}", f.name);
+                    assert_eq!(d.floating_point_range[0].to_value, f.max, "{}", f.name);
+                    let e = |x: f64| x.abs().max(1e-300) * 1e-9;
+                    [f.min, f.max, f.min - e(f.min), f.max + e(f.max)]
+                        .into_iter()
+                        .map(|x| (V::Real(x), ParameterValue::Double(x)))
+                        .collect()
+                }
+                K::Integer => {
+                    assert_eq!(d.integer_range[0].from_value, f.min as i64, "{}", f.name);
+                    assert_eq!(d.integer_range[0].to_value, f.max as i64, "{}", f.name);
+                    [
+                        f.min as i64,
+                        f.max as i64,
+                        f.min as i64 - 1,
+                        f.max as i64 + 1,
+                    ]
+                    .into_iter()
+                    .map(|i| (V::Integer(i), ParameterValue::Integer(i)))
+                    .collect()
+                }
+                K::Choice(names) => names
+                    .iter()
+                    .map(|n| n.to_string())
+                    .chain(["helical".to_string()])
+                    .map(|n| (V::Choice(n.clone()), ParameterValue::String(n)))
+                    .collect(),
+                K::OptionalReal => unreachable!("not a node parameter"),
+            };
+            for (core_value, ros_value) in probes {
+                let core = s.config.with(&[(f.name, core_value.clone())]);
+                let node = s.with(&[(spec.name.clone(), ros_value)]);
+                match (&core, &node) {
+                    (Ok(a), Ok(b)) => assert_eq!(a, &b.config, "{} = {core_value}", f.name),
+                    (Err(a), Err(b)) => {
+                        // A sub-pair error names the array parameter it is in.
+                        let field = a.field().unwrap_or_default();
+                        if field.starts_with(schema::SUB_PAIRS.name) {
+                            assert!(b.name.starts_with("mesh.sub_pairs."), "{}", b.name);
+                        } else {
+                            assert_eq!(b.name, field, "{} = {core_value}", f.name);
+                        }
+                        assert_eq!(b.reason, a.to_string());
+                    }
+                    _ => panic!("{} = {core_value}: core {core:?}, node {node:?}", f.name),
+                }
+            }
+            checked += 1;
+        }
+        assert!(checked >= 20, "{checked}");
+    }
 }

@@ -641,3 +641,85 @@ def test_help_lists_every_parameter():
     p = subprocess.run([NODE, "--help"], capture_output=True, text=True, timeout=20, check=True)
     for name in ("mesh.contact_ratio", "gear.backlash_m", "publish_rate", "real_time_factor", "~/cmd_speed"):
         assert name in p.stdout
+
+
+MODEL_DESCRIPTION = Path(__file__).resolve().parents[2] / "modelDescription.xml"
+
+
+def core_accepts(path, value):
+    """The core's verdict (through the CLI's config reader, exit 0 or 2) on the reference
+    config with one field changed."""
+    table, key = path.split(".", 1)
+    text = f"[{table}]\n{key} = {value}\n"
+    import tempfile
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
+        f.write(text)
+    try:
+        r = subprocess.run([CLI, "params", "--config", f.name], capture_output=True, text=True)
+    finally:
+        os.unlink(f.name)
+    assert r.returncode in (0, 2), r.stderr
+    return r.returncode == 0
+
+
+def test_three_faces_agree_on_every_range(run_node):
+    """Every model parameter of the FMU (modelDescription.xml, read by fmpy) is a node parameter
+    with the same range or choices, and for each live one the node's set_parameters accepts a
+    bound and one step beyond exactly when the core does (the CLI reading a config)."""
+    from fmpy import read_model_description
+    md = read_model_description(str(MODEL_DESCRIPTION), validate=False)
+    fmu_params = [v for v in md.modelVariables
+                  if v.causality == "parameter" and "[" not in v.name and v.name != "mesh.sub_pair_count"]
+    assert len(fmu_params) >= 20
+    node = run_node("-p", "publish_rate:=100.0")
+    peer = Peer().read("/gear_pair/dte", T.Float64).start()
+    fqn = "/gear_pair"
+    probed = 0
+    try:
+        peer.wait_for("/gear_pair/dte")
+        desc = Service(peer, fqn, "describe_parameters", T.DescribeParametersRequest, T.DescribeParametersResponse)
+        setp = Service(peer, fqn, "set_parameters", T.SetParametersRequest, T.SetParametersResponse)
+        get = Service(peer, fqn, "get_parameters", T.GetParametersRequest, T.GetParametersResponse)
+        names = [v.name for v in fmu_params]
+        ds = desc.call(T.DescribeParametersRequest(names=names)).descriptors
+        defaults = get.call(T.GetParametersRequest(names=names)).values
+        for v, d, default in zip(fmu_params, ds, defaults):
+            assert d.name == v.name, (d.name, v.name)
+            if v.type == "Enumeration":
+                items = [i.name for i in v.declaredType.items]
+                assert d.type == 4 and d.additional_constraints == "one of: " + ", ".join(items), v.name
+                probes = [(T.ParameterValue(type=4, string_value=s), f'"{s}"') for s in items + ["helical"]]
+                reset = T.ParameterValue(type=4, string_value=default.string_value)
+            elif v.type == "Integer":
+                r = d.integer_range[0]
+                assert (r.from_value, r.to_value) == (int(v.min), int(v.max)), v.name
+                probes = [(T.ParameterValue(type=2, integer_value=i), str(i))
+                          for i in (r.from_value, r.to_value, r.from_value - 1, r.to_value + 1)]
+                if v.name == "mesh.fourier_terms":
+                    # A 2000-term stiffness table is rebuilt inside the node's loop (seconds in a
+                    # debug build); its upper bound is checked without DDS in ros/src/params.rs.
+                    probes = [probes[0], probes[2]]
+                reset = T.ParameterValue(type=2, integer_value=default.integer_value)
+            else:
+                r = d.floating_point_range[0]
+                assert (r.from_value, r.to_value) == (float(v.min), float(v.max)), v.name
+                e = lambda x: max(abs(x), 1e-300) * 1e-9
+                probes = [(pv_double(x), repr(x))
+                          for x in (r.from_value, r.to_value, r.from_value - e(r.from_value), r.to_value + e(r.to_value))]
+                reset = pv_double(default.double_value)
+            if "start-up" in d.additional_constraints:
+                continue
+            for value, text in probes:
+                res = setp.call(T.SetParametersRequest(parameters=[T.Parameter(v.name, value)])).results[0]
+                want = core_accepts(v.name, text)
+                assert res.successful == want, (v.name, text, res.reason)
+                if not res.successful:
+                    # The field itself, or the step the cross-field rule ties it to.
+                    assert v.name in res.reason or "solver.step_s" in res.reason, res.reason
+                res = setp.call(T.SetParametersRequest(parameters=[T.Parameter(v.name, reset)])).results[0]
+                assert res.successful, (v.name, res.reason)
+                probed += 1
+    finally:
+        peer.close()
+    assert probed >= 40
+    assert node.stop() == 0
