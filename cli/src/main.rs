@@ -235,6 +235,9 @@ Example: gearphase continue --rpm 500:6500 --out branch.csv --folds folds.csv \\
         /// Do not switch to period-two branches at period doublings.
         #[arg(long)]
         no_switch: bool,
+        /// No summary line on standard error.
+        #[arg(long)]
+        quiet: bool,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -262,6 +265,9 @@ Example: gearphase stability --rpm 1000:10000:20 --cr-axis 1.0:2.0:0.01 --out ch
         /// Map (PNG and SVG beside it).
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
+        /// No summary line on standard error.
+        #[arg(long)]
+        quiet: bool,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -293,6 +299,9 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
         /// Map (PNG and SVG beside it).
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
+        /// No summary line on standard error.
+        #[arg(long)]
+        quiet: bool,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -505,6 +514,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             plot,
             sweep,
             no_switch,
+            quiet,
             model,
         } => {
             let cfg = model.config()?;
@@ -527,7 +537,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     "Periodic orbits (shooting + continuation) and sweeps",
                 )?;
             }
-            eprintln!("gearphase: {}", branch::summary(&c));
+            if !quiet {
+                eprintln!("gearphase: {}", branch::summary(&c));
+            }
             Ok(())
         }
         Command::Stability {
@@ -536,6 +548,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             zeta_axis,
             out,
             plot,
+            quiet,
             model,
         } => {
             let cfg = model.config()?;
@@ -568,7 +581,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 branch::plot_chart(&branch::stem_of(&p), &cells, &rpms, &values, axis, "Linear parametric stability: unstable where coloured (log of the largest Floquet multiplier)")?;
             }
             let unstable = cells.iter().filter(|c| c.spectral_radius > 1.0).count();
-            eprintln!("gearphase: {} cells, {unstable} unstable", cells.len());
+            if !quiet {
+                eprintln!("gearphase: {} cells, {unstable} unstable", cells.len());
+            }
             Ok(())
         }
         Command::Design {
@@ -578,6 +593,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             rpm,
             out,
             plot,
+            quiet,
             model,
         } => {
             let cfg = model.config()?;
@@ -603,6 +619,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             if let Some(best) = cells
                 .iter()
+                .filter(|_| !quiet)
                 .filter(|c| c.peak_rms_m.is_finite())
                 .min_by(|a, b| a.peak_rms_m.total_cmp(&b.peak_rms_m))
             {

@@ -748,42 +748,24 @@ fn check_node(n: &NodeSettings) -> Result<(), ParamError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::Value;
 
-    fn leaves(prefix: &str, v: &Value, out: &mut Vec<String>) {
-        match v {
-            Value::Object(m) => {
-                for (k, v) in m {
-                    let p = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
-                    leaves(&p, v, out);
-                }
-            }
-            Value::Array(_) if prefix == "mesh.sub_pairs" => {
-                for f in schema::SUB_PAIRS.fields {
-                    out.push(format!("{prefix}.{}", f.name));
-                }
-            }
-            _ => out.push(prefix.to_owned()),
-        }
-    }
-
-    /// Every field of the core config is a parameter (the sweep table is not part of the model,
-    /// the load torque follows ~/cmd_load_torque), and every model parameter is a config field.
+    /// Every schema row is a parameter (the rows cover the config, a core test checks), except
+    /// the sweep protocol of the CLI and the load torque, which is a command here
+    /// (~/cmd_load_torque; by default To = r2/r1 Ti); every dotted parameter is a schema row or
+    /// a sub-pair array; every parameter has a value.
     #[test]
     fn table_covers_every_model_field() {
-        let mut names = Vec::new();
-        leaves(
-            "",
-            &serde_json::to_value(Config::default()).unwrap(),
-            &mut names,
+        let mut names: Vec<String> = schema::FIELDS
+            .iter()
+            .filter(|f| f.scope != Scope::Protocol && f.name != "load.load_torque_n_m")
+            .map(|f| f.name.to_string())
+            .collect();
+        names.extend(
+            schema::SUB_PAIRS
+                .fields
+                .iter()
+                .map(|f| format!("{}.{}", schema::SUB_PAIRS.name, f.name)),
         );
-        // Not model parameters: the sweep table (averaging windows of the CLI) and the load
-        // torque, which is a command here (~/cmd_load_torque; by default To = r2/r1 Ti).
-        names.retain(|n| !n.starts_with("sweep.") && n != "load.load_torque_n_m");
         for n in &names {
             assert!(spec_of(n).is_some(), "config field {n} has no parameter");
         }

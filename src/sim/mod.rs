@@ -4,10 +4,10 @@
 //! torques) that hold until changed, and advances by any interval. The mesh phase integrates
 //! the input speed, so a speed change never makes the stiffness jump in phase.
 //!
-//! The solvers live beside this file, one module each, and share the [`Core`] (model, state,
-//! inputs and the quantities derived from them): [`rk5`] (the paper's fixed-step RK5 with its
-//! affine-step cache), [`reference`] (RK5 sub-steps cut at every event) and [`exact`] (the
-//! event-driven closed-form solver, its maths and its driver). A [`Stepper`] holds the chosen
+//! The solvers live beside this file, one module each, and share a core (model, state, inputs
+//! and the quantities derived from them): `rk5` (the paper's fixed-step RK5 with its
+//! affine-step cache), `reference` (RK5 sub-steps cut at every event) and `exact` (the
+//! event-driven closed-form solver, its maths and its driver). A stepper holds the chosen
 //! solver with its caches; the public methods dispatch to it once each.
 
 use serde::{Deserialize, Serialize};
