@@ -4,7 +4,77 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 use gearphase::params::{DampingBasis, DampingWhen, GearKind, Method, SubPair};
-use gearphase::{Config, ConfigError};
+use gearphase::{Config, ConfigError, SpeedGrid};
+
+/// `--rpm FROM:TO:STEP`, the speed grid of `sweep`, `bench` and `stability` (each sets its own
+/// default with `mut_arg`). Read after the flags, so that a bad grid exits 2 with one line
+/// naming the value and what is allowed, like every other bad value.
+#[derive(Debug, Clone, Args)]
+pub struct GridArg {
+    /// Speed grid FROM:TO:STEP in rpm, both ends included, listed low to high (a single
+    /// number is one speed).
+    #[arg(
+        id = "grid",
+        long = "rpm",
+        allow_negative_numbers = true,
+        default_value = "500:6500:50",
+        value_name = "FROM:TO:STEP"
+    )]
+    pub rpm: String,
+}
+
+impl GridArg {
+    /// The grid.
+    pub fn grid(&self) -> Result<SpeedGrid, ConfigError> {
+        parse_grid(&self.rpm, "--rpm")
+    }
+}
+
+/// A grid flag's value; errors name the flag (`--rpm`, `--grid`, `--sweep`).
+pub fn parse_grid(text: &str, flag: &str) -> Result<SpeedGrid, ConfigError> {
+    text.parse().map_err(|e| match e {
+        ConfigError::OutOfRange {
+            field,
+            value,
+            allowed,
+        } => ConfigError::OutOfRange {
+            field: field.replacen("rpm", flag, 1),
+            value,
+            allowed,
+        },
+        e => e,
+    })
+}
+
+/// `--rpm FROM:TO`, the speed range of `continue` and `design`.
+#[derive(Debug, Clone, Args)]
+pub struct RangeArg {
+    /// Speed range FROM:TO in rpm, 0 < FROM < TO (the branch starts at the orbit reached from
+    /// rest at FROM).
+    #[arg(
+        id = "range",
+        long = "rpm",
+        allow_negative_numbers = true,
+        default_value = "500:6500",
+        value_name = "FROM:TO"
+    )]
+    pub rpm: String,
+}
+
+impl RangeArg {
+    /// The range, rpm.
+    pub fn range(&self) -> Result<(f64, f64), ConfigError> {
+        crate::branch::parse_range(&self.rpm, "--rpm")
+    }
+}
+
+/// Flags every subcommand that reports progress takes.
+#[derive(Debug, Clone, Args)]
+pub struct CommonArgs {
+    /// No progress bar, progress messages or summary line on standard error.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
 /// Gear kinds as flags.
 #[derive(Debug, Clone, Copy, ValueEnum)]

@@ -111,9 +111,8 @@ Example: gearphase paper --out out/paper && xdg-open out/paper/report.html")]
         /// Coarse preview: 250-rpm grid, 1e4 discarded and 4e3 averaged samples.
         #[arg(long)]
         quick: bool,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: args::CommonArgs,
         /// Integrator for every curve: the paper's RK5, or the exact event-driven solver.
         #[arg(long, value_enum, default_value = "rk5")]
         solver: args::SolverFlag,
@@ -129,15 +128,8 @@ line over the mesh frequency.
 
 Example: gearphase sweep --gear phasing --rpm 500:6500:50 --direction both --out phasing.csv")]
     Sweep {
-        /// Speed grid FROM:TO:STEP in rpm, both ends included, listed low to high (a single
-        /// number is one speed).
-        #[arg(
-            long,
-            allow_negative_numbers = true,
-            default_value = "500:6500:50",
-            value_name = "FROM:TO:STEP"
-        )]
-        rpm: String,
+        #[command(flatten)]
+        rpm: args::GridArg,
         /// Visiting order: up, down, or up then down (exposes jumps).
         #[arg(long, value_enum, default_value = "both")]
         direction: DirectionFlag,
@@ -147,9 +139,8 @@ Example: gearphase sweep --gear phasing --rpm 500:6500:50 --direction both --out
         /// Output file (written atomically); standard output if absent.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: args::CommonArgs,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -189,9 +180,8 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
         /// Also write the amplitude spectrum (CSV) to this file.
         #[arg(long, value_name = "FILE")]
         spectrum: Option<PathBuf>,
-        /// No progress messages.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: args::CommonArgs,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -216,9 +206,8 @@ Folds columns: rpm,kind,period,dte_p2p_m (kind: fold, period_doubling, neimark_s
 Example: gearphase continue --rpm 500:6500 --out branch.csv --folds folds.csv \\
                             --plot branch.png --sweep 500:6500:50")]
     Continue {
-        /// Speed range, FROM:TO rpm (the branch starts at the orbit reached from rest at FROM).
-        #[arg(long, default_value = "500:6500", value_name = "FROM:TO")]
-        rpm: String,
+        #[command(flatten)]
+        rpm: args::RangeArg,
         /// Branch output (CSV); standard output if absent.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
@@ -235,9 +224,8 @@ Example: gearphase continue --rpm 500:6500 --out branch.csv --folds folds.csv \\
         /// Do not switch to period-two branches at period doublings.
         #[arg(long)]
         no_switch: bool,
-        /// No summary line on standard error.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: args::CommonArgs,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -249,10 +237,10 @@ Columns: rpm,contact_ratio|damping_ratio,spectral_radius,unstable.
 
 Example: gearphase stability --rpm 1000:10000:20 --cr-axis 1.0:2.0:0.01 --out chart.csv \\
                            --plot chart.png")]
+    #[command(mut_arg("grid", |a| a.default_value("1000:10000:20")))]
     Stability {
-        /// Speeds, FROM:TO:STEP rpm.
-        #[arg(long, default_value = "1000:10000:20", value_name = "FROM:TO:STEP")]
-        rpm: String,
+        #[command(flatten)]
+        rpm: args::GridArg,
         /// Contact ratios, FROM:TO:STEP (the default axis, 1.0:2.0:0.02).
         #[arg(long, value_name = "FROM:TO:STEP", conflicts_with = "zeta_axis")]
         cr_axis: Option<String>,
@@ -265,9 +253,8 @@ Example: gearphase stability --rpm 1000:10000:20 --cr-axis 1.0:2.0:0.01 --out ch
         /// Map (PNG and SVG beside it).
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
-        /// No summary line on standard error.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: args::CommonArgs,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -290,18 +277,16 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
         /// Phase offsets of sub-pair 2, FROM:TO:STEP base pitches.
         #[arg(long, default_value = "0:0.95:0.05", value_name = "FROM:TO:STEP")]
         offset: String,
-        /// Speed range, FROM:TO rpm.
-        #[arg(long, default_value = "500:6500", value_name = "FROM:TO")]
-        rpm: String,
+        #[command(flatten)]
+        rpm: args::RangeArg,
         /// Map output (CSV); standard output if absent.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
         /// Map (PNG and SVG beside it).
         #[arg(long, value_name = "FILE.png")]
         plot: Option<PathBuf>,
-        /// No summary line on standard error.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: args::CommonArgs,
         #[command(flatten)]
         model: ModelArgs,
     },
@@ -309,14 +294,8 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
     /// steps) and report ns per step and peak memory. On one thread unless --sweep-threads 2,
     /// which overlaps each point's metrics with the next point's simulation, as `sweep` does.
     Bench {
-        /// Speed grid, rpm.
-        #[arg(
-            long,
-            allow_negative_numbers = true,
-            default_value = "500:6500:50",
-            value_name = "FROM:TO:STEP"
-        )]
-        rpm: String,
+        #[command(flatten)]
+        rpm: args::GridArg,
         /// Repetitions (the best is reported).
         #[arg(long, default_value_t = 3)]
         repeat: u32,
@@ -371,7 +350,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Paper {
             out,
             quick,
-            quiet,
+            common: args::CommonArgs { quiet },
             solver,
         } => paper::run(&out, quick, solver.method(), |n| progress(n, quiet)),
         Command::Sweep {
@@ -379,11 +358,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             direction,
             format,
             out,
-            quiet,
+            common: args::CommonArgs { quiet },
             model,
         } => {
             let cfg = model.config()?;
-            let grid: SpeedGrid = rpm.parse()?;
+            let grid = rpm.grid()?;
             let direction = match direction {
                 DirectionFlag::Up => Direction::Up,
                 DirectionFlag::Down => Direction::Down,
@@ -445,11 +424,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             format,
             out,
             spectrum,
-            quiet,
+            common: args::CommonArgs { quiet },
             model,
         } => {
             let cfg = model.config()?;
-            let g: SpeedGrid = grid.parse()?;
+            let g = args::parse_grid(&grid, "--grid")?;
             SpeedGrid::from_points(vec![rpm])?;
             let approach = match approach {
                 ApproachFlag::Direct => Approach::Direct,
@@ -514,12 +493,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             plot,
             sweep,
             no_switch,
-            quiet,
+            common: args::CommonArgs { quiet },
             model,
         } => {
             let cfg = model.config()?;
-            let range = branch::parse_range(&rpm, "--rpm")?;
-            let grid = sweep.as_deref().map(str::parse::<SpeedGrid>).transpose()?;
+            let range = rpm.range()?;
+            let grid = sweep
+                .as_deref()
+                .map(|s| args::parse_grid(s, "--sweep"))
+                .transpose()?;
             let c = branch::run_continue(&cfg, range, !no_switch)?;
             branch::write_branch_csv(&c, out.as_deref())?;
             if let Some(f) = folds {
@@ -548,11 +530,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             zeta_axis,
             out,
             plot,
-            quiet,
+            common: args::CommonArgs { quiet },
             model,
         } => {
             let cfg = model.config()?;
-            let rpms = branch::parse_axis(&rpm, "--rpm", 1.0, 1e6)?;
+            let rpms = rpm.grid()?.rpm().to_vec();
+            if rpms[0] < 1.0 {
+                return Err(ConfigError::out_of_range(
+                    "--rpm",
+                    rpms[0],
+                    "speeds of at least 1 rpm",
+                )
+                .into());
+            }
             let (axis, values) = match (&cr_axis, &zeta_axis) {
                 (_, Some(z)) => (
                     gearphase::periodic::ChartAxis::DampingRatio,
@@ -593,7 +583,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             rpm,
             out,
             plot,
-            quiet,
+            common: args::CommonArgs { quiet },
             model,
         } => {
             let cfg = model.config()?;
@@ -602,7 +592,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             let cr1s = branch::parse_axis(&cr1, "--cr1", 1.0, 2.0)?;
             let offsets = branch::parse_axis(&offset, "--offset", -1.0, 2.0)?;
-            let range = branch::parse_range(&rpm, "--rpm")?;
+            let range = rpm.range()?;
             if cr1s.len() * offsets.len() > 10_000 {
                 return Err(ConfigError::out_of_range(
                     "--cr1 x --offset",
@@ -663,7 +653,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             model,
         } => {
             let cfg = model.config()?;
-            let grid: SpeedGrid = rpm.parse()?;
+            let grid = rpm.grid()?;
             gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
             let points = grid.rpm().len() as f64;
             let steps = points * (cfg.sweep.discard + cfg.sweep.average) as f64;

@@ -464,3 +464,37 @@ fn special_file_outputs_are_written_in_place() {
     );
     assert!(!dir.path().join("pipe.partial").exists());
 }
+
+/// The common flags are the same on every subcommand that reports progress, and the speed
+/// flags are one shared declaration (same wording and defaults where they mean the same).
+#[test]
+fn common_flags_everywhere() {
+    for cmd in ["paper", "sweep", "trace", "continue", "stability", "design"] {
+        let o = gearphase(&[cmd, "--help"]);
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            help.contains("--quiet")
+                && help.contains("No progress bar, progress messages or summary line"),
+            "{cmd}: {help}"
+        );
+    }
+    let grid = "Speed grid FROM:TO:STEP in rpm, both ends included";
+    for (cmd, default) in [
+        ("sweep", "500:6500:50"),
+        ("bench", "500:6500:50"),
+        ("stability", "1000:10000:20"),
+    ] {
+        let help = String::from_utf8_lossy(&gearphase(&[cmd, "--help"]).stdout).into_owned();
+        assert!(
+            help.contains(grid) && help.contains(&format!("[default: {default}]")),
+            "{cmd}: {help}"
+        );
+    }
+    for cmd in ["continue", "design"] {
+        let help = String::from_utf8_lossy(&gearphase(&[cmd, "--help"]).stdout).into_owned();
+        assert!(
+            help.contains("Speed range FROM:TO in rpm") && help.contains("[default: 500:6500]"),
+            "{cmd}: {help}"
+        );
+    }
+}
