@@ -152,21 +152,20 @@ pub fn branch_figure<DB: DrawingBackend>(
     for s in sweeps {
         y1 = y1.max(s.dte_p2p_m * 1e6);
     }
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (font, 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, 0.0..y1 * 1.05)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("input speed (rpm)")
-        .y_desc("peak-to-peak DTE (µm)")
-        .label_style((font, 13))
-        .axis_desc_style((font, 14))
-        .draw()
-        .map_err(err)?;
+    let mut chart = plot::frame(
+        root,
+        &plot::Frame {
+            caption: Some((title, 20)),
+            margin: 12,
+            x_area: 40,
+            x_desc: "input speed (rpm)",
+            y_desc: "peak-to-peak DTE (µm)",
+            text: 13,
+            ..plot::Frame::default()
+        },
+        x0..x1,
+        0.0..y1 * 1.05,
+    )?;
     let colors = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
@@ -375,21 +374,20 @@ fn heatmap_figure<DB: DrawingBackend>(
     let (dx, dy) = (step(xs, 1.0), step(ys, 0.01));
     let (x0, x1) = (xs[0] - dx / 2.0, xs[xs.len() - 1] + dx / 2.0);
     let (y0, y1) = (ys[0] - dy / 2.0, ys[ys.len() - 1] + dy / 2.0);
-    let mut chart = ChartBuilder::on(&area)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .label_style((font, 13))
-        .axis_desc_style((font, 14))
-        .disable_mesh()
-        .draw()
-        .map_err(err)?;
+    let mut chart = plot::frame(
+        &area,
+        &plot::Frame {
+            margin: 12,
+            x_area: 40,
+            x_desc,
+            y_desc,
+            text: 13,
+            grid: plot::Grid::None,
+            ..plot::Frame::default()
+        },
+        x0..x1,
+        y0..y1,
+    )?;
     let top = cells.iter().filter_map(|c| c.2).fold(1e-300, f64::max);
     chart
         .draw_series(cells.iter().filter_map(|&(x, y, v, _)| {
@@ -409,21 +407,7 @@ fn heatmap_figure<DB: DrawingBackend>(
                 .map(|&(x, y, _, _)| Circle::new((x, y), 4, WHITE.stroke_width(2))),
         )
         .map_err(err)?;
-    let mut bar = ChartBuilder::on(&bar_area)
-        .margin(10)
-        .margin_left(5)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(0.0..1.0, 0.0..top)
-        .map_err(err)?;
-    bar.configure_mesh()
-        .disable_x_axis()
-        .disable_mesh()
-        .y_desc(bar_desc)
-        .label_style((font, 12))
-        .axis_desc_style((font, 13))
-        .draw()
-        .map_err(err)?;
+    let mut bar = plot::colour_bar(&bar_area, bar_desc, 55, 0.0..top)?;
     bar.draw_series((0..100).map(|i| {
         let v = top * i as f64 / 100.0;
         Rectangle::new(

@@ -2,6 +2,7 @@
 //! Sans, so PNGs render the same on every machine).
 
 use anyhow::anyhow;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::sync::Once;
@@ -36,6 +37,134 @@ const COLORS: [RGBColor; 10] = [
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
 ];
+
+/// How a panel's grid is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grid {
+    /// Major and minor lines (plotters' default).
+    Full,
+    /// Major lines only.
+    Major,
+    /// None (maps and colour bars).
+    None,
+}
+
+/// The frame of one panel in the house style: caption, margins, axis areas, axis labels and
+/// text sizes. Every figure builds its panels with [`frame`], so they look alike.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'t> {
+    /// Caption above the panel, with its font size.
+    pub caption: Option<(&'t str, u32)>,
+    /// Margin around the panel, px.
+    pub margin: u32,
+    /// Left margin instead of `margin`, px (colour bars sit close to their map).
+    pub margin_left: Option<u32>,
+    /// Height of the x label area, px.
+    pub x_area: u32,
+    /// Width of the y label area, px.
+    pub y_area: u32,
+    /// x axis description ("" for none).
+    pub x_desc: &'t str,
+    /// y axis description.
+    pub y_desc: &'t str,
+    /// Tick label size; axis descriptions are one point larger.
+    pub text: u32,
+    /// x tick labels as whole numbers (speeds in rpm).
+    pub whole_x: bool,
+    /// Whether the x axis is drawn.
+    pub x_axis: bool,
+    /// Grid lines.
+    pub grid: Grid,
+}
+
+impl Default for Frame<'_> {
+    fn default() -> Self {
+        Frame {
+            caption: None,
+            margin: 8,
+            margin_left: None,
+            x_area: 38,
+            y_area: 60,
+            x_desc: "",
+            y_desc: "",
+            text: 12,
+            whole_x: false,
+            x_axis: true,
+            grid: Grid::Full,
+        }
+    }
+}
+
+/// A vertical colour bar: a chart over `[0, 1] x y` with only its y axis, described `desc`.
+pub fn colour_bar<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    desc: &str,
+    y_area: u32,
+    y: std::ops::Range<f64>,
+) -> anyhow::Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    frame(
+        area,
+        &Frame {
+            margin: 10,
+            margin_left: Some(5),
+            x_area: 40,
+            y_area,
+            y_desc: desc,
+            x_axis: false,
+            grid: Grid::None,
+            ..Frame::default()
+        },
+        0.0..1.0,
+        y,
+    )
+}
+
+/// A 2-D chart on `area` over `x` by `y` with its frame and mesh drawn.
+pub fn frame<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    f: &Frame<'_>,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> anyhow::Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    let mut b = ChartBuilder::on(area);
+    if let Some((text, size)) = f.caption {
+        b.caption(text, (FONT, size));
+    }
+    b.margin(f.margin);
+    if let Some(l) = f.margin_left {
+        b.margin_left(l);
+    }
+    let mut chart = b
+        .x_label_area_size(f.x_area)
+        .y_label_area_size(f.y_area)
+        .build_cartesian_2d(x, y)
+        .map_err(err)?;
+    let whole = |x: &f64| format!("{x:.0}");
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(f.y_desc)
+        .label_style((FONT, f.text))
+        .axis_desc_style((FONT, f.text + 1));
+    if !f.x_desc.is_empty() {
+        mesh.x_desc(f.x_desc);
+    }
+    if f.whole_x {
+        mesh.x_label_formatter(&whole);
+    }
+    if !f.x_axis {
+        mesh.disable_x_axis();
+    }
+    match f.grid {
+        Grid::Full => {}
+        Grid::Major => {
+            mesh.light_line_style(WHITE.mix(0.0));
+        }
+        Grid::None => {
+            mesh.disable_mesh();
+        }
+    }
+    mesh.draw().map_err(err)?;
+    Ok(chart)
+}
 
 fn color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
@@ -142,26 +271,22 @@ pub fn sweep_figure<DB: DrawingBackend>(
                 .iter()
                 .flat_map(|c| c.points.iter().map(|p| panel.metric.of(p) * panel.scale)),
         );
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("({}) {}", (b'a' + k as u8) as char, panel.title),
-                (FONT, 16),
-            )
-            .margin(8)
-            .x_label_area_size(38)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("input speed (rpm)")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .y_desc(panel.y_label)
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(err)?;
+        let caption = format!("({}) {}", (b'a' + k as u8) as char, panel.title);
+        let mut chart = frame(
+            area,
+            &Frame {
+                caption: Some((&caption, 16)),
+                y_area: 70,
+                x_desc: "input speed (rpm)",
+                y_desc: panel.y_label,
+                text: 13,
+                whole_x: true,
+                grid: Grid::Major,
+                ..Frame::default()
+            },
+            x0..x1,
+            y0..y1,
+        )?;
         for (i, c) in curves.iter().enumerate() {
             let col = color(i);
             let up: Vec<(f64, f64)> = branch(&c.points, Direction::Up, panel.metric)
@@ -222,20 +347,17 @@ pub fn trace_figure<DB: DrawingBackend>(
     // (a) phase diagram
     let (x0, x1) = range_of(xs.iter().copied());
     let (v0, v1) = range_of(vs.iter().copied());
-    let mut c = ChartBuilder::on(&areas[0])
-        .caption("(a) phase diagram", (FONT, 16))
-        .margin(8)
-        .x_label_area_size(38)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, v0..v1)
-        .map_err(err)?;
-    c.configure_mesh()
-        .x_desc("DTE x (µm)")
-        .y_desc("x' (m/s)")
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    let mut c = frame(
+        &areas[0],
+        &Frame {
+            caption: Some(("(a) phase diagram", 16)),
+            x_desc: "DTE x (µm)",
+            y_desc: "x' (m/s)",
+            ..Frame::default()
+        },
+        x0..x1,
+        v0..v1,
+    )?;
     c.draw_series(LineSeries::new(
         xs.iter().copied().zip(vs.iter().copied()),
         color(0).stroke_width(1),
@@ -254,23 +376,18 @@ pub fn trace_figure<DB: DrawingBackend>(
         .collect();
     let (t0, t1) = range_of(pts.iter().map(|p| p.0));
     let (y0, y1) = range_of(pts.iter().map(|p| p.1));
-    let mut c = ChartBuilder::on(&areas[1])
-        .caption(
-            format!("(b) time trace, last {cycles} mesh cycles"),
-            (FONT, 16),
-        )
-        .margin(8)
-        .x_label_area_size(38)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1, y0..y1)
-        .map_err(err)?;
-    c.configure_mesh()
-        .x_desc("time (ms)")
-        .y_desc("DTE x (µm)")
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    let caption = format!("(b) time trace, last {cycles} mesh cycles");
+    let mut c = frame(
+        &areas[1],
+        &Frame {
+            caption: Some((&caption, 16)),
+            x_desc: "time (ms)",
+            y_desc: "DTE x (µm)",
+            ..Frame::default()
+        },
+        t0..t1,
+        y0..y1,
+    )?;
     c.draw_series(LineSeries::new(pts, color(0).stroke_width(1)))
         .map_err(err)?;
 
@@ -285,20 +402,17 @@ pub fn trace_figure<DB: DrawingBackend>(
         .map(|(o, a)| (*o, a * 1e6))
         .collect();
     let (_, a1) = range_of(spec.iter().map(|p| p.1));
-    let mut c = ChartBuilder::on(&areas[2])
-        .caption("(c) amplitude spectrum", (FONT, 16))
-        .margin(8)
-        .x_label_area_size(38)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..max_order, 0.0..a1)
-        .map_err(err)?;
-    c.configure_mesh()
-        .x_desc("frequency / tooth mesh frequency (mesh order)")
-        .y_desc("amplitude (µm)")
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    let mut c = frame(
+        &areas[2],
+        &Frame {
+            caption: Some(("(c) amplitude spectrum", 16)),
+            x_desc: "frequency / tooth mesh frequency (mesh order)",
+            y_desc: "amplitude (µm)",
+            ..Frame::default()
+        },
+        0.0..max_order,
+        0.0..a1,
+    )?;
     c.draw_series(
         spec.iter()
             .map(|&(o, a)| PathElement::new(vec![(o, 0.0), (o, a)], color(1).stroke_width(1))),
@@ -339,22 +453,21 @@ pub fn waterfall_figure<DB: DrawingBackend>(
         .fold(0.0, f64::max)
         .max(1e-30);
     let floor = peak * 1e-4; // 80 dB below the peak
-    let mut chart = ChartBuilder::on(&map_area)
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, 0.0..axis.max_order)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("input speed (rpm)")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_desc("mesh order (f / f_m)")
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
-        .disable_mesh()
-        .draw()
-        .map_err(err)?;
+    let mut chart = frame(
+        &map_area,
+        &Frame {
+            margin: 10,
+            x_area: 40,
+            x_desc: "input speed (rpm)",
+            y_desc: "mesh order (f / f_m)",
+            text: 13,
+            whole_x: true,
+            grid: Grid::None,
+            ..Frame::default()
+        },
+        x0..x1,
+        0.0..axis.max_order,
+    )?;
     let db = |a: f64| (a.max(floor) / peak).log10() * 20.0; // -80..0
     let dh = axis.max_order / axis.bins as f64;
     chart
@@ -389,21 +502,7 @@ pub fn waterfall_figure<DB: DrawingBackend>(
         .map_err(err)?
         .label("f = f_n");
     // Colour bar.
-    let mut bar = ChartBuilder::on(&bar_area)
-        .margin(10)
-        .margin_left(5)
-        .x_label_area_size(40)
-        .y_label_area_size(45)
-        .build_cartesian_2d(0.0..1.0, -80.0..0.0)
-        .map_err(err)?;
-    bar.configure_mesh()
-        .disable_x_axis()
-        .disable_mesh()
-        .y_desc("dB re peak")
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    let mut bar = colour_bar(&bar_area, "dB re peak", 45, -80.0..0.0)?;
     bar.draw_series((0..80).map(|i| {
         let v = -80.0 + i as f64;
         Rectangle::new(
@@ -431,20 +530,20 @@ pub fn offset_figure<DB: DrawingBackend>(
             .flat_map(|s| s.1.iter().map(|p| p.1 * 1e6))
             .chain(references.iter().map(|r| r.1 * 1e6)),
     );
-    let mut chart = ChartBuilder::on(&root)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..1.0, 0.0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("phase offset of the second pair (fraction of the base pitch)")
-        .y_desc("mean AC RMS DTE, up sweep (µm)")
-        .label_style((FONT, 13))
-        .axis_desc_style((FONT, 14))
-        .draw()
-        .map_err(err)?;
+    let mut chart = frame(
+        &root,
+        &Frame {
+            margin: 12,
+            x_area: 40,
+            y_area: 70,
+            x_desc: "phase offset of the second pair (fraction of the base pitch)",
+            y_desc: "mean AC RMS DTE, up sweep (µm)",
+            text: 13,
+            ..Frame::default()
+        },
+        0.0..1.0,
+        0.0..y1,
+    )?;
     for (i, (name, pts)) in series.iter().enumerate() {
         let col = color(i);
         let pts: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1 * 1e6)).collect();
