@@ -269,13 +269,33 @@ pub struct Config {
 
 pub use crate::schema::{MAX_FOURIER_TERMS, MAX_SUB_PAIRS};
 
+/// Longest line of quoted input in a message, characters.
+pub const MAX_QUOTED_CHARS: usize = 200;
+
+/// `line` cut to [`MAX_QUOTED_CHARS`] characters, with the number of characters left out.
+pub fn clip(line: &str) -> String {
+    let n = line.chars().count();
+    if n <= MAX_QUOTED_CHARS {
+        line.to_string()
+    } else {
+        let head: String = line.chars().take(MAX_QUOTED_CHARS).collect();
+        format!("{head}... ({} more characters)", n - MAX_QUOTED_CHARS)
+    }
+}
+
 impl Config {
     /// Parses a TOML document (tables `gear`, `mesh`, `load`, `solver`, `sweep`; every key
     /// optional, defaults are the paper's) and validates it.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            origin: clip(origin),
+            message: e
+                .to_string()
+                .trim_end()
+                .lines()
+                .map(clip)
+                .collect::<Vec<_>>()
+                .join("\n"),
         })?;
         cfg.validate()?;
         Ok(cfg)
@@ -550,6 +570,17 @@ mod tests {
 
         let e = Config::from_toml_str("[solver]\nstep_s = 1e-3\n", "x.toml").unwrap_err();
         assert!(e.to_string().contains("solver.step_s"), "{e}");
+    }
+
+    /// A huge line with an unknown key is named, not echoed whole.
+    #[test]
+    fn parse_messages_clip_quoted_input() {
+        let text = format!("[mesh]\n{} = 1\n", "k".repeat(1_000_000));
+        let e = Config::from_toml_str(&text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 2_000, "{} bytes", e.len());
+        assert!(e.contains("more characters"), "{e}");
     }
 
     #[test]

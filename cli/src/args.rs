@@ -16,7 +16,7 @@ pub struct GridArg {
     #[arg(
         id = "grid",
         long = "rpm",
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         default_value = "500:6500:50",
         value_name = "FROM:TO:STEP"
     )]
@@ -54,7 +54,7 @@ pub struct RangeArg {
     #[arg(
         id = "range",
         long = "rpm",
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         default_value = "500:6500",
         value_name = "FROM:TO"
     )]
@@ -74,6 +74,32 @@ pub struct CommonArgs {
     /// No progress bar, progress messages or summary line on standard error.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// Largest config file read, bytes (a config is a few hundred bytes; this bounds a mistaken
+/// `--config /dev/zero`).
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// The text of a config file, at most [`MAX_CONFIG_BYTES`]; a file that cannot be read, is too
+/// large or is not UTF-8 is bad input (exit 2), named with its path.
+pub fn read_config(path: &std::path::Path) -> Result<String, ConfigError> {
+    use std::io::Read;
+    let bad = |message: String| ConfigError::Parse {
+        origin: path.display().to_string(),
+        message,
+    };
+    let f = std::fs::File::open(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+    let mut bytes = Vec::new();
+    f.take(MAX_CONFIG_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| bad(format!("cannot read it: {e}")))?;
+    if bytes.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(bad(format!(
+            "larger than {} MiB, the most a config may be",
+            MAX_CONFIG_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8 text: {e}")))
 }
 
 /// Gear kinds as flags.
@@ -142,10 +168,10 @@ pub struct ModelArgs {
     #[arg(long, value_name = "W:CR:PHASE", conflicts_with = "gear")]
     pub sub_pair: Vec<String>,
     /// Contact ratio CR, in [1, 2] (paper: 1.75).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub cr: Option<f64>,
     /// Mesh damping ratio zeta (paper: 0.07).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub zeta: Option<f64>,
     /// Which inertias turn zeta into a damping coefficient (Eq. 5 uses the gears').
     #[arg(long, value_enum)]
@@ -154,29 +180,29 @@ pub struct ModelArgs {
     #[arg(long, value_enum)]
     pub damping_when: Option<DampingWhenFlag>,
     /// Total backlash 2b, µm (paper: 400).
-    #[arg(long, allow_negative_numbers = true, value_name = "UM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "UM")]
     pub backlash_um: Option<f64>,
     /// Input torque Ti, N m; the load torque follows as (r2/r1) Ti (paper: 150).
-    #[arg(long, allow_negative_numbers = true, value_name = "N_M")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N_M")]
     pub torque: Option<f64>,
     /// Mean mesh stiffness k0, N/m (paper: 462.1e6).
-    #[arg(long, allow_negative_numbers = true, value_name = "N_PER_M")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N_PER_M")]
     pub k0: Option<f64>,
     /// Terms L of the Fourier series of s(t) (Eq. 6), or `exact` for the true sawtooth
     /// (paper: 30).
-    #[arg(long, value_name = "L|exact")]
+    #[arg(long, allow_hyphen_values = true, value_name = "L|exact")]
     pub fourier_terms: Option<String>,
     /// Time step and sample interval, s (paper: 1e-5).
-    #[arg(long, allow_negative_numbers = true, value_name = "S")]
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
     pub dt: Option<f64>,
     /// Integrator.
     #[arg(long, value_enum)]
     pub solver: Option<SolverFlag>,
     /// Samples discarded after each speed change (paper: 100000).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub discard: Option<u64>,
     /// Samples averaged at each speed (paper: 20000).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub average: Option<u64>,
 }
 
@@ -185,8 +211,7 @@ impl ModelArgs {
     pub fn config(&self) -> anyhow::Result<Config> {
         let mut cfg = match &self.config {
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| anyhow::anyhow!("cannot read config {}: {e}", path.display()))?;
+                let text = read_config(path)?;
                 Config::from_toml_str(&text, &path.display().to_string())?
             }
             None => Config::default(),

@@ -15,15 +15,32 @@ use crate::output::Output;
 use crate::plot;
 use crate::render;
 
-/// Parses `FROM:TO` (rpm).
+/// Slowest speed a continuation starts from, rpm: below it one mesh period is minutes long.
+pub const MIN_CONTINUATION_RPM: f64 = 1.0;
+
+/// Parses `FROM:TO` (rpm), `MIN_CONTINUATION_RPM <= FROM < TO <= MAX_RPM` (the sweep's bound).
 pub fn parse_range(s: &str, what: &str) -> Result<(f64, f64), ConfigError> {
-    let bad = || ConfigError::out_of_range(what, s, "FROM:TO with 0 < FROM < TO");
+    let bad = || {
+        ConfigError::out_of_range(
+            what,
+            gearphase::params::clip(s),
+            format!(
+                "FROM:TO with {MIN_CONTINUATION_RPM} <= FROM < TO <= {}",
+                gearphase::schema::fmt_number(gearphase::sweep::MAX_RPM)
+            ),
+        )
+    };
     let (a, b) = s.split_once(':').ok_or_else(bad)?;
     let (a, b): (f64, f64) = (
         a.trim().parse().map_err(|_| bad())?,
         b.trim().parse().map_err(|_| bad())?,
     );
-    if !(a.is_finite() && b.is_finite() && a > 0.0 && b > a) {
+    if !(a.is_finite()
+        && b.is_finite()
+        && a >= MIN_CONTINUATION_RPM
+        && b > a
+        && b <= gearphase::sweep::MAX_RPM)
+    {
         return Err(bad());
     }
     Ok((a, b))
@@ -34,6 +51,8 @@ pub fn parse_range(s: &str, what: &str) -> Result<(f64, f64), ConfigError> {
 pub struct Continued {
     pub branches: Vec<Branch>,
     pub seconds: f64,
+    /// The requested range, rpm.
+    pub range: (f64, f64),
 }
 
 pub fn run_continue(cfg: &Config, rpm: (f64, f64), switch: bool) -> anyhow::Result<Continued> {
@@ -63,9 +82,17 @@ pub fn run_continue(cfg: &Config, rpm: (f64, f64), switch: bool) -> anyhow::Resu
         }
     }
     branches.insert(0, main);
+    // Report only what lies in the requested range (a step may overshoot its ends).
+    let inside = |x: f64| x >= rpm.0 - 1e-9 && x <= rpm.1 + 1e-9;
+    for b in &mut branches {
+        b.points.retain(|p| inside(p.rpm));
+        b.bifurcations.retain(|f| inside(f.rpm));
+    }
+    branches.retain(|b| !b.points.is_empty());
     Ok(Continued {
         branches,
         seconds: t0.elapsed().as_secs_f64(),
+        range: rpm,
     })
 }
 
@@ -525,15 +552,25 @@ pub fn stem_of(p: &Path) -> PathBuf {
 
 /// Summary line.
 pub fn summary(c: &Continued) -> String {
-    let main = &c.branches[0];
+    let Some(main) = c.branches.first() else {
+        return "no periodic orbit found in the range".into();
+    };
     let folds: Vec<String> = c
         .branches
         .iter()
         .flat_map(|b| b.bifurcations.iter().map(move |f| (b.points[0].period, f)))
         .map(|(p, f)| format!("{} {:.1} rpm (period {p})", f.kind.name(), f.rpm))
         .collect();
+    let reach = main.points.iter().map(|p| p.rpm).fold(f64::NAN, f64::max);
+    let note = if reach < c.range.1 - 1e-6 * c.range.1 {
+        format!("; the branch stops at {reach:.1} rpm, before the end of the range")
+    } else if !main.complete {
+        "; the range is covered with restarts past gaps (points marked after_gap)".into()
+    } else {
+        String::new()
+    };
     format!(
-        "{} branch(es), {} orbits, {} maps of one period, {:.3} s; bifurcations: {}",
+        "{} branch(es), {} orbits, {} maps of one period, {:.3} s; bifurcations: {}{note}",
         c.branches.len(),
         c.branches.iter().map(|b| b.points.len()).sum::<usize>(),
         c.branches

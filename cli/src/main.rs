@@ -155,7 +155,7 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
                    --out fig11.csv --spectrum fig11-spectrum.csv")]
     Trace {
         /// Speed, rpm.
-        #[arg(long, allow_negative_numbers = true, value_name = "RPM")]
+        #[arg(long, allow_hyphen_values = true, value_name = "RPM")]
         rpm: f64,
         /// How the speed is reached: directly, or by sweeping up or down the --grid first.
         #[arg(long, value_enum, default_value = "direct")]
@@ -163,13 +163,13 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
         /// Grid swept by --approach up|down, FROM:TO:STEP rpm.
         #[arg(
             long,
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             default_value = "500:6500:50",
             value_name = "FROM:TO:STEP"
         )]
         grid: String,
         /// Samples to record after the discarded transient (default: --average).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         samples: Option<usize>,
         /// Output format of the trace.
         #[arg(long, value_enum, default_value = "csv")]
@@ -312,6 +312,15 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // A reader that went away (`gearphase bench | head -1`) is not an error of ours.
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             let mut msg = format!("gearphase: error: {e}");
             for cause in e.chain().skip(1) {
@@ -439,11 +448,33 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if !(2..=100_000_000).contains(&n) {
                 return Err(ConfigError::out_of_range("--samples", n, "2..=1e8").into());
             }
+            if spectrum.is_some() && rpm <= 0.0 {
+                return Err(ConfigError::out_of_range(
+                    "--rpm",
+                    rpm,
+                    "a speed > 0 with --spectrum (its mesh-order axis divides by the mesh frequency)",
+                )
+                .into());
+            }
+            // Outputs are opened before the work, so that a bad path fails at once.
+            let mut sink = Output::create(out.as_deref())?;
+            let spectrum_sink = spectrum
+                .as_deref()
+                .map(|p| Output::create(Some(p)))
+                .transpose()?;
             if !quiet && std::io::stderr().is_terminal() {
                 eprintln!("gearphase: tracing {rpm} rpm ...");
             }
-            let tr = trace(&cfg, rpm, &approach, n)?;
-            let mut sink = Output::create(out.as_deref())?;
+            let tr = match trace(&cfg, rpm, &approach, n) {
+                Ok(tr) => tr,
+                Err(e) => {
+                    sink.discard();
+                    if let Some(s) = spectrum_sink {
+                        s.discard();
+                    }
+                    return Err(e.into());
+                }
+            };
             let res = (|| -> anyhow::Result<()> {
                 match format {
                     Format::Csv => {
@@ -457,11 +488,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                         w.flush()?;
                     }
                     Format::Json => {
-                        let doc = serde_json::json!({
-                            "config": cfg,
-                            "derived": cfg.derived(),
-                            "trace": tr,
-                        });
+                        // Serialized straight from the trace (no document tree in memory).
+                        #[derive(serde::Serialize)]
+                        struct Doc<'a> {
+                            config: &'a gearphase::Config,
+                            derived: gearphase::params::Derived,
+                            trace: &'a gearphase::trace::Trace,
+                        }
+                        let doc = Doc {
+                            config: &cfg,
+                            derived: cfg.derived(),
+                            trace: &tr,
+                        };
                         serde_json::to_writer(sink.writer(), &doc)?;
                         writeln!(sink.writer())?;
                     }
@@ -469,10 +507,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 Ok(())
             })();
             sink.finish(res)?;
-            if let Some(path) = spectrum {
+            if let Some(mut sink) = spectrum_sink {
                 let sp = tr.spectrum(Window::Hann);
                 let orders = sp.mesh_orders(tr.mesh_frequency_hz);
-                let mut sink = Output::create(Some(&path))?;
                 let res = (|| -> anyhow::Result<()> {
                     let mut w = csv::Writer::from_writer(sink.writer());
                     w.write_record(["frequency_hz", "mesh_order", "amplitude_m"])?;
@@ -675,7 +712,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 .context("benchmark sweep")?;
                 let s = t.elapsed().as_secs_f64();
                 best = best.min(s);
-                println!(
+                writeln!(
+                    std::io::stdout(),
                     "run {}: {:.3} s for {} points ({:.3e} steps, last {:.0} rpm) = {:.1} ns/step",
                     i + 1,
                     s,
@@ -683,14 +721,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     steps,
                     last,
                     s / steps * 1e9
-                );
+                )?;
             }
-            println!(
+            writeln!(
+                std::io::stdout(),
                 "best: {best:.3} s, {:.1} ns/step, {:.2e} steps/s; peak RSS {}",
                 best / steps * 1e9,
                 steps / best,
                 output::peak_rss().unwrap_or_else(|| "unknown".into())
-            );
+            )?;
             Ok(())
         }
     }

@@ -6,18 +6,20 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use gearphase::stiffness::MeshStiffness;
-use gearphase::Config;
+use gearphase::{Config, ConfigError};
 
-/// Standard output, or a file written under a temporary name and renamed into place only when
-/// everything succeeded (a failed run leaves `FILE.partial` and never a truncated `FILE`). A
-/// destination that exists and is not a regular file (`/dev/null`, a FIFO, a terminal) is
-/// written in place: renaming over it would replace the device.
+/// Standard output, or a file written under a unique temporary name in the destination's
+/// directory (created exclusively, so two runs never share it and no existing file or link is
+/// followed) and renamed into place only when everything succeeded: the final file is always
+/// one run's whole output, and a failed run leaves its partial results under their temporary
+/// name, never a truncated `FILE`. A destination that exists and is not a regular file
+/// (`/dev/null`, a FIFO, a terminal) is written in place: renaming over it would replace the
+/// device. A destination that is a directory is bad input, found before any work.
 pub enum Output {
     Stdout(BufWriter<std::io::Stdout>),
     Special(BufWriter<File>),
     File {
-        w: BufWriter<File>,
-        tmp: PathBuf,
+        w: BufWriter<tempfile::NamedTempFile>,
         dest: PathBuf,
     },
 }
@@ -33,23 +35,49 @@ impl Output {
                     .with_context(|| format!("cannot open {}", dest.display()))?;
                 Ok(Output::Special(BufWriter::new(f)))
             }
+            Some(dest) if dest.is_dir() || dest.as_os_str().to_string_lossy().ends_with('/') => {
+                Err(ConfigError::out_of_range(
+                    "--out",
+                    dest.display(),
+                    "a file to write, not a directory",
+                )
+                .into())
+            }
             Some(dest) => {
-                if let Some(dir) = dest.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(dir)
-                        .with_context(|| format!("cannot create directory {}", dir.display()))?;
-                }
-                let mut tmp = dest.as_os_str().to_owned();
-                tmp.push(".partial");
-                let tmp = PathBuf::from(tmp);
-                let f = File::create(&tmp)
-                    .with_context(|| format!("cannot create {}", tmp.display()))?;
+                let dir = match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    Some(dir) => {
+                        std::fs::create_dir_all(dir).with_context(|| {
+                            format!("cannot create directory {}", dir.display())
+                        })?;
+                        dir.to_path_buf()
+                    }
+                    None => PathBuf::from("."),
+                };
+                let name = dest
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let mut b = tempfile::Builder::new();
+                // As File::create would (0666 less the umask), not the temporary's 0600.
+                #[cfg(unix)]
+                b.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+                let tmp = b
+                    .prefix(&format!(".{name}."))
+                    .suffix(".partial")
+                    .tempfile_in(&dir)
+                    .with_context(|| format!("cannot create a file in {}", dir.display()))?;
                 Ok(Output::File {
-                    w: BufWriter::new(f),
-                    tmp,
+                    w: BufWriter::new(tmp),
                     dest: dest.to_path_buf(),
                 })
             }
         }
+    }
+
+    /// Drops the output unwritten (the work failed before anything was written): a temporary
+    /// file is removed, the destination left as it was.
+    pub fn discard(self) {
+        drop(self);
     }
 
     pub fn writer(&mut self) -> &mut dyn Write {
@@ -74,18 +102,26 @@ impl Output {
                 res?;
                 flushed.context("cannot write the output")
             }
-            Output::File { mut w, tmp, dest } => {
+            Output::File { mut w, dest } => {
                 let flushed = w.flush();
-                drop(w);
+                let (tmp, _) = w.into_parts();
                 match res.and_then(|()| flushed.map_err(Into::into)) {
-                    Ok(()) => std::fs::rename(&tmp, &dest).with_context(|| {
-                        format!("cannot rename {} to {}", tmp.display(), dest.display())
-                    }),
-                    Err(e) => Err(e.context(format!(
-                        "{} not written; results up to the failure are in {}",
-                        dest.display(),
-                        tmp.display()
-                    ))),
+                    Ok(()) => {
+                        let path = tmp.path().to_path_buf();
+                        tmp.persist(&dest).map(drop).with_context(|| {
+                            format!("cannot rename {} to {}", path.display(), dest.display())
+                        })
+                    }
+                    Err(e) => {
+                        let kept = tmp
+                            .keep()
+                            .map(|(_, p)| p.display().to_string())
+                            .unwrap_or_else(|k| format!("nowhere ({})", k.error));
+                        Err(e.context(format!(
+                            "{} not written; results up to the failure are in {kept}",
+                            dest.display()
+                        )))
+                    }
                 }
             }
         }

@@ -73,7 +73,7 @@ pub fn run(
         compute_s,
         total_s,
         written.files.len(),
-    );
+    )?;
     Ok(())
 }
 
@@ -796,28 +796,33 @@ fn print_summary(
     compute_s: f64,
     total_s: f64,
     files: usize,
-) {
-    println!(
+) -> std::io::Result<()> {
+    use std::io::Write;
+    let o = &mut std::io::stdout().lock();
+    writeln!(
+        o,
         "gearphase paper: {} curves computed in {compute_s:.1} s, {files} files in {total_s:.1} s",
         results.curves.len()
-    );
-    println!();
-    println!("{:>3}  {:<15} claim", "#", "verdict");
+    )?;
+    writeln!(o)?;
+    writeln!(o, "{:>3}  {:<15} claim", "#", "verdict")?;
     for c in claims {
         let mut text: String = c.claim.chars().take(90).collect();
         if c.claim.chars().count() > 90 {
             text.push('…');
         }
-        println!("{:>3}  {:<15} {text}", c.number, c.verdict.as_str());
+        writeln!(o, "{:>3}  {:<15} {text}", c.number, c.verdict.as_str())?;
     }
     let n = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
-    println!();
-    println!(
+    writeln!(o)?;
+    writeln!(
+        o,
         "{} reproduced, {} partly, {} not reproduced, {} not evaluated. Report: {}",
         n(Verdict::Reproduced),
         n(Verdict::Partly),
         n(Verdict::NotReproduced),
         n(Verdict::NotEvaluated),
         out.join("report.html").display()
-    );
+    )?;
+    Ok(())
 }

@@ -91,8 +91,9 @@ fn bad_config_file_names_line_and_key() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("solver.step_s = -1"), "{}", stderr(&o));
 
+    // A config that cannot be read is bad input too.
     let o = gearphase(&["params", "--config", "/no/such/file.toml"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("/no/such/file.toml"));
 }
 
@@ -230,7 +231,17 @@ fn divergence_stops_with_time_and_speed() {
         "{e}"
     );
     assert!(!out.exists());
-    let partial = std::fs::read_to_string(dir.path().join("d.csv.partial")).unwrap();
+    // The partial results stay under their temporary name, which the message gives.
+    let kept = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().into_owned();
+            n.starts_with(".d.csv.") && n.ends_with(".partial")
+        })
+        .expect("a kept partial file");
+    assert!(e.contains(&kept.display().to_string()), "{e}");
+    let partial = std::fs::read_to_string(&kept).unwrap();
     assert_eq!(partial.lines().count(), 2, "{partial}");
     assert!(!partial.contains("NaN") && !partial.contains("inf"));
 }
@@ -497,4 +508,132 @@ fn common_flags_everywhere() {
             "{cmd}: {help}"
         );
     }
+}
+
+/// Hostile and careless input: every case exits 2 with one line naming the flag or field, and
+/// nothing is computed first.
+#[test]
+fn hostile_input_exits_2_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().display().to_string();
+    let spec = format!("{d}/s.csv");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["sweep", "--dt", "-1e-5"], "solver.step_s = -0.00001"),
+        (vec!["sweep", "--dt", "1e-12"], "solver.step_s"),
+        (vec!["sweep", "--dt", "5e-324"], "solver.step_s"),
+        (
+            vec!["sweep", "--fourier-terms", "-3"],
+            "--fourier-terms = -3",
+        ),
+        (
+            vec!["sweep", "--config", "/nonexistent/x.toml"],
+            "/nonexistent/x.toml",
+        ),
+        (vec!["sweep", "--config", "/dev/zero"], "larger than 16 MiB"),
+        (vec!["continue", "--rpm", "0.001:1"], "--rpm = 0.001:1"),
+        (vec!["continue", "--rpm", "0.3:1"], "--rpm"),
+        (vec!["continue", "--rpm", "90000:1e12"], "--rpm"),
+        (vec!["design", "--rpm", "500:1e9"], "--rpm"),
+        (
+            vec!["trace", "--rpm", "0", "--spectrum", &spec],
+            "--rpm = 0",
+        ),
+        (vec!["sweep", "--out", &d], "--out"),
+        (vec!["trace", "--rpm", "3000", "--out", &d], "--out"),
+    ];
+    for (args, needle) in cases {
+        let o = gearphase(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert!(e.contains(needle), "{args:?}: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
+    }
+    // A config line of 10 MB with an unknown key is named, not echoed.
+    let big = dir.path().join("big.toml");
+    std::fs::write(&big, format!("[mesh]\n{} = 1\n", "k".repeat(10_000_000))).unwrap();
+    let o = gearphase(&["params", "--config", big.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stderr.len() < 4_000, "{} bytes on stderr", o.stderr.len());
+    assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| {
+        let n = e.unwrap().file_name();
+        !n.to_string_lossy().contains("partial")
+    }));
+}
+
+/// Outputs are exclusive temporaries renamed into place: two runs writing one file at once
+/// leave one run's whole output, and a link where a temporary used to be named is not
+/// followed.
+#[test]
+fn outputs_are_exclusive_and_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "keep me").unwrap();
+    std::os::unix::fs::symlink(&victim, dir.path().join("o.csv.partial")).unwrap();
+    let args = |rpm: &'static str| {
+        vec![
+            "sweep".to_string(),
+            "--rpm".into(),
+            rpm.into(),
+            "--discard".into(),
+            "2000".into(),
+            "--average".into(),
+            "1000".into(),
+            "--quiet".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ]
+    };
+    let bin = env!("CARGO_BIN_EXE_gearphase");
+    let a = std::process::Command::new(bin)
+        .args(args("500:6500:100"))
+        .spawn()
+        .unwrap();
+    let b = std::process::Command::new(bin)
+        .args(args("1000:2000:500"))
+        .spawn()
+        .unwrap();
+    assert!(a.wait_with_output().unwrap().status.success());
+    assert!(b.wait_with_output().unwrap().status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows = text.lines().count() - 1;
+    assert!(
+        rows == 2 * 61 || rows == 2 * 3,
+        "{rows} rows: a mix of two runs"
+    );
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+    let mode =
+        std::os::unix::fs::PermissionsExt::mode(&std::fs::metadata(&out).unwrap().permissions());
+    assert_ne!(
+        mode & 0o044,
+        0,
+        "mode {mode:o}: outputs are readable as File::create makes them"
+    );
+}
+
+/// A reader that goes away is not an error: no panic, exit 0.
+#[test]
+fn broken_pipe_is_quiet() {
+    use std::process::Stdio;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gearphase"))
+        .args([
+            "bench",
+            "--rpm",
+            "1000:1500:500",
+            "--repeat",
+            "3",
+            "--discard",
+            "2000",
+            "--average",
+            "1000",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(o.status.code(), Some(0), "{e}");
 }
