@@ -30,6 +30,10 @@ pub const MAX_TORQUE_N_M: f64 = 1.0e9;
 pub const MIN_STEP_S: f64 = 1.0e-9;
 /// Largest solver step, s.
 pub const MAX_STEP_S: f64 = 1.0e-2;
+/// Most solver steps one [`crate::Simulation::advance`] call may take (the work bound of an
+/// FMU `doStep`): 1e7 steps, 100 s of simulated time at the paper's step, well under a second
+/// of computing.
+pub const MAX_ADVANCE_STEPS: f64 = 1.0e7;
 /// Largest number of Fourier terms accepted for s(t).
 pub const MAX_FOURIER_TERMS: u32 = 2000;
 /// Largest number of sub-pairs of a generalised phasing gear.
@@ -134,7 +138,7 @@ impl<T> std::fmt::Debug for Field<T> {
 /// ones (`1e9`, `1e-9`).
 pub fn fmt_number(x: f64) -> String {
     let a = x.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+    if a.is_finite() && a != 0.0 && !(1e-3..1e5).contains(&a) {
         format!("{x:e}")
     } else {
         format!("{x}")
@@ -169,7 +173,11 @@ impl<T> Field<T> {
             if x.is_finite() && x >= self.min && x <= self.max {
                 Ok(())
             } else {
-                Err(ConfigError::out_of_range(path, x, self.allowed()))
+                Err(ConfigError::out_of_range(
+                    path,
+                    fmt_number(x),
+                    self.allowed(),
+                ))
             }
         };
         match (self.kind, value) {

@@ -518,7 +518,7 @@ fn hostile_input_exits_2_naming_it() {
     let d = dir.path().display().to_string();
     let spec = format!("{d}/s.csv");
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["sweep", "--dt", "-1e-5"], "solver.step_s = -0.00001"),
+        (vec!["sweep", "--dt", "-1e-5"], "solver.step_s = -1e-5"),
         (vec!["sweep", "--dt", "1e-12"], "solver.step_s"),
         (vec!["sweep", "--dt", "5e-324"], "solver.step_s"),
         (

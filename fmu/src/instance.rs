@@ -420,6 +420,14 @@ impl Instance {
                 self.time = t + h;
                 Status::Ok
             }
+            // A step refused before any work (more solver steps than one call may take):
+            // nothing changed, the instance stays usable.
+            Err(e @ gearphase::SimError::BadInput { .. }) => {
+                let m = format!(
+                    "fmi2DoStep: communication step {h} refused: {e}; the instance is unchanged"
+                );
+                self.error(&m)
+            }
             Err(e) => {
                 self.phase = Phase::Error;
                 let m = format!("fmi2DoStep: {e}");
@@ -597,5 +605,93 @@ mod tests {
         assert!(Saved::from_bytes(&bad)
             .unwrap_err()
             .contains("contact_ratio"));
+    }
+
+    fn every_value(i: &mut Instance) -> Vec<f64> {
+        let mut out = Vec::new();
+        for v in crate::vars::VARIABLES.iter() {
+            let mut x = [f64::NAN];
+            let st = i.get(&[v.vr], v.kind, &mut x);
+            out.push(if st == Status::Ok { x[0] } else { -1e300 });
+        }
+        out
+    }
+
+    fn stepped() -> Instance {
+        let mut i = Instance::new("t", quiet(), false);
+        assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
+        assert_eq!(i.enter_initialization(), Status::Ok);
+        assert_eq!(i.set(&[1], Kind::Real, &[314.0]), Status::Ok);
+        assert_eq!(i.exit_initialization(), Status::Ok);
+        for k in 0..10 {
+            assert_eq!(i.do_step(k as f64 * 1e-4, 1e-4), Status::Ok);
+        }
+        i
+    }
+
+    /// One doStep does bounded work: a step of more than MAX_ADVANCE_STEPS solver steps is
+    /// refused at once with a logged reason, and the instance is exactly as before and usable.
+    #[test]
+    fn do_step_work_is_bounded() {
+        let log = std::rc::Rc::new(std::cell::RefCell::new(Vec::<String>::new()));
+        let l = log.clone();
+        let mut i = stepped();
+        i.log = Box::new(move |_, _, m| l.borrow_mut().push(m.to_string()));
+        let before = every_value(&mut i);
+        for h in [1e300, 1e6, 101.0] {
+            let t0 = std::time::Instant::now();
+            assert_eq!(i.do_step(i.time(), h), Status::Error);
+            assert!(t0.elapsed().as_secs_f64() < 1.0);
+            assert!(
+                log.borrow().last().unwrap().contains("refused"),
+                "{:?}",
+                log.borrow()
+            );
+            assert_eq!(every_value(&mut i), before);
+            assert_eq!(i.phase(), Phase::StepComplete);
+        }
+        assert_eq!(i.do_step(i.time(), 1e-4), Status::Ok);
+    }
+
+    /// A state that parses but is invalid anywhere (simulation part, inputs, phase without a
+    /// simulation) is refused whole: every variable reads the same before and after.
+    #[test]
+    fn refused_states_change_nothing() {
+        let mut i = stepped();
+        let good = i.save();
+        let mut other = stepped();
+        assert_eq!(other.do_step(other.time(), 1e-4), Status::Ok);
+        let json = |s: &Saved| serde_json::to_value(s).unwrap();
+        let mut cases = Vec::new();
+        let mut v = json(&good);
+        v["sim"]["mesh_phase"] = serde_json::json!(7.5);
+        v["time"] = serde_json::json!(123.0);
+        v["params"]["cfg"]["mesh"]["contact_ratio"] = serde_json::json!(1.2);
+        cases.push(v);
+        let mut v = json(&good);
+        v["inputs"][0] = serde_json::json!(1e300);
+        cases.push(v);
+        let mut v = json(&good);
+        v["sim"] = serde_json::Value::Null;
+        cases.push(v);
+        let mut v = json(&good);
+        v["params"]["slots"] = serde_json::json!([]);
+        cases.push(v);
+        let mut v = json(&good);
+        v["time"] = serde_json::json!(-1.0);
+        cases.push(v);
+        for v in cases {
+            let saved: Saved = serde_json::from_value(v.clone()).unwrap();
+            let before = every_value(&mut i);
+            assert_eq!(i.restore(&saved), Status::Error, "{v}");
+            assert_eq!(every_value(&mut i), before, "{v}");
+            let mut bytes = STATE_MAGIC.to_vec();
+            bytes.extend_from_slice(&STATE_VERSION.to_le_bytes());
+            bytes.extend(serde_json::to_vec(&v).unwrap());
+            assert!(Saved::from_bytes(&bytes).is_err());
+        }
+        // A good state from another instance is taken whole.
+        assert_eq!(i.restore(&other.save()), Status::Ok);
+        assert_eq!(every_value(&mut i), every_value(&mut other));
     }
 }

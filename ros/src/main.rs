@@ -4,7 +4,21 @@ use gearphase_ros::{args, node};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let parsed = match args::parse(std::env::args().skip(1)) {
+    // Arguments as the OS gives them: one that is not UTF-8 is bad input, not a panic.
+    let mut argv = Vec::new();
+    for (i, a) in std::env::args_os().enumerate().skip(1) {
+        match a.into_string() {
+            Ok(s) => argv.push(s),
+            Err(a) => {
+                eprintln!(
+                    "gear_pair_node: argument {i} ({}) is not UTF-8 text",
+                    a.to_string_lossy()
+                );
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let parsed = match args::parse(argv.into_iter()) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("gear_pair_node: {e}");
@@ -13,7 +27,9 @@ fn main() -> ExitCode {
     };
     match parsed {
         args::Cli::Help => {
-            print!("{}", gearphase_ros::help());
+            use std::io::Write;
+            // A reader that went away (`--help | head`) is not an error.
+            let _ = write!(std::io::stdout(), "{}", gearphase_ros::help());
             ExitCode::SUCCESS
         }
         args::Cli::Version => {

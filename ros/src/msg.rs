@@ -14,6 +14,49 @@ pub struct Float64 {
 }
 impl Message for Float64 {}
 
+/// A command as the node reads it: a `std_msgs/msg/Float64` and nothing more. A payload with
+/// bytes after the value is refused (it is not one Float64, whatever its type name says).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename = "Float64")]
+pub struct Command {
+    /// The value.
+    pub data: f64,
+}
+impl Message for Command {}
+
+impl<'de> Deserialize<'de> for Command {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Command;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("exactly one float64")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Command, A::Error> {
+                let data: f64 = seq
+                    .next_element()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(0, &self))?;
+                // One more byte means the payload is longer than one Float64; the end of
+                // the input (an error here) is what a well-formed command gives.
+                match seq.next_element::<u8>() {
+                    Ok(Some(_)) => Err(serde::de::Error::custom(
+                        "payload longer than one Float64 (8 bytes)",
+                    )),
+                    _ => Ok(Command { data }),
+                }
+            }
+        }
+        d.deserialize_struct("Float64", &["data", "end"], V)
+    }
+}
+
+impl TypeName for Command {
+    const ROS_TYPE: (&'static str, &'static str) = ("std_msgs", "Float64");
+}
+
 /// `std_msgs/msg/MultiArrayDimension`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MultiArrayDimension {
@@ -188,5 +231,30 @@ mod tests {
         let t = time_of(12.345_678_9);
         assert_eq!(t.to_nanos(), 12_345_678_900);
         assert_eq!(time_of(-1.0).to_nanos(), 0);
+    }
+
+    /// A command is exactly one Float64: its own bytes decode, a longer payload does not.
+    #[test]
+    fn command_is_exactly_one_float64() {
+        use ros2_client::dds::rustdds::RepresentationIdentifier as R;
+        use ros2_client::dds::rustdds::{no_key::DeserializerAdapter, CDRDeserializerAdapter};
+        let ok = 2.5f64.to_le_bytes().to_vec();
+        let d = <CDRDeserializerAdapter<Command> as DeserializerAdapter<Command>>::from_bytes(
+            &ok,
+            R::CDR_LE,
+        );
+        assert_eq!(d.unwrap().data, 2.5);
+        let mut long = ok.clone();
+        long.extend_from_slice(&[0, 0, 0, 0, 0, 0, 0, 0]);
+        let d = <CDRDeserializerAdapter<Command> as DeserializerAdapter<Command>>::from_bytes(
+            &long,
+            R::CDR_LE,
+        );
+        assert!(d.is_err(), "16 bytes taken as a Float64");
+        let d = <CDRDeserializerAdapter<Command> as DeserializerAdapter<Command>>::from_bytes(
+            &ok[..3],
+            R::CDR_LE,
+        );
+        assert!(d.is_err());
     }
 }

@@ -36,6 +36,16 @@ pub const NODE_NAME: &str = "gear_pair";
 /// Most messages taken from one command topic per loop iteration, so that a flood of commands
 /// cannot stall the simulation (the reader's history holds the rest, keep-last 10).
 const MAX_TAKES_PER_TICK: usize = 64;
+/// Most requests served per service in one tick; the rest wait for the next tick, so a flood
+/// of parameter requests cannot stall publishing.
+const MAX_REQUESTS_PER_TICK: usize = 8;
+
+/// A model being built off the loop for an accepted parameter change.
+struct Rebuild {
+    rx: std::sync::mpsc::Receiver<Result<Arc<gearphase::Model>, String>>,
+    /// The change made the configured input torque the torque command.
+    torque: bool,
+}
 
 /// Start-up failure, with the exit code the binary returns.
 #[derive(Debug, thiserror::Error)]
@@ -157,9 +167,9 @@ struct Outputs {
 }
 
 struct Inputs {
-    speed: Subscription<Float64>,
-    torque: Subscription<Float64>,
-    load: Subscription<Float64>,
+    speed: Subscription<msg::Command>,
+    torque: Subscription<msg::Command>,
+    load: Subscription<msg::Command>,
 }
 
 /// Counters reported on /diagnostics.
@@ -225,15 +235,15 @@ impl Wiring<'_> {
             .map_err(|e| dds(&format!("publisher {full}"), e))
     }
 
-    fn subscription(&mut self, name: &str) -> Result<Subscription<Float64>, StartError> {
+    fn subscription(&mut self, name: &str) -> Result<Subscription<msg::Command>, StartError> {
         let full = self.names.resolve(name).map_err(usage)?;
         let qos = command_qos();
         let topic = self
             .node
-            .create_topic(&topic_name(&full)?, msg::type_name::<Float64>(), &qos)
+            .create_topic(&topic_name(&full)?, msg::type_name::<msg::Command>(), &qos)
             .map_err(|e| dds(&format!("topic {full}"), e))?;
         self.node
-            .create_subscription::<Float64>(&topic, Some(qos))
+            .create_subscription::<msg::Command>(&topic, Some(qos))
             .map_err(|e| dds(&format!("subscription {full}"), e))
     }
 
@@ -353,6 +363,27 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
         })
         .map_err(|e| dds("spinner thread", e))?;
 
+    // Discovery events, to notice another node of the same name (as ROS 2 tools warn).
+    let own_gid = context.participant_entities_info().gid();
+    let events = node.status_receiver();
+    let peers: Box<dyn FnMut() -> Vec<String>> = Box::new(move || {
+        let mut names = Vec::new();
+        if let Some(rx) = &events {
+            for _ in 0..64 {
+                match rx.try_recv() {
+                    Ok(ros2_client::NodeEvent::ParticipantEntities(info))
+                        if info.gid() != own_gid =>
+                    {
+                        names.extend(info.nodes().iter().map(|n| n.fully_qualified_name()));
+                    }
+                    Ok(_) => {}
+                    Err(_) => break,
+                }
+            }
+        }
+        names
+    });
+
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop))
@@ -381,6 +412,9 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
         log: &log,
         names: &names,
         stats: Stats::default(),
+        rebuild: None,
+        peers,
+        warned_duplicate: false,
     };
     lp.run(&stop);
     log.info("shutting down");
@@ -405,9 +439,48 @@ struct Loop<'a> {
     log: &'a Logger,
     names: &'a Names,
     stats: Stats,
+    rebuild: Option<Rebuild>,
+    /// Fully qualified names of the nodes other participants announced since the last call.
+    peers: Box<dyn FnMut() -> Vec<String> + 'a>,
+    warned_duplicate: bool,
 }
 
 impl Loop<'_> {
+    /// Warns (once) when another participant announces a node of this node's name: its
+    /// topics and services would interleave with these.
+    fn check_duplicate_name(&mut self) {
+        let seen = (self.peers)();
+        let fqn = self.names.fqn();
+        if !self.warned_duplicate && seen.iter().any(|n| *n == fqn) {
+            self.warned_duplicate = true;
+            self.log.warn(&format!(
+                "another node named {fqn} is on this ROS domain: its topics and services \
+                 interleave with these; give each node its own name (--ros-args -r __node:=NAME) \
+                 or namespace (-r __ns:=/NS)"
+            ));
+        }
+    }
+
+    /// Swaps in a model built off the loop, once it is ready.
+    fn finish_rebuild(&mut self) {
+        let Some(r) = &self.rebuild else { return };
+        let got = match r.rx.try_recv() {
+            Err(std::sync::mpsc::TryRecvError::Empty) => return,
+            Ok(got) => got,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                Err("the model builder stopped".to_string())
+            }
+        };
+        let torque = r.torque;
+        self.rebuild = None;
+        match got.and_then(|m| self.plant.reconfigure_with(m, torque)) {
+            Ok(()) => self.log.info("new model in force"),
+            Err(e) => self.log.error(&format!(
+                "could not take the new model ({e}); the previous one runs on"
+            )),
+        }
+    }
+
     fn run(&mut self, stop: &AtomicBool) {
         let mut wall0 = Instant::now();
         let mut sim0 = self.plant.time_s();
@@ -428,7 +501,18 @@ impl Loop<'_> {
                     .unwrap_or(wall0);
                 let now = Instant::now();
                 if due > now {
-                    std::thread::sleep(due - now);
+                    // In slices, so that a slow pacing (real_time_factor 1e-6 at 1 Hz is a
+                    // wait of 1e6 s) never delays shutdown by more than a slice.
+                    while !stop.load(Ordering::Relaxed) {
+                        let left = due.saturating_duration_since(Instant::now());
+                        if left.is_zero() {
+                            break;
+                        }
+                        std::thread::sleep(left.min(Duration::from_millis(50)));
+                    }
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
                 } else if now - due > span(period / rtf) {
                     self.stats.overruns += 1;
                     // Far behind (a stall, a slow step): start pacing afresh instead of racing.
@@ -441,6 +525,9 @@ impl Loop<'_> {
                 }
             }
             self.take_commands();
+            self.finish_rebuild();
+            // Every tick: discovery events queue only 8 deep and are dropped beyond.
+            self.check_duplicate_name();
             if self.serve_parameters() {
                 let new_rtf = self.settings.node.real_time_factor;
                 if new_rtf != rtf {
@@ -474,7 +561,7 @@ impl Loop<'_> {
 
     fn take_commands(&mut self) {
         type Cmd = fn(&mut Plant, f64) -> Result<(), crate::plant::Rejected>;
-        let subs: [(&Subscription<Float64>, Cmd); 3] = [
+        let subs: [(&Subscription<msg::Command>, Cmd); 3] = [
             (&self.inputs.speed, Plant::command_speed),
             (&self.inputs.torque, Plant::command_torque),
             (&self.inputs.load, Plant::command_load_torque),
@@ -594,7 +681,10 @@ impl Loop<'_> {
     fn serve_parameters(&mut self) -> bool {
         let mut changed = false;
         let sv = self.servers;
-        while let Some((id, req)) = self.next_request(&sv.get, "get_parameters") {
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.get, "get_parameters") else {
+                break;
+            };
             let values = req
                 .names
                 .iter()
@@ -610,7 +700,10 @@ impl Loop<'_> {
                 "get_parameters",
             );
         }
-        while let Some((id, req)) = self.next_request(&sv.types, "get_parameter_types") {
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.types, "get_parameter_types") else {
+                break;
+            };
             let values = req
                 .names
                 .iter()
@@ -626,14 +719,20 @@ impl Loop<'_> {
                 "get_parameter_types",
             );
         }
-        while let Some((id, req)) = self.next_request(&sv.list, "list_parameters") {
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.list, "list_parameters") else {
+                break;
+            };
             let result = list_parameters(&req.prefixes, req.depth);
             self.respond(
                 sv.list.send_response(id, ListParametersResponse { result }),
                 "list_parameters",
             );
         }
-        while let Some((id, req)) = self.next_request(&sv.describe, "describe_parameters") {
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.describe, "describe_parameters") else {
+                break;
+            };
             let values = req.names.iter().map(|n| Settings::descriptor(n)).collect();
             self.respond(
                 sv.describe
@@ -641,7 +740,10 @@ impl Loop<'_> {
                 "describe_parameters",
             );
         }
-        while let Some((id, req)) = self.next_request(&sv.set, "set_parameters") {
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.set, "set_parameters") else {
+                break;
+            };
             let mut results = Vec::new();
             for p in req.parameter {
                 let change = vec![(p.name.clone(), ParameterValue::from(p.value))];
@@ -654,7 +756,11 @@ impl Loop<'_> {
                 "set_parameters",
             );
         }
-        while let Some((id, req)) = self.next_request(&sv.set_atomic, "set_parameters_atomically") {
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.set_atomic, "set_parameters_atomically")
+            else {
+                break;
+            };
             let change: Vec<_> = req
                 .parameter
                 .into_iter()
@@ -704,14 +810,27 @@ impl Loop<'_> {
             }
             let new = self.settings.with(change)?;
             if new.config != self.settings.config {
-                let torque =
-                    new.config.load.input_torque_n_m != self.settings.config.load.input_torque_n_m;
-                self.plant
-                    .reconfigure(&new.config, torque)
-                    .map_err(|reason| ParamError {
+                // Validated already; the model (a stiffness table of up to 2000 Fourier terms)
+                // is built on a worker thread and swapped in when ready, so that publishing
+                // never waits for it. The previous model runs meanwhile.
+                let torque = self.rebuild.as_ref().is_some_and(|r| r.torque)
+                    || new.config.load.input_torque_n_m
+                        != self.settings.config.load.input_torque_n_m;
+                let (tx, rx) = std::sync::mpsc::channel();
+                let cfg = new.config.clone();
+                std::thread::Builder::new()
+                    .name("model builder".into())
+                    .spawn(move || {
+                        let m = gearphase::Model::new(&cfg)
+                            .map(Arc::new)
+                            .map_err(|e| e.to_string());
+                        let _ = tx.send(m);
+                    })
+                    .map_err(|e| ParamError {
                         name: change.first().map_or_else(String::new, |c| c.0.clone()),
-                        reason,
+                        reason: format!("cannot start the model builder: {e}"),
                     })?;
+                self.rebuild = Some(Rebuild { rx, torque });
             }
             self.plant.set_limits(limits_of(&new));
             self.plant.set_batch(new.node.publish_batch);

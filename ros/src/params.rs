@@ -111,6 +111,10 @@ pub struct Spec {
     pub source: Source,
 }
 
+/// Most solver steps one publish period may take (`1 / publish_rate / solver.step_s`), so
+/// that one tick of the loop does bounded work (about 25 ms) and shutdown stays prompt.
+pub const MAX_STEPS_PER_TICK: f64 = 1.0e6;
+
 /// Longest accepted string parameter (and each element of a string array), bytes.
 pub const MAX_STRING_BYTES: usize = 256;
 
@@ -497,6 +501,23 @@ impl Settings {
         }
         if touched_model {
             config.validate().map_err(|e| config_err(&e))?;
+        }
+        let per_tick = 1.0 / node.publish_rate_hz / config.solver.step_s;
+        if per_tick > MAX_STEPS_PER_TICK {
+            let name = changes
+                .iter()
+                .rev()
+                .map(|c| c.0.as_str())
+                .find(|n| *n == "publish_rate" || *n == "solver.step_s")
+                .unwrap_or("solver.step_s");
+            return Err(err(
+                name,
+                format!(
+                    "one publish period (1 / {} Hz) would take {per_tick:.3e} solver steps of {:e} s, \
+                     at most {MAX_STEPS_PER_TICK:e}: raise publish_rate or solver.step_s",
+                    node.publish_rate_hz, config.solver.step_s
+                ),
+            ));
         }
         Ok(Settings { config, node })
     }
@@ -965,5 +986,47 @@ mod tests {
             checked += 1;
         }
         assert!(checked >= 20, "{checked}");
+    }
+
+    /// Strings are bounded (a 1 MB frame_id is refused, naming the bound), and so is the work
+    /// of one tick: a step so small that one publish period needs more than
+    /// MAX_STEPS_PER_TICK steps is refused whichever parameter makes it so.
+    #[test]
+    fn strings_and_tick_work_are_bounded() {
+        let s = Settings::default();
+        let big = "x".repeat(1 << 20);
+        let e = s
+            .with(&[("frame_id".into(), ParameterValue::String(big.clone()))])
+            .unwrap_err();
+        assert!(e.reason.contains("at most 256"), "{e}");
+        let e = s
+            .with(&[(
+                "joint_names".into(),
+                ParameterValue::StringArray(vec!["a".into(), big]),
+            )])
+            .unwrap_err();
+        assert_eq!(e.name, "joint_names");
+        assert!(Settings::descriptor("frame_id")
+            .additional_constraints
+            .contains("256 bytes"));
+        let e = s
+            .with(&[
+                ("publish_rate".into(), ParameterValue::Double(1.0)),
+                ("solver.step_s".into(), ParameterValue::Double(1e-9)),
+            ])
+            .unwrap_err();
+        assert_eq!(e.name, "solver.step_s", "{e}");
+        assert!(e.reason.contains("solver steps"), "{e}");
+        let fast = s
+            .with(&[("solver.step_s".into(), ParameterValue::Double(1e-9))])
+            .unwrap();
+        let e = fast
+            .with(&[("publish_rate".into(), ParameterValue::Double(10.0))])
+            .unwrap_err();
+        assert_eq!(e.name, "publish_rate", "{e}");
+        let e = s
+            .with(&[("solver.step_s".into(), ParameterValue::Double(1e-300))])
+            .unwrap_err();
+        assert_eq!(e.name, "solver.step_s", "{e}");
     }
 }

@@ -3,6 +3,9 @@
 //! `~/dte_batch`, joint states for `~/joint_states`, and recovery from divergence. No DDS here:
 //! the node feeds it commands and publishes what it returns.
 
+use std::sync::Arc;
+
+use gearphase::Model;
 use gearphase::{Config, Outputs, SimError, Simulation};
 
 /// Commands in force.
@@ -315,7 +318,19 @@ impl Plant {
         config: &Config,
         input_torque_changed: bool,
     ) -> Result<(), String> {
-        let mut sim = Simulation::new(config).map_err(|e| e.to_string())?;
+        let model = Model::new(config).map_err(|e| e.to_string())?;
+        self.reconfigure_with(Arc::new(model), input_torque_changed)
+    }
+
+    /// As [`Plant::reconfigure`], with the model already built (off the real-time loop: the
+    /// node builds it on a worker thread and swaps it in here).
+    pub fn reconfigure_with(
+        &mut self,
+        model: Arc<Model>,
+        input_torque_changed: bool,
+    ) -> Result<(), String> {
+        let config = &model.config().clone();
+        let mut sim = Simulation::from_model(model);
         let now = self.time_s();
         sim.set_state(*self.sim.state())
             .map_err(|e| e.to_string())?;

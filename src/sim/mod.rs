@@ -321,7 +321,9 @@ impl Simulation {
     }
 
     /// Advances by `dt` seconds: whole solver steps, then one last partial step when `dt` is
-    /// not a multiple of the step. `dt` must be finite and >= 0.
+    /// not a multiple of the step. `dt` must be finite, >= 0 and at most
+    /// [`crate::schema::MAX_ADVANCE_STEPS`] steps long, so that one call does bounded work; a
+    /// refused `dt` changes nothing.
     pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
         if !dt.is_finite() || dt < 0.0 {
             return Err(SimError::BadInput {
@@ -330,11 +332,23 @@ impl Simulation {
                 reason: "must be finite and non-negative".into(),
             });
         }
+        let h = self.core.step_s();
+        if dt / h > crate::schema::MAX_ADVANCE_STEPS {
+            return Err(SimError::BadInput {
+                name: "dt",
+                value: dt,
+                reason: format!(
+                    "{:.3e} solver steps of {h:e} s, more than one call may take ({:e}); \
+                     advance in shorter intervals",
+                    dt / h,
+                    crate::schema::MAX_ADVANCE_STEPS
+                ),
+            });
+        }
         if let Stepper::Exact(ex) = &mut self.stepper {
             ex.advance(&mut self.core, dt)?;
             return self.core.check_all();
         }
-        let h = self.core.step_s();
         let ratio = dt / h;
         let mut whole = ratio.floor();
         let mut rest = dt - whole * h;
@@ -684,6 +698,25 @@ mod tests {
 
     /// advance() over an interval that is not a multiple of the step ends exactly at the
     /// requested time, and the state round-trips through serde.
+    /// One call's work is bounded: a `dt` of more than `MAX_ADVANCE_STEPS` steps is refused
+    /// at once, with nothing changed, for every solver.
+    #[test]
+    fn advance_refuses_unbounded_work() {
+        for method in [Method::Rk5, Method::Reference, Method::Exact] {
+            let mut cfg = Config::default();
+            cfg.solver.method = method;
+            let mut sim = Simulation::new(&cfg).unwrap();
+            sim.set_speed_rad_s(300.0).unwrap();
+            let before = *sim.state();
+            for dt in [1e300, 1e6, 1e-5 * crate::schema::MAX_ADVANCE_STEPS * 1.01] {
+                let e = sim.advance(dt).unwrap_err();
+                assert!(matches!(e, SimError::BadInput { name: "dt", .. }), "{e}");
+                assert_eq!(*sim.state(), before);
+            }
+            sim.advance(1e-3).unwrap();
+        }
+    }
+
     #[test]
     fn advance_partial_steps_and_state_round_trip() {
         let mut sim = Simulation::new(&Config::default()).unwrap();

@@ -190,3 +190,10 @@ class CycloneSetParametersResponse(IdlStruct, typename="rcl_interfaces::srv::dds
 @dataclass
 class MalformedFloat64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
     data: uint8
+
+
+# A payload under the Float64 type name that is longer than one (two doubles, 16 bytes).
+@dataclass
+class LongFloat64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
+    data: float64
+    extra: float64

@@ -625,9 +625,17 @@ def test_namespace_remap_params_file_and_domain(run_node, tmp_path):
     (["-p", "bogus:=1"], "bogus"),
     (["-r", "__ns:=/bad name"], "__ns"),
     (["--params-file", "/nonexistent.yaml"], "/nonexistent.yaml"),
+    (["-p", "solver.step_s:=1e-300"], "solver.step_s"),
+    (["-p", "publish_rate:=1.0", "-p", "solver.step_s:=1e-9"], "solver steps"),
+    (["-p", "frame_id:=" + "x" * 300], "at most 256"),
+    ([b"-p", b"frame_id:=\xff"], "not UTF-8"),
 ])
 def test_bad_start_arguments_exit_2(args, needle):
-    p = subprocess.run([NODE, "--ros-args", *args], capture_output=True, text=True, timeout=20)
+    if isinstance(args[0], bytes):
+        cmd = [os.fsencode(NODE), b"--ros-args", *args]
+    else:
+        cmd = [NODE, "--ros-args", *args]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=20)
     assert p.returncode == 2, (p.returncode, p.stderr)
     assert needle in p.stderr, p.stderr
 
@@ -723,3 +731,71 @@ def test_three_faces_agree_on_every_range(run_node):
         peer.close()
     assert probed >= 40
     assert node.stop() == 0
+
+
+def test_hostile_parameters_and_payloads(run_node):
+    """A step too small for one tick, a 1 MB string, a payload longer than one Float64: each
+    refused and counted while the node publishes on; and a model rebuild (2000 Fourier terms)
+    happens off the loop, so /dte keeps flowing while it is built."""
+    node = run_node("-p", "publish_rate:=200.0")
+    peer = Peer().read("/gear_pair/dte", T.Float64).read("/diagnostics", T.DiagnosticArray).start()
+    fqn = "/gear_pair"
+    try:
+        peer.wait_for("/gear_pair/dte")
+        setp = Service(peer, fqn, "set_parameters", T.SetParametersRequest, T.SetParametersResponse)
+        res = setp.call(T.SetParametersRequest(parameters=[
+            T.Parameter("solver.step_s", pv_double(1e-300)),
+            T.Parameter("frame_id", T.ParameterValue(type=4, string_value="x" * (1 << 20))),
+        ])).results
+        assert [r.successful for r in res] == [False, False], [r.reason for r in res]
+        assert "solver.step_s" in res[0].reason and "256" in res[1].reason
+
+        long = peer.writer("/gear_pair/cmd_speed", T.LongFloat64)
+        long.write(T.LongFloat64(123.0, 4.0))
+        d = peer.wait_for("/diagnostics", lambda m: int(diag_value(m, "rejected_commands")) >= 1, timeout=5)
+        assert float(diag_value(d, "speed_rad_s")) == 0.0, "a 16-byte payload was taken as a command"
+
+        peer.clear("/gear_pair/dte")
+        t0 = time.monotonic()
+        res = setp.call(T.SetParametersRequest(parameters=[
+            T.Parameter("mesh.fourier_terms", T.ParameterValue(type=2, integer_value=2000))]))
+        assert res.results[0].successful, res.results[0].reason
+        reply_s = time.monotonic() - t0
+        time.sleep(1.0)
+        times = [t for t, _ in peer.get("/gear_pair/dte")]
+        assert len(times) > 50, f"{len(times)} /dte messages in the second after a 2000-term rebuild"
+        gaps = np.diff(times)
+        print(f"set_parameters reply {reply_s * 1e3:.1f} ms; largest /dte gap {gaps.max() * 1e3:.1f} ms")
+    finally:
+        peer.close()
+    t0 = time.monotonic()
+    assert node.stop() == 0
+    assert time.monotonic() - t0 < 5.0
+
+
+def test_duplicate_node_name_warns(run_node):
+    """Two nodes of one name on one domain: the newcomer says so, as ROS 2 tools do."""
+    first = run_node("-p", "publish_rate:=50.0")
+    time.sleep(1.0)
+    second = run_node("-p", "publish_rate:=50.0")
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 15:
+        if any("another node named /gear_pair" in line for line in first.lines + second.lines):
+            break
+        time.sleep(0.1)
+    else:
+        raise AssertionError(second.lines[-5:])
+    assert first.stop() == 0 and second.stop() == 0
+
+
+def test_shutdown_is_prompt_under_slow_pacing(run_node):
+    """Whatever the parameters, SIGINT stops the node within a second: here one publish period
+    is a wait of a million seconds (real_time_factor 1e-6 at 1 Hz)."""
+    node = run_node("-p", "publish_rate:=1.0", "-p", "real_time_factor:=1e-6")
+    t0 = time.monotonic()
+    while not any("up on ROS domain" in line for line in node.lines) and time.monotonic() - t0 < 10:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    assert node.stop() == 0
+    assert time.monotonic() - t0 < 1.5
