@@ -451,7 +451,7 @@ impl Loop<'_> {
     fn check_duplicate_name(&mut self) {
         let seen = (self.peers)();
         let fqn = self.names.fqn();
-        if !self.warned_duplicate && seen.iter().any(|n| *n == fqn) {
+        if !self.warned_duplicate && seen.contains(&fqn) {
             self.warned_duplicate = true;
             self.log.warn(&format!(
                 "another node named {fqn} is on this ROS domain: its topics and services \
