@@ -18,7 +18,7 @@ fn main() -> ExitCode {
             }
         }
     }
-    let parsed = match args::parse(argv.into_iter()) {
+    let parsed = match args::parse(argv) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("gear_pair_node: {e}");
