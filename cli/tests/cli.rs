@@ -637,3 +637,52 @@ fn broken_pipe_is_quiet() {
     assert!(!e.contains("panicked"), "{e}");
     assert_eq!(o.status.code(), Some(0), "{e}");
 }
+
+/// `trace --format json` is serialized straight from the trace, without a document tree: two
+/// million samples fit in an address space of 1.5 GB (the tree took ~930 bytes a sample).
+#[test]
+fn json_trace_is_streamed() {
+    if std::process::Command::new("prlimit")
+        .arg("--version")
+        .output()
+        .is_err()
+    {
+        eprintln!("prlimit not installed; skipped");
+        return;
+    }
+    let o = std::process::Command::new("prlimit")
+        .arg("--as=1500000000")
+        .arg(env!("CARGO_BIN_EXE_gearphase"))
+        .args([
+            "trace",
+            "--rpm",
+            "3000",
+            "--discard",
+            "1000",
+            "--samples",
+            "2000000",
+            "--format",
+            "json",
+            "--quiet",
+            "--out",
+            "/dev/null",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A continuation reports only what lies inside the requested range.
+#[test]
+fn continuation_stays_in_its_range() {
+    let o = gearphase(&["continue", "--rpm", "2000:2600", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let mut rows = 0;
+    for line in text.lines().skip(1) {
+        let rpm: f64 = line.split(',').next().unwrap().parse().unwrap();
+        assert!((2000.0..=2600.0).contains(&rpm), "{line}");
+        rows += 1;
+    }
+    assert!(rows > 5, "{text}");
+}
