@@ -145,6 +145,117 @@ pub fn hysteresis_bands(
     bands
 }
 
+/// What a multiple-solution region is, read from the dominant mesh order of its resonant
+/// (larger) branch: the response frequency over the mesh frequency.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Resonance {
+    /// Order 1: the primary resonance (f_m near the natural frequency).
+    Primary,
+    /// Integer order n >= 2: the superharmonic resonance n f_m near the natural frequency.
+    Superharmonic(u32),
+    /// Order 1/2: the principal parametric (period-two) resonance.
+    Parametric,
+    /// Any other order, or none known.
+    Other,
+}
+
+impl Resonance {
+    /// The class of dominant order `order` (within 0.05 of 1/2 or of an integer).
+    pub fn of_order(order: Option<f64>) -> Resonance {
+        let Some(o) = order.filter(|o| o.is_finite() && *o > 0.0) else {
+            return Resonance::Other;
+        };
+        if (o - 0.5).abs() < 0.05 {
+            return Resonance::Parametric;
+        }
+        let n = o.round();
+        if (o - n).abs() >= 0.05 || n < 1.0 {
+            Resonance::Other
+        } else if n == 1.0 {
+            Resonance::Primary
+        } else {
+            Resonance::Superharmonic(n as u32)
+        }
+    }
+
+    /// For humans: "primary", "superharmonic 2", "order-1/2 parametric", "other".
+    pub fn name(self) -> String {
+        match self {
+            Resonance::Primary => "primary".into(),
+            Resonance::Superharmonic(n) => format!("superharmonic {n}"),
+            Resonance::Parametric => "order-1/2 parametric".into(),
+            Resonance::Other => "other".into(),
+        }
+    }
+}
+
+/// A multiple-solution band with what it is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LabelledBand {
+    /// The band.
+    pub band: Band,
+    /// The resonance of its resonant branch.
+    pub resonance: Resonance,
+}
+
+/// Multiple-solution bands separated by what they are: where the up and down sweeps differ
+/// (as [`hysteresis_bands`] finds them), each speed is labelled by the dominant order of the
+/// branch with the larger response there (the resonant one), and a band ends where the label
+/// changes. So a region where the order-1/2 branch and the primary branch follow one another
+/// without a gap (low damping, where bands merge) is reported as two bands, each with its
+/// own width.
+pub fn labelled_bands(
+    points: &[PointResult],
+    metric: Metric,
+    crit: HysteresisCriterion,
+) -> Vec<LabelledBand> {
+    let pick = |dir: Direction| {
+        let mut v: Vec<&PointResult> = points.iter().filter(|p| p.direction == dir).collect();
+        v.sort_by(|a, b| a.rpm.total_cmp(&b.rpm));
+        v
+    };
+    let (up, down) = (pick(Direction::Up), pick(Direction::Down));
+    if up.len() != down.len() || up.iter().zip(&down).any(|(u, d)| u.rpm != d.rpm) {
+        return Vec::new();
+    }
+    let curve_max = up
+        .iter()
+        .chain(&down)
+        .map(|p| metric.of(p))
+        .fold(0.0, f64::max);
+    let mut out: Vec<LabelledBand> = Vec::new();
+    let mut open = false;
+    for (u, d) in up.iter().zip(&down) {
+        let (vu, vd) = (metric.of(u), metric.of(d));
+        let diff = (vu - vd).abs();
+        let rel = diff / vu.max(vd).max(f64::MIN_POSITIVE);
+        let hit = rel > crit.relative && diff > crit.of_curve_max * curve_max;
+        if hit {
+            let resonant = if vu >= vd { u } else { d };
+            let resonance = Resonance::of_order(resonant.dominant_order);
+            match out.last_mut() {
+                Some(b) if open && b.resonance == resonance => {
+                    b.band.to_rpm = u.rpm;
+                    b.band.max_difference = b.band.max_difference.max(diff);
+                    b.band.max_relative_difference = b.band.max_relative_difference.max(rel);
+                }
+                _ => out.push(LabelledBand {
+                    band: Band {
+                        from_rpm: u.rpm,
+                        to_rpm: u.rpm,
+                        max_difference: diff,
+                        max_relative_difference: rel,
+                    },
+                    resonance,
+                }),
+            }
+        }
+        open = hit;
+    }
+    out
+}
+
 /// A jump: between two successive speeds of one sweep direction the response changes by a
 /// large factor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -286,6 +397,75 @@ pub(crate) mod tests {
 
     fn grid() -> Vec<f64> {
         (0..=120).map(|i| 500.0 + 50.0 * i as f64).collect()
+    }
+
+    /// Two adjacent multiple-solution regions that merge into one up/down band (the down sweep
+    /// rides an order-1/2 branch from 6000 to 2000 rpm, then the primary branch down to 1250):
+    /// the labelled detector reports two bands, with their own widths and kinds, where the
+    /// plain one reports a single 4750-rpm band.
+    #[test]
+    fn merged_bands_are_separated_by_what_they_are() {
+        let g = grid();
+        let mut pts = synthetic(
+            &g,
+            |_| 1e-6,
+            |r| {
+                if (1250.0..=6000.0).contains(&r) {
+                    2e-5
+                } else {
+                    1e-6
+                }
+            },
+        );
+        for p in &mut pts {
+            p.dominant_order = Some(match (p.direction, p.rpm) {
+                (Direction::Down, r) if (2000.0..=6000.0).contains(&r) => 0.5,
+                (Direction::Down, _) => 1.0,
+                _ => 2.0,
+            });
+        }
+        let plain = hysteresis_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default());
+        assert_eq!(plain.len(), 1);
+        assert_eq!((plain[0].from_rpm, plain[0].to_rpm), (1250.0, 6000.0));
+        let l = labelled_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default());
+        assert_eq!(l.len(), 2, "{l:?}");
+        assert_eq!(l[0].resonance, Resonance::Primary);
+        assert_eq!((l[0].band.from_rpm, l[0].band.to_rpm), (1250.0, 1950.0));
+        assert_eq!(l[1].resonance, Resonance::Parametric);
+        assert_eq!((l[1].band.from_rpm, l[1].band.to_rpm), (2000.0, 6000.0));
+        // A band where the up sweep is the resonant branch takes the up sweep's order.
+        let mut pts = synthetic(
+            &g,
+            |r| {
+                if (1000.0..=1200.0).contains(&r) {
+                    2e-5
+                } else {
+                    1e-6
+                }
+            },
+            |_| 1e-6,
+        );
+        for p in &mut pts {
+            p.dominant_order = Some(if p.direction == Direction::Up {
+                2.0
+            } else {
+                1.0
+            });
+        }
+        let l = labelled_bands(&pts, Metric::DteRmsAc, HysteresisCriterion::default());
+        assert_eq!(l.len(), 1);
+        assert_eq!(l[0].resonance, Resonance::Superharmonic(2));
+        assert_eq!(l[0].band.width_rpm(), 200.0);
+    }
+
+    #[test]
+    fn orders_name_resonances() {
+        assert_eq!(Resonance::of_order(Some(1.01)), Resonance::Primary);
+        assert_eq!(Resonance::of_order(Some(0.499)), Resonance::Parametric);
+        assert_eq!(Resonance::of_order(Some(2.97)), Resonance::Superharmonic(3));
+        assert_eq!(Resonance::of_order(Some(1.5)), Resonance::Other);
+        assert_eq!(Resonance::of_order(None), Resonance::Other);
+        assert_eq!(Resonance::of_order(Some(f64::NAN)), Resonance::Other);
     }
 
     /// A softening resonance: the down sweep stays on the high branch from 3300 down to 2700

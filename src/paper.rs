@@ -7,8 +7,8 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 use crate::analysis::{
-    branch, envelope, hysteresis_bands, jumps, level, max_in, peak, prominence, Band,
-    HysteresisCriterion, Metric,
+    branch, envelope, hysteresis_bands, jumps, labelled_bands, level, max_in, peak, prominence,
+    Band, HysteresisCriterion, LabelledBand, Metric, Resonance,
 };
 use crate::params::{Config, GearKind, SubPair, ToothStiffnessBasis};
 use crate::spectrum::Window;
@@ -751,6 +751,30 @@ impl Ctx<'_> {
             HysteresisCriterion::default(),
         ))
     }
+    fn labelled(&self, id: &str) -> Result<Vec<LabelledBand>, String> {
+        Ok(labelled_bands(
+            self.pts(id)?,
+            LEVEL_METRIC,
+            HysteresisCriterion::default(),
+        ))
+    }
+}
+
+fn labelled_text(b: &[LabelledBand]) -> String {
+    if b.is_empty() {
+        return "none".into();
+    }
+    b.iter()
+        .map(|b| {
+            format!(
+                "{:.0}-{:.0} rpm {}",
+                b.band.from_rpm,
+                b.band.to_rpm,
+                b.resonance.name()
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn bands_text(b: &[Band]) -> String {
@@ -1108,11 +1132,14 @@ fn claim8(cx: &Ctx) -> Eval {
     let w002 = widest_near_primary("phasing-zeta0.02")?;
     let w004 = widest_near_primary("phasing-zeta0.04")?;
     let w007 = widest_near_primary("phasing-cr1.75")?;
-    let sup = cx
-        .bands("normal-zeta0.04")?
+    // The normal gear's superharmonic band: the order-2 region near f_n / 2, separated from
+    // the primary and order-1/2 regions it can merge with at low damping.
+    let normal = cx.labelled("normal-zeta0.04")?;
+    let sup = normal
         .iter()
-        .filter(|b| b.overlaps(0.6 * cx.f_pr / 2.0, 1.15 * cx.f_pr / 2.0))
-        .map(|b| b.width_rpm())
+        .filter(|b| b.resonance == Resonance::Superharmonic(2))
+        .filter(|b| b.band.overlaps(0.6 * cx.f_pr / 2.0, 1.15 * cx.f_pr / 2.0))
+        .map(|b| b.band.width_rpm())
         .fold(0.0, f64::max);
     let dom = |id: &str| -> Result<Option<f64>, String> {
         let pts = cx.pts(id)?;
@@ -1127,10 +1154,11 @@ fn claim8(cx: &Ctx) -> Eval {
     let d002 = dom("phasing-zeta0.02")?;
     let sub_dominates = d002.is_some_and(|o| (o - 1.0).abs() < 0.05);
     Ok((
-        "(a) the response level (mean AC RMS DTE) falls at every step of zeta = 0.02, 0.04, 0.07, 0.10, 0.15; (b) at zeta = 0.02 the phasing gear's largest response is the subharmonic one (dominant mesh order 1), and its widest multiple-solution band touching 0.6-1.15 f_n at zeta 0.02 and 0.04 is wider than the normal gear's superharmonic band at zeta 0.04, while at zeta 0.07 it is narrower.".into(),
+        "(a) the response level (mean AC RMS DTE) falls at every step of zeta = 0.02, 0.04, 0.07, 0.10, 0.15; (b) at zeta = 0.02 the phasing gear's largest response is the subharmonic one (dominant mesh order 1), and its widest multiple-solution band touching 0.6-1.15 f_n at zeta 0.02 and 0.04 is wider than the normal gear's superharmonic band at zeta 0.04 (its order-2 multiple-solution band touching 0.6-1.15 f_n / 2, each band labelled by the dominant order of its resonant branch, so that merged primary and order-1/2 regions are not counted), while at zeta 0.07 it is narrower.".into(),
         vec![
             lv.iter().map(|(z, _, l)| format!("zeta {z}: {}", um(*l))).collect::<Vec<_>>().join(", "),
             format!("phasing widest band near f_n: zeta 0.02: {w002:.0} rpm, 0.04: {w004:.0} rpm, 0.07: {w007:.0} rpm; normal zeta 0.04 superharmonic band: {sup:.0} rpm"),
+            format!("normal zeta 0.04 bands by kind: {}", labelled_text(&normal)),
             format!("dominant order at the phasing zeta 0.02 peak: {}", d002.map(|o| format!("{o:.3}")).unwrap_or("-".into())),
         ],
         vec![falls, sub_dominates && w002 > sup && w004 > sup && w007 < w004],

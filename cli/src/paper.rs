@@ -13,6 +13,7 @@ use gearphase::analysis::{branch, level, Metric};
 use gearphase::paper::{
     self, ClaimResult, CurveResult, FigureKind, PaperOptions, Plan, Results, Verdict, UNEQUAL_PAIRS,
 };
+use gearphase::params::Method;
 use gearphase::spectrum::Window;
 use gearphase::sweep::{Direction, POINT_COLUMNS};
 use gearphase::trace::TRACE_COLUMNS;
@@ -38,8 +39,18 @@ pub fn run(
     };
     opts.base.solver.method = method;
     let plan = paper::plan(&opts);
+    // The same study with the other integrator, so that every verdict is seen under both: the
+    // paper's RK5 (the reproduction) and the exact event-driven solver (no discretisation
+    // error); a verdict that moves with the integrator is flagged in the report.
+    let other = match method {
+        Method::Exact => Method::Rk5,
+        _ => Method::Exact,
+    };
+    let mut other_opts = opts.clone();
+    other_opts.base.solver.method = other;
+    let other_plan = paper::plan(&other_opts);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let bar = pb(plan.work_units());
+    let bar = pb(plan.work_units() + other_plan.work_units());
     bar.set_message(format!(
         "{} curves, {} traces",
         plan.curves.len(),
@@ -48,6 +59,17 @@ pub fn run(
     let t = Instant::now();
     let results = paper::run(&plan, &|n| bar.inc(n));
     let compute_s = t.elapsed().as_secs_f64();
+    bar.set_message(format!(
+        "cross-check with the {} solver",
+        method_name(other)
+    ));
+    let t2 = Instant::now();
+    let other_results = paper::run(&other_plan, &|n| bar.inc(n));
+    let cross = CrossCheck {
+        method: other,
+        claims: paper::evaluate(&other_plan, &other_results),
+        compute_s: t2.elapsed().as_secs_f64(),
+    };
     bar.set_message("figures and report");
     let claims = paper::evaluate(&plan, &results);
     let mut written = Written { files: Vec::new() };
@@ -56,18 +78,22 @@ pub fn run(
     let total_s = t.elapsed().as_secs_f64();
     write_reports(
         out,
-        &plan,
-        &results,
-        &claims,
-        quick,
-        compute_s,
-        total_s,
+        Study {
+            plan: &plan,
+            results: &results,
+            claims: &claims,
+            cross: &cross,
+            quick,
+            compute_s,
+            total_s,
+        },
         periodic,
         &mut written,
     )?;
     bar.finish_and_clear();
     print_summary(
         &claims,
+        &cross,
         &results,
         out,
         compute_s,
@@ -484,17 +510,61 @@ th{{background:#eee}}img{{max-width:100%;border:1px solid #ddd}}pre{{background:
 }
 
 #[allow(clippy::too_many_arguments)]
-fn write_reports(
-    out: &Path,
-    plan: &Plan,
-    results: &Results,
-    claims: &[ClaimResult],
+/// The study's verdicts under the other integrator.
+struct CrossCheck {
+    method: Method,
+    claims: Vec<ClaimResult>,
+    compute_s: f64,
+}
+
+impl CrossCheck {
+    fn of(&self, number: u32) -> Option<&ClaimResult> {
+        self.claims.iter().find(|c| c.number == number)
+    }
+
+    fn differing<'a>(&self, claims: &'a [ClaimResult]) -> Vec<&'a ClaimResult> {
+        claims
+            .iter()
+            .filter(|c| self.of(c.number).is_some_and(|o| o.verdict != c.verdict))
+            .collect()
+    }
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Rk5 => "RK5",
+        Method::Reference => "reference",
+        Method::Exact => "exact",
+    }
+}
+
+/// What one `paper` run computed, for the report.
+#[derive(Clone, Copy)]
+struct Study<'a> {
+    plan: &'a Plan,
+    results: &'a Results,
+    claims: &'a [ClaimResult],
+    cross: &'a CrossCheck,
     quick: bool,
     compute_s: f64,
     total_s: f64,
+}
+
+fn write_reports(
+    out: &Path,
+    study: Study<'_>,
     periodic: Vec<Block>,
     written: &mut Written,
 ) -> anyhow::Result<()> {
+    let Study {
+        plan,
+        results,
+        claims,
+        cross,
+        quick,
+        compute_s,
+        total_s,
+    } = study;
     let cfg = &plan.options.base;
     let d = cfg.derived();
     let g = plan.options.grid.rpm();
@@ -531,20 +601,44 @@ fn write_reports(
     b.push(Block::P("Every claim is judged by a criterion stated before its numbers; a claim that the model does not reproduce is reported as such. The response level used throughout is the RMS of DTE minus its mean (the vibration): RDTE of Eq. 7 includes the backlash offset b = 200 µm and changes only in its third digit, and ODTE of Eq. 7 scales with the sample interval. Both are in every figure and CSV as well.".into()));
 
     b.push(Block::H(2, "Claims".into()));
+    let main = method_name(cfg.solver.method);
+    let second = method_name(cross.method);
+    let differ = cross.differing(claims);
+    b.push(Block::P(format!(
+        "Headline verdicts are the {main} solver's{}; the same study with the {second} solver ({:.1} s) stands beside them, so that a verdict that moves with the integrator's discretisation error shows. {}",
+        if cfg.solver.method == Method::Rk5 { " (the paper's method, at its step: the reproduction)" } else { "" },
+        cross.compute_s,
+        if differ.is_empty() {
+            "Both solvers give the same verdict for every claim.".to_string()
+        } else {
+            format!(
+                "The verdicts differ for claim{} {}: see each claim for both sets of numbers.",
+                if differ.len() > 1 { "s" } else { "" },
+                differ.iter().map(|c| c.number.to_string()).collect::<Vec<_>>().join(", ")
+            )
+        }
+    )));
     b.push(Block::Table(
         vec![
             "#".into(),
             "claim".into(),
-            "verdict".into(),
+            format!("verdict ({main})"),
+            format!("verdict ({second})"),
             "measured (first line)".into(),
         ],
         claims
             .iter()
             .map(|c| {
+                let o = cross.of(c.number).map(|o| o.verdict);
                 vec![
                     c.number.to_string(),
                     c.claim.clone(),
                     c.verdict.as_str().into(),
+                    match o {
+                        Some(v) if v == c.verdict => v.as_str().to_string(),
+                        Some(v) => format!("{} (differs)", v.as_str()),
+                        None => "-".into(),
+                    },
                     c.measured.first().cloned().unwrap_or_default(),
                 ]
             })
@@ -572,6 +666,26 @@ fn write_reports(
         }
         items.push(format!("figures: {}", c.figures.join(", ")));
         b.push(Block::List(items));
+        if let Some(o) = cross.of(c.number) {
+            let mut other = vec![format!(
+                "verdict: {}{}",
+                o.verdict.as_str(),
+                if o.verdict == c.verdict {
+                    " (the same)"
+                } else {
+                    " (differs)"
+                }
+            )];
+            other.extend(o.measured.iter().cloned());
+            b.push(Block::P(format!("With the {second} solver:")));
+            b.push(Block::List(other));
+            if o.verdict != c.verdict {
+                b.push(Block::P(format!(
+                    "The verdicts differ because the numbers of the criterion move with the integrator: the {} solver's discretisation error shifts the folds of the response by a few rpm and, near a fold, decides which branch a sweep lands on, and so where the multiple-solution bands start and end. The exact solver has no discretisation error; the numbers above, side by side, say by how much the verdict depends on it.",
+                    method_name(Method::Rk5)
+                )));
+            }
+        }
     }
 
     b.extend(periodic);
@@ -776,7 +890,14 @@ fn write_reports(
     let json = serde_json::json!({
         "quick": quick,
         "compute_seconds": compute_s,
+        "solver": method_name(cfg.solver.method),
         "claims": claims,
+        "cross_check": {
+            "solver": method_name(cross.method),
+            "compute_seconds": cross.compute_s,
+            "claims": cross.claims,
+            "differing": cross.differing(claims).iter().map(|c| c.number).collect::<Vec<_>>(),
+        },
         "derived": d,
         "curves": results.curves.values().map(|c| serde_json::json!({
             "id": c.spec.id, "points": c.points.len(), "error": c.error })).collect::<Vec<_>>(),
@@ -791,6 +912,7 @@ fn write_reports(
 
 fn print_summary(
     claims: &[ClaimResult],
+    cross: &CrossCheck,
     results: &Results,
     out: &Path,
     compute_s: f64,
@@ -805,13 +927,26 @@ fn print_summary(
         results.curves.len()
     )?;
     writeln!(o)?;
-    writeln!(o, "{:>3}  {:<15} claim", "#", "verdict")?;
+    writeln!(
+        o,
+        "{:>3}  {:<15} {:<15} claim",
+        "#",
+        "verdict",
+        method_name(cross.method)
+    )?;
     for c in claims {
-        let mut text: String = c.claim.chars().take(90).collect();
-        if c.claim.chars().count() > 90 {
+        let mut text: String = c.claim.chars().take(76).collect();
+        if c.claim.chars().count() > 76 {
             text.push('…');
         }
-        writeln!(o, "{:>3}  {:<15} {text}", c.number, c.verdict.as_str())?;
+        let other = cross.of(c.number).map_or("-", |o| o.verdict.as_str());
+        writeln!(
+            o,
+            "{:>3}  {:<15} {:<15} {text}",
+            c.number,
+            c.verdict.as_str(),
+            other
+        )?;
     }
     let n = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
     writeln!(o)?;
@@ -823,6 +958,25 @@ fn print_summary(
         n(Verdict::NotReproduced),
         n(Verdict::NotEvaluated),
         out.join("report.html").display()
+    )?;
+    let differ = cross.differing(claims);
+    writeln!(
+        o,
+        "The {} solver gives {} for every claim.",
+        method_name(cross.method),
+        if differ.is_empty() {
+            "the same verdict".to_string()
+        } else {
+            format!(
+                "the same verdict except claim{} {}",
+                if differ.len() > 1 { "s" } else { "" },
+                differ
+                    .iter()
+                    .map(|c| c.number.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
     )?;
     Ok(())
 }

@@ -68,6 +68,15 @@ fn quick_paper_writes_everything() {
         serde_json::from_str(&std::fs::read_to_string(out.join("claims.json")).unwrap()).unwrap();
     let list = claims["claims"].as_array().unwrap();
     assert_eq!(list.len(), 11);
+    // Every verdict is also computed with the other integrator, side by side.
+    assert_eq!(claims["solver"], "RK5");
+    assert_eq!(claims["cross_check"]["solver"], "exact");
+    assert_eq!(
+        claims["cross_check"]["claims"].as_array().unwrap().len(),
+        11
+    );
+    assert!(md.contains("verdict (RK5)") && md.contains("verdict (exact)"));
+    assert!(md.contains("With the exact solver:"));
     for c in list {
         let v = c["verdict"].as_str().unwrap();
         assert!(["reproduced", "partly", "not-reproduced", "not-evaluated"].contains(&v));
