@@ -167,7 +167,6 @@ pub fn branch_figure<DB: DrawingBackend>(
     c: &Continued,
     sweeps: &[PointResult],
 ) -> anyhow::Result<()> {
-    let font = "sans-serif";
     root.fill(&WHITE).map_err(err)?;
     let all = c.branches.iter().flat_map(|b| b.points.iter());
     let (mut x0, mut x1, mut y1) = (f64::INFINITY, 0.0f64, 0.0f64);
@@ -188,6 +187,7 @@ pub fn branch_figure<DB: DrawingBackend>(
             x_desc: "input speed (rpm)",
             y_desc: "peak-to-peak DTE (µm)",
             text: 13,
+            whole_x: true,
             ..plot::Frame::default()
         },
         x0..x1,
@@ -274,13 +274,7 @@ pub fn branch_figure<DB: DrawingBackend>(
             .label(name)
             .legend(move |(x, y)| Circle::new((x + 10, y), 3, col.filled()));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((font, 13))
-        .draw()
-        .map_err(err)?;
+    plot::legend(&mut chart)?;
     Ok(())
 }
 

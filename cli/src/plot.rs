@@ -95,6 +95,21 @@ impl Default for Frame<'_> {
     }
 }
 
+/// The legend of a chart in the house style (upper right, translucent box).
+pub fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
 /// A vertical colour bar: a chart over `[0, 1] x y` with only its y axis, described `desc`.
 pub fn colour_bar<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
@@ -315,14 +330,7 @@ pub fn sweep_figure<DB: DrawingBackend>(
             }
         }
         if k == 0 {
-            chart
-                .configure_series_labels()
-                .label_font((FONT, 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.4))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart)?;
         }
     }
     Ok(())
@@ -569,13 +577,6 @@ pub fn offset_figure<DB: DrawingBackend>(
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], col.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart)?;
     Ok(())
 }
