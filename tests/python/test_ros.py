@@ -679,7 +679,8 @@ def test_three_faces_agree_on_every_range(run_node):
     fmu_params = [v for v in md.modelVariables
                   if v.causality == "parameter" and "[" not in v.name and v.name != "mesh.sub_pair_count"]
     assert len(fmu_params) >= 20
-    node = run_node("-p", "publish_rate:=100.0")
+    # The default publish rate (1 kHz): at 1e-9 s, one period is 1e6 steps, the node's bound.
+    node = run_node()
     peer = Peer().read("/gear_pair/dte", T.Float64).start()
     fqn = "/gear_pair"
     probed = 0
