@@ -102,6 +102,36 @@ pub fn read_config(path: &std::path::Path) -> Result<String, ConfigError> {
     String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8 text: {e}")))
 }
 
+/// The help of a flag that sets schema field `path`, in the flag's unit (`scale` from SI):
+/// the row's description and symbol, its range and the paper's value, so that no range is
+/// written twice.
+pub fn schema_help(path: &str, scale: f64, unit: &str) -> String {
+    use gearphase::schema::{fmt_number, Value};
+    let Some(f) = gearphase::schema::field(path) else {
+        return String::new();
+    };
+    let paper = match f.get(&Config::default()) {
+        Value::Real(x) => fmt_number(x * scale),
+        Value::Integer(i) => i.to_string(),
+        v => v.to_string(),
+    };
+    let what: Vec<&str> = [f.symbol, unit]
+        .into_iter()
+        .filter(|s| !s.is_empty())
+        .collect();
+    let what = if what.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", what.join(", "))
+    };
+    format!(
+        "{}{what}; in [{}, {}] (paper: {paper}; config {path})",
+        f.description,
+        fmt_number(f.min * scale),
+        fmt_number(f.max * scale)
+    )
+}
+
 /// Gear kinds as flags.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum GearFlag {
@@ -167,11 +197,10 @@ pub struct ModelArgs {
     /// base pitch); repeat for each, e.g. --sub-pair 0.5:1.4:0 --sub-pair 0.5:1.6:0.6.
     #[arg(long, value_name = "W:CR:PHASE", conflicts_with = "gear")]
     pub sub_pair: Vec<String>,
-    /// Contact ratio CR, in [1, 2] (paper: 1.75).
-    #[arg(long, allow_hyphen_values = true)]
+    // Help texts of the model flags come from the schema (description, range, paper's value).
+    #[arg(long, allow_hyphen_values = true, help = schema_help("mesh.contact_ratio", 1.0, ""))]
     pub cr: Option<f64>,
-    /// Mesh damping ratio zeta (paper: 0.07).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, help = schema_help("mesh.damping_ratio", 1.0, ""))]
     pub zeta: Option<f64>,
     /// Which inertias turn zeta into a damping coefficient (Eq. 5 uses the gears').
     #[arg(long, value_enum)]
@@ -179,30 +208,24 @@ pub struct ModelArgs {
     /// When the damping force acts.
     #[arg(long, value_enum)]
     pub damping_when: Option<DampingWhenFlag>,
-    /// Total backlash 2b, µm (paper: 400).
-    #[arg(long, allow_hyphen_values = true, value_name = "UM")]
+    #[arg(long, allow_hyphen_values = true, value_name = "UM", help = schema_help("gear.backlash_m", 1e6, "µm"))]
     pub backlash_um: Option<f64>,
-    /// Input torque Ti, N m; the load torque follows as (r2/r1) Ti (paper: 150).
-    #[arg(long, allow_hyphen_values = true, value_name = "N_M")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N_M", help = schema_help("load.input_torque_n_m", 1.0, "N m; the load torque follows as (r2/r1) Ti"))]
     pub torque: Option<f64>,
-    /// Mean mesh stiffness k0, N/m (paper: 462.1e6).
-    #[arg(long, allow_hyphen_values = true, value_name = "N_PER_M")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N_PER_M", help = schema_help("mesh.mean_stiffness_n_m", 1.0, "N/m"))]
     pub k0: Option<f64>,
     /// Terms L of the Fourier series of s(t) (Eq. 6), or `exact` for the true sawtooth
     /// (paper: 30).
     #[arg(long, allow_hyphen_values = true, value_name = "L|exact")]
     pub fourier_terms: Option<String>,
-    /// Time step and sample interval, s (paper: 1e-5).
-    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    #[arg(long, allow_hyphen_values = true, value_name = "S", help = schema_help("solver.step_s", 1.0, "s"))]
     pub dt: Option<f64>,
     /// Integrator.
     #[arg(long, value_enum)]
     pub solver: Option<SolverFlag>,
-    /// Samples discarded after each speed change (paper: 100000).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, help = schema_help("sweep.discard", 1.0, ""))]
     pub discard: Option<u64>,
-    /// Samples averaged at each speed (paper: 20000).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, help = schema_help("sweep.average", 1.0, ""))]
     pub average: Option<u64>,
 }
 
@@ -249,9 +272,7 @@ impl ModelArgs {
             };
         }
         if let Some(v) = self.backlash_um {
-            if !v.is_finite() {
-                return Err(ConfigError::out_of_range("--backlash-um", v, "[0, 1e5] µm").into());
-            }
+            // Checked by the schema as gear.backlash_m (a NaN stays NaN and is refused there).
             cfg.gear.backlash_m = v * 1e-6;
         }
         if let Some(v) = self.torque {

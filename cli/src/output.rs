@@ -5,6 +5,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use gearphase::schema::Choice;
 use gearphase::stiffness::MeshStiffness;
 use gearphase::{Config, ConfigError};
 
@@ -143,7 +144,7 @@ pub fn print_params(o: &mut dyn Write, cfg: &Config) -> std::io::Result<()> {
     let k = MeshStiffness::new(cfg);
     let um = |x: f64| format!("{:.4} µm", x * 1e6);
     let rows: Vec<(&str, String)> = vec![
-        ("gear", format!("{:?}", m.gear).to_lowercase()),
+        ("gear", m.gear.name().to_string()),
         (
             "teeth z1, z2",
             format!("{}, {}", g.teeth_pinion, g.teeth_gear),
@@ -173,7 +174,7 @@ pub fn print_params(o: &mut dyn Write, cfg: &Config) -> std::io::Result<()> {
         ("contact ratio CR", format!("{}", m.contact_ratio)),
         (
             "damping ratio zeta",
-            format!("{} ({:?})", m.damping_ratio, m.damping_basis),
+            format!("{} ({})", m.damping_ratio, m.damping_basis.name()),
         ),
         (
             "Fourier terms L",
@@ -192,7 +193,11 @@ pub fn print_params(o: &mut dyn Write, cfg: &Config) -> std::io::Result<()> {
         ),
         (
             "solver",
-            format!("{:?}, step {:e} s", cfg.solver.method, cfg.solver.step_s),
+            format!(
+                "{}, step {:e} s",
+                cfg.solver.method.name(),
+                cfg.solver.step_s
+            ),
         ),
         (
             "discard / average",

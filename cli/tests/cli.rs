@@ -686,3 +686,38 @@ fn continuation_stays_in_its_range() {
     }
     assert!(rows > 5, "{text}");
 }
+
+/// The model flags' help comes from the schema: each names its config path and the schema's
+/// range (no range is written in the CLI).
+#[test]
+fn flag_help_is_the_schema() {
+    let help = String::from_utf8_lossy(&gearphase(&["sweep", "--help"]).stdout).into_owned();
+    let flat = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    for f in gearphase::schema::FIELDS {
+        let path = f.name;
+        let used = [
+            "mesh.contact_ratio",
+            "mesh.damping_ratio",
+            "mesh.mean_stiffness_n_m",
+            "solver.step_s",
+            "sweep.discard",
+            "sweep.average",
+        ];
+        if used.contains(&path) {
+            let range = format!(
+                "in [{}, {}]",
+                gearphase::schema::fmt_number(f.min),
+                gearphase::schema::fmt_number(f.max)
+            );
+            assert!(
+                flat.contains(&format!("{range} (paper: ")),
+                "{path}: {range}"
+            );
+            assert!(flat.contains(&format!("config {path})")), "{path}");
+        }
+    }
+    assert!(
+        flat.contains("(2b, µm); in [0, 1e5] (paper: 400; config gear.backlash_m)"),
+        "{flat}"
+    );
+}

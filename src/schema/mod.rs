@@ -614,9 +614,9 @@ pub static FIELDS: &[Field<Config>] = &[
     integer!("solver.reference_substeps", "", [1, 1000], Yes, Model,
         "RK5 sub-steps per step in the reference mode", u32, solver.reference_substeps),
     integer!("sweep.discard", "", [0, 1_000_000_000u64], Yes, Protocol,
-        "Samples discarded after each speed change of a sweep (paper: 1e5)", u64, sweep.discard),
+        "Samples discarded after each speed change of a sweep", u64, sweep.discard),
     integer!("sweep.average", "", [2, 100_000_000u64], Yes, Protocol,
-        "Samples averaged at each speed of a sweep (paper: 2e4)", u64, sweep.average),
+        "Samples averaged at each speed of a sweep", u64, sweep.average),
 ];
 
 /// A real field of a [`SubPair`].
