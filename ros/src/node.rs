@@ -491,6 +491,7 @@ impl Loop<'_> {
         while !stop.load(Ordering::Relaxed) {
             let period = 1.0 / self.settings.node.publish_rate_hz;
             t_pub += period;
+            let mut params_changed = false;
             if rtf > 0.0 {
                 // Both spans are bounded (rtf >= 1e-6, publish_rate >= 1 Hz); saturate anyway.
                 let span = |s: f64| {
@@ -502,13 +503,19 @@ impl Loop<'_> {
                 let now = Instant::now();
                 if due > now {
                     // In slices, so that a slow pacing (real_time_factor 1e-6 at 1 Hz is a
-                    // wait of 1e6 s) never delays shutdown by more than a slice.
+                    // wait of 1e6 s) never delays shutdown, or a parameter request, by more
+                    // than a slice; a parameter change ends the wait (pacing re-anchors below
+                    // if it changed).
                     while !stop.load(Ordering::Relaxed) {
                         let left = due.saturating_duration_since(Instant::now());
                         if left.is_zero() {
                             break;
                         }
                         std::thread::sleep(left.min(Duration::from_millis(50)));
+                        if self.serve_parameters() | params_changed {
+                            params_changed = true;
+                            break;
+                        }
                     }
                     if stop.load(Ordering::Relaxed) {
                         break;
@@ -528,7 +535,7 @@ impl Loop<'_> {
             self.finish_rebuild();
             // Every tick: discovery events queue only 8 deep and are dropped beyond.
             self.check_duplicate_name();
-            if self.serve_parameters() {
+            if self.serve_parameters() | params_changed {
                 let new_rtf = self.settings.node.real_time_factor;
                 if new_rtf != rtf {
                     rtf = new_rtf;

@@ -800,3 +800,24 @@ def test_shutdown_is_prompt_under_slow_pacing(run_node):
     t0 = time.monotonic()
     assert node.stop() == 0
     assert time.monotonic() - t0 < 1.5
+
+
+def test_parameters_answered_under_slow_pacing(run_node):
+    """With a publish period of 1000 s of wall time (1 Hz at real_time_factor 1e-3), the
+    parameter services still answer within a slice of the wait."""
+    node = run_node("-p", "publish_rate:=1.0", "-p", "real_time_factor:=1e-3")
+    peer = Peer().read("/gear_pair/dte", T.Float64).start()
+    try:
+        # No /dte yet: the first publish instant is 1000 s of wall time away. The services match
+        # and answer anyway.
+        get = Service(peer, "/gear_pair", "get_parameters", T.GetParametersRequest, T.GetParametersResponse)
+        setp = Service(peer, "/gear_pair", "set_parameters", T.SetParametersRequest, T.SetParametersResponse)
+        vals = get.call(T.GetParametersRequest(names=["publish_rate"]), timeout=10.0)
+        assert vals.values[0].double_value == 1.0
+        res = setp.call(T.SetParametersRequest(parameters=[T.Parameter("real_time_factor", pv_double(0.0))]), timeout=5.0)
+        assert res.results[0].successful, res.results[0].reason
+        # Unpaced now: /dte flows again.
+        peer.wait_for("/gear_pair/dte", after=time.monotonic() + 0.1, timeout=5)
+    finally:
+        peer.close()
+    assert node.stop() == 0
