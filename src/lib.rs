@@ -16,6 +16,8 @@
 //!   and real-time loops alike;
 //! - [`sweep`]: the up/down speed sweeps of section 4 with the metrics of Eq. 7;
 //! - [`trace`] and [`spectrum`]: time traces, phase planes and spectra (Figs. 11, 12);
+//! - [`train`]: gear trains (bodies, shafts, meshes) and their linear modes; the pair is the
+//!   smallest train;
 //! - [`mod@reference`]: closed-form solutions the tests and benchmarks check against.
 //!
 //! ```
@@ -47,6 +49,7 @@ pub mod spectrum;
 pub mod stiffness;
 pub mod sweep;
 pub mod trace;
+pub mod train;
 
 pub use error::{ConfigError, SimError};
 pub use model::{Contact, Model};

@@ -185,6 +185,26 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
         #[command(flatten)]
         model: ModelArgs,
     },
+    /// Natural frequencies and mode shapes of a gear train at mean mesh stiffness (the pair of
+    /// the model flags, or a train file); rigid-body modes are marked.
+    #[command(after_help = "\
+A train file is TOML with [[body]] (name, inertia_kg_m2), [[shaft]] (from, to,
+stiffness_n_m_rad, damping_n_m_s_rad; body indices from 0) and [[mesh]] (driver, driven,
+base_radius_driver_m, base_radius_driven_m, teeth_driver, mean_stiffness_n_m) tables.
+Columns: mode,frequency_hz,rigid,shape (the bodies' angles, mass-normalised, separated by ;).
+
+Example: gearphase modes                      # the paper pair: 0 Hz (rigid) and 2716.9 Hz
+         gearphase modes --train reducer.toml --format json")]
+    Modes {
+        /// Train file (TOML); the pair of the model flags if absent.
+        #[arg(long, value_name = "FILE")]
+        train: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: Format,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
     /// Print the parameters and every derived quantity (p_b, s1, s2, s_b, s_c, s_d, k_min,
     /// k_max, k_m, c, m_e, f_n, resonance speeds, ...).
     Params {
@@ -659,6 +679,62 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     best.offset,
                     best.peak_rms_m * 1e6
                 );
+            }
+            Ok(())
+        }
+        Command::Modes {
+            train,
+            format,
+            model,
+        } => {
+            let t = match &train {
+                Some(path) => {
+                    let text = args::read_config(path)?;
+                    toml::from_str::<gearphase::train::Train>(&text).map_err(|e| {
+                        ConfigError::Parse {
+                            origin: path.display().to_string(),
+                            message: e
+                                .to_string()
+                                .trim_end()
+                                .lines()
+                                .map(gearphase::params::clip)
+                                .collect::<Vec<_>>()
+                                .join("\n"),
+                        }
+                    })?
+                }
+                None => gearphase::train::Train::from_pair(&model.config()?),
+            };
+            let modes = t.modes().map_err(|e| ConfigError::Parse {
+                origin: train
+                    .as_ref()
+                    .map_or("(the pair)".into(), |p| p.display().to_string()),
+                message: e.to_string(),
+            })?;
+            let stdout = std::io::stdout();
+            let mut o = stdout.lock();
+            match format {
+                Format::Json => {
+                    serde_json::to_writer_pretty(
+                        &mut o,
+                        &serde_json::json!({ "train": t, "modes": modes }),
+                    )?;
+                    writeln!(o)?;
+                }
+                Format::Csv => {
+                    writeln!(o, "mode,frequency_hz,rigid,shape")?;
+                    for (i, m) in modes.iter().enumerate() {
+                        let shape: Vec<String> = m.shape.iter().map(|x| x.to_string()).collect();
+                        writeln!(
+                            o,
+                            "{},{},{},{}",
+                            i + 1,
+                            m.frequency_hz,
+                            m.rigid,
+                            shape.join(";")
+                        )?;
+                    }
+                }
             }
             Ok(())
         }

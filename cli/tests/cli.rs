@@ -721,3 +721,23 @@ fn flag_help_is_the_schema() {
         "{flat}"
     );
 }
+
+/// `gearphase modes` of the paper pair: a rigid mode and f_n (reference: `params`' f_n), and a
+/// bad train file is named with its element.
+#[test]
+fn modes_of_the_pair_and_bad_trains() {
+    let o = gearphase(&["modes"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows[0], "mode,frequency_hz,rigid,shape");
+    assert!(rows[1].starts_with("1,0,true,"), "{text}");
+    let f: f64 = rows[2].split(',').nth(1).unwrap().parse().unwrap();
+    assert!((f - 2716.859).abs() < 1e-3, "{f}");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("t.toml");
+    std::fs::write(&bad, "[[body]]\nname = \"a\"\ninertia_kg_m2 = 1.0\n[[shaft]]\nfrom = 0\nto = 3\nstiffness_n_m_rad = 1.0\ndamping_n_m_s_rad = 0.0\n").unwrap();
+    let o = gearphase(&["modes", "--train", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("train.shaft[1].to"), "{}", stderr(&o));
+}
