@@ -113,36 +113,64 @@ pub fn hysteresis_bands(
     metric: Metric,
     crit: HysteresisCriterion,
 ) -> Vec<Band> {
-    let up = branch(points, Direction::Up, metric);
-    let down = branch(points, Direction::Down, metric);
-    let curve_max = up.iter().chain(&down).map(|p| p.1).fold(0.0, f64::max);
-    let mut bands: Vec<Band> = Vec::new();
+    grow_bands(points, metric, crit, |_| ())
+        .into_iter()
+        .map(|(b, ())| b)
+        .collect()
+}
+
+/// The up/down comparison shared by the band detectors: at each grid speed where the sweeps
+/// differ by more than `crit`, the band grows if `label` of the resonant (larger) point is the
+/// open band's; otherwise a new band starts. None where the directions' grids differ.
+fn grow_bands<L: PartialEq>(
+    points: &[PointResult],
+    metric: Metric,
+    crit: HysteresisCriterion,
+    label: impl Fn(&PointResult) -> L,
+) -> Vec<(Band, L)> {
+    let pick = |dir: Direction| {
+        let mut v: Vec<&PointResult> = points.iter().filter(|p| p.direction == dir).collect();
+        v.sort_by(|a, b| a.rpm.total_cmp(&b.rpm));
+        v
+    };
+    let (up, down) = (pick(Direction::Up), pick(Direction::Down));
+    let curve_max = up
+        .iter()
+        .chain(&down)
+        .map(|p| metric.of(p))
+        .fold(0.0, f64::max);
+    let mut out: Vec<(Band, L)> = Vec::new();
     let mut open = false;
     for (u, d) in up.iter().zip(&down) {
-        if u.0 != d.0 {
+        if u.rpm != d.rpm {
             return Vec::new();
         }
-        let diff = (u.1 - d.1).abs();
-        let rel = diff / u.1.max(d.1).max(f64::MIN_POSITIVE);
+        let (vu, vd) = (metric.of(u), metric.of(d));
+        let diff = (vu - vd).abs();
+        let rel = diff / vu.max(vd).max(f64::MIN_POSITIVE);
         let hit = rel > crit.relative && diff > crit.of_curve_max * curve_max;
         if hit {
-            match (open, bands.last_mut()) {
-                (true, Some(b)) => {
-                    b.to_rpm = u.0;
+            let l = label(if vu >= vd { u } else { d });
+            match out.last_mut() {
+                Some((b, open_label)) if open && *open_label == l => {
+                    b.to_rpm = u.rpm;
                     b.max_difference = b.max_difference.max(diff);
                     b.max_relative_difference = b.max_relative_difference.max(rel);
                 }
-                _ => bands.push(Band {
-                    from_rpm: u.0,
-                    to_rpm: u.0,
-                    max_difference: diff,
-                    max_relative_difference: rel,
-                }),
+                _ => out.push((
+                    Band {
+                        from_rpm: u.rpm,
+                        to_rpm: u.rpm,
+                        max_difference: diff,
+                        max_relative_difference: rel,
+                    },
+                    l,
+                )),
             }
         }
         open = hit;
     }
-    bands
+    out
 }
 
 /// What a multiple-solution region is, read from the dominant mesh order of its resonant
@@ -210,50 +238,12 @@ pub fn labelled_bands(
     metric: Metric,
     crit: HysteresisCriterion,
 ) -> Vec<LabelledBand> {
-    let pick = |dir: Direction| {
-        let mut v: Vec<&PointResult> = points.iter().filter(|p| p.direction == dir).collect();
-        v.sort_by(|a, b| a.rpm.total_cmp(&b.rpm));
-        v
-    };
-    let (up, down) = (pick(Direction::Up), pick(Direction::Down));
-    if up.len() != down.len() || up.iter().zip(&down).any(|(u, d)| u.rpm != d.rpm) {
-        return Vec::new();
-    }
-    let curve_max = up
-        .iter()
-        .chain(&down)
-        .map(|p| metric.of(p))
-        .fold(0.0, f64::max);
-    let mut out: Vec<LabelledBand> = Vec::new();
-    let mut open = false;
-    for (u, d) in up.iter().zip(&down) {
-        let (vu, vd) = (metric.of(u), metric.of(d));
-        let diff = (vu - vd).abs();
-        let rel = diff / vu.max(vd).max(f64::MIN_POSITIVE);
-        let hit = rel > crit.relative && diff > crit.of_curve_max * curve_max;
-        if hit {
-            let resonant = if vu >= vd { u } else { d };
-            let resonance = Resonance::of_order(resonant.dominant_order);
-            match out.last_mut() {
-                Some(b) if open && b.resonance == resonance => {
-                    b.band.to_rpm = u.rpm;
-                    b.band.max_difference = b.band.max_difference.max(diff);
-                    b.band.max_relative_difference = b.band.max_relative_difference.max(rel);
-                }
-                _ => out.push(LabelledBand {
-                    band: Band {
-                        from_rpm: u.rpm,
-                        to_rpm: u.rpm,
-                        max_difference: diff,
-                        max_relative_difference: rel,
-                    },
-                    resonance,
-                }),
-            }
-        }
-        open = hit;
-    }
-    out
+    grow_bands(points, metric, crit, |p| {
+        Resonance::of_order(p.dominant_order)
+    })
+    .into_iter()
+    .map(|(band, resonance)| LabelledBand { band, resonance })
+    .collect()
 }
 
 /// A jump: between two successive speeds of one sweep direction the response changes by a

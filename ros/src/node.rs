@@ -449,9 +449,15 @@ impl Loop<'_> {
     /// Warns (once) when another participant announces a node of this node's name: its
     /// topics and services would interleave with these.
     fn check_duplicate_name(&mut self) {
+        if self.warned_duplicate {
+            return;
+        }
         let seen = (self.peers)();
+        if seen.is_empty() {
+            return;
+        }
         let fqn = self.names.fqn();
-        if !self.warned_duplicate && seen.contains(&fqn) {
+        if seen.contains(&fqn) {
             self.warned_duplicate = true;
             self.log.warn(&format!(
                 "another node named {fqn} is on this ROS domain: its topics and services \
