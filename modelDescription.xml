@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{aec56fb6-5c9e-9fa0-1f6e-187a36550ca3}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{196cbb22-9be4-6540-1970-d3d6f709655b}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GearPair" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -45,26 +45,26 @@
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
-    <SimpleType name="GearKind" description="mesh.gear">
+    <SimpleType name="MeshGear" description="mesh.gear">
       <Enumeration>
         <Item name="normal" value="1"/>
         <Item name="phasing" value="2"/>
         <Item name="sub-pairs" value="3"/>
       </Enumeration>
     </SimpleType>
-    <SimpleType name="DampingBasis" description="mesh.damping_basis">
+    <SimpleType name="MeshDampingBasis" description="mesh.damping_basis">
       <Enumeration>
         <Item name="gear-inertias" value="1"/>
         <Item name="system-inertias" value="2"/>
       </Enumeration>
     </SimpleType>
-    <SimpleType name="DampingWhen" description="mesh.damping_when">
+    <SimpleType name="MeshDampingWhen" description="mesh.damping_when">
       <Enumeration>
         <Item name="always" value="1"/>
         <Item name="in-contact" value="2"/>
       </Enumeration>
     </SimpleType>
-    <SimpleType name="ToothStiffnessBasis" description="mesh.tooth_stiffness_basis">
+    <SimpleType name="MeshToothStiffnessBasis" description="mesh.tooth_stiffness_basis">
       <Enumeration>
         <Item name="mean-per-sub-pair" value="1"/>
         <Item name="equal-tooth-stiffness" value="2"/>
@@ -204,7 +204,7 @@
     </ScalarVariable>
     <!-- 30 -->
     <ScalarVariable name="mesh.gear" valueReference="115" causality="parameter" variability="fixed" initial="exact" description="Mesh stiffness function: one full-width pair, the half-pitch phasing gear (Eq. 1), or general sub-pairs (normal, phasing, sub-pairs)">
-      <Enumeration declaredType="GearKind" min="1" max="3" start="1"/>
+      <Enumeration declaredType="MeshGear" min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- 31 -->
     <ScalarVariable name="mesh.mean_stiffness_n_m" valueReference="116" causality="parameter" variability="fixed" initial="exact" description="Mean mesh stiffness over a mesh cycle (k0)">
@@ -220,11 +220,11 @@
     </ScalarVariable>
     <!-- 34 -->
     <ScalarVariable name="mesh.damping_basis" valueReference="119" causality="parameter" variability="fixed" initial="exact" description="Inertias Eq. 5 uses to turn the damping ratio into a coefficient (gear-inertias, system-inertias)">
-      <Enumeration declaredType="DampingBasis" min="1" max="2" start="1"/>
+      <Enumeration declaredType="MeshDampingBasis" min="1" max="2" start="1"/>
     </ScalarVariable>
     <!-- 35 -->
     <ScalarVariable name="mesh.damping_when" valueReference="120" causality="parameter" variability="fixed" initial="exact" description="When the mesh damping force acts (always, in-contact)">
-      <Enumeration declaredType="DampingWhen" min="1" max="2" start="1"/>
+      <Enumeration declaredType="MeshDampingWhen" min="1" max="2" start="1"/>
     </ScalarVariable>
     <!-- 36 -->
     <ScalarVariable name="mesh.fourier_terms" valueReference="121" causality="parameter" variability="fixed" initial="exact" description="Fourier terms of s(t) in Eq. 6; 0 is the exact sawtooth (L)">
@@ -232,7 +232,7 @@
     </ScalarVariable>
     <!-- 37 -->
     <ScalarVariable name="mesh.tooth_stiffness_basis" valueReference="122" causality="parameter" variability="fixed" initial="exact" description="How each sub-pair's single-tooth stiffness is set (sub-pairs only) (mean-per-sub-pair, equal-tooth-stiffness)">
-      <Enumeration declaredType="ToothStiffnessBasis" min="1" max="2" start="1"/>
+      <Enumeration declaredType="MeshToothStiffnessBasis" min="1" max="2" start="1"/>
     </ScalarVariable>
     <!-- 38 -->
     <ScalarVariable name="solver.method" valueReference="125" causality="parameter" variability="fixed" initial="exact" description="Time integration: the paper's fixed-step RK5, a reference mode cut at every event, or the exact event-driven solver (rk5, reference, exact)">

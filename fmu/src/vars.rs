@@ -110,7 +110,7 @@ pub struct Var {
     /// Base type as accessed (an enumeration is read and written as Integer).
     pub kind: Kind,
     /// Declared enumeration type of an Integer accessed as an Enumeration, if any.
-    pub enumeration: Option<&'static str>,
+    pub enumeration: Option<String>,
     /// Causality.
     pub causality: Causality,
     /// Model meaning.
@@ -166,15 +166,17 @@ pub const VR_SUB_PAIR_COUNT: u32 = 200;
 pub const VR_SUB_PAIRS: u32 = 300;
 
 /// The name of a choice field's enumeration type in modelDescription.xml.
-pub fn enumeration_name(f: &Field<Config>) -> &'static str {
-    match f.name {
-        "mesh.gear" => "GearKind",
-        "mesh.damping_basis" => "DampingBasis",
-        "mesh.damping_when" => "DampingWhen",
-        "mesh.tooth_stiffness_basis" => "ToothStiffnessBasis",
-        "solver.method" => "SolverMethod",
-        _ => "Choice",
-    }
+/// Derived from the path (`mesh.gear` -> `MeshGear`), so every choice row has its own.
+pub fn enumeration_name(f: &Field<Config>) -> String {
+    f.name
+        .split(['.', '_'])
+        .map(|w| {
+            let mut c = w.chars();
+            c.next()
+                .map(|h| h.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
+        })
+        .collect()
 }
 
 fn unit_of(u: &'static str) -> Option<&'static str> {
@@ -436,16 +438,15 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         let cfg = Config::default();
-        let mut slots = cfg.mesh.sub_pairs.clone();
-        let count = slots.len();
-        let mut c = cfg.clone();
+        let count = cfg.mesh.sub_pairs.len();
+        // The configured sub-pairs, then the list's new elements up to every slot.
+        let mut padded = cfg.clone();
         schema::SUB_PAIRS
-            .resize(&mut c, schema::SUB_PAIRS.max_len)
+            .resize(&mut padded, schema::SUB_PAIRS.max_len)
             .ok();
-        slots.extend_from_slice(&c.mesh.sub_pairs[count..]);
         Params {
             cfg,
-            slots,
+            slots: padded.mesh.sub_pairs,
             sub_pair_count: count,
         }
     }

@@ -102,7 +102,7 @@ fn body() -> String {
             let _ = write!(s, " initial=\"{init}\"");
         }
         let _ = write!(s, " description=\"{}\">\n      <", esc(&v.description));
-        match (v.kind, v.enumeration) {
+        match (v.kind, v.enumeration.as_deref()) {
             (Kind::Integer, Some(t)) => {
                 let _ = write!(s, "Enumeration declaredType=\"{t}\"");
             }

@@ -58,7 +58,7 @@ fn parsed_xml_matches_the_table() {
             Some(row.vr.to_string().as_str())
         );
         let ty = node.children().find(|n| n.is_element()).unwrap();
-        let want = match (row.kind, row.enumeration) {
+        let want = match (row.kind, row.enumeration.as_deref()) {
             (Kind::Integer, Some(_)) => "Enumeration",
             (Kind::Real, _) => "Real",
             (Kind::Integer, None) => "Integer",
