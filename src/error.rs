@@ -53,6 +53,35 @@ impl ConfigError {
         }
     }
 
+    /// The same error with `prefix` put before its field path (`train.mesh[2].` before
+    /// `mesh.contact_ratio`), for a part of a larger description.
+    pub fn prefixed(self, prefix: &str) -> Self {
+        match self {
+            ConfigError::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => ConfigError::OutOfRange {
+                field: format!("{prefix}{field}"),
+                value,
+                allowed,
+            },
+            ConfigError::WrongType {
+                field,
+                expected,
+                value,
+            } => ConfigError::WrongType {
+                field: format!("{prefix}{field}"),
+                expected,
+                value,
+            },
+            ConfigError::UnknownField { field } => ConfigError::UnknownField {
+                field: format!("{prefix}{field}"),
+            },
+            e @ ConfigError::Parse { .. } => e,
+        }
+    }
+
     /// Builds an [`ConfigError::OutOfRange`] from displayable parts.
     pub fn out_of_range(
         field: impl Into<String>,

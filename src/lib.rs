@@ -16,7 +16,8 @@
 //!   and real-time loops alike;
 //! - [`sweep`]: the up/down speed sweeps of section 4 with the metrics of Eq. 7;
 //! - [`trace`] and [`spectrum`]: time traces, phase planes and spectra (Figs. 11, 12);
-//! - [`train`]: gear trains (bodies, shafts, meshes) and their linear modes; the pair is the
+//! - [`train`]: gear trains (bodies, shafts, meshes, boundary laws): modes, Campbell diagrams,
+//!   time simulation and sweeps with per-mesh metrics; the pair is the
 //!   smallest train;
 //! - [`mod@reference`]: closed-form solutions the tests and benchmarks check against.
 //!

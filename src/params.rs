@@ -314,6 +314,23 @@ impl Config {
         for f in schema::FIELDS {
             f.check(f.name, &f.get(self))?;
         }
+        self.validate_sub_pairs()?;
+        self.validate_step()
+    }
+
+    /// Checks what describes one gear stage: the `gear.*` and `mesh.*` rows and the sub-pair
+    /// rule (not the torques, the solver or the sweep). A stage of a gear train is validated
+    /// so ([`crate::train`]).
+    pub fn validate_stage(&self) -> Result<(), ConfigError> {
+        for f in schema::FIELDS {
+            if f.name.starts_with("gear.") || f.name.starts_with("mesh.") {
+                f.check(f.name, &f.get(self))?;
+            }
+        }
+        self.validate_sub_pairs()
+    }
+
+    fn validate_sub_pairs(&self) -> Result<(), ConfigError> {
         let m = &self.mesh;
         if m.gear == GearKind::SubPairs {
             let n = m.sub_pairs.len();
@@ -334,6 +351,10 @@ impl Config {
                 ));
             }
         }
+        Ok(())
+    }
+
+    fn validate_step(&self) -> Result<(), ConfigError> {
         // Stability and resolution of the fastest mode: omega_max h <= 1 keeps RK5 accurate.
         let d = self.derived();
         let omega_max = (d.k_max_n_m / d.equivalent_mass_kg).sqrt();

@@ -72,6 +72,55 @@ pub fn dp5_step<const N: usize, S: System<N>>(sys: &mut S, y: &mut [f64; N], h: 
     }
 }
 
+/// A first-order ODE system of any dimension (a gear train's), for [`dp5_step_dyn`].
+pub trait DynSystem {
+    /// Writes `f(t0 + tau, y)` into `dy` (both of the system's dimension).
+    fn rhs(&mut self, tau: f64, y: &[f64], dy: &mut [f64]);
+}
+
+/// Scratch of [`dp5_step_dyn`]: the six stage derivatives and the stage state.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Dp5Work {
+    k: [Vec<f64>; 6],
+    t: Vec<f64>,
+}
+
+/// As [`dp5_step`] for a system whose dimension is `y.len()`; `work` is resized as needed and
+/// nothing is allocated once it has the size. The same formula, coefficient for coefficient.
+pub fn dp5_step_dyn<S: DynSystem + ?Sized>(sys: &mut S, y: &mut [f64], h: f64, work: &mut Dp5Work) {
+    let n = y.len();
+    for k in work.k.iter_mut() {
+        k.resize(n, 0.0);
+    }
+    work.t.resize(n, 0.0);
+    let [k1, k2, k3, k4, k5, k6] = &mut work.k;
+    let t = &mut work.t;
+    sys.rhs(0.0, y, k1);
+    for i in 0..n {
+        t[i] = y[i] + h * A21 * k1[i];
+    }
+    sys.rhs(C2 * h, t, k2);
+    for i in 0..n {
+        t[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+    }
+    sys.rhs(C3 * h, t, k3);
+    for i in 0..n {
+        t[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+    }
+    sys.rhs(C4 * h, t, k4);
+    for i in 0..n {
+        t[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+    }
+    sys.rhs(C5 * h, t, k5);
+    for i in 0..n {
+        t[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+    }
+    sys.rhs(h, t, k6);
+    for i in 0..n {
+        y[i] += h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

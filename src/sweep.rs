@@ -323,20 +323,20 @@ impl Moments {
 
 /// What the simulation side of one point hands to its metrics: the averaged samples and the
 /// sums taken while sampling.
-struct RawPoint {
-    direction: Direction,
-    rpm: f64,
+pub(crate) struct RawPoint {
+    pub(crate) direction: Direction,
+    pub(crate) rpm: f64,
     /// Mesh frequency, Hz.
-    fm: f64,
+    pub(crate) fm: f64,
     /// Sample interval, s.
-    h: f64,
+    pub(crate) h: f64,
     /// DTE just before the first sample, m.
-    x_before: f64,
-    sum_k: f64,
-    sum_kc: f64,
-    n_sep: usize,
-    n_back: usize,
-    samples: Vec<f64>,
+    pub(crate) x_before: f64,
+    pub(crate) sum_k: f64,
+    pub(crate) sum_kc: f64,
+    pub(crate) n_sep: usize,
+    pub(crate) n_back: usize,
+    pub(crate) samples: Vec<f64>,
 }
 
 /// Runs the sweep protocol at one speed on `sim`: set the speed, discard, sample (into
@@ -383,7 +383,7 @@ fn simulate_point(
 }
 
 /// The metrics of one point from its samples (the FFT of the dominant order included).
-fn finish_point(raw: &RawPoint, spectrum: &mut SpectrumWorkspace) -> PointResult {
+pub(crate) fn finish_point(raw: &RawPoint, spectrum: &mut SpectrumWorkspace) -> PointResult {
     let xs = &raw.samples;
     let n = xs.len() as f64;
     let h = raw.h;

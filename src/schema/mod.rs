@@ -673,5 +673,7 @@ pub static SUB_PAIRS: List<SubPair> = List {
     },
 };
 
+pub mod train;
+
 #[cfg(test)]
 mod tests;

@@ -29,7 +29,7 @@ impl Core {
             }
             let r0 = region(self.state.dte_m);
             let start = (self.state, self.hint);
-            self.rk5_substep_to(h, phase_end);
+            self.rk5_substep_in_segment(h, phase_end);
             if region(self.state.dte_m) != r0 {
                 // Bisect for the step that ends on the boundary: lo stays in r0, hi leaves it.
                 let (mut lo, mut hi) = (0.0, h);
@@ -39,7 +39,7 @@ impl Core {
                         break;
                     }
                     (self.state, self.hint) = start;
-                    self.rk5_substep(mid);
+                    self.rk5_substep_in_segment(mid, self.state.mesh_phase + self.fm * mid);
                     if region(self.state.dte_m) == r0 {
                         lo = mid;
                     } else {
@@ -47,7 +47,12 @@ impl Core {
                     }
                 }
                 (self.state, self.hint) = start;
-                self.rk5_substep(hi);
+                let end = if hi == h {
+                    phase_end
+                } else {
+                    self.state.mesh_phase + self.fm * hi
+                };
+                self.rk5_substep_in_segment(hi, end);
                 h = hi;
             }
             remaining -= h;

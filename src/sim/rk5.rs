@@ -23,6 +23,10 @@ struct DteRhs<'a> {
     phase0: f64,
     fm: f64,
     hint: &'a mut usize,
+    /// The stiffness to use throughout the step instead of the table's (NaN: the table's). The
+    /// reference mode's sub-steps end at a switch at the latest, so no stage belongs past it,
+    /// even where the last stage's phase rounds onto the next segment.
+    frozen_k: f64,
 }
 
 impl System<2> for DteRhs<'_> {
@@ -32,7 +36,11 @@ impl System<2> for DteRhs<'_> {
         if !(0.0..1.0).contains(&p) {
             p -= p.floor();
         }
-        let k = self.stiffness.lookup(p, self.hint);
+        let k = if self.frozen_k.is_nan() {
+            self.stiffness.lookup(p, self.hint)
+        } else {
+            self.frozen_k
+        };
         let (x, v) = (y[0], y[1]);
         let (beta, c) = if x > self.b {
             (x - self.b, self.c_contact)
@@ -208,6 +216,19 @@ impl Core {
     /// One RK5 step of length `h` whose mesh phase ends at `phase_end` (unwrapped).
     #[inline(always)]
     pub(crate) fn rk5_substep_to(&mut self, h: f64, phase_end: f64) {
+        self.rk5_substep_with(h, phase_end, f64::NAN);
+    }
+
+    /// One RK5 step of length `h` inside one stiffness segment (the reference mode's): every
+    /// stage sees the stiffness of the segment the step starts in.
+    #[inline(always)]
+    pub(crate) fn rk5_substep_in_segment(&mut self, h: f64, phase_end: f64) {
+        let k = self.current_segment().k_n_m;
+        self.rk5_substep_with(h, phase_end, k);
+    }
+
+    #[inline(always)]
+    fn rk5_substep_with(&mut self, h: f64, phase_end: f64, frozen_k: f64) {
         let mut y = [self.state.dte_m, self.state.dte_velocity_m_s];
         let m = &*self.model;
         let mut rhs = DteRhs {
@@ -220,6 +241,7 @@ impl Core {
             phase0: self.state.mesh_phase,
             fm: self.fm,
             hint: &mut self.hint,
+            frozen_k,
         };
         dp5_step(&mut rhs, &mut y, h);
         self.finish_substep(y, h, phase_end);

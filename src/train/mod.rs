@@ -1,0 +1,724 @@
+//! Gear trains: lumped torsional drivetrains of bodies, shafts and gear meshes, with boundary
+//! laws on any body. The paper's pair is the smallest train: two bodies (the pinion with the
+//! driver's inertia, the gear with the load's) and one mesh ([`Train::from_pair`]).
+//!
+//! # Coordinates and signs
+//! Every body's angle is counted positive in its own sense of rotation, so a driven gear turns
+//! forward too and a mesh between a driving gear `a` and a driven gear `b` has the dynamic
+//! transmission error `x = r_a phi_a - r_b phi_b` (the paper's convention: rigid rotation at
+//! the gear ratio has `x = 0`, drive-side contact is `x > b`). Its force
+//! `F = k(t) beta(x) + c x'` pushes `a` back (`-r_a F`) and `b` forward (`+r_b F`). A shaft
+//! between `i` and `j` applies `-k (phi_i - phi_j) - c (phi_i' - phi_j')` to `i` and the
+//! opposite to `j`. A torque on a body is positive when it drives the body forward: a load is
+//! a negative torque.
+//!
+//! The nominal motion turns the input body at the commanded speed Omega and every body at its
+//! kinematic ratio `n_i Omega` (1 across a shaft, `r_a / r_b` across a mesh); bodies not
+//! connected to the input have ratio 0. The simulation ([`sim`]) integrates the deviations
+//! `theta_i = phi_i - n_i Omega t` about it, which stay small, so that DTEs of micrometres are
+//! not the difference of two large angles.
+//!
+//! # Description
+//! One TOML document: `[[train.body]]`, `[[train.shaft]]` and `[[train.mesh]]` lists (elements
+//! referenced by body name), `train.input` (the body whose speed is commanded, the first by
+//! default), and the pair's `[solver]` and `[sweep]` tables. A mesh's stage is described
+//! exactly as the pair is: its `[train.mesh.gear]` and `[train.mesh.mesh]` tables take the
+//! pair's `gear` and `mesh` keys (the driver is the pair's pinion, the driven gear its gear 2),
+//! with the pair's defaults and the schema's ranges; the pair's inertias in a stage's `gear`
+//! table serve only Eq. 5's `gear-inertias` damping basis (the bodies carry the inertias of the
+//! dynamics). Every bad value is named by its path, e.g. `train.mesh[2].mesh.contact_ratio`
+//! (indices from 1, as the schema counts).
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+use crate::error::ConfigError;
+use crate::params::{clip, Config, GearParams, MeshParams, SolverParams, SweepParams};
+use crate::schema::train::{self as rows, MAX_BODIES, MAX_ELEMENTS, MAX_NAME_BYTES};
+use crate::schema::{self, Choice};
+
+pub mod campbell;
+pub mod sim;
+pub mod sweep;
+
+pub use crate::schema::train::MAX_SCHEDULE_POINTS;
+pub use sim::{TrainModel, TrainSim};
+
+/// What acts on a body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Law {
+    /// A constant torque `torque_n_m`.
+    #[default]
+    Torque,
+    /// A torque interpolated linearly in time between the `schedule` points `[t, T]` and held
+    /// beyond its ends.
+    Schedule,
+    /// A linear motor curve `T0 (1 - w / w0)` of the body's actual speed w.
+    Motor,
+    /// A quadratic load `-c w |w|` (fans, propellers).
+    Quadratic,
+    /// A prescribed speed: the body turns at exactly its nominal speed `n_i Omega` (it leaves
+    /// the unknowns; the torque that holds it there is an output).
+    Speed,
+}
+
+/// What the mesh phase (and so the stiffness) follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PhaseSource {
+    /// The nominal rotation of the driving gear at the commanded speed: the paper's reading
+    /// (constant speed, the stiffness a function of time alone), and the default, so that a
+    /// pair described as a train is the pair.
+    #[default]
+    Nominal,
+    /// The driving gear's actual angle, nominal plus deviation: for run-ups and co-simulation
+    /// where the speed is not held.
+    DriverAngle,
+}
+
+/// The boundary law of a body (TOML: `boundary = { law = "motor", ... }`). Only the fields of
+/// its law may be given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Boundary {
+    /// Which law.
+    pub law: Law,
+    /// Constant torque, N m (`torque`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_n_m: Option<f64>,
+    /// Schedule points `[time s, torque N m]`, times ascending (`schedule`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub schedule: Vec<[f64; 2]>,
+    /// Motor stall torque T0, N m (`motor`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stall_torque_n_m: Option<f64>,
+    /// Motor no-load speed w0, rad/s (`motor`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_load_speed_rad_s: Option<f64>,
+    /// Quadratic load coefficient c, N m s^2 (`quadratic`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coefficient_n_m_s2: Option<f64>,
+}
+
+impl Boundary {
+    /// A constant torque, N m.
+    pub fn torque(t: f64) -> Boundary {
+        Boundary {
+            law: Law::Torque,
+            torque_n_m: Some(t),
+            ..Boundary::default()
+        }
+    }
+}
+
+/// A rotating inertia: a motor rotor, a gear, a coupling, a load.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    /// Name, unique in the train; shafts and meshes refer to it.
+    pub name: String,
+    /// Mass moment of inertia, kg m^2.
+    pub inertia_kg_m2: f64,
+    /// What acts on it (nothing if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<Boundary>,
+}
+
+/// A torsional spring and damper between two bodies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shaft {
+    /// Name, for outputs (`shaft N` if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// One body.
+    pub from: String,
+    /// The other body.
+    pub to: String,
+    /// Torsional stiffness, N m/rad.
+    pub stiffness_n_m_rad: f64,
+    /// Torsional damping, N m s/rad (at most one of this and `damping_ratio`; none is 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_n_m_s_rad: Option<f64>,
+    /// Damping ratio of the shaft's two-inertia mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_ratio: Option<f64>,
+}
+
+/// A gear mesh between a driving and a driven gear body, with the pair's stage description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    /// Name, for outputs (`mesh N` if absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// The driving gear's body.
+    pub driver: String,
+    /// The driven gear's body.
+    pub driven: String,
+    /// What the mesh phase follows.
+    #[serde(default)]
+    pub phase: PhaseSource,
+    /// The stage's geometry: the pair's `gear` table (driver = pinion, driven = gear 2).
+    #[serde(default)]
+    pub gear: GearParams,
+    /// The stage's mesh model: the pair's `mesh` table.
+    #[serde(default)]
+    pub mesh: MeshParams,
+}
+
+impl Mesh {
+    /// The stage as a pair configuration (for its stiffness table and derived quantities).
+    pub fn stage(&self) -> Config {
+        Config {
+            gear: self.gear.clone(),
+            mesh: self.mesh.clone(),
+            ..Config::default()
+        }
+    }
+}
+
+/// A lumped torsional drivetrain.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Train {
+    /// The body whose speed is commanded (the first if absent).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input: Option<String>,
+    /// Rotating inertias.
+    pub body: Vec<Body>,
+    /// Shafts between bodies.
+    pub shaft: Vec<Shaft>,
+    /// Gear meshes between bodies.
+    pub mesh: Vec<Mesh>,
+}
+
+/// A train file: the train and the pair's solver and sweep settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// The drivetrain.
+    pub train: Train,
+    /// Integrator settings (as the pair's `[solver]`).
+    pub solver: SolverParams,
+    /// Sweep sample counts (as the pair's `[sweep]`).
+    pub sweep: SweepParams,
+}
+
+/// One mode of a train.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mode {
+    /// Natural frequency, Hz (0 for a rigid-body mode).
+    pub frequency_hz: f64,
+    /// Whether it is a rigid-body mode (no elastic energy).
+    pub rigid: bool,
+    /// Mode shape: every body's angle, mass-normalised (`v^T M v = 1`) over the bodies free to
+    /// move, 0 for a body at prescribed speed, rad.
+    pub shape: Vec<f64>,
+}
+
+fn bad(field: String, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
+    ConfigError::out_of_range(field, value, allowed)
+}
+
+impl TrainConfig {
+    /// Parses a train file and validates it.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<TrainConfig, ConfigError> {
+        let cfg: TrainConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            origin: clip(origin),
+            message: e
+                .to_string()
+                .trim_end()
+                .lines()
+                .map(clip)
+                .collect::<Vec<_>>()
+                .join("\n"),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The paper's pair as a train, with the pair's solver and sweep settings.
+    pub fn from_pair(cfg: &Config) -> TrainConfig {
+        TrainConfig {
+            train: Train::from_pair(cfg),
+            solver: cfg.solver.clone(),
+            sweep: cfg.sweep.clone(),
+        }
+    }
+
+    /// Checks the train ([`Train::validate`]), the solver and sweep rows of the schema, and
+    /// that the step resolves the train's stiffest mode (`omega_max h <= 1`, every mesh at its
+    /// largest stiffness).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.train.validate()?;
+        let c = Config {
+            solver: self.solver.clone(),
+            sweep: self.sweep.clone(),
+            ..Config::default()
+        };
+        for f in schema::FIELDS {
+            if f.name.starts_with("solver.") || f.name.starts_with("sweep.") {
+                f.check(f.name, &f.get(&c))?;
+            }
+        }
+        if self.solver.method == crate::params::Method::Exact {
+            return Err(bad(
+                "solver.method".into(),
+                "\"exact\"",
+                "\"rk5\" or \"reference\" for a gear train (the exact solver is the pair's)",
+            ));
+        }
+        let w = self.train.omega_max();
+        if w * self.solver.step_s > 1.0 {
+            return Err(bad(
+                "solver.step_s".into(),
+                self.solver.step_s,
+                format!(
+                    "[{}, {:.3e}] (at most 1/omega_max; the train's stiffest mode at the meshes' \
+                     largest stiffness has omega_max = {w:.4e} rad/s)",
+                    schema::fmt_number(schema::MIN_STEP_S),
+                    1.0 / w
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Train {
+    /// The paper's pair as a train: the pinion with the driver's inertia (I1 + Ii) and input
+    /// torque Ti, the gear with the load's inertia (I2 + Io) and the load torque To against it,
+    /// and one mesh whose stage is the pair's `gear` and `mesh` tables (so its damping is the
+    /// pair's, on the pair's damping basis: the pair's `system-inertias` are I1 + Ii and I2 + Io,
+    /// the bodies' inertias, which is what a train's system basis means).
+    pub fn from_pair(cfg: &Config) -> Train {
+        let g = &cfg.gear;
+        Train {
+            input: Some("pinion".into()),
+            body: vec![
+                Body {
+                    name: "pinion".into(),
+                    inertia_kg_m2: g.inertia_pinion_kg_m2 + g.inertia_driver_kg_m2,
+                    boundary: Some(Boundary::torque(cfg.load.input_torque_n_m)),
+                },
+                Body {
+                    name: "gear".into(),
+                    inertia_kg_m2: g.inertia_gear_kg_m2 + g.inertia_load_kg_m2,
+                    boundary: Some(Boundary::torque(-cfg.load_torque_n_m())),
+                },
+            ],
+            shaft: Vec::new(),
+            mesh: vec![Mesh {
+                name: Some("mesh".into()),
+                driver: "pinion".into(),
+                driven: "gear".into(),
+                phase: PhaseSource::Nominal,
+                gear: g.clone(),
+                mesh: cfg.mesh.clone(),
+            }],
+        }
+    }
+
+    /// The 0-based index of body `name`.
+    pub fn body_index(&self, name: &str) -> Option<usize> {
+        self.body.iter().position(|b| b.name == name)
+    }
+
+    /// The input body's index.
+    pub fn input_index(&self) -> usize {
+        self.input
+            .as_deref()
+            .and_then(|n| self.body_index(n))
+            .unwrap_or(0)
+    }
+
+    /// The name of shaft `i` (0-based) in outputs.
+    pub fn shaft_name(&self, i: usize) -> String {
+        self.shaft[i]
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("shaft {}", i + 1))
+    }
+
+    /// The name of mesh `i` (0-based) in outputs.
+    pub fn mesh_name(&self, i: usize) -> String {
+        self.mesh[i]
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("mesh {}", i + 1))
+    }
+
+    /// Checks every element against the schema's rows and the rules between them, naming the
+    /// first bad one by its path (`train.mesh[1].driven`, indices from 1).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let n = self.body.len();
+        if n == 0 || n > MAX_BODIES {
+            return Err(bad(
+                "train.body".into(),
+                format!("{n} bodies"),
+                format!("1..={MAX_BODIES} bodies"),
+            ));
+        }
+        for (what, len) in [("shaft", self.shaft.len()), ("mesh", self.mesh.len())] {
+            if len > MAX_ELEMENTS {
+                return Err(bad(
+                    format!("train.{what}"),
+                    format!("{len} elements"),
+                    format!("at most {MAX_ELEMENTS}"),
+                ));
+            }
+        }
+        let name_ok = |field: String, name: &str| {
+            if name.is_empty() || name.len() > MAX_NAME_BYTES || name.chars().any(char::is_control)
+            {
+                Err(bad(
+                    field,
+                    format!("{:?}", clip(name)),
+                    format!("a name of 1 to {MAX_NAME_BYTES} bytes without control characters"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        for (i, b) in self.body.iter().enumerate() {
+            let p = format!("train.body[{}]", i + 1);
+            name_ok(format!("{p}.name"), &b.name)?;
+            if self.body[..i].iter().any(|o| o.name == b.name) {
+                return Err(bad(
+                    format!("{p}.name"),
+                    format!("{:?}", b.name),
+                    "a name no other body has",
+                ));
+            }
+            rows::check_rows(rows::BODY, &p, b)?;
+            if let Some(bc) = &b.boundary {
+                check_boundary(&format!("{p}.boundary"), bc)?;
+            }
+        }
+        if let Some(input) = &self.input {
+            if self.body_index(input).is_none() {
+                return Err(bad(
+                    "train.input".into(),
+                    format!("{:?}", clip(input)),
+                    self.names_allowed(),
+                ));
+            }
+        }
+        for (i, s) in self.shaft.iter().enumerate() {
+            let p = format!("train.shaft[{}]", i + 1);
+            if let Some(name) = &s.name {
+                name_ok(format!("{p}.name"), name)?;
+            }
+            let a = self.reference(&format!("{p}.from"), &s.from)?;
+            let b = self.reference(&format!("{p}.to"), &s.to)?;
+            if a == b {
+                return Err(bad(
+                    format!("{p}.to"),
+                    format!("{:?}", s.to),
+                    "a body other than `from` (a shaft joins two bodies)",
+                ));
+            }
+            rows::check_rows(rows::SHAFT, &p, s)?;
+            if s.damping_n_m_s_rad.is_some() && s.damping_ratio.is_some() {
+                return Err(bad(
+                    format!("{p}.damping_ratio"),
+                    s.damping_ratio.unwrap_or_default(),
+                    "unset when damping_n_m_s_rad is given (one or the other)",
+                ));
+            }
+        }
+        for (i, m) in self.mesh.iter().enumerate() {
+            let p = format!("train.mesh[{}]", i + 1);
+            if let Some(name) = &m.name {
+                name_ok(format!("{p}.name"), name)?;
+            }
+            let a = self.reference(&format!("{p}.driver"), &m.driver)?;
+            let b = self.reference(&format!("{p}.driven"), &m.driven)?;
+            if a == b {
+                return Err(bad(
+                    format!("{p}.driven"),
+                    format!("{:?}", m.driven),
+                    "a body other than the driver (a mesh joins two gears)",
+                ));
+            }
+            rows::check_rows(rows::MESH, &p, m)?;
+            m.stage()
+                .validate_stage()
+                .map_err(|e| e.prefixed(&format!("{p}.")))?;
+        }
+        self.ratios()?;
+        Ok(())
+    }
+
+    fn names_allowed(&self) -> String {
+        let names: Vec<String> = self
+            .body
+            .iter()
+            .take(8)
+            .map(|b| format!("{:?}", b.name))
+            .collect();
+        let more = if self.body.len() > 8 { ", ..." } else { "" };
+        format!("the name of a body: {}{more}", names.join(", "))
+    }
+
+    fn reference(&self, field: &str, name: &str) -> Result<usize, ConfigError> {
+        self.body_index(name).ok_or_else(|| {
+            bad(
+                field.to_string(),
+                format!("{:?}", clip(name)),
+                self.names_allowed(),
+            )
+        })
+    }
+
+    /// Every body's nominal speed per unit input speed: 1 for the input, equal across a shaft,
+    /// `r_a / r_b` from driver to driven across a mesh, 0 where the input does not reach. A
+    /// loop whose ratios disagree (two paths to one body at different speeds) is refused,
+    /// naming the element that closes it.
+    pub fn ratios(&self) -> Result<Vec<f64>, ConfigError> {
+        let n = self.body.len();
+        let mut ratio = vec![f64::NAN; n];
+        let input = self.input_index();
+        ratio[input] = 1.0;
+        // Edges: (element path, body, body, ratio to / ratio from).
+        let mut edges: Vec<(String, usize, usize, f64)> = Vec::new();
+        for (i, s) in self.shaft.iter().enumerate() {
+            if let (Some(a), Some(b)) = (self.body_index(&s.from), self.body_index(&s.to)) {
+                edges.push((format!("train.shaft[{}]", i + 1), a, b, 1.0));
+            }
+        }
+        for (i, m) in self.mesh.iter().enumerate() {
+            if let (Some(a), Some(b)) = (self.body_index(&m.driver), self.body_index(&m.driven)) {
+                let r = m.gear.base_radius_pinion_m / m.gear.base_radius_gear_m;
+                edges.push((format!("train.mesh[{}]", i + 1), a, b, r));
+            }
+        }
+        // Breadth-first from the input; every edge is then checked for consistency.
+        let mut queue = vec![input];
+        while let Some(u) = queue.pop() {
+            for (_, a, b, r) in &edges {
+                let (from, to, f) = if *a == u {
+                    (*a, *b, *r)
+                } else if *b == u {
+                    (*b, *a, 1.0 / *r)
+                } else {
+                    continue;
+                };
+                if ratio[to].is_nan() {
+                    ratio[to] = ratio[from] * f;
+                    queue.push(to);
+                }
+            }
+        }
+        for (path, a, b, r) in &edges {
+            let (ra, rb) = (ratio[*a], ratio[*b]);
+            if ra.is_nan() || rb.is_nan() {
+                continue;
+            }
+            if (rb - ra * r).abs() > 1e-9 * ra.abs().max(rb.abs()) {
+                return Err(bad(
+                    path.clone(),
+                    format!("speed ratio {:.6} between its bodies", rb / ra),
+                    format!(
+                        "{r:.6}, the ratio the rest of the train gives them (a loop of shafts \
+                         and meshes must turn at one speed per body)"
+                    ),
+                ));
+            }
+        }
+        Ok(ratio
+            .into_iter()
+            .map(|r| if r.is_nan() { 0.0 } else { r })
+            .collect())
+    }
+
+    /// Whether body `i` has a prescribed speed.
+    pub fn prescribed(&self, i: usize) -> bool {
+        matches!(&self.body[i].boundary, Some(b) if b.law == Law::Speed)
+    }
+
+    /// The inertia matrix `diag(J)` and the stiffness matrix with every mesh at `k(mesh)`,
+    /// over all bodies.
+    pub fn matrices_at(&self, k: impl Fn(usize, &Mesh) -> f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let n = self.body.len();
+        let m = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+            n,
+            self.body.iter().map(|b| b.inertia_kg_m2),
+        ));
+        let mut kk = DMatrix::zeros(n, n);
+        for s in &self.shaft {
+            if let (Some(i), Some(j)) = (self.body_index(&s.from), self.body_index(&s.to)) {
+                let g = coupling(n, i, 1.0, j, 1.0);
+                kk += s.stiffness_n_m_rad * &g * g.transpose();
+            }
+        }
+        for (idx, g) in self.mesh.iter().enumerate() {
+            if let (Some(a), Some(b)) = (self.body_index(&g.driver), self.body_index(&g.driven)) {
+                // x = r_a phi_a - r_b phi_b: K += k g g^T with g = r_a e_a - r_b e_b.
+                let v = coupling(
+                    n,
+                    a,
+                    g.gear.base_radius_pinion_m,
+                    b,
+                    g.gear.base_radius_gear_m,
+                );
+                kk += k(idx, g) * &v * v.transpose();
+            }
+        }
+        (m, kk)
+    }
+
+    /// The matrices at mean mesh stiffness.
+    pub fn matrices(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+        self.matrices_at(|_, g| g.mesh.mean_stiffness_n_m)
+    }
+
+    /// The modes at mean mesh stiffness, lowest first, with bodies at prescribed speed held
+    /// (they do not move in a mode). A mode is rigid when its omega^2 is below 1e-9 of the
+    /// largest (round-off of the eigensolver), and its frequency is then 0.
+    pub fn modes(&self) -> Result<Vec<Mode>, ConfigError> {
+        self.validate()?;
+        Ok(self.modes_at(|_, g| g.mesh.mean_stiffness_n_m))
+    }
+
+    /// The modes with every mesh at stiffness `k(mesh)` (no validation).
+    pub(crate) fn modes_at(&self, k: impl Fn(usize, &Mesh) -> f64) -> Vec<Mode> {
+        let (m, kk) = self.matrices_at(k);
+        let free: Vec<usize> = (0..self.body.len())
+            .filter(|&i| !self.prescribed(i))
+            .collect();
+        let nf = free.len();
+        if nf == 0 {
+            return Vec::new();
+        }
+        let s: Vec<f64> = free.iter().map(|&i| 1.0 / m[(i, i)].sqrt()).collect();
+        let a = DMatrix::from_fn(nf, nf, |r, c| s[r] * kk[(free[r], free[c])] * s[c]);
+        let eig = SymmetricEigen::new(a);
+        let largest = eig.eigenvalues.iter().fold(0.0_f64, |x, &l| x.max(l.abs()));
+        let mut modes: Vec<Mode> = (0..nf)
+            .map(|c| {
+                let lambda = eig.eigenvalues[c];
+                let rigid = lambda.abs() <= 1e-9 * largest.max(f64::MIN_POSITIVE);
+                let mut shape = vec![0.0; self.body.len()];
+                for (r, &i) in free.iter().enumerate() {
+                    shape[i] = s[r] * eig.eigenvectors[(r, c)];
+                }
+                Mode {
+                    frequency_hz: if rigid {
+                        0.0
+                    } else {
+                        lambda.max(0.0).sqrt() / (2.0 * PI)
+                    },
+                    rigid,
+                    shape,
+                }
+            })
+            .collect();
+        modes.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
+        modes
+    }
+
+    /// The largest natural angular frequency with every mesh at its largest stiffness, rad/s
+    /// (what the solver step must resolve). Assumes element references are valid.
+    pub fn omega_max(&self) -> f64 {
+        let kmax: Vec<f64> = self
+            .mesh
+            .iter()
+            .map(|m| crate::stiffness::MeshStiffness::new(&m.stage()).max())
+            .collect();
+        self.modes_at(|i, _| kmax[i])
+            .last()
+            .map_or(0.0, |m| m.frequency_hz * 2.0 * PI)
+    }
+}
+
+/// The vector `ca e_a - cb e_b` of length n.
+fn coupling(n: usize, a: usize, ca: f64, b: usize, cb: f64) -> nalgebra::DVector<f64> {
+    let mut g = nalgebra::DVector::zeros(n);
+    g[a] += ca;
+    g[b] -= cb;
+    g
+}
+
+/// Checks a boundary table: its law's fields present and in range, no other law's.
+fn check_boundary(p: &str, b: &Boundary) -> Result<(), ConfigError> {
+    rows::check_rows(rows::BOUNDARY, p, b)?;
+    let given = [
+        ("torque_n_m", b.torque_n_m.is_some()),
+        ("schedule", !b.schedule.is_empty()),
+        ("stall_torque_n_m", b.stall_torque_n_m.is_some()),
+        ("no_load_speed_rad_s", b.no_load_speed_rad_s.is_some()),
+        ("coefficient_n_m_s2", b.coefficient_n_m_s2.is_some()),
+    ];
+    let needs: &[&str] = match b.law {
+        Law::Torque => &["torque_n_m"],
+        Law::Schedule => &["schedule"],
+        Law::Motor => &["stall_torque_n_m", "no_load_speed_rad_s"],
+        Law::Quadratic => &["coefficient_n_m_s2"],
+        Law::Speed => &[],
+    };
+    for (field, present) in given {
+        let wanted = needs.contains(&field);
+        if wanted && !present {
+            return Err(bad(
+                format!("{p}.{field}"),
+                "missing",
+                format!("a value: law {:?} needs {}", b.law.name(), needs.join(" and ")),
+            ));
+        }
+        if present && !wanted {
+            return Err(bad(
+                format!("{p}.{field}"),
+                "given",
+                format!(
+                    "unset: law {:?} takes {}",
+                    b.law.name(),
+                    if needs.is_empty() {
+                        "no other field".to_string()
+                    } else {
+                        needs.join(" and ")
+                    }
+                ),
+            ));
+        }
+    }
+    if b.law == Law::Schedule {
+        let n = b.schedule.len();
+        if n > MAX_SCHEDULE_POINTS {
+            return Err(bad(
+                format!("{p}.schedule"),
+                format!("{n} points"),
+                format!("1..={MAX_SCHEDULE_POINTS} points"),
+            ));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, [t, torque]) in b.schedule.iter().enumerate() {
+            let q = format!("{p}.schedule[{}]", i + 1);
+            if !(t.is_finite() && *t >= 0.0 && *t <= 1e9 && *t > last) {
+                return Err(bad(
+                    q,
+                    format!("time {}", schema::fmt_number(*t)),
+                    format!(
+                        "a time in [0, 1e9] s after the previous point's ({})",
+                        schema::fmt_number(last)
+                    ),
+                ));
+            }
+            if !(torque.is_finite() && torque.abs() <= schema::MAX_TORQUE_N_M) {
+                return Err(bad(
+                    q,
+                    format!("torque {}", schema::fmt_number(*torque)),
+                    format!("a torque in [-{0:e}, {0:e}] N m", schema::MAX_TORQUE_N_M),
+                ));
+            }
+            last = *t;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,847 @@
+//! Time simulation of a gear train: the compiled model ([`TrainModel`]) and a running
+//! simulation ([`TrainSim`]) with the paper's fixed-step RK5 and the reference mode.
+//!
+//! The unknowns are the bodies' deviations `theta_i` from the nominal rotation and their rates
+//! (see [`crate::train`]); a body at prescribed speed keeps `theta_i = 0`. Two more components
+//! integrate the work of the boundary torques and the energy the dampers dissipate, with the
+//! same RK5 formula, so that [`TrainSim::ledger`] balances the stored energy
+//! ([`TrainSim::stored_energy_j`]) over any interval. The stiffness switches do work too
+//! (`(k_new - k_old) beta(x)^2 / 2` at the instant of the switch), which the ledger counts at
+//! the end of the step where a mesh changes segment: exact in the reference mode, which cuts
+//! its sub-steps there, and an estimate under fixed-step RK5, whose steps straddle switches.
+//!
+//! Invariants: the state is finite and every DTE below [`crate::sim::DIVERGENCE_LIMIT_M`] after
+//! every successful call (a failed one leaves the diverged state for inspection); the inputs
+//! are validated before they are applied; one call does at most
+//! [`crate::schema::MAX_ADVANCE_STEPS`] steps of work.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+use super::{Law, PhaseSource, TrainConfig};
+use crate::error::{ConfigError, SimError};
+use crate::model::Contact;
+use crate::params::{rad_s_to_rpm, DampingBasis, DampingWhen, Method};
+use crate::rk5::{dp5_step_dyn, Dp5Work, DynSystem};
+use crate::schema::{MAX_ADVANCE_STEPS, MAX_SPEED_RAD_S};
+use crate::sim::DIVERGENCE_LIMIT_M;
+use crate::stiffness::MeshStiffness;
+
+/// A boundary law compiled.
+#[derive(Debug, Clone, PartialEq)]
+enum Applied {
+    None,
+    Torque(f64),
+    Schedule(Vec<[f64; 2]>),
+    Motor { t0: f64, w0: f64 },
+    Quadratic(f64),
+    Speed,
+}
+
+impl Applied {
+    /// The torque at time `t` and absolute speed `w` (0 for a prescribed body: its torque is
+    /// the reaction).
+    #[inline]
+    fn torque(&self, t: f64, w: f64) -> f64 {
+        match self {
+            Applied::None | Applied::Speed => 0.0,
+            Applied::Torque(x) => *x,
+            Applied::Motor { t0, w0 } => t0 * (1.0 - w / w0),
+            Applied::Quadratic(c) => -c * w * w.abs(),
+            Applied::Schedule(pts) => schedule_at(pts, t),
+        }
+    }
+}
+
+/// Linear interpolation in a schedule, held beyond its ends.
+fn schedule_at(pts: &[[f64; 2]], t: f64) -> f64 {
+    let j = pts.partition_point(|p| p[0] <= t);
+    if j == 0 {
+        return pts.first().map_or(0.0, |p| p[1]);
+    }
+    if j == pts.len() {
+        return pts[j - 1][1];
+    }
+    let ([t0, y0], [t1, y1]) = (pts[j - 1], pts[j]);
+    y0 + (y1 - y0) * (t - t0) / (t1 - t0)
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct CShaft {
+    i: usize,
+    j: usize,
+    k: f64,
+    c: f64,
+}
+
+#[derive(Debug, Clone)]
+struct CMesh {
+    a: usize,
+    b: usize,
+    ra: f64,
+    rb: f64,
+    /// Half backlash, m.
+    half_b: f64,
+    /// Damping coefficient, N s/m.
+    c: f64,
+    damp_separated: bool,
+    /// Teeth of the driving gear.
+    teeth: f64,
+    driver_angle: bool,
+    stiffness: MeshStiffness,
+}
+
+impl CMesh {
+    #[inline(always)]
+    fn beta(&self, x: f64) -> f64 {
+        if x > self.half_b {
+            x - self.half_b
+        } else if x < -self.half_b {
+            x + self.half_b
+        } else {
+            0.0
+        }
+    }
+
+    #[inline(always)]
+    fn damping(&self, x: f64) -> f64 {
+        if self.damp_separated || x.abs() > self.half_b {
+            self.c
+        } else {
+            0.0
+        }
+    }
+
+    #[inline(always)]
+    fn region(&self, x: f64) -> i8 {
+        (x > self.half_b) as i8 - (x < -self.half_b) as i8
+    }
+}
+
+/// A validated train compiled into the constants its equations of motion use.
+#[derive(Debug, Clone)]
+pub struct TrainModel {
+    cfg: TrainConfig,
+    n: usize,
+    inertia: Vec<f64>,
+    /// 1/J for free bodies, 0 for bodies at prescribed speed.
+    inv_j: Vec<f64>,
+    ratio: Vec<f64>,
+    applied: Vec<Applied>,
+    shafts: Vec<CShaft>,
+    meshes: Vec<CMesh>,
+}
+
+impl TrainModel {
+    /// Validates `cfg` and compiles it.
+    pub fn new(cfg: &TrainConfig) -> Result<TrainModel, ConfigError> {
+        cfg.validate()?;
+        let t = &cfg.train;
+        let n = t.body.len();
+        let inertia: Vec<f64> = t.body.iter().map(|b| b.inertia_kg_m2).collect();
+        let applied: Vec<Applied> = t
+            .body
+            .iter()
+            .map(|b| match &b.boundary {
+                None => Applied::None,
+                Some(bc) => match bc.law {
+                    Law::Torque => Applied::Torque(bc.torque_n_m.unwrap_or(0.0)),
+                    Law::Schedule => Applied::Schedule(bc.schedule.clone()),
+                    Law::Motor => Applied::Motor {
+                        t0: bc.stall_torque_n_m.unwrap_or(0.0),
+                        w0: bc.no_load_speed_rad_s.unwrap_or(1.0),
+                    },
+                    Law::Quadratic => Applied::Quadratic(bc.coefficient_n_m_s2.unwrap_or(0.0)),
+                    Law::Speed => Applied::Speed,
+                },
+            })
+            .collect();
+        let inv_j = inertia
+            .iter()
+            .zip(&applied)
+            .map(|(j, a)| if *a == Applied::Speed { 0.0 } else { 1.0 / j })
+            .collect();
+        let idx = |name: &str| t.body_index(name).unwrap_or(0);
+        let shafts = t
+            .shaft
+            .iter()
+            .map(|s| {
+                let (i, j) = (idx(&s.from), idx(&s.to));
+                let c = match (s.damping_n_m_s_rad, s.damping_ratio) {
+                    (Some(c), _) => c,
+                    (None, Some(z)) => {
+                        let je = inertia[i] * inertia[j] / (inertia[i] + inertia[j]);
+                        2.0 * z * (s.stiffness_n_m_rad * je).sqrt()
+                    }
+                    (None, None) => 0.0,
+                };
+                CShaft {
+                    i,
+                    j,
+                    k: s.stiffness_n_m_rad,
+                    c,
+                }
+            })
+            .collect();
+        let meshes = t
+            .mesh
+            .iter()
+            .map(|m| {
+                let stage = m.stage();
+                let d = stage.derived();
+                let (a, b) = (idx(&m.driver), idx(&m.driven));
+                let (ra, rb) = (m.gear.base_radius_pinion_m, m.gear.base_radius_gear_m);
+                let c = match m.mesh.damping_basis {
+                    DampingBasis::GearInertias => d.damping_n_s_m,
+                    DampingBasis::SystemInertias => {
+                        let me = 1.0 / (ra * ra / inertia[a] + rb * rb / inertia[b]);
+                        2.0 * m.mesh.damping_ratio * (m.mesh.mean_stiffness_n_m * me).sqrt()
+                    }
+                };
+                CMesh {
+                    a,
+                    b,
+                    ra,
+                    rb,
+                    half_b: d.half_backlash_m,
+                    c,
+                    damp_separated: m.mesh.damping_when == DampingWhen::Always,
+                    teeth: f64::from(m.gear.teeth_pinion),
+                    driver_angle: m.phase == PhaseSource::DriverAngle,
+                    stiffness: MeshStiffness::new(&stage),
+                }
+            })
+            .collect();
+        Ok(TrainModel {
+            ratio: t.ratios()?,
+            cfg: cfg.clone(),
+            n,
+            inertia,
+            inv_j,
+            applied,
+            shafts,
+            meshes,
+        })
+    }
+
+    /// The description this model was built from.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// Number of bodies.
+    pub fn bodies(&self) -> usize {
+        self.n
+    }
+
+    /// Number of meshes.
+    pub fn meshes(&self) -> usize {
+        self.meshes.len()
+    }
+
+    /// Number of shafts.
+    pub fn shafts(&self) -> usize {
+        self.shafts.len()
+    }
+
+    /// Every body's nominal speed per unit input speed.
+    pub fn ratios(&self) -> &[f64] {
+        &self.ratio
+    }
+
+    /// Half backlash of mesh `m`, m.
+    pub fn half_backlash_m(&self, m: usize) -> f64 {
+        self.meshes[m].half_b
+    }
+
+    /// The stiffness table of mesh `m`.
+    pub fn stiffness(&self, m: usize) -> &MeshStiffness {
+        &self.meshes[m].stiffness
+    }
+
+    /// Damping coefficient of mesh `m`, N s/m.
+    pub fn mesh_damping_n_s_m(&self, m: usize) -> f64 {
+        self.meshes[m].c
+    }
+
+    /// Mesh frequency of mesh `m` at input speed `omega`, Hz.
+    pub fn mesh_frequency_hz(&self, m: usize, omega_rad_s: f64) -> f64 {
+        let g = &self.meshes[m];
+        g.teeth * self.ratio[g.a] * omega_rad_s / TAU
+    }
+}
+
+/// The energy ledger of a run since the simulation was made, J.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Ledger {
+    /// Work of the boundary torques (prescribed bodies' reactions included).
+    pub boundary_work_j: f64,
+    /// Energy dissipated by shaft and mesh dampers.
+    pub dissipated_j: f64,
+    /// Work of the mesh stiffness switches on the deflected teeth.
+    pub switch_work_j: f64,
+    /// Kinetic energy the speed commands put in (the nominal motion's jumps).
+    pub speed_change_work_j: f64,
+}
+
+impl Ledger {
+    /// What the stored energy should have gained: work in minus dissipation, J.
+    pub fn net_j(&self) -> f64 {
+        self.boundary_work_j + self.switch_work_j + self.speed_change_work_j - self.dissipated_j
+    }
+}
+
+/// The complete dynamic state of a train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainState {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Every body's deviation from the nominal rotation, rad.
+    pub angle_rad: Vec<f64>,
+    /// Its rate, rad/s.
+    pub rate_rad_s: Vec<f64>,
+    /// Every mesh's fractional phase in [0, 1), mesh cycles.
+    pub mesh_phase: Vec<f64>,
+    /// Whole mesh cycles completed, per mesh.
+    pub mesh_cycles: Vec<i64>,
+    /// Energy ledger.
+    pub ledger: Ledger,
+}
+
+/// What one mesh shows now.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeshOutputs {
+    /// DTE x = r_a theta_a - r_b theta_b, m.
+    pub dte_m: f64,
+    /// x', m/s.
+    pub dte_velocity_m_s: f64,
+    /// Mesh force k beta(x) + c x', N.
+    pub force_n: f64,
+    /// Mesh stiffness now, N/m.
+    pub stiffness_n_m: f64,
+    /// Contact state.
+    pub contact: Contact,
+    /// Fractional mesh phase.
+    pub phase: f64,
+}
+
+/// A running gear-train simulation.
+#[derive(Debug, Clone)]
+pub struct TrainSim {
+    model: Arc<TrainModel>,
+    state: TrainState,
+    speed: f64,
+    /// Mesh frequencies at the current speed, Hz.
+    fm: Vec<f64>,
+    hints: Vec<usize>,
+    y: Vec<f64>,
+    work: Dp5Work,
+    torque: Vec<f64>,
+    /// Scratch: every mesh's driver deviation and stiffness at the start of a step.
+    theta_a0: Vec<f64>,
+    k_before: Vec<f64>,
+}
+
+/// The right-hand side over one step.
+struct Rhs<'a> {
+    m: &'a TrainModel,
+    t0: f64,
+    speed: f64,
+    phase0: &'a [f64],
+    fm: &'a [f64],
+    theta_a0: &'a [f64],
+    hints: &'a mut [usize],
+    torque: &'a mut [f64],
+    /// Every mesh's stiffness at the start of the step, used throughout when `frozen` (the
+    /// reference mode's sub-steps end at a switch at the latest, so no stage belongs past it).
+    k_start: &'a [f64],
+    frozen: bool,
+}
+
+impl Rhs<'_> {
+    /// The phase of mesh `g` at `tau` into the step with driver deviation `theta_a`.
+    #[inline(always)]
+    fn phase(&self, g: usize, tau: f64, theta_a: f64) -> f64 {
+        let mesh = &self.m.meshes[g];
+        let mut p = self.phase0[g] + self.fm[g] * tau;
+        if mesh.driver_angle {
+            p += mesh.teeth * (theta_a - self.theta_a0[g]) / TAU;
+        }
+        p - p.floor()
+    }
+}
+
+impl DynSystem for Rhs<'_> {
+    fn rhs(&mut self, tau: f64, y: &[f64], dy: &mut [f64]) {
+        let m = self.m;
+        let n = m.n;
+        let (th, om) = (&y[..n], &y[n..2 * n]);
+        self.torque.fill(0.0);
+        let mut diss = 0.0;
+        for s in &m.shafts {
+            let d = th[s.i] - th[s.j];
+            let dv = om[s.i] - om[s.j];
+            let t = s.k * d + s.c * dv;
+            self.torque[s.i] -= t;
+            self.torque[s.j] += t;
+            diss += s.c * dv * dv;
+        }
+        for (g, mesh) in m.meshes.iter().enumerate() {
+            let k = if self.frozen {
+                self.k_start[g]
+            } else {
+                let p = self.phase(g, tau, th[mesh.a]);
+                mesh.stiffness.lookup(p, &mut self.hints[g])
+            };
+            let x = mesh.ra * th[mesh.a] - mesh.rb * th[mesh.b];
+            let v = mesh.ra * om[mesh.a] - mesh.rb * om[mesh.b];
+            let c = mesh.damping(x);
+            let f = k * mesh.beta(x) + c * v;
+            self.torque[mesh.a] -= mesh.ra * f;
+            self.torque[mesh.b] += mesh.rb * f;
+            diss += c * v * v;
+        }
+        let t = self.t0 + tau;
+        let mut power = 0.0;
+        for i in 0..n {
+            let w = m.ratio[i] * self.speed + om[i];
+            if m.inv_j[i] == 0.0 {
+                // The reaction that holds the body at its nominal speed.
+                power -= self.torque[i] * w;
+                dy[i] = 0.0;
+                dy[n + i] = 0.0;
+            } else {
+                let ta = m.applied[i].torque(t, w);
+                power += ta * w;
+                dy[i] = om[i];
+                dy[n + i] = (self.torque[i] + ta) * m.inv_j[i];
+            }
+        }
+        dy[2 * n] = power;
+        dy[2 * n + 1] = diss;
+    }
+}
+
+impl TrainSim {
+    /// A simulation of `cfg` at rest in static equilibrium under its torques at time 0, at zero
+    /// speed and every mesh at phase 0.
+    pub fn new(cfg: &TrainConfig) -> Result<TrainSim, ConfigError> {
+        Ok(Self::from_model(Arc::new(TrainModel::new(cfg)?)))
+    }
+
+    /// A simulation of an already compiled model.
+    pub fn from_model(model: Arc<TrainModel>) -> TrainSim {
+        let (n, nm) = (model.n, model.meshes.len());
+        let mut sim = TrainSim {
+            state: TrainState {
+                time_s: 0.0,
+                angle_rad: vec![0.0; n],
+                rate_rad_s: vec![0.0; n],
+                mesh_phase: vec![0.0; nm],
+                mesh_cycles: vec![0; nm],
+                ledger: Ledger::default(),
+            },
+            speed: 0.0,
+            fm: vec![0.0; nm],
+            hints: vec![0; nm],
+            y: vec![0.0; 2 * n + 2],
+            work: Dp5Work::default(),
+            torque: vec![0.0; n],
+            theta_a0: vec![0.0; nm],
+            k_before: vec![0.0; nm],
+            model,
+        };
+        sim.state.angle_rad = sim.static_equilibrium();
+        sim
+    }
+
+    /// Deviations in static equilibrium at time 0 and rest: the linear problem of every mesh
+    /// in the contact its static force points to, solved by least squares (a train free to
+    /// turn has a rigid mode; unbalanced torques have no static state and only their balanced
+    /// part is taken), repeated until the contacts agree with the deflections.
+    fn static_equilibrium(&self) -> Vec<f64> {
+        let m = &*self.model;
+        let n = m.n;
+        let free: Vec<usize> = (0..n).filter(|&i| m.inv_j[i] != 0.0).collect();
+        if free.is_empty() {
+            return vec![0.0; n];
+        }
+        let torques: Vec<f64> = (0..n).map(|i| m.applied[i].torque(0.0, 0.0)).collect();
+        // Contact state per mesh: None = linear (no backlash) for the first solve.
+        let mut contact: Vec<Option<i8>> = vec![None; m.meshes.len()];
+        let mut theta = vec![0.0; n];
+        for _ in 0..12 {
+            let mut kk = DMatrix::<f64>::zeros(n, n);
+            let mut rhs = DVector::<f64>::from_vec(torques.clone());
+            for s in &m.shafts {
+                for (a, b, sg) in [(s.i, s.i, 1.0), (s.j, s.j, 1.0), (s.i, s.j, -1.0), (s.j, s.i, -1.0)]
+                {
+                    kk[(a, b)] += sg * s.k;
+                }
+            }
+            for (g, mesh) in m.meshes.iter().enumerate() {
+                let s = match contact[g] {
+                    Some(0) => continue,
+                    Some(s) => f64::from(s),
+                    None => 0.0,
+                };
+                let k = mesh.stiffness.at(0.0);
+                let v = [(mesh.a, mesh.ra), (mesh.b, -mesh.rb)];
+                for (i, ci) in v {
+                    for (j, cj) in v {
+                        kk[(i, j)] += k * ci * cj;
+                    }
+                    // k (x - s b): the offset moves to the right-hand side.
+                    rhs[i] += k * s * mesh.half_b * ci;
+                }
+            }
+            let kf = DMatrix::from_fn(free.len(), free.len(), |r, c| kk[(free[r], free[c])]);
+            let rf = DVector::from_fn(free.len(), |r, _| rhs[free[r]]);
+            let scale = kf.amax().max(f64::MIN_POSITIVE);
+            let Ok(sol) = kf.svd(true, true).solve(&rf, 1e-12 * scale) else {
+                break;
+            };
+            theta = vec![0.0; n];
+            for (r, &i) in free.iter().enumerate() {
+                theta[i] = sol[r];
+            }
+            let next: Vec<Option<i8>> = m
+                .meshes
+                .iter()
+                .map(|g| Some(g.region(g.ra * theta[g.a] - g.rb * theta[g.b])))
+                .collect();
+            if next == contact {
+                break;
+            }
+            contact = next;
+        }
+        if theta.iter().all(|t| t.is_finite()) {
+            theta
+        } else {
+            vec![0.0; n]
+        }
+    }
+
+    /// The compiled model.
+    pub fn model(&self) -> &TrainModel {
+        &self.model
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &TrainState {
+        &self.state
+    }
+
+    /// The energy ledger since the simulation was made.
+    pub fn ledger(&self) -> Ledger {
+        self.state.ledger
+    }
+
+    /// The input speed, rad/s.
+    pub fn speed_rad_s(&self) -> f64 {
+        self.speed
+    }
+
+    /// The solver step, s.
+    pub fn step_s(&self) -> f64 {
+        self.model.cfg.solver.step_s
+    }
+
+    /// Sets the input speed, rad/s (finite, |speed| <= [`MAX_SPEED_RAD_S`]). The deviations
+    /// carry over, so every body's actual speed jumps with its nominal one; the mesh phases
+    /// do not jump.
+    pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
+        if !speed.is_finite() || speed.abs() > MAX_SPEED_RAD_S {
+            return Err(SimError::BadInput {
+                name: "input_speed",
+                value: speed,
+                reason: format!("must be finite with magnitude at most {MAX_SPEED_RAD_S} rad/s"),
+            });
+        }
+        let before = self.kinetic_energy_j();
+        self.speed = speed;
+        let m = &self.model;
+        for g in 0..m.meshes.len() {
+            self.fm[g] = m.mesh_frequency_hz(g, speed);
+        }
+        self.state.ledger.speed_change_work_j += self.kinetic_energy_j() - before;
+        Ok(())
+    }
+
+    /// Mesh frequency of mesh `m` at the current speed, Hz.
+    pub fn mesh_frequency_hz(&self, m: usize) -> f64 {
+        self.fm[m]
+    }
+
+    fn kinetic_energy_j(&self) -> f64 {
+        let m = &self.model;
+        (0..m.n)
+            .map(|i| {
+                let w = m.ratio[i] * self.speed + self.state.rate_rad_s[i];
+                0.5 * m.inertia[i] * w * w
+            })
+            .sum()
+    }
+
+    /// Kinetic energy of the absolute motion plus the elastic energy of shafts and meshes, J.
+    pub fn stored_energy_j(&self) -> f64 {
+        let m = &self.model;
+        let th = &self.state.angle_rad;
+        let shafts: f64 = m
+            .shafts
+            .iter()
+            .map(|s| 0.5 * s.k * (th[s.i] - th[s.j]).powi(2))
+            .sum();
+        let meshes: f64 = (0..m.meshes.len())
+            .map(|g| {
+                let o = self.mesh(g);
+                0.5 * o.stiffness_n_m * m.meshes[g].beta(o.dte_m).powi(2)
+            })
+            .sum();
+        self.kinetic_energy_j() + shafts + meshes
+    }
+
+    /// What mesh `g` shows now.
+    pub fn mesh(&self, g: usize) -> MeshOutputs {
+        let mesh = &self.model.meshes[g];
+        let s = &self.state;
+        let x = mesh.ra * s.angle_rad[mesh.a] - mesh.rb * s.angle_rad[mesh.b];
+        let v = mesh.ra * s.rate_rad_s[mesh.a] - mesh.rb * s.rate_rad_s[mesh.b];
+        let k = mesh.stiffness.at(s.mesh_phase[g]);
+        MeshOutputs {
+            dte_m: x,
+            dte_velocity_m_s: v,
+            force_n: k * mesh.beta(x) + mesh.damping(x) * v,
+            stiffness_n_m: k,
+            contact: match mesh.region(x) {
+                1 => Contact::DriveSide,
+                -1 => Contact::BackSide,
+                _ => Contact::Separated,
+            },
+            phase: s.mesh_phase[g],
+        }
+    }
+
+    /// DTE of mesh `g` now, m.
+    #[inline]
+    pub fn dte_m(&self, g: usize) -> f64 {
+        let mesh = &self.model.meshes[g];
+        let th = &self.state.angle_rad;
+        mesh.ra * th[mesh.a] - mesh.rb * th[mesh.b]
+    }
+
+    /// Torque in shaft `s` now (`k (phi_from - phi_to) + c (phi_from' - phi_to')`), N m.
+    pub fn shaft_torque_n_m(&self, s: usize) -> f64 {
+        let sh = &self.model.shafts[s];
+        let st = &self.state;
+        sh.k * (st.angle_rad[sh.i] - st.angle_rad[sh.j])
+            + sh.c * (st.rate_rad_s[sh.i] - st.rate_rad_s[sh.j])
+    }
+
+    /// Absolute speed of body `i` now, rad/s.
+    pub fn body_speed_rad_s(&self, i: usize) -> f64 {
+        self.model.ratio[i] * self.speed + self.state.rate_rad_s[i]
+    }
+
+    /// The stiffness segment index of every mesh at the current phases.
+    fn segments_now(&mut self) -> Vec<usize> {
+        let m = &self.model;
+        (0..m.meshes.len())
+            .map(|g| {
+                m.meshes[g]
+                    .stiffness
+                    .lookup(self.state.mesh_phase[g], &mut self.hints[g]);
+                self.hints[g]
+            })
+            .collect()
+    }
+
+    /// One RK5 step of length `h` from the current state; `land[g]`, when set, is the phase
+    /// mesh `g` ends on exactly (a switch the reference mode cut the step at).
+    fn rk5_substep(&mut self, h: f64, land: Option<(usize, f64)>) {
+        let frozen = self.model.cfg.solver.method == Method::Reference;
+        let TrainSim {
+            model,
+            state: s,
+            speed,
+            fm,
+            hints,
+            y,
+            work,
+            torque,
+            theta_a0,
+            k_before,
+        } = self;
+        let m = &**model;
+        let n = m.n;
+        y[..n].copy_from_slice(&s.angle_rad);
+        y[n..2 * n].copy_from_slice(&s.rate_rad_s);
+        y[2 * n] = 0.0;
+        y[2 * n + 1] = 0.0;
+        for (g, mesh) in m.meshes.iter().enumerate() {
+            theta_a0[g] = s.angle_rad[mesh.a];
+            k_before[g] = mesh.stiffness.lookup(s.mesh_phase[g], &mut hints[g]);
+        }
+        let mut rhs = Rhs {
+            m,
+            t0: s.time_s,
+            speed: *speed,
+            phase0: &s.mesh_phase,
+            fm,
+            theta_a0,
+            hints,
+            torque,
+            k_start: k_before,
+            frozen,
+        };
+        dp5_step_dyn(&mut rhs, y, h, work);
+        s.angle_rad.copy_from_slice(&y[..n]);
+        s.rate_rad_s.copy_from_slice(&y[n..2 * n]);
+        s.ledger.boundary_work_j += y[2 * n];
+        s.ledger.dissipated_j += y[2 * n + 1];
+        for (g, mesh) in m.meshes.iter().enumerate() {
+            let mut p = s.mesh_phase[g] + fm[g] * h;
+            if mesh.driver_angle {
+                p += mesh.teeth * (s.angle_rad[mesh.a] - theta_a0[g]) / TAU;
+            }
+            if let Some((lg, lp)) = land {
+                if lg == g {
+                    p = lp;
+                }
+            }
+            if !(0.0..1.0).contains(&p) {
+                let whole = p.floor();
+                p -= whole;
+                s.mesh_cycles[g] += whole as i64;
+                if p >= 1.0 {
+                    p = 0.0;
+                    s.mesh_cycles[g] += 1;
+                }
+            }
+            s.mesh_phase[g] = p;
+            let k_after = mesh.stiffness.lookup(p, &mut hints[g]);
+            if k_after != k_before[g] {
+                let x = mesh.ra * s.angle_rad[mesh.a] - mesh.rb * s.angle_rad[mesh.b];
+                s.ledger.switch_work_j += 0.5 * (k_after - k_before[g]) * mesh.beta(x).powi(2);
+            }
+        }
+        s.time_s += h;
+    }
+
+    /// The contact region of every mesh now.
+    fn regions(&self) -> Vec<i8> {
+        let m = &self.model;
+        (0..m.meshes.len())
+            .map(|g| m.meshes[g].region(self.dte_m(g)))
+            .collect()
+    }
+
+    /// Reference integration over `dt`: RK5 sub-steps of `step / reference_substeps`, cut at
+    /// every stiffness switch of every mesh (the nominal ones exactly on the switch phase, those
+    /// following the driver's angle by bisection) and at every backlash crossing of every mesh
+    /// (by bisection), so that each sub-step sees a smooth right-hand side.
+    fn advance_reference(&mut self, dt: f64) {
+        let h_max = self.step_s() / f64::from(self.model.cfg.solver.reference_substeps);
+        let mut remaining = dt;
+        while remaining > h_max * 1e-12 {
+            let mut h = remaining.min(h_max);
+            let mut land = None;
+            let segs = self.segments_now();
+            for (g, mesh) in self.model.meshes.iter().enumerate() {
+                if mesh.driver_angle || self.fm[g] == 0.0 {
+                    continue;
+                }
+                let seg = mesh.stiffness.segments()[segs[g]];
+                let p = self.state.mesh_phase[g];
+                let (to_switch, end) = if self.fm[g] > 0.0 {
+                    ((seg.end - p) / self.fm[g], seg.end)
+                } else {
+                    ((p - seg.start) / -self.fm[g], seg.start - 1e-15)
+                };
+                if to_switch <= h {
+                    h = to_switch;
+                    land = Some((g, end));
+                }
+            }
+            let start = (self.state.clone(), self.hints.clone());
+            let r0 = self.regions();
+            self.rk5_substep(h, land);
+            let changed = |sim: &mut TrainSim| {
+                let segs_now = sim.segments_now();
+                let da = sim
+                    .model
+                    .meshes
+                    .iter()
+                    .enumerate()
+                    .any(|(g, mesh)| mesh.driver_angle && segs_now[g] != segs[g]);
+                da || sim.regions() != r0
+            };
+            if changed(self) {
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    (self.state, self.hints) = start.clone();
+                    self.rk5_substep(mid, None);
+                    if changed(self) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                (self.state, self.hints) = start;
+                self.rk5_substep(hi, if hi == h { land } else { None });
+                h = hi;
+            }
+            remaining -= h;
+        }
+    }
+
+    fn check(&self) -> Result<(), SimError> {
+        let s = &self.state;
+        let finite = s.angle_rad.iter().chain(&s.rate_rad_s).all(|v| v.is_finite())
+            && s.time_s.is_finite();
+        let ok = finite && (0..self.model.meshes.len()).all(|g| self.dte_m(g).abs() < DIVERGENCE_LIMIT_M);
+        if ok {
+            Ok(())
+        } else {
+            Err(SimError::Diverged {
+                time_s: s.time_s,
+                speed_rpm: rad_s_to_rpm(self.speed),
+            })
+        }
+    }
+
+    /// Advances by one solver step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let h = self.step_s();
+        match self.model.cfg.solver.method {
+            Method::Reference => self.advance_reference(h),
+            _ => self.rk5_substep(h, None),
+        }
+        self.check()
+    }
+
+    /// Advances by `n` solver steps (at most [`MAX_ADVANCE_STEPS`] per call; a refused call
+    /// changes nothing).
+    pub fn advance_steps(&mut self, n: u64) -> Result<(), SimError> {
+        if n as f64 > MAX_ADVANCE_STEPS {
+            return Err(SimError::BadInput {
+                name: "steps",
+                value: n as f64,
+                reason: format!(
+                    "more solver steps than one call may take ({MAX_ADVANCE_STEPS:e}); \
+                     advance in shorter intervals"
+                ),
+            });
+        }
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,180 @@
+use super::*;
+
+fn body(name: &str, j: f64) -> Body {
+    Body {
+        name: name.into(),
+        inertia_kg_m2: j,
+        boundary: None,
+    }
+}
+
+fn shaft(from: &str, to: &str, k: f64) -> Shaft {
+    Shaft {
+        name: None,
+        from: from.into(),
+        to: to.into(),
+        stiffness_n_m_rad: k,
+        damping_n_m_s_rad: None,
+        damping_ratio: None,
+    }
+}
+
+/// The paper's pair as a train: one rigid mode and one elastic mode at the pair's
+/// f_n = sqrt(k0 / m_e) / 2 pi (2716.86 Hz, `Derived::natural_frequency_hz`), to 1e-12.
+#[test]
+fn a_pair_is_the_pair() {
+    let cfg = Config::default();
+    let modes = Train::from_pair(&cfg).modes().unwrap();
+    assert_eq!(modes.len(), 2);
+    assert!(modes[0].rigid && modes[0].frequency_hz == 0.0);
+    let f_n = cfg.derived().natural_frequency_hz;
+    assert!(
+        (modes[1].frequency_hz - f_n).abs() < 1e-12 * f_n,
+        "{} vs {f_n}",
+        modes[1].frequency_hz
+    );
+    // The rigid mode turns both gears together: r1 phi1 = r2 phi2 (x = 0).
+    let v = &modes[0].shape;
+    let r = cfg.gear.base_radius_pinion_m;
+    assert!((r * v[0] - r * v[1]).abs() < 1e-9 * v[0].abs());
+}
+
+/// Two inertias on a shaft: omega^2 = k (1/J1 + 1/J2). A free-free chain of three equal
+/// inertias J on equal shafts k: omega^2 = 0, k/J, 3 k/J (closed forms).
+#[test]
+fn chains_match_closed_forms() {
+    let t = Train {
+        body: vec![body("a", 0.2), body("b", 0.05)],
+        shaft: vec![shaft("a", "b", 3.0e4)],
+        ..Train::default()
+    };
+    let m = t.modes().unwrap();
+    let want = (3.0e4_f64 * (1.0 / 0.2 + 1.0 / 0.05)).sqrt() / (2.0 * PI);
+    assert!(m[0].rigid);
+    assert!((m[1].frequency_hz - want).abs() < 1e-12 * want);
+    let (j, k) = (0.01, 5.0e3);
+    let t = Train {
+        body: vec![body("a", j), body("b", j), body("c", j)],
+        shaft: vec![shaft("a", "b", k), shaft("b", "c", k)],
+        ..Train::default()
+    };
+    let m = t.modes().unwrap();
+    let f = |w2: f64| w2.sqrt() / (2.0 * PI);
+    assert!(m[0].rigid);
+    assert!((m[1].frequency_hz - f(k / j)).abs() < 1e-12 * f(k / j));
+    assert!((m[2].frequency_hz - f(3.0 * k / j)).abs() < 1e-12 * f(3.0 * k / j));
+    // Mode shapes are M-orthonormal.
+    for a in &m {
+        for b in &m {
+            let dot: f64 = a.shape.iter().zip(&b.shape).map(|(x, y)| j * x * y).sum();
+            let want = if std::ptr::eq(a, b) { 1.0 } else { 0.0 };
+            assert!((dot - want).abs() < 1e-9, "{dot}");
+        }
+    }
+}
+
+/// A body at prescribed speed is held in the modes: one inertia J on a shaft k to a held body
+/// has omega^2 = k / J (closed form) and no rigid mode.
+#[test]
+fn prescribed_speed_holds_the_body() {
+    let mut t = Train {
+        body: vec![body("motor", 1.0), body("load", 0.04)],
+        shaft: vec![shaft("motor", "load", 1.0e4)],
+        ..Train::default()
+    };
+    t.body[0].boundary = Some(Boundary {
+        law: Law::Speed,
+        ..Boundary::default()
+    });
+    let m = t.modes().unwrap();
+    assert_eq!(m.len(), 1);
+    let want = (1.0e4_f64 / 0.04).sqrt() / (2.0 * PI);
+    assert!(!m[0].rigid && (m[0].frequency_hz - want).abs() < 1e-12 * want);
+    assert_eq!(m[0].shape[0], 0.0);
+}
+
+/// Two disconnected stages have two rigid modes.
+#[test]
+fn disconnected_parts_are_rigid_modes() {
+    let mut t = Train::from_pair(&Config::default());
+    t.body.push(body("spare", 1.0));
+    let m = t.modes().unwrap();
+    assert_eq!(m.iter().filter(|m| m.rigid).count(), 2);
+}
+
+#[test]
+fn bad_elements_are_named() {
+    let field = |t: &Train| t.validate().unwrap_err().field().unwrap().to_string();
+    let mut t = Train::from_pair(&Config::default());
+    t.mesh[0].driven = "nowhere".into();
+    assert_eq!(field(&t), "train.mesh[1].driven");
+    let mut t = Train::from_pair(&Config::default());
+    t.body[1].inertia_kg_m2 = f64::NAN;
+    assert_eq!(field(&t), "train.body[2].inertia_kg_m2");
+    let mut t = Train::from_pair(&Config::default());
+    t.mesh[0].mesh.contact_ratio = 2.5;
+    assert_eq!(field(&t), "train.mesh[1].mesh.contact_ratio");
+    let mut t = Train::from_pair(&Config::default());
+    t.body[0].boundary = Some(Boundary {
+        law: Law::Motor,
+        stall_torque_n_m: Some(10.0),
+        ..Boundary::default()
+    });
+    assert_eq!(field(&t), "train.body[1].boundary.no_load_speed_rad_s");
+    let mut t = Train::from_pair(&Config::default());
+    t.body[1].name = "pinion".into();
+    assert_eq!(field(&t), "train.body[2].name");
+    assert_eq!(field(&Train::default()), "train.body");
+}
+
+/// A loop whose speed ratios disagree cannot turn: the element closing it is named.
+#[test]
+fn inconsistent_loops_are_refused() {
+    let mut t = Train::from_pair(&Config::default());
+    t.mesh[0].gear.base_radius_gear_m = 0.1;
+    t.shaft.push(shaft("pinion", "gear", 1e4));
+    assert_eq!(
+        t.validate().unwrap_err().field(),
+        Some("train.mesh[1]"),
+        "{:?}",
+        t.validate()
+    );
+    // At the ratio 1 the loop is consistent.
+    t.mesh[0].gear.base_radius_gear_m = t.mesh[0].gear.base_radius_pinion_m;
+    t.validate().unwrap();
+}
+
+#[test]
+fn train_files_parse_and_reject_unknown_keys() {
+    let text = r#"
+        [train]
+        input = "motor"
+        [[train.body]]
+        name = "motor"
+        inertia_kg_m2 = 0.02
+        boundary = { law = "motor", stall_torque_n_m = 300.0, no_load_speed_rad_s = 400.0 }
+        [[train.body]]
+        name = "pinion"
+        inertia_kg_m2 = 0.01
+        [[train.body]]
+        name = "gear"
+        inertia_kg_m2 = 0.01
+        boundary = { law = "quadratic", coefficient_n_m_s2 = 1e-3 }
+        [[train.shaft]]
+        from = "motor"
+        to = "pinion"
+        stiffness_n_m_rad = 1e5
+        damping_ratio = 0.02
+        [[train.mesh]]
+        driver = "pinion"
+        driven = "gear"
+        [train.mesh.mesh]
+        gear = "phasing"
+    "#;
+    let c = TrainConfig::from_toml_str(text, "t.toml").unwrap();
+    assert_eq!(c.train.mesh[0].mesh.gear, crate::params::GearKind::Phasing);
+    assert_eq!(c.train.input_index(), 0);
+    let bad = text.replace("damping_ratio", "damping_ratoi");
+    let e = TrainConfig::from_toml_str(&bad, "t.toml").unwrap_err();
+    assert!(e.to_string().contains("damping_ratoi"), "{e}");
+}

@@ -1,0 +1,176 @@
+//! Gear trains against the pair, against energy conservation and against their limits.
+
+use gearphase::params::{GearKind, Method};
+use gearphase::train::sim::TrainSim;
+use gearphase::train::sweep::sweep as train_sweep;
+use gearphase::train::{Body, Boundary, Law, Shaft, Train, TrainConfig};
+use gearphase::{sweep::sweep, Config, Direction, PointResult, SpeedGrid};
+
+/// Largest relative difference over every metric of two points. The peak-to-peak DTE and the
+/// AC RMS are differences of DTE samples near the backlash offset b, so their round-off is that
+/// of the samples: they are compared relative to the DTE's scale (its largest magnitude), the
+/// other metrics relative to themselves.
+fn worst(a: &PointResult, b: &PointResult) -> (f64, &'static str) {
+    let scale = a.dte_max_m.abs().max(a.dte_min_m.abs());
+    let rel = |x: f64, y: f64| (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+    let mut w = (0.0, "");
+    for (name, x, y) in [
+        ("rdte_m", a.rdte_m, b.rdte_m),
+        ("odte_m", a.odte_m, b.odte_m),
+        ("dte_rms_ac_m", a.dte_rms_ac_m, b.dte_rms_ac_m),
+        ("dte_p2p_m", a.dte_p2p_m, b.dte_p2p_m),
+        ("dte_min_m", a.dte_min_m, b.dte_min_m),
+        ("dte_max_m", a.dte_max_m, b.dte_max_m),
+        ("dte_mean_m", a.dte_mean_m, b.dte_mean_m),
+        ("mean_stiffness_n_m", a.mean_stiffness_n_m, b.mean_stiffness_n_m),
+        (
+            "contact_mean_stiffness_n_m",
+            a.contact_mean_stiffness_n_m,
+            b.contact_mean_stiffness_n_m,
+        ),
+        ("separated_fraction", a.separated_fraction, b.separated_fraction),
+        ("back_side_fraction", a.back_side_fraction, b.back_side_fraction),
+        (
+            "dominant_order",
+            a.dominant_order.unwrap_or(0.0),
+            b.dominant_order.unwrap_or(0.0),
+        ),
+    ] {
+        let r = if x == y {
+            0.0
+        } else if name == "dte_p2p_m" || name == "dte_rms_ac_m" {
+            (x - y).abs() / scale
+        } else {
+            rel(x, y)
+        };
+        if r > w.0 {
+            w = (r, name);
+        }
+    }
+    w
+}
+
+/// The paper's pair described as a train reproduces the pair's up-and-down sweep, every metric,
+/// under `method`. Reference: the pair's own solver on the same grid.
+fn pair_as_train(method: Method, grid: &str, tol: f64) {
+    let mut cfg = Config::default();
+    cfg.solver.method = method;
+    let grid: SpeedGrid = grid.parse().unwrap();
+    let pair = sweep(&cfg, &grid, Direction::Both).unwrap();
+    let train = train_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both).unwrap();
+    assert_eq!(pair.len(), train.len());
+    let mut w = (0.0, "", 0.0);
+    for (p, t) in pair.iter().zip(&train) {
+        assert_eq!((p.direction, p.rpm), (t.direction, t.rpm));
+        let (r, name) = worst(p, &t.meshes[0]);
+        if r > w.0 {
+            w = (r, name, p.rpm);
+        }
+    }
+    println!("{method:?}: worst relative difference {:.3e} ({} at {} rpm)", w.0, w.1, w.2);
+    assert!(w.0 <= tol, "{method:?}: {:.3e} in {} at {} rpm", w.0, w.1, w.2);
+}
+
+/// The reference up-and-down sweep (500..6500 rpm by 50, paper settings) under RK5.
+#[test]
+fn the_pair_as_a_train_is_the_pair_rk5() {
+    pair_as_train(Method::Rk5, "500:6500:50", 1e-12);
+}
+
+/// The same, in the reference mode (every switch and crossing located), on a coarser grid.
+#[test]
+fn the_pair_as_a_train_is_the_pair_reference() {
+    pair_as_train(Method::Reference, "500:6500:500", 1e-12);
+}
+
+fn body(name: &str, j: f64, boundary: Option<Boundary>) -> Body {
+    Body {
+        name: name.into(),
+        inertia_kg_m2: j,
+        boundary,
+    }
+}
+
+fn shaft(from: &str, to: &str, k: f64, zeta: f64) -> Shaft {
+    Shaft {
+        name: None,
+        from: from.into(),
+        to: to.into(),
+        stiffness_n_m_rad: k,
+        damping_n_m_s_rad: None,
+        damping_ratio: Some(zeta),
+    }
+}
+
+/// Motor - shaft - pinion - mesh - gear - shaft - fan load, balanced at 300 rad/s: the motor's
+/// T0 (1 - w / w0) = 400 (1 - 300 / 400) = 100 N m equals the fan's c w^2 = 100 N m.
+fn motor_line() -> TrainConfig {
+    let pair = Config::default();
+    let mut t = TrainConfig::from_pair(&pair);
+    let stage = t.train.mesh[0].clone();
+    t.train = Train {
+        input: Some("motor".into()),
+        body: vec![
+            body(
+                "motor",
+                0.05,
+                Some(Boundary {
+                    law: Law::Motor,
+                    stall_torque_n_m: Some(400.0),
+                    no_load_speed_rad_s: Some(400.0),
+                    ..Boundary::default()
+                }),
+            ),
+            body("pinion", 7.875e-3, None),
+            body("gear", 7.875e-3, None),
+            body(
+                "fan",
+                0.2,
+                Some(Boundary {
+                    law: Law::Quadratic,
+                    coefficient_n_m_s2: Some(100.0 / 300.0_f64.powi(2)),
+                    ..Boundary::default()
+                }),
+            ),
+        ],
+        shaft: vec![
+            shaft("motor", "pinion", 2.0e4, 0.05),
+            shaft("gear", "fan", 2.0e4, 0.05),
+        ],
+        mesh: vec![stage],
+    };
+    t
+}
+
+/// Energy balance over a trace (reference: conservation of energy). The stored energy's change
+/// (kinetic energy of the absolute motion, shafts, meshes) equals the work of the motor and the
+/// fan, plus the work of the stiffness switches, minus what the dampers dissipate. In the
+/// reference mode, which cuts its sub-steps at every switch and crossing, to 1e-9 of the energy
+/// that flowed; fixed-step RK5 straddles the switches and only estimates their work (printed).
+#[test]
+fn energy_balances_over_a_trace() {
+    for (method, tol) in [(Method::Reference, 1e-9), (Method::Rk5, f64::INFINITY)] {
+        let mut cfg = motor_line();
+        cfg.solver.method = method;
+        let mut sim = TrainSim::new(&cfg).unwrap();
+        sim.set_speed_rad_s(300.0).unwrap();
+        let e0 = sim.stored_energy_j();
+        let l0 = sim.ledger();
+        sim.advance_steps(5_000).unwrap();
+        let l = sim.ledger();
+        let de = sim.stored_energy_j() - e0;
+        let net = l.net_j() - l0.net_j();
+        let flow = (l.boundary_work_j - l0.boundary_work_j).abs()
+            + (l.dissipated_j - l0.dissipated_j)
+            + (l.switch_work_j - l0.switch_work_j).abs();
+        let err = (de - net).abs() / flow;
+        println!(
+            "{method:?}: dE = {de:.6e} J, work - dissipated = {net:.6e} J, flow {flow:.3e} J, \
+             imbalance {err:.3e} of the flow (switch work {:.3e} J, dissipated {:.3e} J)",
+            l.switch_work_j - l0.switch_work_j,
+            l.dissipated_j - l0.dissipated_j
+        );
+        assert!(l.dissipated_j > 0.0 && flow > 0.0);
+        assert!(err <= tol, "{method:?}: imbalance {err:.3e}");
+    }
+}
