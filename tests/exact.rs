@@ -86,7 +86,10 @@ fn exact_and_fine_rk5_agree_better_than_paper_rk5() {
             assert!(d_ef < d_ce && d_ef < d_cf, "{gear:?} {rpm} {name}: exact-fine {d_ef:e}, coarse-exact {d_ce:e}, coarse-fine {d_cf:e}");
         }
         let rel = (e.dte_rms_ac_m - r.dte_rms_ac_m).abs() / e.dte_rms_ac_m;
-        assert!(rel < 1e-4, "{gear:?} {rpm}: exact vs reference {rel:e}");
+        println!("{gear:?} {rpm}: exact vs reference AC RMS {rel:.3e}");
+        // The reference mode holds each sub-step to one stiffness segment, so the two solvers
+        // of the same equations agree to round-off (measured: 6e-13, 3e-13, 3e-12).
+        assert!(rel < 1e-10, "{gear:?} {rpm}: exact vs reference {rel:e}");
         assert!((e.separated_fraction - r.separated_fraction).abs() < 0.01);
     }
 }
