@@ -174,3 +174,83 @@ fn energy_balances_over_a_trace() {
         assert!(err <= tol, "{method:?}: imbalance {err:.3e}");
     }
 }
+
+/// AC RMS DTE of mesh 1 at one speed after a transient.
+fn ac_rms(cfg: &TrainConfig, rpm: f64) -> f64 {
+    let grid = SpeedGrid::from_points(vec![rpm]).unwrap();
+    train_sweep(cfg, &grid, Direction::Up).unwrap()[0].meshes[0].dte_rms_ac_m
+}
+
+/// The paper pair with its pinion split into the driver (Ii, carrying Ti) and the pinion
+/// proper (I1), joined by a shaft of stiffness `k`; `None` is the pair itself.
+fn split_pinion(k: Option<f64>) -> TrainConfig {
+    let pair = Config::default();
+    let mut t = TrainConfig::from_pair(&pair);
+    t.solver.step_s = 1e-6;
+    t.sweep.discard = 40_000;
+    t.sweep.average = 20_000;
+    if let Some(k) = k {
+        let g = &pair.gear;
+        t.train.input = Some("driver".into());
+        t.train.body[0].inertia_kg_m2 = g.inertia_pinion_kg_m2;
+        let ti = t.train.body[0].boundary.take();
+        t.train
+            .body
+            .insert(0, body("driver", g.inertia_driver_kg_m2, ti));
+        t.train.shaft.push(shaft("driver", "pinion", k, 0.05));
+    }
+    t
+}
+
+/// A very stiff shaft merges its two bodies: the DTE of the split pinion converges to the
+/// merged pair's (reference: the pair), the gap shrinking about tenfold per decade of shaft
+/// stiffness (the shaft's compliance enters at first order) and below 1.5e-3 at 1e9 N m/rad (measured 9.1e-4).
+#[test]
+fn a_stiff_shaft_merges_its_bodies() {
+    let rpm = 2000.0;
+    let merged = ac_rms(&split_pinion(None), rpm);
+    let gaps: Vec<f64> = [1e7, 1e8, 1e9]
+        .iter()
+        .map(|&k| (ac_rms(&split_pinion(Some(k)), rpm) - merged).abs() / merged)
+        .collect();
+    println!("stiff shaft: relative gaps {gaps:?} at 1e7, 1e8, 1e9 N m/rad");
+    assert!(gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0, "{gaps:?}");
+    assert!(gaps[2] < 1.5e-3, "{gaps:?}");
+}
+
+/// A very soft shaft decouples the stages: pinion - mesh - gear - soft shaft - far body.
+/// Reference: the pair of pinion and gear alone (itself a two-body train) with the shaft's
+/// static torque as its load. Linearly, the train's mesh mode converges to the pair's f_n,
+/// its gap shrinking tenfold per decade of shaft stiffness; dynamically, at 1000 rpm and
+/// 1e3 N m/rad (shaft mode near 57 Hz, damped out within the discarded transient) the AC RMS
+/// DTE is the pair's to 1e-3. (Softer shafts have slower modes whose transients outlast the
+/// paper's discard window, so the dynamic check stays at one stiffness.)
+#[test]
+fn a_soft_shaft_decouples_the_stages() {
+    let pair = Config::default();
+    let alone = TrainConfig::from_pair(&pair);
+    let to = pair.load_torque_n_m();
+    let coupled = |k: f64| {
+        let mut t = alone.clone();
+        t.train.body[1].boundary = None;
+        t.train
+            .body
+            .push(body("far", 0.5, Some(Boundary::torque(-to))));
+        t.train.shaft.push(shaft("gear", "far", k, 0.05));
+        t
+    };
+    let f_n = pair.derived().natural_frequency_hz;
+    let gaps: Vec<f64> = [1e3, 1e2, 1e1]
+        .iter()
+        .map(|&k| {
+            let top = coupled(k).train.modes().unwrap().last().unwrap().frequency_hz;
+            (top - f_n).abs() / f_n
+        })
+        .collect();
+    println!("soft shaft: mesh-mode gaps {gaps:?} at 1e3, 1e2, 1e1 N m/rad");
+    assert!(gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0, "{gaps:?}");
+    let a = ac_rms(&alone, 1000.0);
+    let gap = (ac_rms(&coupled(1e3), 1000.0) - a).abs() / a;
+    println!("soft shaft: AC RMS DTE gap {gap:.3e} at 1e3 N m/rad, 1000 rpm");
+    assert!(gap < 1e-3, "{gap:e}");
+}
