@@ -1,6 +1,6 @@
 //! Gear trains against the pair, against energy conservation and against their limits.
 
-use gearphase::params::{GearKind, Method};
+use gearphase::params::Method;
 use gearphase::train::sim::TrainSim;
 use gearphase::train::sweep::sweep as train_sweep;
 use gearphase::train::{Body, Boundary, Law, Shaft, Train, TrainConfig};
@@ -22,14 +22,26 @@ fn worst(a: &PointResult, b: &PointResult) -> (f64, &'static str) {
         ("dte_min_m", a.dte_min_m, b.dte_min_m),
         ("dte_max_m", a.dte_max_m, b.dte_max_m),
         ("dte_mean_m", a.dte_mean_m, b.dte_mean_m),
-        ("mean_stiffness_n_m", a.mean_stiffness_n_m, b.mean_stiffness_n_m),
+        (
+            "mean_stiffness_n_m",
+            a.mean_stiffness_n_m,
+            b.mean_stiffness_n_m,
+        ),
         (
             "contact_mean_stiffness_n_m",
             a.contact_mean_stiffness_n_m,
             b.contact_mean_stiffness_n_m,
         ),
-        ("separated_fraction", a.separated_fraction, b.separated_fraction),
-        ("back_side_fraction", a.back_side_fraction, b.back_side_fraction),
+        (
+            "separated_fraction",
+            a.separated_fraction,
+            b.separated_fraction,
+        ),
+        (
+            "back_side_fraction",
+            a.back_side_fraction,
+            b.back_side_fraction,
+        ),
         (
             "dominant_order",
             a.dominant_order.unwrap_or(0.0),
@@ -67,8 +79,17 @@ fn pair_as_train(method: Method, grid: &str, tol: f64) {
             w = (r, name, p.rpm);
         }
     }
-    println!("{method:?}: worst relative difference {:.3e} ({} at {} rpm)", w.0, w.1, w.2);
-    assert!(w.0 <= tol, "{method:?}: {:.3e} in {} at {} rpm", w.0, w.1, w.2);
+    println!(
+        "{method:?}: worst relative difference {:.3e} ({} at {} rpm)",
+        w.0, w.1, w.2
+    );
+    assert!(
+        w.0 <= tol,
+        "{method:?}: {:.3e} in {} at {} rpm",
+        w.0,
+        w.1,
+        w.2
+    );
 }
 
 /// The reference up-and-down sweep (500..6500 rpm by 50, paper settings) under RK5.
@@ -214,7 +235,10 @@ fn a_stiff_shaft_merges_its_bodies() {
         .map(|&k| (ac_rms(&split_pinion(Some(k)), rpm) - merged).abs() / merged)
         .collect();
     println!("stiff shaft: relative gaps {gaps:?} at 1e7, 1e8, 1e9 N m/rad");
-    assert!(gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0, "{gaps:?}");
+    assert!(
+        gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0,
+        "{gaps:?}"
+    );
     assert!(gaps[2] < 1.5e-3, "{gaps:?}");
 }
 
@@ -243,14 +267,88 @@ fn a_soft_shaft_decouples_the_stages() {
     let gaps: Vec<f64> = [1e3, 1e2, 1e1]
         .iter()
         .map(|&k| {
-            let top = coupled(k).train.modes().unwrap().last().unwrap().frequency_hz;
+            let top = coupled(k)
+                .train
+                .modes()
+                .unwrap()
+                .last()
+                .unwrap()
+                .frequency_hz;
             (top - f_n).abs() / f_n
         })
         .collect();
     println!("soft shaft: mesh-mode gaps {gaps:?} at 1e3, 1e2, 1e1 N m/rad");
-    assert!(gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0, "{gaps:?}");
+    assert!(
+        gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0,
+        "{gaps:?}"
+    );
     let a = ac_rms(&alone, 1000.0);
     let gap = (ac_rms(&coupled(1e3), 1000.0) - a).abs() / a;
     println!("soft shaft: AC RMS DTE gap {gap:.3e} at 1e3 N m/rad, 1000 rpm");
     assert!(gap < 1e-3, "{gap:e}");
+}
+
+/// The Campbell diagram of the paper pair predicts its primary resonance at f_m = f_n, the
+/// known 3260 rpm (reference: `Derived::primary_resonance_rpm`, to 1e-12).
+#[test]
+fn campbell_of_the_pair_is_3260_rpm() {
+    let cfg = Config::default();
+    let c = gearphase::train::campbell::campbell(&TrainConfig::from_pair(&cfg), 6500.0, 3).unwrap();
+    let primary: Vec<_> = c
+        .crossings
+        .iter()
+        .filter(|x| x.kind == gearphase::train::campbell::CrossingKind::Primary)
+        .collect();
+    assert_eq!(primary.len(), 1);
+    let want = cfg.derived().primary_resonance_rpm;
+    assert!(
+        (primary[0].rpm - want).abs() < 1e-12 * want,
+        "{}",
+        primary[0].rpm
+    );
+    assert!((want - 3260.0).abs() < 1.0);
+}
+
+/// Campbell predictions against sweeps (examples/trains/two-stage.toml): every predicted
+/// primary resonance between 1000 and 7000 rpm has a local maximum of some mesh's AC RMS DTE
+/// in the up sweep within 5% of its speed.
+#[test]
+fn campbell_predicts_the_two_stage_peaks() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/trains/two-stage.toml"
+    );
+    let cfg = TrainConfig::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    let c = gearphase::train::campbell::campbell(&cfg, 7000.0, 1).unwrap();
+    let grid: SpeedGrid = "1000:7000:50".parse().unwrap();
+    let pts = train_sweep(&cfg, &grid, Direction::Up).unwrap();
+    let mut checked = 0;
+    for x in c
+        .crossings
+        .iter()
+        .filter(|x| x.kind == gearphase::train::campbell::CrossingKind::Primary && x.rpm >= 1000.0)
+    {
+        let near: Vec<usize> = (1..pts.len() - 1)
+            .filter(|&i| (pts[i].rpm - x.rpm).abs() <= 0.05 * x.rpm)
+            .collect();
+        let peak = near.iter().any(|&i| {
+            (0..pts[i].meshes.len()).any(|g| {
+                let v = |j: usize| pts[j].meshes[g].dte_rms_ac_m;
+                v(i) > v(i - 1) && v(i) >= v(i + 1)
+            })
+        });
+        println!(
+            "crossing {:.0} rpm ({}, mode {}): peak within 5%: {peak}",
+            x.rpm,
+            x.mesh_name,
+            x.mode + 1
+        );
+        assert!(
+            peak,
+            "no sweep peak within 5% of the {:.0} rpm crossing",
+            x.rpm
+        );
+        checked += 1;
+    }
+    assert!(checked >= 3, "{checked}");
 }

@@ -6,6 +6,7 @@ mod branch;
 mod output;
 mod paper;
 mod plot;
+mod trains;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -47,7 +48,25 @@ Examples:
   gearphase stability --cr-axis 1.0:2.0:0.01 --plot chart.png
                                                      linear parametric instability tongues
   gearphase design --cr-sum 3.0 --plot design.png    two sub-pairs: phase offset x CR split
+  gearphase campbell --train examples/trains/two-stage.toml --plot campbell
+                                                     gear-train resonances over speed
+  gearphase train-sweep --train examples/trains/two-stage.toml --rpm 500:6000:50 --plot t
+                                                     a gear train's sweep, every mesh
   gearphase bench                                    time one 121-point sweep";
+
+const TRAIN_FILE_HELP: &str = "\
+A train file is TOML: [[train.body]] (name, inertia_kg_m2, optional boundary = { law = ... }:
+torque (torque_n_m), schedule (schedule = [[t_s, torque_n_m], ...]), motor (stall_torque_n_m,
+no_load_speed_rad_s), quadratic (coefficient_n_m_s2), speed (held at the commanded speed)),
+[[train.shaft]] (from, to: body names; stiffness_n_m_rad; damping_n_m_s_rad or damping_ratio),
+[[train.mesh]] (driver, driven: body names; phase = nominal | driver-angle; [train.mesh.gear]
+and [train.mesh.mesh] take the pair's gear and mesh keys, the driver as the pinion),
+train.input (the body whose speed is commanded), and the pair's [solver] and [sweep] tables.
+Examples: examples/trains/*.toml. Modes columns: mode,frequency_hz,rigid,shape (the bodies'
+angles, mass-normalised, separated by ;).
+
+Example: gearphase modes                      # the paper pair: 0 Hz (rigid) and 2716.9 Hz
+         gearphase modes --train examples/trains/two-stage.toml --format json";
 
 #[derive(Debug, Parser)]
 #[command(name = "gearphase", version, about = ABOUT, long_about = LONG_ABOUT, after_help = AFTER_HELP)]
@@ -186,15 +205,9 @@ Example (Fig. 11): gearphase trace --gear phasing --cr 1.25 --rpm 1565 --approac
         model: ModelArgs,
     },
     /// Natural frequencies and mode shapes of a gear train at mean mesh stiffness (the pair of
-    /// the model flags, or a train file); rigid-body modes are marked.
-    #[command(after_help = "\
-A train file is TOML with [[body]] (name, inertia_kg_m2), [[shaft]] (from, to,
-stiffness_n_m_rad, damping_n_m_s_rad; body indices from 0) and [[mesh]] (driver, driven,
-base_radius_driver_m, base_radius_driven_m, teeth_driver, mean_stiffness_n_m) tables.
-Columns: mode,frequency_hz,rigid,shape (the bodies' angles, mass-normalised, separated by ;).
-
-Example: gearphase modes                      # the paper pair: 0 Hz (rigid) and 2716.9 Hz
-         gearphase modes --train reducer.toml --format json")]
+    /// the model flags, or a train file); rigid-body modes are marked, bodies at prescribed
+    /// speed held.
+    #[command(after_help = TRAIN_FILE_HELP)]
     Modes {
         /// Train file (TOML); the pair of the model flags if absent.
         #[arg(long, value_name = "FILE")]
@@ -204,6 +217,77 @@ Example: gearphase modes                      # the paper pair: 0 Hz (rigid) and
         format: Format,
         #[command(flatten)]
         model: ModelArgs,
+    },
+    /// Campbell diagram of a gear train: its natural frequencies against every mesh's
+    /// frequency and harmonics over speed, and the predicted resonance speeds.
+    #[command(after_help = "\
+Columns: rpm,kind,mesh,harmonic,mode,frequency_hz, one row per crossing up to --max-rpm, by
+speed. kind is primary (f_m = f_n), superharmonic (h f_m = f_n, h >= 2) or parametric
+(f_m = 2 f_n). Modes are those of `gearphase modes` (mean mesh stiffness, flat in speed).
+
+Examples: gearphase campbell                  # the paper pair: primary resonance at 3260 rpm
+          gearphase campbell --train examples/trains/two-stage.toml --max-rpm 6000 \\
+                             --plot campbell     # campbell.png and campbell.svg")]
+    Campbell {
+        /// Train file (TOML); the pair of the model flags if absent.
+        #[arg(long, value_name = "FILE")]
+        train: Option<PathBuf>,
+        /// Highest input speed, rpm.
+        #[arg(
+            long,
+            default_value_t = 6500.0,
+            allow_hyphen_values = true,
+            value_name = "RPM"
+        )]
+        max_rpm: f64,
+        /// Harmonics of each mesh frequency, 1..=this.
+        #[arg(long, default_value_t = 3, value_name = "H")]
+        harmonics: u32,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: Format,
+        /// Output file (written atomically); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Also draw the diagram to STEM.png and STEM.svg.
+        #[arg(long, value_name = "STEM")]
+        plot: Option<PathBuf>,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+    /// Sweep a gear train's input speed up and/or down (the pair's protocol) and write every
+    /// mesh's metrics per speed, and every shaft's torque.
+    #[command(after_help = "\
+Columns (long form, one row per speed and mesh): direction,rpm,mesh, then the metrics of
+`gearphase sweep` for that mesh (its dominant_order in its own mesh orders). --shafts writes
+direction,rpm,shaft,mean_n_m,rms_ac_n_m,max_abs_n_m. --plot draws the Campbell diagram over the
+swept speeds above every mesh's AC RMS DTE, predicted resonances marked.
+
+Example: gearphase train-sweep --train examples/trains/two-stage.toml --rpm 500:6000:50 \\
+                               --out two-stage.csv --shafts shafts.csv --plot two-stage")]
+    TrainSweep {
+        /// Train file (TOML).
+        #[arg(long, value_name = "FILE")]
+        train: PathBuf,
+        #[command(flatten)]
+        rpm: args::GridArg,
+        /// Visiting order: up, down, or up then down (exposes jumps).
+        #[arg(long, value_enum, default_value = "both")]
+        direction: DirectionFlag,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: Format,
+        /// Output file (written atomically); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Also write the shaft torques (CSV) to this file.
+        #[arg(long, value_name = "FILE")]
+        shafts: Option<PathBuf>,
+        /// Also draw the figure to STEM.png and STEM.svg.
+        #[arg(long, value_name = "STEM")]
+        plot: Option<PathBuf>,
+        #[command(flatten)]
+        common: args::CommonArgs,
     },
     /// Print the parameters and every derived quantity (p_b, s1, s2, s_b, s_c, s_d, k_min,
     /// k_max, k_m, c, m_e, f_n, resonance speeds, ...).
@@ -360,7 +444,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn progress(total: u64, quiet: bool) -> ProgressBar {
+pub(crate) fn progress(total: u64, quiet: bool) -> ProgressBar {
     let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     if quiet || !std::io::stderr().is_terminal() {
         pb.set_draw_target(ProgressDrawTarget::hidden());
@@ -687,56 +771,57 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             format,
             model,
         } => {
-            let t = match &train {
-                Some(path) => {
-                    let text = args::read_config(path)?;
-                    toml::from_str::<gearphase::train::Train>(&text).map_err(|e| {
-                        ConfigError::Parse {
-                            origin: path.display().to_string(),
-                            message: e
-                                .to_string()
-                                .trim_end()
-                                .lines()
-                                .map(gearphase::params::clip)
-                                .collect::<Vec<_>>()
-                                .join("\n"),
-                        }
-                    })?
-                }
-                None => gearphase::train::Train::from_pair(&model.config()?),
-            };
-            let modes = t.modes().map_err(|e| ConfigError::Parse {
-                origin: train
-                    .as_ref()
-                    .map_or("(the pair)".into(), |p| p.display().to_string()),
-                message: e.to_string(),
-            })?;
-            let stdout = std::io::stdout();
-            let mut o = stdout.lock();
-            match format {
-                Format::Json => {
-                    serde_json::to_writer_pretty(
-                        &mut o,
-                        &serde_json::json!({ "train": t, "modes": modes }),
-                    )?;
-                    writeln!(o)?;
-                }
-                Format::Csv => {
-                    writeln!(o, "mode,frequency_hz,rigid,shape")?;
-                    for (i, m) in modes.iter().enumerate() {
-                        let shape: Vec<String> = m.shape.iter().map(|x| x.to_string()).collect();
-                        writeln!(
-                            o,
-                            "{},{},{},{}",
-                            i + 1,
-                            m.frequency_hz,
-                            m.rigid,
-                            shape.join(";")
-                        )?;
-                    }
-                }
-            }
-            Ok(())
+            let cfg = trains::load(train.as_deref(), &model)?;
+            trains::modes(&cfg, matches!(format, Format::Json))
+        }
+        Command::Campbell {
+            train,
+            max_rpm,
+            harmonics,
+            format,
+            out,
+            plot,
+            model,
+        } => {
+            let cfg = trains::load(train.as_deref(), &model)?;
+            trains::campbell_command(
+                &cfg,
+                max_rpm,
+                harmonics,
+                matches!(format, Format::Json),
+                out.as_deref(),
+                plot.as_deref(),
+            )
+        }
+        Command::TrainSweep {
+            train,
+            rpm,
+            direction,
+            format,
+            out,
+            shafts,
+            plot,
+            common: args::CommonArgs { quiet },
+        } => {
+            let text = args::read_config(&train)?;
+            let cfg =
+                gearphase::train::TrainConfig::from_toml_str(&text, &train.display().to_string())?;
+            trains::sweep_command(
+                &cfg,
+                trains::SweepOptions {
+                    grid: rpm.grid()?,
+                    direction: match direction {
+                        DirectionFlag::Up => Direction::Up,
+                        DirectionFlag::Down => Direction::Down,
+                        DirectionFlag::Both => Direction::Both,
+                    },
+                    json: matches!(format, Format::Json),
+                    out: out.as_deref(),
+                    shafts: shafts.as_deref(),
+                    plot: plot.as_deref(),
+                    quiet,
+                },
+            )
         }
         Command::Params { format, model } => {
             let cfg = model.config()?;

@@ -736,8 +736,52 @@ fn modes_of_the_pair_and_bad_trains() {
     assert!((f - 2716.859).abs() < 1e-3, "{f}");
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("t.toml");
-    std::fs::write(&bad, "[[body]]\nname = \"a\"\ninertia_kg_m2 = 1.0\n[[shaft]]\nfrom = 0\nto = 3\nstiffness_n_m_rad = 1.0\ndamping_n_m_s_rad = 0.0\n").unwrap();
+    std::fs::write(&bad, "[[train.body]]\nname = \"a\"\ninertia_kg_m2 = 1.0\n[[train.shaft]]\nfrom = \"a\"\nto = \"b\"\nstiffness_n_m_rad = 1.0\n").unwrap();
     let o = gearphase(&["modes", "--train", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("train.shaft[1].to"), "{}", stderr(&o));
+    // A stage's pair keys are checked by the pair's schema rows, named in the train.
+    std::fs::write(&bad, "[[train.body]]\nname = \"a\"\ninertia_kg_m2 = 1.0\n[[train.body]]\nname = \"b\"\ninertia_kg_m2 = 1.0\n[[train.mesh]]\ndriver = \"a\"\ndriven = \"b\"\n[train.mesh.mesh]\ncontact_ratio = 3.0\n").unwrap();
+    for cmd in ["modes", "campbell", "train-sweep"] {
+        let o = gearphase(&[cmd, "--train", bad.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{cmd}");
+        assert!(
+            stderr(&o).contains("train.mesh[1].mesh.contact_ratio"),
+            "{cmd}: {}",
+            stderr(&o)
+        );
+    }
+}
+
+/// `gearphase train-sweep` of the paper pair as a train writes the pair's metrics, one row per
+/// speed and mesh (reference: `gearphase sweep` on the same grid, the same numbers to 1e-12).
+#[test]
+fn train_sweep_of_the_pair_file_is_the_pair_sweep() {
+    let train = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/trains/paper-pair.toml"
+    );
+    let flags = ["--rpm", "3000:3400:200", "--direction", "up"];
+    let t = gearphase(&[&["train-sweep", "--train", train][..], &flags[..]].concat());
+    assert!(t.status.success(), "{}", stderr(&t));
+    let p = gearphase(&[&["sweep"][..], &flags[..]].concat());
+    let (t, p) = (
+        String::from_utf8_lossy(&t.stdout).into_owned(),
+        String::from_utf8_lossy(&p.stdout).into_owned(),
+    );
+    let (tr, pr): (Vec<&str>, Vec<&str>) = (t.lines().collect(), p.lines().collect());
+    assert_eq!(tr.len(), pr.len());
+    assert!(tr[0].starts_with("direction,rpm,mesh,rdte_m"), "{}", tr[0]);
+    for (a, b) in tr[1..].iter().zip(&pr[1..]) {
+        let a: Vec<&str> = a.split(',').collect();
+        let b: Vec<&str> = b.split(',').collect();
+        assert_eq!(a[2], "mesh");
+        for (x, y) in a[3..].iter().zip(&b[2..]) {
+            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()) + 1e-18,
+                "{x} vs {y}"
+            );
+        }
+    }
 }

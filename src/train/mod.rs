@@ -666,7 +666,11 @@ fn check_boundary(p: &str, b: &Boundary) -> Result<(), ConfigError> {
             return Err(bad(
                 format!("{p}.{field}"),
                 "missing",
-                format!("a value: law {:?} needs {}", b.law.name(), needs.join(" and ")),
+                format!(
+                    "a value: law {:?} needs {}",
+                    b.law.name(),
+                    needs.join(" and ")
+                ),
             ));
         }
         if present && !wanted {

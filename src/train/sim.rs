@@ -476,8 +476,12 @@ impl TrainSim {
             let mut kk = DMatrix::<f64>::zeros(n, n);
             let mut rhs = DVector::<f64>::from_vec(torques.clone());
             for s in &m.shafts {
-                for (a, b, sg) in [(s.i, s.i, 1.0), (s.j, s.j, 1.0), (s.i, s.j, -1.0), (s.j, s.i, -1.0)]
-                {
+                for (a, b, sg) in [
+                    (s.i, s.i, 1.0),
+                    (s.j, s.j, 1.0),
+                    (s.i, s.j, -1.0),
+                    (s.j, s.i, -1.0),
+                ] {
                     kk[(a, b)] += sg * s.k;
                 }
             }
@@ -803,9 +807,14 @@ impl TrainSim {
 
     fn check(&self) -> Result<(), SimError> {
         let s = &self.state;
-        let finite = s.angle_rad.iter().chain(&s.rate_rad_s).all(|v| v.is_finite())
+        let finite = s
+            .angle_rad
+            .iter()
+            .chain(&s.rate_rad_s)
+            .all(|v| v.is_finite())
             && s.time_s.is_finite();
-        let ok = finite && (0..self.model.meshes.len()).all(|g| self.dte_m(g).abs() < DIVERGENCE_LIMIT_M);
+        let ok = finite
+            && (0..self.model.meshes.len()).all(|g| self.dte_m(g).abs() < DIVERGENCE_LIMIT_M);
         if ok {
             Ok(())
         } else {

@@ -9,7 +9,9 @@ use super::sim::TrainSim;
 use crate::error::{ConfigError, SimError};
 use crate::params::rpm_to_rad_s;
 use crate::spectrum::SpectrumWorkspace;
-use crate::sweep::{finish_point, Direction, PointResult, RawPoint, SpeedGrid, MIN_STEPS_PER_MESH_PERIOD};
+use crate::sweep::{
+    finish_point, Direction, PointResult, RawPoint, SpeedGrid, MIN_STEPS_PER_MESH_PERIOD,
+};
 
 /// Torque statistics of one shaft over the averaging window, N m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

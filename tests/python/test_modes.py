@@ -14,18 +14,21 @@ TRAIN = Path(__file__).parent / "data" / "two-stage.toml"
 
 
 def matrices(t):
+    t = t["train"]
     n = len(t["body"])
+    index = {b["name"]: i for i, b in enumerate(t["body"])}
     m = np.diag([b["inertia_kg_m2"] for b in t["body"]])
     k = np.zeros((n, n))
     for s in t["shaft"]:
         g = np.zeros(n)
-        g[s["from"]], g[s["to"]] = 1.0, -1.0
+        g[index[s["from"]]], g[index[s["to"]]] = 1.0, -1.0
         k += s["stiffness_n_m_rad"] * np.outer(g, g)
     for e in t["mesh"]:
-        # DTE x = r_a phi_a - r_b phi_b.
+        # DTE x = r_a phi_a - r_b phi_b (the stage's pinion is the driver).
         g = np.zeros(n)
-        g[e["driver"]], g[e["driven"]] = e["base_radius_driver_m"], -e["base_radius_driven_m"]
-        k += e["mean_stiffness_n_m"] * np.outer(g, g)
+        g[index[e["driver"]]] = e["gear"]["base_radius_pinion_m"]
+        g[index[e["driven"]]] = -e["gear"]["base_radius_gear_m"]
+        k += e["mesh"]["mean_stiffness_n_m"] * np.outer(g, g)
     return m, k
 
 

@@ -1,0 +1,87 @@
+//! Benchmark of gear-train simulation (a benchmark, not a test): a 121-point up sweep of
+//! `examples/trains/two-stage.toml` at the paper's solver settings on one core, the paper pair
+//! as a train against the pair's own solver, and ns per RK5 step for chains of 2, 4, 8 and 16
+//! bodies (pairs of the paper's stage joined by shafts).
+//!
+//! `cargo run --release --example train_bench`
+
+use std::time::Instant;
+
+use gearphase::sweep::{sweep, Direction, SpeedGrid};
+use gearphase::train::sim::TrainSim;
+use gearphase::train::sweep::sweep as train_sweep;
+use gearphase::train::{Body, Shaft, TrainConfig};
+use gearphase::Config;
+
+fn main() {
+    let grid: SpeedGrid = "500:6500:50".parse().expect("grid");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/trains/two-stage.toml");
+    let text = std::fs::read_to_string(path).expect("two-stage.toml");
+    let two = TrainConfig::from_toml_str(&text, path).expect("valid train");
+    let steps = |c: &TrainConfig| (c.sweep.discard + c.sweep.average) as f64 * 121.0;
+
+    let cfg = Config::default();
+    let t = Instant::now();
+    sweep(&cfg, &grid, Direction::Up).expect("pair sweep");
+    let pair_s = t.elapsed().as_secs_f64();
+    let as_train = TrainConfig::from_pair(&cfg);
+    let t = Instant::now();
+    train_sweep(&as_train, &grid, Direction::Up).expect("train sweep");
+    let as_train_s = t.elapsed().as_secs_f64();
+    println!(
+        "paper pair, 121-point up sweep: pair solver {pair_s:.3} s, as a train {as_train_s:.3} s ({:.1} ns/step)",
+        as_train_s / steps(&as_train) * 1e9
+    );
+
+    let t = Instant::now();
+    train_sweep(&two, &grid, Direction::Up).expect("two-stage sweep");
+    let s = t.elapsed().as_secs_f64();
+    println!(
+        "two-stage reducer (6 bodies, 3 shafts, 2 meshes), 121-point up sweep, RK5 at 1e-5 s: {s:.3} s ({:.1} ns/step)",
+        s / steps(&two) * 1e9
+    );
+
+    for bodies in [2usize, 4, 8, 16] {
+        let mut c = TrainConfig::from_pair(&cfg);
+        let stage = c.train.mesh[0].clone();
+        let ti = c.train.body[0].boundary.clone();
+        let to = c.train.body[1].boundary.clone();
+        c.train.body.clear();
+        c.train.mesh.clear();
+        for p in 0..bodies / 2 {
+            for side in ["a", "b"] {
+                c.train.body.push(Body {
+                    name: format!("{side}{p}"),
+                    inertia_kg_m2: 0.01575,
+                    boundary: None,
+                });
+            }
+            let mut m = stage.clone();
+            m.driver = format!("a{p}");
+            m.driven = format!("b{p}");
+            m.name = None;
+            c.train.mesh.push(m);
+            if p > 0 {
+                c.train.shaft.push(Shaft {
+                    name: None,
+                    from: format!("b{}", p - 1),
+                    to: format!("a{p}"),
+                    stiffness_n_m_rad: 1e5,
+                    damping_n_m_s_rad: None,
+                    damping_ratio: Some(0.02),
+                });
+            }
+        }
+        c.train.input = Some("a0".into());
+        c.train.body[0].boundary = ti;
+        let last = c.train.body.len() - 1;
+        c.train.body[last].boundary = to;
+        let mut sim = TrainSim::new(&c).expect("valid chain");
+        sim.set_speed_rad_s(300.0).expect("speed");
+        let n = 200_000;
+        let t = Instant::now();
+        sim.advance_steps(n).expect("steps");
+        let ns = t.elapsed().as_secs_f64() / n as f64 * 1e9;
+        println!("chain of {bodies:2} bodies ({} meshes): {ns:.1} ns per RK5 step", bodies / 2);
+    }
+}
