@@ -15,7 +15,10 @@ use gearphase::Config;
 
 fn main() {
     let grid: SpeedGrid = "500:6500:50".parse().expect("grid");
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/trains/two-stage.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/trains/two-stage.toml"
+    );
     let text = std::fs::read_to_string(path).expect("two-stage.toml");
     let two = TrainConfig::from_toml_str(&text, path).expect("valid train");
     let steps = |c: &TrainConfig| (c.sweep.discard + c.sweep.average) as f64 * 121.0;
@@ -82,6 +85,9 @@ fn main() {
         let t = Instant::now();
         sim.advance_steps(n).expect("steps");
         let ns = t.elapsed().as_secs_f64() / n as f64 * 1e9;
-        println!("chain of {bodies:2} bodies ({} meshes): {ns:.1} ns per RK5 step", bodies / 2);
+        println!(
+            "chain of {bodies:2} bodies ({} meshes): {ns:.1} ns per RK5 step",
+            bodies / 2
+        );
     }
 }
