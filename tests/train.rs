@@ -196,6 +196,32 @@ fn energy_balances_over_a_trace() {
     }
 }
 
+/// With the mesh phase following the driving gear's actual angle (switches located by
+/// bisection on the state), the reference mode's ledger balances too, to the same 1e-9.
+#[test]
+fn energy_balances_with_the_phase_on_the_driver_angle() {
+    let mut cfg = motor_line();
+    cfg.solver.method = Method::Reference;
+    cfg.train.mesh[0].phase = gearphase::train::PhaseSource::DriverAngle;
+    let mut sim = TrainSim::new(&cfg).unwrap();
+    sim.set_speed_rad_s(300.0).unwrap();
+    let (e0, l0) = (sim.stored_energy_j(), sim.ledger());
+    sim.advance_steps(5_000).unwrap();
+    let l = sim.ledger();
+    let de = sim.stored_energy_j() - e0;
+    let net = l.net_j() - l0.net_j();
+    let flow = (l.boundary_work_j - l0.boundary_work_j).abs()
+        + (l.dissipated_j - l0.dissipated_j)
+        + (l.switch_work_j - l0.switch_work_j).abs();
+    let err = (de - net).abs() / flow;
+    println!(
+        "driver angle: imbalance {err:.3e} of the flow, switch work {:.3e} J",
+        l.switch_work_j - l0.switch_work_j
+    );
+    assert!(l.switch_work_j != l0.switch_work_j);
+    assert!(err <= 1e-9, "imbalance {err:.3e}");
+}
+
 /// AC RMS DTE of mesh 1 at one speed after a transient.
 fn ac_rms(cfg: &TrainConfig, rpm: f64) -> f64 {
     let grid = SpeedGrid::from_points(vec![rpm]).unwrap();
