@@ -44,6 +44,19 @@ impl Contact {
     }
 }
 
+/// The backlash function beta(x) of Eq. 4 for half backlash `b`, m: `x - b` above b, `x + b`
+/// below -b, 0 between (every mesh of every model uses it).
+#[inline(always)]
+pub fn beta(x: f64, b: f64) -> f64 {
+    if x > b {
+        x - b
+    } else if x < -b {
+        x + b
+    } else {
+        0.0
+    }
+}
+
 /// A validated configuration compiled into the constants the equations of motion use.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -110,13 +123,7 @@ impl Model {
     /// Backlash function beta(x) of Eq. 4, m.
     #[inline(always)]
     pub fn beta(&self, x: f64) -> f64 {
-        if x > self.b {
-            x - self.b
-        } else if x < -self.b {
-            x + self.b
-        } else {
-            0.0
-        }
+        beta(x, self.b)
     }
 
     /// Contact state at DTE `x`.

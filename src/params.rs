@@ -283,20 +283,29 @@ pub fn clip(line: &str) -> String {
     }
 }
 
+/// Deserialises a TOML document (unknown keys are errors where the types say so), the parser's
+/// message clipped line by line and `origin` naming the source; no validation.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    origin: &str,
+) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Parse {
+        origin: clip(origin),
+        message: e
+            .to_string()
+            .trim_end()
+            .lines()
+            .map(clip)
+            .collect::<Vec<_>>()
+            .join("\n"),
+    })
+}
+
 impl Config {
     /// Parses a TOML document (tables `gear`, `mesh`, `load`, `solver`, `sweep`; every key
     /// optional, defaults are the paper's) and validates it.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
-        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: clip(origin),
-            message: e
-                .to_string()
-                .trim_end()
-                .lines()
-                .map(clip)
-                .collect::<Vec<_>>()
-                .join("\n"),
-        })?;
+        let cfg: Config = parse_toml(text, origin)?;
         cfg.validate()?;
         Ok(cfg)
     }

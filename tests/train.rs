@@ -98,6 +98,28 @@ fn the_pair_as_a_train_is_the_pair_rk5() {
     pair_as_train(Method::Rk5, "500:6500:50", 1e-12);
 }
 
+/// The pair's other branches as a train: the phasing gear, Eq. 5 on the system inertias (the
+/// train takes the two bodies' inertias), damping only in contact. (Torques that do not
+/// balance make the whole train drift from the nominal rotation; the pair integrates that
+/// drift apart from x, a train's DTE becomes a difference of growing angles: not compared.)
+#[test]
+fn the_pair_as_a_train_is_the_pair_in_its_other_branches() {
+    let mut cfg = Config::default();
+    cfg.mesh.gear = gearphase::params::GearKind::Phasing;
+    cfg.mesh.contact_ratio = 1.25;
+    cfg.mesh.damping_basis = gearphase::params::DampingBasis::SystemInertias;
+    cfg.mesh.damping_when = gearphase::params::DampingWhen::InContact;
+    cfg.sweep.discard = 20_000;
+    cfg.sweep.average = 10_000;
+    let grid: SpeedGrid = "500:6500:1000".parse().unwrap();
+    let pair = sweep(&cfg, &grid, Direction::Both).unwrap();
+    let train = train_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both).unwrap();
+    for (p, t) in pair.iter().zip(&train) {
+        let (r, name) = worst(p, &t.meshes[0]);
+        assert!(r <= 1e-12, "{:.3e} in {name} at {} rpm", r, p.rpm);
+    }
+}
+
 /// The same, in the reference mode (every switch and crossing located), on a coarser grid.
 #[test]
 fn the_pair_as_a_train_is_the_pair_reference() {
@@ -163,35 +185,40 @@ fn motor_line() -> TrainConfig {
     t
 }
 
+/// Runs `cfg` at 300 rad/s for 5000 steps and returns the ledger's imbalance (change of stored
+/// energy against work in minus dissipation) as a fraction of the energy that flowed, and the
+/// switch work and dissipation over the run, J.
+fn imbalance(cfg: &TrainConfig) -> (f64, f64, f64) {
+    let mut sim = TrainSim::new(cfg).unwrap();
+    sim.set_speed_rad_s(300.0).unwrap();
+    let (e0, l0) = (sim.stored_energy_j(), sim.ledger());
+    sim.advance_steps(5_000).unwrap();
+    let l = sim.ledger();
+    let de = sim.stored_energy_j() - e0;
+    let net = l.net_j() - l0.net_j();
+    let switch = l.switch_work_j - l0.switch_work_j;
+    let dissipated = l.dissipated_j - l0.dissipated_j;
+    let flow = (l.boundary_work_j - l0.boundary_work_j).abs() + dissipated + switch.abs();
+    assert!(dissipated > 0.0 && flow > 0.0);
+    ((de - net).abs() / flow, switch, dissipated)
+}
+
 /// Energy balance over a trace (reference: conservation of energy). The stored energy's change
 /// (kinetic energy of the absolute motion, shafts, meshes) equals the work of the motor and the
 /// fan, plus the work of the stiffness switches, minus what the dampers dissipate. In the
 /// reference mode, which cuts its sub-steps at every switch and crossing, to 1e-9 of the energy
-/// that flowed; fixed-step RK5 straddles the switches and only estimates their work (printed).
+/// that flowed (measured 4e-11); fixed-step RK5 straddles the switches and only estimates their
+/// work (printed, about 1e-2).
 #[test]
 fn energy_balances_over_a_trace() {
     for (method, tol) in [(Method::Reference, 1e-9), (Method::Rk5, f64::INFINITY)] {
         let mut cfg = motor_line();
         cfg.solver.method = method;
-        let mut sim = TrainSim::new(&cfg).unwrap();
-        sim.set_speed_rad_s(300.0).unwrap();
-        let e0 = sim.stored_energy_j();
-        let l0 = sim.ledger();
-        sim.advance_steps(5_000).unwrap();
-        let l = sim.ledger();
-        let de = sim.stored_energy_j() - e0;
-        let net = l.net_j() - l0.net_j();
-        let flow = (l.boundary_work_j - l0.boundary_work_j).abs()
-            + (l.dissipated_j - l0.dissipated_j)
-            + (l.switch_work_j - l0.switch_work_j).abs();
-        let err = (de - net).abs() / flow;
+        let (err, switch, dissipated) = imbalance(&cfg);
         println!(
-            "{method:?}: dE = {de:.6e} J, work - dissipated = {net:.6e} J, flow {flow:.3e} J, \
-             imbalance {err:.3e} of the flow (switch work {:.3e} J, dissipated {:.3e} J)",
-            l.switch_work_j - l0.switch_work_j,
-            l.dissipated_j - l0.dissipated_j
+            "{method:?}: imbalance {err:.3e} of the flow (switch work {switch:.3e} J, \
+             dissipated {dissipated:.3e} J)"
         );
-        assert!(l.dissipated_j > 0.0 && flow > 0.0);
         assert!(err <= tol, "{method:?}: imbalance {err:.3e}");
     }
 }
@@ -203,23 +230,69 @@ fn energy_balances_with_the_phase_on_the_driver_angle() {
     let mut cfg = motor_line();
     cfg.solver.method = Method::Reference;
     cfg.train.mesh[0].phase = gearphase::train::PhaseSource::DriverAngle;
-    let mut sim = TrainSim::new(&cfg).unwrap();
-    sim.set_speed_rad_s(300.0).unwrap();
-    let (e0, l0) = (sim.stored_energy_j(), sim.ledger());
-    sim.advance_steps(5_000).unwrap();
-    let l = sim.ledger();
-    let de = sim.stored_energy_j() - e0;
-    let net = l.net_j() - l0.net_j();
-    let flow = (l.boundary_work_j - l0.boundary_work_j).abs()
-        + (l.dissipated_j - l0.dissipated_j)
-        + (l.switch_work_j - l0.switch_work_j).abs();
-    let err = (de - net).abs() / flow;
-    println!(
-        "driver angle: imbalance {err:.3e} of the flow, switch work {:.3e} J",
-        l.switch_work_j - l0.switch_work_j
-    );
-    assert!(l.switch_work_j != l0.switch_work_j);
+    let (err, switch, _) = imbalance(&cfg);
+    println!("driver angle: imbalance {err:.3e} of the flow, switch work {switch:.3e} J");
+    assert!(switch != 0.0);
     assert!(err <= 1e-9, "imbalance {err:.3e}");
+}
+
+/// The motor curve and the fan law with their signs: commanded at 250 rad/s, the motor line
+/// speeds up to where T0 (1 - w/w0) = c w^2, 300 rad/s (closed form), within 1e-4 after 2 s
+/// (mean speeds; every body's ratio is 1)
+/// (the slowest rigid-mode time constant is J / (T0/w0 + 2 c w) = 0.27 / 1.67 = 0.16 s).
+#[test]
+fn the_motor_line_settles_at_its_balance_speed() {
+    let mut sim = TrainSim::new(&motor_line()).unwrap();
+    sim.set_speed_rad_s(250.0).unwrap();
+    sim.advance_steps(200_000).unwrap();
+    // Mean speeds over the last 0.1 s: the angle gained over the time (the bodies vibrate).
+    let (t0, a0) = (sim.state().time_s, sim.state().angle_rad.clone());
+    sim.advance_steps(10_000).unwrap();
+    let dt = sim.state().time_s - t0;
+    for i in 0..4 {
+        let w = 250.0 + (sim.state().angle_rad[i] - a0[i]) / dt;
+        assert!((w - 300.0).abs() < 3e-2, "body {i}: {w} rad/s");
+    }
+}
+
+/// The shaft's damping ratio and a torque schedule: two inertias on a shaft, twisted statically
+/// by +-1 N m that a schedule releases at 1e-6 s, ring down with the logarithmic decrement of
+/// zeta (closed form: successive torque peaks fall by exp(-2 pi zeta / sqrt(1 - zeta^2))), to 1%.
+#[test]
+fn a_shaft_rings_down_at_its_damping_ratio() {
+    let zeta = 0.05;
+    let release = |sign: f64| Boundary {
+        law: Law::Schedule,
+        schedule: vec![[0.0, sign], [1e-6, 0.0]],
+        ..Boundary::default()
+    };
+    let mut cfg = TrainConfig::default();
+    cfg.train = Train {
+        body: vec![
+            body("a", 0.02, Some(release(1.0))),
+            body("b", 0.05, Some(release(-1.0))),
+        ],
+        shaft: vec![shaft("a", "b", 1.0e4, zeta)],
+        ..Train::default()
+    };
+    let mut sim = TrainSim::new(&cfg).unwrap();
+    assert!((sim.shaft_torque_n_m(0) - 1.0).abs() < 1e-9, "static twist");
+    let mut peaks = Vec::new();
+    let (mut prev2, mut prev) = (0.0, sim.shaft_torque_n_m(0));
+    for _ in 0..20_000 {
+        sim.step().unwrap();
+        let t = sim.shaft_torque_n_m(0);
+        if prev > prev2 && prev >= t && prev > 0.0 {
+            peaks.push(prev);
+        }
+        (prev2, prev) = (prev, t);
+    }
+    assert!(peaks.len() >= 4, "{peaks:?}");
+    let want = (-2.0 * std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+    for w in peaks.windows(2).take(3) {
+        let ratio = w[1] / w[0];
+        assert!((ratio - want).abs() < 0.01 * want, "{ratio} vs {want}");
+    }
 }
 
 /// AC RMS DTE of mesh 1 at one speed after a transient.

@@ -100,6 +100,16 @@ enum DirectionFlag {
     Both,
 }
 
+impl From<DirectionFlag> for Direction {
+    fn from(d: DirectionFlag) -> Direction {
+        match d {
+            DirectionFlag::Up => Direction::Up,
+            DirectionFlag::Down => Direction::Down,
+            DirectionFlag::Both => Direction::Both,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum ApproachFlag {
     /// Start at the speed from static equilibrium.
@@ -476,11 +486,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let cfg = model.config()?;
             let grid = rpm.grid()?;
-            let direction = match direction {
-                DirectionFlag::Up => Direction::Up,
-                DirectionFlag::Down => Direction::Down,
-                DirectionFlag::Both => Direction::Both,
-            };
+            let direction: Direction = direction.into();
             gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
             let total = grid.schedule(direction).len() as u64;
             let pb = progress(total, quiet);
@@ -810,11 +816,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 &cfg,
                 trains::SweepOptions {
                     grid: rpm.grid()?,
-                    direction: match direction {
-                        DirectionFlag::Up => Direction::Up,
-                        DirectionFlag::Down => Direction::Down,
-                        DirectionFlag::Both => Direction::Both,
-                    },
+                    direction: direction.into(),
                     json: matches!(format, Format::Json),
                     out: out.as_deref(),
                     shafts: shafts.as_deref(),

@@ -753,6 +753,34 @@ fn modes_of_the_pair_and_bad_trains() {
     }
 }
 
+/// The gear-train commands' own flags are bounded and named when refused (exit 2).
+#[test]
+fn train_command_flags_are_bounded() {
+    for (args, name) in [
+        (&["campbell", "--max-rpm", "-5"][..], "max_rpm"),
+        (&["campbell", "--max-rpm", "1e6"][..], "max_rpm"),
+        (&["campbell", "--harmonics", "0"][..], "harmonics"),
+        (&["campbell", "--harmonics", "65"][..], "harmonics"),
+        (
+            &[
+                "train-sweep",
+                "--train",
+                concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/../examples/trains/paper-pair.toml"
+                ),
+                "--rpm",
+                "0:99000:1000",
+            ][..],
+            "solver.step_s",
+        ),
+    ] {
+        let o = gearphase(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(name), "{args:?}: {}", stderr(&o));
+    }
+}
+
 /// `gearphase train-sweep` of the paper pair as a train writes the pair's metrics, one row per
 /// speed and mesh (reference: `gearphase sweep` on the same grid, the same numbers to 1e-12).
 #[test]

@@ -154,6 +154,20 @@ pub const DIVERGENCE_LIMIT_M: f64 = 1.0;
 
 pub use crate::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
 
+/// Ok for a commanded input speed every simulation takes: finite, |speed| <=
+/// [`MAX_SPEED_RAD_S`] rad/s.
+pub(crate) fn check_speed(speed: f64) -> Result<(), SimError> {
+    if speed.is_finite() && speed.abs() <= MAX_SPEED_RAD_S {
+        Ok(())
+    } else {
+        Err(SimError::BadInput {
+            name: "input_speed",
+            value: speed,
+            reason: format!("must be finite with magnitude at most {MAX_SPEED_RAD_S} rad/s"),
+        })
+    }
+}
+
 impl Simulation {
     /// A simulation of `cfg` at rest in static equilibrium under the configured torques, at
     /// zero speed, time 0 and mesh phase 0.
@@ -245,13 +259,7 @@ impl Simulation {
 
     /// Sets the input speed, rad/s (finite, |speed| <= [`MAX_SPEED_RAD_S`]).
     pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
-        if !speed.is_finite() || speed.abs() > MAX_SPEED_RAD_S {
-            return Err(SimError::BadInput {
-                name: "input_speed",
-                value: speed,
-                reason: format!("must be finite with magnitude at most {MAX_SPEED_RAD_S} rad/s"),
-            });
-        }
+        check_speed(speed)?;
         self.core.inputs.speed_rad_s = speed;
         self.apply_inputs();
         Ok(())

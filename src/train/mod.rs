@@ -35,7 +35,8 @@ use std::f64::consts::PI;
 
 use crate::error::ConfigError;
 use crate::params::{clip, Config, GearParams, MeshParams, SolverParams, SweepParams};
-use crate::schema::train::{self as rows, MAX_BODIES, MAX_ELEMENTS, MAX_NAME_BYTES};
+use crate::schema::train::{self as rows, MAX_ELEMENTS};
+pub use crate::schema::train::{MAX_BODIES, MAX_NAME_BYTES};
 use crate::schema::{self, Choice};
 
 pub mod campbell;
@@ -226,16 +227,7 @@ fn bad(field: String, value: impl std::fmt::Display, allowed: impl Into<String>)
 impl TrainConfig {
     /// Parses a train file and validates it.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<TrainConfig, ConfigError> {
-        let cfg: TrainConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: clip(origin),
-            message: e
-                .to_string()
-                .trim_end()
-                .lines()
-                .map(clip)
-                .collect::<Vec<_>>()
-                .join("\n"),
-        })?;
+        let cfg: TrainConfig = crate::params::parse_toml(text, origin)?;
         cfg.validate()?;
         Ok(cfg)
     }

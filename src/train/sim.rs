@@ -10,6 +10,11 @@
 //! the end of the step where a mesh changes segment: exact in the reference mode, which cuts
 //! its sub-steps there, and an estimate under fixed-step RK5, whose steps straddle switches.
 //!
+//! The deviations stay small only while the motion keeps near the nominal rotation: torques
+//! that do not balance at the commanded speed (or a motor run-up from a standstill command)
+//! make them grow, and the DTEs, differences of the deviations, lose digits in proportion
+//! (an angle of 1e3 rad leaves about 1e-11 m of resolution at a 0.07 m radius).
+//!
 //! Invariants: the state is finite and every DTE below [`crate::sim::DIVERGENCE_LIMIT_M`] after
 //! every successful call (a failed one leaves the diverged state for inspection); the inputs
 //! are validated before they are applied; one call does at most
@@ -25,7 +30,7 @@ use crate::error::{ConfigError, SimError};
 use crate::model::Contact;
 use crate::params::{rad_s_to_rpm, DampingBasis, DampingWhen, Method};
 use crate::rk5::{dp5_step_dyn, Dp5Work, DynSystem};
-use crate::schema::{MAX_ADVANCE_STEPS, MAX_SPEED_RAD_S};
+use crate::schema::MAX_ADVANCE_STEPS;
 use crate::sim::DIVERGENCE_LIMIT_M;
 use crate::stiffness::MeshStiffness;
 
@@ -96,13 +101,7 @@ struct CMesh {
 impl CMesh {
     #[inline(always)]
     fn beta(&self, x: f64) -> f64 {
-        if x > self.half_b {
-            x - self.half_b
-        } else if x < -self.half_b {
-            x + self.half_b
-        } else {
-            0.0
-        }
+        crate::model::beta(x, self.half_b)
     }
 
     #[inline(always)]
@@ -553,17 +552,11 @@ impl TrainSim {
         self.model.cfg.solver.step_s
     }
 
-    /// Sets the input speed, rad/s (finite, |speed| <= [`MAX_SPEED_RAD_S`]). The deviations
+    /// Sets the input speed, rad/s (finite, |speed| <= [`crate::schema::MAX_SPEED_RAD_S`]). The deviations
     /// carry over, so every body's actual speed jumps with its nominal one; the mesh phases
     /// do not jump.
     pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
-        if !speed.is_finite() || speed.abs() > MAX_SPEED_RAD_S {
-            return Err(SimError::BadInput {
-                name: "input_speed",
-                value: speed,
-                reason: format!("must be finite with magnitude at most {MAX_SPEED_RAD_S} rad/s"),
-            });
-        }
+        crate::sim::check_speed(speed)?;
         let before = self.kinetic_energy_j();
         self.speed = speed;
         let m = &self.model;

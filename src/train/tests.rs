@@ -178,3 +178,62 @@ fn train_files_parse_and_reject_unknown_keys() {
     let e = TrainConfig::from_toml_str(&bad, "t.toml").unwrap_err();
     assert!(e.to_string().contains("damping_ratoi"), "{e}");
 }
+
+/// Every bound of a train file is refused with the element's path: schedules (order, values,
+/// size), names (length, control characters), sizes, shaft damping given twice, an exact run.
+#[test]
+fn hostile_trains_are_refused_by_path() {
+    let field = |t: &Train| t.validate().unwrap_err().field().unwrap().to_string();
+    let with_schedule = |pts: Vec<[f64; 2]>| {
+        let mut t = Train::from_pair(&Config::default());
+        t.body[0].boundary = Some(Boundary {
+            law: Law::Schedule,
+            schedule: pts,
+            ..Boundary::default()
+        });
+        t
+    };
+    assert_eq!(
+        field(&with_schedule(vec![[1.0, 0.0], [0.5, 1.0]])),
+        "train.body[1].boundary.schedule[2]"
+    );
+    assert_eq!(
+        field(&with_schedule(vec![[0.0, f64::INFINITY]])),
+        "train.body[1].boundary.schedule[1]"
+    );
+    assert_eq!(
+        field(&with_schedule(vec![])),
+        "train.body[1].boundary.schedule"
+    );
+    assert_eq!(
+        field(&with_schedule(
+            (0..=MAX_SCHEDULE_POINTS).map(|i| [i as f64, 0.0]).collect()
+        )),
+        "train.body[1].boundary.schedule"
+    );
+    let mut t = Train::from_pair(&Config::default());
+    t.body[0].name = "x".repeat(MAX_NAME_BYTES + 1);
+    assert_eq!(field(&t), "train.body[1].name");
+    t.body[0].name = "a\nb".into();
+    assert_eq!(field(&t), "train.body[1].name");
+    let mut t = Train::from_pair(&Config::default());
+    t.body = (0..=MAX_BODIES)
+        .map(|i| body(&format!("b{i}"), 1.0))
+        .collect();
+    assert_eq!(field(&t), "train.body");
+    let mut t = Train::from_pair(&Config::default());
+    let mut s = shaft("pinion", "gear", 1e4);
+    s.damping_n_m_s_rad = Some(1.0);
+    s.damping_ratio = Some(0.1);
+    t.shaft.push(s);
+    assert_eq!(field(&t), "train.shaft[1].damping_ratio");
+    let mut t = Train::from_pair(&Config::default());
+    t.shaft.push(shaft("pinion", "gear", -1.0));
+    assert_eq!(field(&t), "train.shaft[1].stiffness_n_m_rad");
+    let mut c = TrainConfig::from_pair(&Config::default());
+    c.solver.method = crate::params::Method::Exact;
+    assert_eq!(c.validate().unwrap_err().field(), Some("solver.method"));
+    let mut c = TrainConfig::from_pair(&Config::default());
+    c.solver.step_s = 1e-4;
+    assert_eq!(c.validate().unwrap_err().field(), Some("solver.step_s"));
+}
