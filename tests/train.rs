@@ -249,8 +249,8 @@ fn the_motor_line_settles_at_its_balance_speed() {
     let (t0, a0) = (sim.state().time_s, sim.state().angle_rad.clone());
     sim.advance_steps(10_000).unwrap();
     let dt = sim.state().time_s - t0;
-    for i in 0..4 {
-        let w = 250.0 + (sim.state().angle_rad[i] - a0[i]) / dt;
+    for (i, a) in a0.iter().enumerate() {
+        let w = 250.0 + (sim.state().angle_rad[i] - a) / dt;
         assert!((w - 300.0).abs() < 3e-2, "body {i}: {w} rad/s");
     }
 }
@@ -266,14 +266,16 @@ fn a_shaft_rings_down_at_its_damping_ratio() {
         schedule: vec![[0.0, sign], [1e-6, 0.0]],
         ..Boundary::default()
     };
-    let mut cfg = TrainConfig::default();
-    cfg.train = Train {
-        body: vec![
-            body("a", 0.02, Some(release(1.0))),
-            body("b", 0.05, Some(release(-1.0))),
-        ],
-        shaft: vec![shaft("a", "b", 1.0e4, zeta)],
-        ..Train::default()
+    let cfg = TrainConfig {
+        train: Train {
+            body: vec![
+                body("a", 0.02, Some(release(1.0))),
+                body("b", 0.05, Some(release(-1.0))),
+            ],
+            shaft: vec![shaft("a", "b", 1.0e4, zeta)],
+            ..Train::default()
+        },
+        ..TrainConfig::default()
     };
     let mut sim = TrainSim::new(&cfg).unwrap();
     assert!((sim.shaft_torque_n_m(0) - 1.0).abs() < 1e-9, "static twist");
