@@ -4,6 +4,8 @@
 //! nothing. The stage offsets `c_i h` are passed to the system, so time-varying coefficients
 //! (the mesh phase) are evaluated at the right instant of each stage.
 
+use nalgebra::{DMatrix, DVector};
+
 /// A first-order ODE system `y' = f(t0 + tau, y)` of dimension `N`.
 pub trait System<const N: usize> {
     /// Writes `f(t0 + tau, y)` into `dy`; `tau` is the offset from the start of the step, s.
@@ -121,6 +123,51 @@ pub fn dp5_step_dyn<S: DynSystem + ?Sized>(sys: &mut S, y: &mut [f64], h: f64, w
     }
 }
 
+/// An affine map `y -> M y + v`.
+pub type AffineMap = (DMatrix<f64>, DVector<f64>);
+
+/// An affine RK5 step: its map `(M, g)` and the maps of its stages 2 to 6.
+pub type AffineStep = (DMatrix<f64>, DVector<f64>, Vec<AffineMap>);
+
+/// The fifth-order Dormand-Prince step of length `h` of the affine system `y' = A y + c`,
+/// itself affine: `y1 = M y0 + g`. Also returns the stage states' maps `(S_i, s_i)` of stages
+/// 2 to 6 (stage i is evaluated at `S_i y0 + s_i`), so a caller can check that every stage of a
+/// step stays where the affine form holds. The same formula as [`dp5_step`], applied to the
+/// maps instead of to one state (so the results agree to round-off).
+pub fn dp5_affine(a: &DMatrix<f64>, c: &DVector<f64>, h: f64) -> AffineStep {
+    let n = a.nrows();
+    let eye = DMatrix::<f64>::identity(n, n);
+    let zero = DVector::<f64>::zeros(n);
+    // k_i = A Y_i + c as the map (A S_i, A s_i + c).
+    let k = |s: &DMatrix<f64>, v: &DVector<f64>| (a * s, a * v + c);
+    let (k1m, k1v) = k(&eye, &zero);
+    let s2 = (&eye + &k1m * (h * A21), &k1v * (h * A21));
+    let (k2m, k2v) = k(&s2.0, &s2.1);
+    let s3 = (
+        &eye + (&k1m * A31 + &k2m * A32) * h,
+        (&k1v * A31 + &k2v * A32) * h,
+    );
+    let (k3m, k3v) = k(&s3.0, &s3.1);
+    let s4 = (
+        &eye + (&k1m * A41 + &k2m * A42 + &k3m * A43) * h,
+        (&k1v * A41 + &k2v * A42 + &k3v * A43) * h,
+    );
+    let (k4m, k4v) = k(&s4.0, &s4.1);
+    let s5 = (
+        &eye + (&k1m * A51 + &k2m * A52 + &k3m * A53 + &k4m * A54) * h,
+        (&k1v * A51 + &k2v * A52 + &k3v * A53 + &k4v * A54) * h,
+    );
+    let (k5m, k5v) = k(&s5.0, &s5.1);
+    let s6 = (
+        &eye + (&k1m * A61 + &k2m * A62 + &k3m * A63 + &k4m * A64 + &k5m * A65) * h,
+        (&k1v * A61 + &k2v * A62 + &k3v * A63 + &k4v * A64 + &k5v * A65) * h,
+    );
+    let (k6m, k6v) = k(&s6.0, &s6.1);
+    let m = &eye + (&k1m * B1 + &k3m * B3 + &k4m * B4 + &k5m * B5 + &k6m * B6) * h;
+    let g = (&k1v * B1 + &k3v * B3 + &k4v * B4 + &k5v * B5 + &k6v * B6) * h;
+    (m, g, vec![s2, s3, s4, s5, s6])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +209,41 @@ mod tests {
             assert!(
                 (order - 5.0).abs() < 0.3,
                 "observed order {order} from {e:?}"
+            );
+        }
+    }
+
+    /// The affine step map is the six-stage step (reference: `dp5_step_dyn` on the same affine
+    /// system), to round-off, for a damped 2-DOF system with a constant load.
+    #[test]
+    fn affine_map_is_the_step() {
+        struct Affine(DMatrix<f64>, DVector<f64>);
+        impl DynSystem for Affine {
+            fn rhs(&mut self, _tau: f64, y: &[f64], dy: &mut [f64]) {
+                let v = &self.0 * DVector::from_column_slice(y) + &self.1;
+                dy.copy_from_slice(v.as_slice());
+            }
+        }
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, -3e6, 1e6, -40.0, 10.0, 2e6, -2e6, 20.0,
+                -30.0,
+            ],
+        );
+        let c = DVector::from_column_slice(&[0.0, 0.0, 5.0, -1.0]);
+        let h = 2e-4;
+        let (m, g, stages) = dp5_affine(&a, &c, h);
+        assert_eq!(stages.len(), 5);
+        let y0 = [1e-3, -2e-3, 0.3, -0.1];
+        let mut y = y0;
+        dp5_step_dyn(&mut Affine(a, c), &mut y, h, &mut Dp5Work::default());
+        let want = &m * DVector::from_column_slice(&y0) + g;
+        for i in 0..4 {
+            assert!(
+                (y[i] - want[i]).abs() <= 1e-13 * want.amax(),
+                "{y:?} vs {want}"
             );
         }
     }

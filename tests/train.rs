@@ -191,9 +191,11 @@ fn motor_line() -> TrainConfig {
 fn imbalance(cfg: &TrainConfig) -> (f64, f64, f64) {
     let mut sim = TrainSim::new(cfg).unwrap();
     sim.set_speed_rad_s(300.0).unwrap();
-    let (e0, l0) = (sim.stored_energy_j(), sim.ledger());
+    assert!(sim.ledger().is_none());
+    sim.track_energy();
+    let (e0, l0) = (sim.stored_energy_j(), sim.ledger().unwrap());
     sim.advance_steps(5_000).unwrap();
-    let l = sim.ledger();
+    let l = sim.ledger().unwrap();
     let de = sim.stored_energy_j() - e0;
     let net = l.net_j() - l0.net_j();
     let switch = l.switch_work_j - l0.switch_work_j;
@@ -452,4 +454,32 @@ fn campbell_predicts_the_two_stage_peaks() {
         checked += 1;
     }
     assert!(checked >= 3, "{checked}");
+}
+
+/// The RK5 step by cached affine maps is the six-stage step (reference: the same train with
+/// the energy ledger kept, which takes six stages every step), to 1e-9 of the DTE over 0.2 s of
+/// the two-stage reducer at 3000 rpm (contact, switches, every cell).
+#[test]
+fn cached_steps_are_the_six_stage_steps() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/trains/two-stage.toml"
+    );
+    let cfg = TrainConfig::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    let mut fast = TrainSim::new(&cfg).unwrap();
+    fast.set_speed_rad_s(3000.0 * std::f64::consts::TAU / 60.0)
+        .unwrap();
+    let mut slow = fast.clone();
+    slow.track_energy();
+    let mut worst = 0.0_f64;
+    for _ in 0..20_000 {
+        fast.step().unwrap();
+        slow.step().unwrap();
+        for g in 0..2 {
+            let (a, b) = (fast.dte_m(g), slow.dte_m(g));
+            worst = worst.max((a - b).abs() / b.abs());
+        }
+    }
+    println!("cached vs six-stage steps: worst relative DTE difference {worst:.3e}");
+    assert!(worst < 1e-9, "{worst:e}");
 }

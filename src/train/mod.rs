@@ -39,6 +39,7 @@ use crate::schema::train::{self as rows, MAX_ELEMENTS};
 pub use crate::schema::train::{MAX_BODIES, MAX_NAME_BYTES};
 use crate::schema::{self, Choice};
 
+mod affine;
 pub mod campbell;
 pub mod sim;
 pub mod sweep;

@@ -60,6 +60,21 @@ impl Applied {
     }
 }
 
+/// `p` (unwrapped mesh cycles) reduced to [0, 1), the whole cycles added to `cycles`.
+#[inline(always)]
+fn wrap_phase(mut p: f64, cycles: &mut i64) -> f64 {
+    if !(0.0..1.0).contains(&p) {
+        let whole = p.floor();
+        p -= whole;
+        *cycles += whole as i64;
+        if p >= 1.0 {
+            p = 0.0;
+            *cycles += 1;
+        }
+    }
+    p
+}
+
 /// Linear interpolation in a schedule, held beyond its ends.
 fn schedule_at(pts: &[[f64; 2]], t: f64) -> f64 {
     let j = pts.partition_point(|p| p[0] <= t);
@@ -131,6 +146,9 @@ pub struct TrainModel {
     applied: Vec<Applied>,
     shafts: Vec<CShaft>,
     meshes: Vec<CMesh>,
+    /// Whether every boundary law is affine in the state and every mesh phase nominal (the
+    /// RK5 step may then use the cached affine maps).
+    affine: bool,
 }
 
 impl TrainModel {
@@ -213,7 +231,12 @@ impl TrainModel {
                 }
             })
             .collect();
+        let affine = applied
+            .iter()
+            .all(|a| !matches!(a, Applied::Schedule(_) | Applied::Quadratic(_)))
+            && t.mesh.iter().all(|m| m.phase == PhaseSource::Nominal);
         Ok(TrainModel {
+            affine,
             ratio: t.ratios()?,
             cfg: cfg.clone(),
             n,
@@ -263,6 +286,83 @@ impl TrainModel {
     /// Damping coefficient of mesh `m`, N s/m.
     pub fn mesh_damping_n_s_m(&self, m: usize) -> f64 {
         self.meshes[m].c
+    }
+
+    /// Whether body `i` is free to move (not at prescribed speed).
+    pub(super) fn is_free(&self, i: usize) -> bool {
+        self.inv_j[i] != 0.0
+    }
+
+    /// The bodies and radii mesh `g` couples: `(a, r_a, b, r_b)` with `x = r_a theta_a -
+    /// r_b theta_b`.
+    pub(super) fn mesh_coupling(&self, g: usize) -> (usize, f64, usize, f64) {
+        let m = &self.meshes[g];
+        (m.a, m.ra, m.b, m.rb)
+    }
+
+    /// The equations `y' = A y + c` of the state `y = (theta, theta')` at input speed `speed`
+    /// with mesh `g` in stiffness segment `segments[g]` and contact region `regions[g]` (for a
+    /// model whose laws are affine; bodies at prescribed speed keep zero rows).
+    pub(super) fn affine_system(
+        &self,
+        speed: f64,
+        segments: &[usize],
+        regions: &[i8],
+    ) -> (DMatrix<f64>, DVector<f64>) {
+        let n = self.n;
+        let mut k = DMatrix::<f64>::zeros(n, n);
+        let mut c = DMatrix::<f64>::zeros(n, n);
+        let mut t = DVector::<f64>::zeros(n);
+        let coupling = |i: usize, ci: f64, j: usize, cj: f64| {
+            let mut v = DVector::<f64>::zeros(n);
+            v[i] += ci;
+            v[j] -= cj;
+            v
+        };
+        for s in &self.shafts {
+            let v = coupling(s.i, 1.0, s.j, 1.0);
+            let vv = &v * v.transpose();
+            k += s.k * &vv;
+            c += s.c * vv;
+        }
+        for (g, mesh) in self.meshes.iter().enumerate() {
+            let r = regions[g];
+            let v = coupling(mesh.a, mesh.ra, mesh.b, mesh.rb);
+            let vv = &v * v.transpose();
+            if r != 0 {
+                let kk = mesh.stiffness.segments()[segments[g]].k_n_m;
+                k += kk * &vv;
+                // k (x - r b): the offset is a constant torque r b k g on the bodies.
+                t += (kk * f64::from(r) * mesh.half_b) * &v;
+            }
+            if r != 0 || mesh.damp_separated {
+                c += mesh.c * vv;
+            }
+        }
+        for (i, law) in self.applied.iter().enumerate() {
+            match law {
+                Applied::Torque(x) => t[i] += x,
+                Applied::Motor { t0, w0 } => {
+                    t[i] += t0 * (1.0 - self.ratio[i] * speed / w0);
+                    c[(i, i)] += t0 / w0;
+                }
+                _ => {}
+            }
+        }
+        // theta' = F theta' (F selects the free bodies), theta'' = -M^-1 (K theta + C theta') +
+        // M^-1 T, with M^-1 zero on bodies at prescribed speed.
+        let inv_m = DMatrix::from_diagonal(&DVector::from_column_slice(&self.inv_j));
+        let free = DMatrix::from_diagonal(&DVector::from_iterator(
+            n,
+            self.inv_j.iter().map(|&x| if x != 0.0 { 1.0 } else { 0.0 }),
+        ));
+        let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
+        a.view_mut((0, n), (n, n)).copy_from(&free);
+        a.view_mut((n, 0), (n, n)).copy_from(&(-&inv_m * &k));
+        a.view_mut((n, n), (n, n)).copy_from(&(-&inv_m * &c));
+        let mut cv = DVector::<f64>::zeros(2 * n);
+        cv.rows_mut(n, n).copy_from(&(&inv_m * &t));
+        (a, cv)
     }
 
     /// Mesh frequency of mesh `m` at input speed `omega`, Hz.
@@ -341,6 +441,13 @@ pub struct TrainSim {
     /// Scratch: every mesh's driver deviation and stiffness at the start of a step.
     theta_a0: Vec<f64>,
     k_before: Vec<f64>,
+    /// Scratch: every mesh's segment and region at the start of a step.
+    segs: Vec<usize>,
+    regs: Vec<i8>,
+    /// The RK5 steps' affine maps.
+    cache: super::affine::StepCache,
+    /// Whether the energy ledger is kept (every step then takes the six-stage path).
+    track_energy: bool,
 }
 
 /// The right-hand side over one step.
@@ -450,6 +557,10 @@ impl TrainSim {
             torque: vec![0.0; n],
             theta_a0: vec![0.0; nm],
             k_before: vec![0.0; nm],
+            segs: vec![0; nm],
+            regs: vec![0; nm],
+            cache: Default::default(),
+            track_energy: false,
             model,
         };
         sim.state.angle_rad = sim.static_equilibrium();
@@ -537,9 +648,17 @@ impl TrainSim {
         &self.state
     }
 
-    /// The energy ledger since the simulation was made.
-    pub fn ledger(&self) -> Ledger {
-        self.state.ledger
+    /// Starts keeping the energy ledger, from zero now ([`TrainSim::ledger`]). Steps then take
+    /// RK5's six stages with the two energy integrals (no cached affine maps): slower, the
+    /// same motion to round-off.
+    pub fn track_energy(&mut self) {
+        self.track_energy = true;
+        self.state.ledger = Ledger::default();
+    }
+
+    /// The energy ledger since [`TrainSim::track_energy`], or `None` if it is not kept.
+    pub fn ledger(&self) -> Option<Ledger> {
+        self.track_energy.then_some(self.state.ledger)
     }
 
     /// The input speed, rad/s.
@@ -621,6 +740,12 @@ impl TrainSim {
         }
     }
 
+    /// Stiffness of mesh `g` now, N/m.
+    #[inline]
+    pub fn mesh_stiffness_n_m(&self, g: usize) -> f64 {
+        self.model.meshes[g].stiffness.at(self.state.mesh_phase[g])
+    }
+
     /// DTE of mesh `g` now, m.
     #[inline]
     pub fn dte_m(&self, g: usize) -> f64 {
@@ -670,6 +795,7 @@ impl TrainSim {
             torque,
             theta_a0,
             k_before,
+            ..
         } = self;
         let m = &**model;
         let n = m.n;
@@ -708,15 +834,7 @@ impl TrainSim {
                     p = lp;
                 }
             }
-            if !(0.0..1.0).contains(&p) {
-                let whole = p.floor();
-                p -= whole;
-                s.mesh_cycles[g] += whole as i64;
-                if p >= 1.0 {
-                    p = 0.0;
-                    s.mesh_cycles[g] += 1;
-                }
-            }
+            let p = wrap_phase(p, &mut s.mesh_cycles[g]);
             s.mesh_phase[g] = p;
             let k_after = mesh.stiffness.lookup(p, &mut hints[g]);
             if k_after != k_before[g] {
@@ -725,6 +843,39 @@ impl TrainSim {
             }
         }
         s.time_s += h;
+    }
+
+    /// The RK5 step of length `h` by its cell's cached affine map (see `affine.rs`), when the
+    /// model's laws are affine, the ledger is not kept, every mesh stays in its stiffness
+    /// segment over the step and every stage in its contact region. Returns false, changing
+    /// nothing, otherwise.
+    fn affine_step(&mut self, h: f64) -> bool {
+        if !self.model.affine || self.track_energy {
+            return false;
+        }
+        let m = &*self.model;
+        let s = &mut self.state;
+        for (g, mesh) in m.meshes.iter().enumerate() {
+            let p0 = s.mesh_phase[g];
+            mesh.stiffness.lookup(p0, &mut self.hints[g]);
+            let seg = mesh.stiffness.segments()[self.hints[g]];
+            let p1 = p0 + self.fm[g] * h;
+            if !(p1 >= seg.start && p1 < seg.end) {
+                return false;
+            }
+            self.segs[g] = self.hints[g];
+            let x = mesh.ra * s.angle_rad[mesh.a] - mesh.rb * s.angle_rad[mesh.b];
+            self.regs[g] = mesh.region(x);
+        }
+        let i = self.cache.cell(m, h, self.speed, &self.segs, &self.regs);
+        if !self.cache.apply(m, i, &mut s.angle_rad, &mut s.rate_rad_s) {
+            return false;
+        }
+        for g in 0..m.meshes.len() {
+            s.mesh_phase[g] = wrap_phase(s.mesh_phase[g] + self.fm[g] * h, &mut s.mesh_cycles[g]);
+        }
+        s.time_s += h;
+        true
     }
 
     /// The contact region of every mesh now.
@@ -823,7 +974,11 @@ impl TrainSim {
         let h = self.step_s();
         match self.model.cfg.solver.method {
             Method::Reference => self.advance_reference(h),
-            _ => self.rk5_substep(h, None),
+            _ => {
+                if !self.affine_step(h) {
+                    self.rk5_substep(h, None)
+                }
+            }
         }
         self.check()
     }

@@ -86,16 +86,16 @@ pub fn sweep_with<E: From<SimError>>(
         for _ in 0..cfg.average {
             sim.step()?;
             for g in 0..nm {
-                let o = sim.mesh(g);
+                let (x, k) = (sim.dte_m(g), sim.mesh_stiffness_n_m(g));
                 let b = sim.model().half_backlash_m(g);
-                let sep = o.dte_m.abs() <= b;
-                samples[g].push(o.dte_m);
-                sum_k[g] += o.stiffness_n_m;
+                let sep = x.abs() <= b;
+                samples[g].push(x);
+                sum_k[g] += k;
                 if !sep {
-                    sum_kc[g] += o.stiffness_n_m;
+                    sum_kc[g] += k;
                 }
                 n_sep[g] += usize::from(sep);
-                n_back[g] += usize::from(o.dte_m < -b);
+                n_back[g] += usize::from(x < -b);
             }
             for (s, t) in torques.iter_mut().enumerate() {
                 t.push(sim.shaft_torque_n_m(s));

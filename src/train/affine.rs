@@ -1,0 +1,186 @@
+//! The RK5 step of a train by its affine map, as the pair's RK5 stepper does it.
+//!
+//! While every mesh stays in one stiffness segment and one contact region, and every boundary
+//! law is affine in the state (none, constant torque, motor curve, prescribed speed), the
+//! train's equations are `y' = A y + c` with constant `A` and `c`, so one RK5 step is the affine
+//! map `y1 = M y0 + g` ([`crate::rk5::dp5_affine`]). The maps are cached per cell (every mesh's
+//! segment and region) for the current step and speed; a step uses its cell's map when every
+//! stage state of every mesh lies in the cell's region (checked by the stages' own maps), and the
+//! six-stage evaluation otherwise. Both are the same RK5 step to round-off.
+
+use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
+
+use super::sim::TrainModel;
+
+/// Most cells a cache holds before it starts afresh (memory stays bounded however the contacts
+/// wander).
+const MAX_CELLS: usize = 4096;
+
+/// One cell's step map.
+#[derive(Debug, Clone)]
+pub(super) struct Cell {
+    /// One map for the whole step, `z = map y0 + off`: rows `5 g + i` are the DTE of mesh g at
+    /// stage i + 2 (to check the regions), the last `2 n` rows the new state `y1`.
+    map: DMatrix<f64>,
+    off: DVector<f64>,
+    /// The bodies free to move: the map acts on their angles then their rates only (bodies at
+    /// prescribed speed keep zero deviations).
+    free: Vec<usize>,
+    /// Per mesh, the region the cell assumes (-1, 0, 1).
+    regions: Vec<i8>,
+}
+
+/// The cache of a simulation.
+#[derive(Debug, Clone, Default)]
+pub(super) struct StepCache {
+    h: f64,
+    speed: f64,
+    cells: Vec<Cell>,
+    index: HashMap<Vec<u32>, usize>,
+    /// The key and index of the cell used last.
+    key: Vec<u32>,
+    last: usize,
+    y0: DVector<f64>,
+    z: DVector<f64>,
+}
+
+impl StepCache {
+    /// The map of the cell of `segments` and `regions` for a step `h` at input speed `speed`,
+    /// built on first use.
+    pub(super) fn cell(
+        &mut self,
+        m: &TrainModel,
+        h: f64,
+        speed: f64,
+        segments: &[usize],
+        regions: &[i8],
+    ) -> usize {
+        if self.h != h || self.speed != speed {
+            self.h = h;
+            self.speed = speed;
+            self.cells.clear();
+            self.index.clear();
+        }
+        // Most steps lie in the cell of the step before: compare with it before hashing.
+        let same = self.last < self.cells.len()
+            && self.key.len() == segments.len()
+            && self
+                .key
+                .iter()
+                .zip(segments.iter().zip(regions))
+                .all(|(k, (s, r))| *k == *s as u32 * 3 + (*r + 1) as u32);
+        if same {
+            return self.last;
+        }
+        self.key.clear();
+        for (s, r) in segments.iter().zip(regions) {
+            self.key.push(*s as u32 * 3 + (*r + 1) as u32);
+        }
+        if let Some(&i) = self.index.get(&self.key) {
+            self.last = i;
+            return i;
+        }
+        if self.cells.len() >= MAX_CELLS {
+            self.cells.clear();
+            self.index.clear();
+        }
+        let cell = build(m, h, speed, segments, regions);
+        self.index.insert(self.key.clone(), self.cells.len());
+        self.cells.push(cell);
+        self.last = self.cells.len() - 1;
+        self.last
+    }
+
+    /// Applies cell `i` (from [`StepCache::cell`]) to the state (angles then rates) when every
+    /// stage of every mesh stays in the cell's region, writing the result back; returns false,
+    /// changing nothing, otherwise.
+    pub(super) fn apply(
+        &mut self,
+        m: &TrainModel,
+        i: usize,
+        angle: &mut [f64],
+        rate: &mut [f64],
+    ) -> bool {
+        let c = &self.cells[i];
+        let nf = c.free.len();
+        if self.y0.len() != 2 * nf || self.z.len() != c.off.len() {
+            self.y0 = DVector::zeros(2 * nf);
+            self.z = DVector::zeros(c.off.len());
+        }
+        for (k, &b) in c.free.iter().enumerate() {
+            self.y0[k] = angle[b];
+            self.y0[nf + k] = rate[b];
+        }
+        // z = off + map y0, column by column over contiguous slices: nalgebra's generic `gemv`
+        // walks dynamic matrices with run-time strides one scalar at a time, which costs this
+        // hot step several times what the vectorised columns do.
+        let z = self.z.as_mut_slice();
+        z.copy_from_slice(c.off.as_slice());
+        let rows = z.len();
+        for (col, &y) in c.map.as_slice().chunks_exact(rows).zip(self.y0.iter()) {
+            for (zi, &mij) in z.iter_mut().zip(col) {
+                *zi += mij * y;
+            }
+        }
+        let z = self.z.as_slice();
+        let nm = c.regions.len();
+        let stages = (z.len() - 2 * nf) / nm.max(1);
+        for (g, &r) in c.regions.iter().enumerate() {
+            let b = m.half_backlash_m(g);
+            let inside = z[g * stages..(g + 1) * stages].iter().all(|&x| match r {
+                1 => x > b,
+                -1 => x < -b,
+                _ => x.abs() <= b,
+            });
+            if !inside {
+                return false;
+            }
+        }
+        let y1 = &z[nm * stages..];
+        for (k, &b) in c.free.iter().enumerate() {
+            angle[b] = y1[k];
+            rate[b] = y1[nf + k];
+        }
+        true
+    }
+}
+
+/// The cell's affine system `y' = A y + c` and its RK5 step map.
+fn build(m: &TrainModel, h: f64, speed: f64, segments: &[usize], regions: &[i8]) -> Cell {
+    let (a, c) = m.affine_system(speed, segments, regions);
+    let (map, g, stages) = crate::rk5::dp5_affine(&a, &c, h);
+    let n = m.bodies();
+    let nm = regions.len();
+    let rows = nm * stages.len();
+    let mut map_all = DMatrix::<f64>::zeros(rows + 2 * n, 2 * n);
+    let mut off = DVector::<f64>::zeros(rows + 2 * n);
+    for gi in 0..nm {
+        // x = r_a theta_a - r_b theta_b: the row of the DTE over the state.
+        let mut dte = DVector::<f64>::zeros(2 * n);
+        let (a_idx, ra, b_idx, rb) = m.mesh_coupling(gi);
+        dte[a_idx] += ra;
+        dte[b_idx] -= rb;
+        for (i, (s, v)) in stages.iter().enumerate() {
+            let r = gi * stages.len() + i;
+            map_all.row_mut(r).copy_from(&(dte.transpose() * s));
+            off[r] = dte.dot(v);
+        }
+    }
+    map_all.rows_mut(rows, 2 * n).copy_from(&map);
+    off.rows_mut(rows, 2 * n).copy_from(&g);
+    // Keep the free bodies' columns, and rows of the stage checks and the free bodies' state.
+    let free: Vec<usize> = (0..n).filter(|&i| m.is_free(i)).collect();
+    let cols: Vec<usize> = free
+        .iter()
+        .copied()
+        .chain(free.iter().map(|i| n + i))
+        .collect();
+    let keep: Vec<usize> = (0..rows).chain(cols.iter().map(|c| rows + c)).collect();
+    Cell {
+        map: map_all.select_rows(&keep).select_columns(&cols),
+        off: off.select_rows(&keep),
+        free,
+        regions: regions.to_vec(),
+    }
+}
