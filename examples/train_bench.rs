@@ -44,6 +44,56 @@ fn main() {
         s / steps(&two) * 1e9
     );
 
+    // The exact solver: the same sweep, and accuracy against the reference mode at 1e-7 s
+    // sub-steps, point by point from static equilibrium.
+    let mut ex = two.clone();
+    ex.solver.method = gearphase::params::Method::Exact;
+    let t = Instant::now();
+    train_sweep(&ex, &grid, Direction::Up).expect("exact sweep");
+    let s_ex = t.elapsed().as_secs_f64();
+    println!(
+        "two-stage reducer, the same sweep, exact solver: {s_ex:.3} s ({:.1} ns/step)",
+        s_ex / steps(&ex) * 1e9
+    );
+    let point = |c: &TrainConfig, rpm: f64| -> (Vec<f64>, f64) {
+        let g = SpeedGrid::from_points(vec![rpm]).expect("point");
+        let t = Instant::now();
+        let p = train_sweep(c, &g, Direction::Up).expect("point sweep");
+        let s = t.elapsed().as_secs_f64();
+        (p[0].meshes.iter().map(|m| m.dte_rms_ac_m).collect(), s)
+    };
+    let mut reference = two.clone();
+    reference.solver.method = gearphase::params::Method::Reference;
+    reference.solver.reference_substeps = 100;
+    let mut rk5_fine = two.clone();
+    rk5_fine.solver.step_s = 2.5e-6;
+    rk5_fine.sweep.discard *= 4;
+    rk5_fine.sweep.average *= 4;
+    let solvers = [
+        ("RK5 at 1e-5 s", &two),
+        ("RK5 at 2.5e-6 s", &rk5_fine),
+        ("exact at 1e-5 s", &ex),
+    ];
+    let mut worst = [0.0_f64; 3];
+    let mut time = [0.0_f64; 3];
+    for rpm in [1500.0, 3000.0, 4500.0] {
+        let (want, _) = point(&reference, rpm);
+        for (k, (_, c)) in solvers.iter().enumerate() {
+            let (got, s) = point(c, rpm);
+            time[k] += s;
+            for (a, b) in got.iter().zip(&want) {
+                worst[k] = worst[k].max((a - b).abs() / b);
+            }
+        }
+    }
+    for (k, (name, _)) in solvers.iter().enumerate() {
+        println!(
+            "AC RMS DTE vs the reference mode at 1e-7 s (1500, 3000, 4500 rpm, both meshes): \
+             {name}: worst relative error {:.2e}, {:.3} s",
+            worst[k], time[k]
+        );
+    }
+
     for bodies in [2usize, 4, 8, 16] {
         let mut c = TrainConfig::from_pair(&cfg);
         let stage = c.train.mesh[0].clone();

@@ -41,6 +41,7 @@ use crate::schema::{self, Choice};
 
 mod affine;
 pub mod campbell;
+mod exact;
 pub mod sim;
 pub mod sweep;
 
@@ -258,11 +259,30 @@ impl TrainConfig {
             }
         }
         if self.solver.method == crate::params::Method::Exact {
-            return Err(bad(
-                "solver.method".into(),
-                "\"exact\"",
-                "\"rk5\" or \"reference\" for a gear train (the exact solver is the pair's)",
-            ));
+            // The exact solver needs equations linear between events.
+            for (i, b) in self.train.body.iter().enumerate() {
+                if let Some(bc) = &b.boundary {
+                    if matches!(bc.law, Law::Schedule | Law::Quadratic) {
+                        return Err(bad(
+                            format!("train.body[{}].boundary.law", i + 1),
+                            format!("{:?}", bc.law.name()),
+                            "torque, motor or speed with solver.method = \"exact\" (a schedule \
+                             or a quadratic load is not linear between events: use rk5 or \
+                             reference)",
+                        ));
+                    }
+                }
+            }
+            for (i, m) in self.train.mesh.iter().enumerate() {
+                if m.phase != PhaseSource::Nominal {
+                    return Err(bad(
+                        format!("train.mesh[{}].phase", i + 1),
+                        format!("{:?}", m.phase.name()),
+                        "\"nominal\" with solver.method = \"exact\" (a phase on the driver's \
+                         angle makes switch times depend on the motion: use rk5 or reference)",
+                    ));
+                }
+            }
         }
         let w = self.train.omega_max();
         if w * self.solver.step_s > 1.0 {

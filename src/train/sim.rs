@@ -448,6 +448,8 @@ pub struct TrainSim {
     cache: super::affine::StepCache,
     /// Whether the energy ledger is kept (every step then takes the six-stage path).
     track_energy: bool,
+    /// The exact solver's cells and contact regions (with `solver.method = "exact"`).
+    exact: Box<super::exact::Exact>,
 }
 
 /// The right-hand side over one step.
@@ -561,6 +563,7 @@ impl TrainSim {
             regs: vec![0; nm],
             cache: Default::default(),
             track_energy: false,
+            exact: Box::default(),
             model,
         };
         sim.state.angle_rad = sim.static_equilibrium();
@@ -621,10 +624,20 @@ impl TrainSim {
             for (r, &i) in free.iter().enumerate() {
                 theta[i] = sol[r];
             }
+            // The first, linear solve gives each mesh's static force direction (its flank);
+            // later ones check the contacts against the deflections.
+            let linear = contact.iter().all(Option::is_none);
             let next: Vec<Option<i8>> = m
                 .meshes
                 .iter()
-                .map(|g| Some(g.region(g.ra * theta[g.a] - g.rb * theta[g.b])))
+                .map(|g| {
+                    let x = g.ra * theta[g.a] - g.rb * theta[g.b];
+                    Some(if linear {
+                        (x > 0.0) as i8 - (x < 0.0) as i8
+                    } else {
+                        g.region(x)
+                    })
+                })
                 .collect();
             if next == contact {
                 break;
@@ -656,9 +669,17 @@ impl TrainSim {
         self.state.ledger = Ledger::default();
     }
 
-    /// The energy ledger since [`TrainSim::track_energy`], or `None` if it is not kept.
+    /// Steps the exact solver finished by RK5 because they held more than
+    /// `MAX_EVENTS_PER_STEP` (256) events (a diagnostic; 0 for the other solvers).
+    pub fn exact_fallbacks(&self) -> u64 {
+        self.exact.fallbacks
+    }
+
+    /// The energy ledger since [`TrainSim::track_energy`], or `None` if it is not kept (the
+    /// exact solver keeps none).
     pub fn ledger(&self) -> Option<Ledger> {
-        self.track_energy.then_some(self.state.ledger)
+        (self.track_energy && self.model.cfg.solver.method != Method::Exact)
+            .then_some(self.state.ledger)
     }
 
     /// The input speed, rad/s.
@@ -974,6 +995,38 @@ impl TrainSim {
         let h = self.step_s();
         match self.model.cfg.solver.method {
             Method::Reference => self.advance_reference(h),
+            Method::Exact => {
+                let TrainSim {
+                    model,
+                    state: s,
+                    speed,
+                    fm,
+                    hints,
+                    exact,
+                    ..
+                } = self;
+                let res = exact.step(
+                    model,
+                    h,
+                    *speed,
+                    fm,
+                    &mut s.angle_rad,
+                    &mut s.rate_rad_s,
+                    &mut s.mesh_phase,
+                    &mut s.mesh_cycles,
+                    hints,
+                );
+                if let Err(left) = res {
+                    // Too many events in one step: finish it by RK5 and read the contact
+                    // regions afresh.
+                    self.exact.fallbacks += 1;
+                    self.exact.regions.clear();
+                    let t = self.state.time_s;
+                    self.rk5_substep(left, None);
+                    self.state.time_s = t;
+                }
+                self.state.time_s += h;
+            }
             _ => {
                 if !self.affine_step(h) {
                     self.rk5_substep(h, None)

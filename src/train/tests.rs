@@ -230,9 +230,26 @@ fn hostile_trains_are_refused_by_path() {
     let mut t = Train::from_pair(&Config::default());
     t.shaft.push(shaft("pinion", "gear", -1.0));
     assert_eq!(field(&t), "train.shaft[1].stiffness_n_m_rad");
+    // The exact solver takes the laws linear between events only, and nominal phases.
     let mut c = TrainConfig::from_pair(&Config::default());
     c.solver.method = crate::params::Method::Exact;
-    assert_eq!(c.validate().unwrap_err().field(), Some("solver.method"));
+    c.validate().unwrap();
+    c.train.body[1].boundary = Some(Boundary {
+        law: Law::Quadratic,
+        coefficient_n_m_s2: Some(1e-3),
+        ..Boundary::default()
+    });
+    assert_eq!(
+        c.validate().unwrap_err().field(),
+        Some("train.body[2].boundary.law")
+    );
+    let mut c = TrainConfig::from_pair(&Config::default());
+    c.solver.method = crate::params::Method::Exact;
+    c.train.mesh[0].phase = PhaseSource::DriverAngle;
+    assert_eq!(
+        c.validate().unwrap_err().field(),
+        Some("train.mesh[1].phase")
+    );
     let mut c = TrainConfig::from_pair(&Config::default());
     c.solver.step_s = 1e-4;
     assert_eq!(c.validate().unwrap_err().field(), Some("solver.step_s"));
