@@ -526,3 +526,20 @@ fn exact_trains_match_the_reference_mode() {
         assert!((a.separated_fraction - b.separated_fraction).abs() <= 1e-3);
     }
 }
+
+/// A train starts in static equilibrium under its torques (reference: the pair's closed form
+/// x = b + F / k(0), F = Ti / r1 for balanced torques), to 1e-12, with no motion.
+#[test]
+fn a_train_starts_in_static_equilibrium() {
+    let cfg = Config::default();
+    let sim = TrainSim::new(&TrainConfig::from_pair(&cfg)).unwrap();
+    let d = cfg.derived();
+    let k0 = gearphase::stiffness::MeshStiffness::new(&cfg).at(0.0);
+    let want = d.half_backlash_m + d.static_force_n / k0;
+    assert!(
+        (sim.dte_m(0) - want).abs() < 1e-12 * want,
+        "{} vs {want}",
+        sim.dte_m(0)
+    );
+    assert!(sim.state().rate_rad_s.iter().all(|&w| w == 0.0));
+}

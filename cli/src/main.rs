@@ -265,6 +265,44 @@ Examples: gearphase campbell                  # the paper pair: primary resonanc
         #[command(flatten)]
         model: ModelArgs,
     },
+    /// Record a gear train's time series at one speed: every mesh's DTE, force, stiffness,
+    /// contact and phase, every shaft's torque and every body's speed.
+    #[command(after_help = "\
+Columns: t_s, then per mesh i (from 1, in the file's order) mesh[i].dte_m, mesh[i].force_n,
+mesh[i].stiffness_n_m, mesh[i].contact_state (1 drive side, 0 separated, -1 back side),
+mesh[i].phase (cycles); per shaft shaft[i].torque_n_m; per body body[i].speed_rad_s. The run
+starts in static equilibrium at the speed (or sweeps up to it with --approach up over --grid),
+discards the file's sweep.discard steps, then records --samples steps.
+
+Example: gearphase train-trace --train examples/trains/two-stage.toml --rpm 6000 \\
+                               --samples 2000 --out trace.csv")]
+    TrainTrace {
+        /// Train file (TOML).
+        #[arg(long, value_name = "FILE")]
+        train: PathBuf,
+        /// Input speed, rpm.
+        #[arg(long, allow_hyphen_values = true, value_name = "RPM")]
+        rpm: f64,
+        /// How the speed is reached: directly, or by sweeping up the --grid's lower speeds.
+        #[arg(long, value_enum, default_value = "direct")]
+        approach: ApproachFlag,
+        /// Grid swept by --approach up, FROM:TO:STEP rpm.
+        #[arg(
+            long,
+            allow_hyphen_values = true,
+            default_value = "500:6500:50",
+            value_name = "FROM:TO:STEP"
+        )]
+        grid: String,
+        /// Samples to record (default: the file's sweep.average).
+        #[arg(long, allow_hyphen_values = true)]
+        samples: Option<u64>,
+        /// Output file (written atomically); standard output if absent.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        common: args::CommonArgs,
+    },
     /// Sweep a gear train's input speed up and/or down (the pair's protocol) and write every
     /// mesh's metrics per speed, and every shaft's torque.
     #[command(after_help = "\
@@ -797,6 +835,37 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 matches!(format, Format::Json),
                 out.as_deref(),
                 plot.as_deref(),
+            )
+        }
+        Command::TrainTrace {
+            train,
+            rpm,
+            approach,
+            grid,
+            samples,
+            out,
+            common: args::CommonArgs { quiet },
+        } => {
+            let text = args::read_config(&train)?;
+            let cfg =
+                gearphase::train::TrainConfig::from_toml_str(&text, &train.display().to_string())?;
+            let point = SpeedGrid::from_points(vec![rpm])?;
+            let approach = match approach {
+                ApproachFlag::Direct => None,
+                ApproachFlag::Up => Some(args::parse_grid(&grid, "--grid")?),
+                ApproachFlag::Down => anyhow::bail!(ConfigError::out_of_range(
+                    "--approach",
+                    "down",
+                    "direct or up for a train trace"
+                )),
+            };
+            trains::trace_command(
+                &cfg,
+                point.rpm()[0],
+                approach.as_ref(),
+                samples.unwrap_or(cfg.sweep.average),
+                out.as_deref(),
+                quiet,
             )
         }
         Command::TrainSweep {

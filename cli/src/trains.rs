@@ -381,3 +381,87 @@ fn sweep_figure<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// Most samples one trace records (a bound on the file written).
+pub const MAX_TRACE_SAMPLES: u64 = 10_000_000;
+
+/// `gearphase train-trace`: one row per step after the transient.
+pub fn trace_command(
+    cfg: &TrainConfig,
+    rpm: f64,
+    approach: Option<&SpeedGrid>,
+    samples: u64,
+    out: Option<&Path>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    if !(1..=MAX_TRACE_SAMPLES).contains(&samples) {
+        anyhow::bail!(gearphase::ConfigError::out_of_range(
+            "--samples",
+            samples,
+            format!("1..={MAX_TRACE_SAMPLES}")
+        ));
+    }
+    let mut sim = TrainSim::new(cfg)?;
+    gearphase::train::sweep::check_step_for_speed(&sim, rpm)?;
+    if let Some(g) = approach {
+        let below: Vec<f64> = g.rpm().iter().copied().filter(|&r| r < rpm).collect();
+        if !below.is_empty() {
+            let pb = crate::progress(below.len() as u64, quiet);
+            let lower = SpeedGrid::from_points(below)?;
+            sweep_with(&mut sim, &lower, Direction::Up, |_| -> anyhow::Result<()> {
+                pb.inc(1);
+                Ok(())
+            })?;
+            pb.finish_and_clear();
+        }
+    }
+    sim.set_speed_rad_s(gearphase::params::rpm_to_rad_s(rpm))?;
+    sim.advance_steps(cfg.sweep.discard)?;
+    let t = &cfg.train;
+    let (nm, ns, nb) = (t.mesh.len(), t.shaft.len(), t.body.len());
+    let mut sink = Output::create(out)?;
+    let res = (|| -> anyhow::Result<()> {
+        let w = sink.writer();
+        let mut head = vec!["t_s".to_string()];
+        for g in 1..=nm {
+            for c in [
+                "dte_m",
+                "force_n",
+                "stiffness_n_m",
+                "contact_state",
+                "phase",
+            ] {
+                head.push(format!("mesh[{g}].{c}"));
+            }
+        }
+        head.extend((1..=ns).map(|s| format!("shaft[{s}].torque_n_m")));
+        head.extend((1..=nb).map(|b| format!("body[{b}].speed_rad_s")));
+        writeln!(w, "{}", head.join(","))?;
+        let mut row = String::new();
+        for _ in 0..samples {
+            sim.step()?;
+            row.clear();
+            row.push_str(&sim.state().time_s.to_string());
+            for g in 0..nm {
+                let o = sim.mesh(g);
+                row.push_str(&format!(
+                    ",{},{},{},{},{}",
+                    o.dte_m,
+                    o.force_n,
+                    o.stiffness_n_m,
+                    o.contact.code(),
+                    o.phase
+                ));
+            }
+            for s in 0..ns {
+                row.push_str(&format!(",{}", sim.shaft_torque_n_m(s)));
+            }
+            for b in 0..nb {
+                row.push_str(&format!(",{}", sim.body_speed_rad_s(b)));
+            }
+            writeln!(w, "{row}")?;
+        }
+        Ok(())
+    })();
+    sink.finish(res)
+}

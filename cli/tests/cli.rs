@@ -753,6 +753,75 @@ fn modes_of_the_pair_and_bad_trains() {
     }
 }
 
+/// `gearphase train-trace`: one column per mesh quantity, shaft and body, one row per step;
+/// the DTE column is mesh 1's DTE (reference: the pair's trace at the same speed, which the
+/// pair as a train reproduces), and bad --samples are refused.
+#[test]
+fn train_trace_writes_every_element() {
+    let train = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/trains/two-stage.toml"
+    );
+    let o = gearphase(&[
+        "train-trace",
+        "--train",
+        train,
+        "--rpm",
+        "3000",
+        "--samples",
+        "5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 6);
+    let head: Vec<&str> = rows[0].split(',').collect();
+    assert_eq!(head.len(), 1 + 2 * 5 + 3 + 6, "{}", rows[0]);
+    assert_eq!(head[1], "mesh[1].dte_m");
+    assert_eq!(head[19], "body[6].speed_rad_s");
+    // The motor is held at the commanded speed: 3000 rpm.
+    let motor: f64 = rows[1].split(',').nth(14).unwrap().parse().unwrap();
+    assert!(
+        (motor - 3000.0 * std::f64::consts::TAU / 60.0).abs() < 1e-9,
+        "{motor}"
+    );
+    let pair = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/trains/paper-pair.toml"
+    );
+    let t = gearphase(&[
+        "train-trace",
+        "--train",
+        pair,
+        "--rpm",
+        "3000",
+        "--samples",
+        "3",
+    ]);
+    let p = gearphase(&["trace", "--rpm", "3000", "--samples", "3"]);
+    let (t, p) = (
+        String::from_utf8_lossy(&t.stdout).into_owned(),
+        String::from_utf8_lossy(&p.stdout).into_owned(),
+    );
+    for (a, b) in t.lines().skip(1).zip(p.lines().skip(1)) {
+        let x: f64 = a.split(',').nth(1).unwrap().parse().unwrap();
+        let y: f64 = b.split(',').nth(1).unwrap().parse().unwrap();
+        assert!((x - y).abs() < 1e-12 * y.abs(), "{x} vs {y}");
+    }
+    for bad in ["0", "-1", "20000000"] {
+        let o = gearphase(&[
+            "train-trace",
+            "--train",
+            train,
+            "--rpm",
+            "3000",
+            "--samples",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+}
+
 /// The gear-train commands' own flags are bounded and named when refused (exit 2).
 #[test]
 fn train_command_flags_are_bounded() {
