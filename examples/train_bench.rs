@@ -69,13 +69,18 @@ fn main() {
     rk5_fine.solver.step_s = 2.5e-6;
     rk5_fine.sweep.discard *= 4;
     rk5_fine.sweep.average *= 4;
+    let mut rk5_finer = two.clone();
+    rk5_finer.solver.step_s = 6.25e-7;
+    rk5_finer.sweep.discard *= 16;
+    rk5_finer.sweep.average *= 16;
     let solvers = [
         ("RK5 at 1e-5 s", &two),
         ("RK5 at 2.5e-6 s", &rk5_fine),
+        ("RK5 at 6.25e-7 s", &rk5_finer),
         ("exact at 1e-5 s", &ex),
     ];
-    let mut worst = [0.0_f64; 3];
-    let mut time = [0.0_f64; 3];
+    let mut worst = [0.0_f64; 4];
+    let mut time = [0.0_f64; 4];
     for rpm in [1500.0, 3000.0, 4500.0] {
         let (want, _) = point(&reference, rpm);
         for (k, (_, c)) in solvers.iter().enumerate() {

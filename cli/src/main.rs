@@ -61,7 +61,8 @@ no_load_speed_rad_s), quadratic (coefficient_n_m_s2), speed (held at the command
 [[train.shaft]] (from, to: body names; stiffness_n_m_rad; damping_n_m_s_rad or damping_ratio),
 [[train.mesh]] (driver, driven: body names; phase = nominal | driver-angle; [train.mesh.gear]
 and [train.mesh.mesh] take the pair's gear and mesh keys, the driver as the pinion),
-train.input (the body whose speed is commanded), and the pair's [solver] and [sweep] tables.
+train.input (the body whose speed is commanded), and the pair's [solver] and [sweep] tables
+(method rk5, reference, or exact for laws linear between events and nominal phases).
 Examples: examples/trains/*.toml. Modes columns: mode,frequency_hz,rigid,shape (the bodies'
 angles, mass-normalised, separated by ;).
 
