@@ -17,6 +17,77 @@ use super::sim::TrainModel;
 /// wander).
 const MAX_CELLS: usize = 4096;
 
+/// Cells of a piecewise-linear train, keyed by every mesh's stiffness segment and contact
+/// region, with the one used last checked first (most steps stay in it) and at most
+/// [`MAX_CELLS`] kept (then it starts afresh: memory stays bounded however the contacts wander).
+#[derive(Debug, Clone)]
+pub(super) struct Cells<C> {
+    cells: Vec<C>,
+    index: HashMap<Vec<u32>, usize>,
+    key: Vec<u32>,
+    last: usize,
+}
+
+impl<C> Default for Cells<C> {
+    fn default() -> Self {
+        Cells {
+            cells: Vec::new(),
+            index: HashMap::new(),
+            key: Vec::new(),
+            last: 0,
+        }
+    }
+}
+
+impl<C> Cells<C> {
+    /// Forgets every cell.
+    pub(super) fn clear(&mut self) {
+        self.cells.clear();
+        self.index.clear();
+    }
+
+    /// The index of the cell of `segments` and `regions`, built by `build` on first use.
+    pub(super) fn find(
+        &mut self,
+        segments: &[usize],
+        regions: &[i8],
+        build: impl FnOnce() -> C,
+    ) -> usize {
+        let code = |s: usize, r: i8| s as u32 * 3 + (r + 1) as u32;
+        let same = self.last < self.cells.len()
+            && self.key.len() == segments.len()
+            && self
+                .key
+                .iter()
+                .zip(segments.iter().zip(regions))
+                .all(|(k, (s, r))| *k == code(*s, *r));
+        if same {
+            return self.last;
+        }
+        self.key.clear();
+        self.key
+            .extend(segments.iter().zip(regions).map(|(s, r)| code(*s, *r)));
+        if let Some(&i) = self.index.get(&self.key) {
+            self.last = i;
+            return i;
+        }
+        if self.cells.len() >= MAX_CELLS {
+            self.clear();
+        }
+        self.index.insert(self.key.clone(), self.cells.len());
+        self.cells.push(build());
+        self.last = self.cells.len() - 1;
+        self.last
+    }
+}
+
+impl<C> std::ops::Index<usize> for Cells<C> {
+    type Output = C;
+    fn index(&self, i: usize) -> &C {
+        &self.cells[i]
+    }
+}
+
 /// One cell's step map.
 #[derive(Debug, Clone)]
 pub(super) struct Cell {
@@ -36,11 +107,7 @@ pub(super) struct Cell {
 pub(super) struct StepCache {
     h: f64,
     speed: f64,
-    cells: Vec<Cell>,
-    index: HashMap<Vec<u32>, usize>,
-    /// The key and index of the cell used last.
-    key: Vec<u32>,
-    last: usize,
+    cells: Cells<Cell>,
     y0: DVector<f64>,
     z: DVector<f64>,
 }
@@ -60,36 +127,9 @@ impl StepCache {
             self.h = h;
             self.speed = speed;
             self.cells.clear();
-            self.index.clear();
         }
-        // Most steps lie in the cell of the step before: compare with it before hashing.
-        let same = self.last < self.cells.len()
-            && self.key.len() == segments.len()
-            && self
-                .key
-                .iter()
-                .zip(segments.iter().zip(regions))
-                .all(|(k, (s, r))| *k == *s as u32 * 3 + (*r + 1) as u32);
-        if same {
-            return self.last;
-        }
-        self.key.clear();
-        for (s, r) in segments.iter().zip(regions) {
-            self.key.push(*s as u32 * 3 + (*r + 1) as u32);
-        }
-        if let Some(&i) = self.index.get(&self.key) {
-            self.last = i;
-            return i;
-        }
-        if self.cells.len() >= MAX_CELLS {
-            self.cells.clear();
-            self.index.clear();
-        }
-        let cell = build(m, h, speed, segments, regions);
-        self.index.insert(self.key.clone(), self.cells.len());
-        self.cells.push(cell);
-        self.last = self.cells.len() - 1;
-        self.last
+        self.cells
+            .find(segments, regions, || build(m, h, speed, segments, regions))
     }
 
     /// Applies cell `i` (from [`StepCache::cell`]) to the state (angles then rates) when every

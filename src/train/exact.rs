@@ -24,15 +24,12 @@
 //! every step is propagated.
 
 use nalgebra::{DMatrix, DVector};
-use std::collections::HashMap;
 
-use super::sim::TrainModel;
+use super::affine::Cells;
+use super::sim::{wrap_phase, TrainModel};
 
 /// Most events one sample step may hold before it finishes by the RK5 step.
 pub const MAX_EVENTS_PER_STEP: usize = 256;
-
-/// Most cells a cache holds before it starts afresh.
-const MAX_CELLS: usize = 4096;
 
 /// A cell's scaled augmented system and its step map.
 #[derive(Debug, Clone)]
@@ -54,9 +51,7 @@ const GRID: usize = 16;
 pub(super) struct Exact {
     h: f64,
     speed: f64,
-    cells: Vec<Cell>,
-    index: HashMap<Vec<u32>, usize>,
-    key: Vec<u32>,
+    cells: Cells<Cell>,
     /// Every mesh's contact region (-1, 0, 1), or empty when it is to be read from the state.
     pub(super) regions: Vec<i8>,
     free: Vec<usize>,
@@ -70,8 +65,6 @@ pub(super) struct Exact {
     next: DVector<f64>,
     /// Scratch: every mesh's stiffness segment.
     segments: Vec<usize>,
-    /// The cell used last.
-    last: usize,
     /// Steps finished by RK5 after too many events.
     pub(super) fallbacks: u64,
 }
@@ -119,60 +112,46 @@ impl Exact {
     }
 
     fn cell(&mut self, m: &TrainModel, segments: &[usize]) -> usize {
-        // Most pieces lie in the cell of the piece before: compare with it before hashing.
-        let code = |s: usize, r: i8| s as u32 * 3 + (r + 1) as u32;
-        if self.last < self.cells.len()
-            && self.key.len() == segments.len()
-            && self
-                .key
+        let Exact {
+            cells,
+            regions,
+            free,
+            h,
+            speed,
+            ..
+        } = self;
+        let (h, speed) = (*h, *speed);
+        cells.find(segments, regions, || {
+            let (a, c) = m.affine_system(speed, segments, regions);
+            let n = m.bodies();
+            let nf = free.len();
+            // Scaled state (theta, theta' h, 1): Ã_s h = D Ã D^-1 h with D = diag(1, h, 1).
+            let rows: Vec<usize> = free
                 .iter()
-                .zip(segments.iter().zip(&self.regions))
-                .all(|(k, (s, r))| *k == code(*s, *r))
-        {
-            return self.last;
-        }
-        self.key.clear();
-        for (s, r) in segments.iter().zip(&self.regions) {
-            self.key.push(*s as u32 * 3 + (*r + 1) as u32);
-        }
-        if let Some(&i) = self.index.get(&self.key) {
-            self.last = i;
-            return i;
-        }
-        if self.cells.len() >= MAX_CELLS {
-            self.cells.clear();
-            self.index.clear();
-        }
-        let (a, c) = m.affine_system(self.speed, segments, &self.regions);
-        let n = m.bodies();
-        let nf = self.free.len();
-        let h = self.h;
-        // Scaled state (theta, theta' h, 1): Ã_s h = D Ã D^-1 h with D = diag(1, h, 1).
-        let rows: Vec<usize> = self
-            .free
-            .iter()
-            .copied()
-            .chain(self.free.iter().map(|i| n + i))
-            .collect();
-        let scale = |r: usize| if r < n { 1.0 } else { h };
-        let mut ah = DMatrix::<f64>::zeros(2 * nf + 1, 2 * nf + 1);
-        for (ri, &r) in rows.iter().enumerate() {
-            for (ci, &cc) in rows.iter().enumerate() {
-                ah[(ri, ci)] = a[(r, cc)] * scale(r) / scale(cc) * h;
+                .copied()
+                .chain(free.iter().map(|i| n + i))
+                .collect();
+            let d = DVector::from_iterator(
+                rows.len(),
+                rows.iter().map(|&r| if r < n { 1.0 } else { h }),
+            );
+            let scaled = DMatrix::from_diagonal(&d)
+                * a.select_rows(&rows).select_columns(&rows)
+                * DMatrix::from_diagonal(&d.map(|x| 1.0 / x))
+                * h;
+            let mut ah = DMatrix::<f64>::zeros(2 * nf + 1, 2 * nf + 1);
+            ah.view_mut((0, 0), (2 * nf, 2 * nf)).copy_from(&scaled);
+            ah.view_mut((0, 2 * nf), (2 * nf, 1))
+                .copy_from(&(c.select_rows(&rows).component_mul(&d) * h));
+            let step = ah.clone().exp();
+            let first = (&ah / GRID as f64).exp();
+            let mut grid = vec![first.clone()];
+            for _ in 2..GRID {
+                let next = &first * grid.last().expect("not empty");
+                grid.push(next);
             }
-            ah[(ri, 2 * nf)] = c[r] * scale(r) * h;
-        }
-        let step = ah.clone().exp();
-        let first = (&ah / GRID as f64).exp();
-        let mut grid = vec![first.clone()];
-        for _ in 2..GRID {
-            let next = &first * grid.last().expect("not empty");
-            grid.push(next);
-        }
-        self.index.insert(self.key.clone(), self.cells.len());
-        self.cells.push(Cell { ah, step, grid });
-        self.last = self.cells.len() - 1;
-        self.last
+            Cell { ah, step, grid }
+        })
     }
 
     /// `next = exp(Ã tau) z`: the cell's map of the grid point below `tau` times the Taylor
@@ -230,7 +209,6 @@ impl Exact {
             self.h = h;
             self.speed = speed;
             self.cells.clear();
-            self.index.clear();
             self.layout(m);
         }
         let nm = m.meshes();
@@ -268,7 +246,7 @@ impl Exact {
                         p = lp;
                     }
                 }
-                phase[g] = wrap(p, &mut cycles[g]);
+                phase[g] = wrap_phase(p, &mut cycles[g]);
             }
             if let Some((g, r)) = piece.cross {
                 self.regions[g] = r;
@@ -545,17 +523,4 @@ fn hermite_bracket(
 
 fn region(x: f64, b: f64) -> i8 {
     (x > b) as i8 - (x < -b) as i8
-}
-
-fn wrap(mut p: f64, cycles: &mut i64) -> f64 {
-    if !(0.0..1.0).contains(&p) {
-        let whole = p.floor();
-        p -= whole;
-        *cycles += whole as i64;
-        if p >= 1.0 {
-            p = 0.0;
-            *cycles += 1;
-        }
-    }
-    p
 }

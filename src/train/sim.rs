@@ -62,7 +62,7 @@ impl Applied {
 
 /// `p` (unwrapped mesh cycles) reduced to [0, 1), the whole cycles added to `cycles`.
 #[inline(always)]
-fn wrap_phase(mut p: f64, cycles: &mut i64) -> f64 {
+pub(super) fn wrap_phase(mut p: f64, cycles: &mut i64) -> f64 {
     if !(0.0..1.0).contains(&p) {
         let whole = p.floor();
         p -= whole;
