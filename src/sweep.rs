@@ -527,6 +527,22 @@ pub struct OrderAxis {
 }
 
 impl OrderAxis {
+    /// The largest amplitude of the Hann-windowed spectrum of `xs` (sampled every `h` s) in
+    /// each order bin of mesh frequency `fm` Hz (all zero at `fm = 0`), m.
+    pub fn bin(&self, ws: &mut SpectrumWorkspace, xs: &[f64], h: f64, fm: f64) -> Vec<f64> {
+        let mut bins = vec![0.0; self.bins];
+        if fm > 0.0 {
+            let sp = ws.spectrum(xs, h, Window::Hann);
+            for (f, a) in sp.frequency_hz.iter().zip(&sp.amplitude) {
+                let i = (f / fm / self.max_order * self.bins as f64) as usize;
+                if i < self.bins {
+                    bins[i] = f64::max(bins[i], *a);
+                }
+            }
+        }
+        bins
+    }
+
     /// The bin centres, mesh orders.
     pub fn orders(&self) -> Vec<f64> {
         (0..self.bins)
@@ -591,17 +607,7 @@ pub fn sweep_many(jobs: &[SweepJob], progress: &(dyn Fn() + Sync)) -> Vec<SweepO
             let res = sweep_with_samples(&mut sim, &job.grid, job.direction, |p, xs| {
                 if let Some(axis) = job.spectra {
                     let fm = f64::from(job.config.gear.teeth_pinion) * p.rpm / 60.0;
-                    let mut bins = vec![0.0; axis.bins];
-                    if fm > 0.0 {
-                        let sp = ws.spectrum(xs, h, Window::Hann);
-                        for (f, a) in sp.frequency_hz.iter().zip(&sp.amplitude) {
-                            let i = (f / fm / axis.max_order * axis.bins as f64) as usize;
-                            if i < axis.bins {
-                                bins[i] = f64::max(bins[i], *a);
-                            }
-                        }
-                    }
-                    out.spectra.push(bins);
+                    out.spectra.push(axis.bin(&mut ws, xs, h, fm));
                 }
                 out.points.push(p);
                 progress();

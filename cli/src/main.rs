@@ -309,8 +309,10 @@ Example: gearphase train-trace --train examples/trains/two-stage.toml --rpm 6000
     #[command(after_help = "\
 Columns (long form, one row per speed and mesh): direction,rpm,mesh, then the metrics of
 `gearphase sweep` for that mesh (its dominant_order in its own mesh orders). --shafts writes
-direction,rpm,shaft,mean_n_m,rms_ac_n_m,max_abs_n_m. --plot draws the Campbell diagram over the
-swept speeds above every mesh's AC RMS DTE, predicted resonances marked.
+direction,rpm,shaft,mean_n_m,rms_ac_n_m,max_abs_n_m. --plot STEM draws STEM.png (the Campbell
+diagram over the swept speeds above every mesh's AC RMS DTE, predicted resonances marked),
+STEM-metrics.png (Fig. 6's four panels, every mesh a curve) and STEM-waterfall-mesh-N.png (each
+mesh's DTE spectrum over speed), each also as SVG.
 
 Example: gearphase train-sweep --train examples/trains/two-stage.toml --rpm 500:6000:50 \\
                                --out two-stage.csv --shafts shafts.csv --plot two-stage")]

@@ -9,7 +9,7 @@ use crate::output::Output;
 use crate::plot::{self, frame, Frame, Grid};
 use gearphase::sweep::{Direction, SpeedGrid, POINT_COLUMNS};
 use gearphase::train::campbell::{campbell, Campbell, CrossingKind};
-use gearphase::train::sweep::{sweep_with, TrainPoint};
+use gearphase::train::sweep::{sweep_with, sweep_with_spectra, TrainPoint};
 use gearphase::train::{TrainConfig, TrainSim};
 
 /// The train of `--train FILE`, or the pair of the model flags.
@@ -213,12 +213,19 @@ pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<(
     gearphase::train::sweep::check_step_for_speed(&sim, o.grid.max_rpm())?;
     let pb = crate::progress(o.grid.schedule(o.direction).len() as u64, o.quiet);
     let mut points: Vec<TrainPoint> = Vec::new();
-    let res = sweep_with(&mut sim, &o.grid, o.direction, |p| -> anyhow::Result<()> {
-        pb.set_message(format!("{} {:.0} rpm", p.direction.as_str(), p.rpm));
-        points.push(p);
-        pb.inc(1);
-        Ok(())
-    });
+    let axis = o.plot.map(|_| gearphase::paper::WATERFALL_AXIS);
+    let res = sweep_with_spectra(
+        &mut sim,
+        &o.grid,
+        o.direction,
+        axis,
+        |p| -> anyhow::Result<()> {
+            pb.set_message(format!("{} {:.0} rpm", p.direction.as_str(), p.rpm));
+            points.push(p);
+            pb.inc(1);
+            Ok(())
+        },
+    );
     pb.finish_and_clear();
     res?;
     let t = &cfg.train;
@@ -293,8 +300,85 @@ pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<(
         crate::render!(stem, (1100, h), |root| sweep_figure(
             &root, cfg, &c, &points
         ))?;
+        // Fig. 6's panels with every mesh a curve, and a waterfall map per mesh.
+        let curves: Vec<gearphase::paper::CurveResult> = (0..t.mesh.len())
+            .map(|g| mesh_curve(cfg, &o, &points, g))
+            .collect();
+        let refs: Vec<&gearphase::paper::CurveResult> = curves.iter().collect();
+        let panels = plot::sweep_panels(true);
+        let metrics = with_suffix(stem, "-metrics");
+        crate::render!(&metrics, (1100, 250 * panels.len() as u32 + 60), |root| {
+            plot::sweep_figure(
+                &root,
+                "Every mesh of the train, up solid, down dashed",
+                &refs,
+                &panels,
+            )
+        })?;
+        let modes = t.modes()?;
+        let ratios = t.ratios()?;
+        let ups = points
+            .iter()
+            .filter(|p| p.direction == Direction::Up)
+            .count();
+        for (g, curve) in curves.iter().enumerate().filter(|_| ups >= 2) {
+            let m = &t.mesh[g];
+            let (a, b) = (
+                t.body_index(&m.driver).unwrap_or(0),
+                t.body_index(&m.driven).unwrap_or(0),
+            );
+            // The mode that deflects this mesh most, for the map's natural-frequency line.
+            let deflection = |md: &gearphase::train::Mode| {
+                (m.gear.base_radius_pinion_m * md.shape[a]
+                    - m.gear.base_radius_gear_m * md.shape[b])
+                    .abs()
+            };
+            let f_n = modes
+                .iter()
+                .filter(|md| !md.rigid)
+                .max_by(|x, y| deflection(x).total_cmp(&deflection(y)))
+                .map_or(0.0, |md| md.frequency_hz);
+            let teeth = f64::from(m.gear.teeth_pinion) * ratios[a];
+            let map = with_suffix(stem, &format!("-waterfall-mesh-{}", g + 1));
+            let title = format!("{}: DTE spectrum vs speed (up sweep)", t.mesh_name(g));
+            crate::render!(&map, (1200, 600), |root| plot::waterfall_figure(
+                &root, &title, curve, f_n, teeth
+            ))?;
+        }
     }
     Ok(())
+}
+
+/// `STEM` with `suffix` added to its file name.
+fn with_suffix(stem: &Path, suffix: &str) -> std::path::PathBuf {
+    let mut name = stem.file_name().unwrap_or_default().to_os_string();
+    name.push(suffix);
+    stem.with_file_name(name)
+}
+
+/// Mesh `g`'s points of a train sweep as a study curve (for the paper's figures).
+fn mesh_curve(
+    cfg: &TrainConfig,
+    o: &SweepOptions<'_>,
+    points: &[TrainPoint],
+    g: usize,
+) -> gearphase::paper::CurveResult {
+    gearphase::paper::CurveResult {
+        spec: gearphase::paper::CurveSpec {
+            id: format!("mesh-{}", g + 1),
+            label: cfg.train.mesh_name(g),
+            config: cfg.train.mesh[g].stage(),
+            grid: o.grid.clone(),
+            direction: o.direction,
+            spectra: Some(gearphase::paper::WATERFALL_AXIS),
+        },
+        points: points.iter().map(|p| p.meshes[g].clone()).collect(),
+        spectra: points
+            .iter()
+            .map(|p| p.spectra.get(g).cloned().unwrap_or_default())
+            .collect(),
+        error: None,
+    }
 }
 
 /// The Campbell diagram over the sweep's speeds, then every mesh's AC RMS DTE (up solid, down

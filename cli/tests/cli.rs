@@ -753,6 +753,43 @@ fn modes_of_the_pair_and_bad_trains() {
     }
 }
 
+/// `gearphase train-sweep --plot STEM` draws the Campbell-over-sweep figure, Fig. 6's panels
+/// with every mesh a curve, and one waterfall map per mesh, each as PNG and SVG.
+#[test]
+fn train_sweep_plots_every_figure() {
+    let train = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/trains/two-stage.toml"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let stem = dir.path().join("t");
+    let o = gearphase(&[
+        "train-sweep",
+        "--train",
+        train,
+        "--rpm",
+        "1000:2000:500",
+        "--direction",
+        "up",
+        "--out",
+        dir.path().join("t.csv").to_str().unwrap(),
+        "--plot",
+        stem.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["t", "t-metrics", "t-waterfall-mesh-1", "t-waterfall-mesh-2"] {
+        for ext in ["png", "svg"] {
+            let p = dir.path().join(format!("{name}.{ext}"));
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{p:?}"
+            );
+        }
+    }
+}
+
 /// `gearphase train-trace`: one column per mesh quantity, shaft and body, one row per step;
 /// the DTE column is mesh 1's DTE (reference: the pair's trace at the same speed, which the
 /// pair as a train reproduces), and bad --samples are refused.

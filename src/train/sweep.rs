@@ -10,7 +10,7 @@ use crate::error::{ConfigError, SimError};
 use crate::params::rpm_to_rad_s;
 use crate::spectrum::SpectrumWorkspace;
 use crate::sweep::{
-    finish_point, Direction, PointResult, RawPoint, SpeedGrid, MIN_STEPS_PER_MESH_PERIOD,
+    finish_point, Direction, OrderAxis, PointResult, RawPoint, SpeedGrid, MIN_STEPS_PER_MESH_PERIOD,
 };
 
 /// Torque statistics of one shaft over the averaging window, N m.
@@ -35,6 +35,9 @@ pub struct TrainPoint {
     pub meshes: Vec<PointResult>,
     /// Every shaft's torque, in the train's shaft order.
     pub shafts: Vec<ShaftResult>,
+    /// Every mesh's DTE spectrum on the asked order axis (empty when none was asked for).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub spectra: Vec<Vec<f64>>,
 }
 
 /// Checks that the solver step resolves every mesh's period at `max_rpm`.
@@ -65,6 +68,17 @@ pub fn sweep_with<E: From<SimError>>(
     sim: &mut TrainSim,
     grid: &SpeedGrid,
     direction: Direction,
+    on_point: impl FnMut(TrainPoint) -> Result<(), E>,
+) -> Result<(), E> {
+    sweep_with_spectra(sim, grid, direction, None, on_point)
+}
+
+/// As [`sweep_with`], also keeping every mesh's DTE spectrum on `axis` (for waterfall maps).
+pub fn sweep_with_spectra<E: From<SimError>>(
+    sim: &mut TrainSim,
+    grid: &SpeedGrid,
+    direction: Direction,
+    axis: Option<OrderAxis>,
     mut on_point: impl FnMut(TrainPoint) -> Result<(), E>,
 ) -> Result<(), E> {
     check_step_for_speed(sim, grid.max_rpm()).map_err(SimError::from)?;
@@ -102,7 +116,12 @@ pub fn sweep_with<E: From<SimError>>(
             }
         }
         let mut meshes = Vec::with_capacity(nm);
+        let mut spectra = Vec::new();
         for g in 0..nm {
+            if let Some(axis) = axis {
+                let fm = sim.mesh_frequency_hz(g).abs();
+                spectra.push(axis.bin(&mut spectrum, &samples[g], sim.step_s(), fm));
+            }
             let raw = RawPoint {
                 direction: dir,
                 rpm,
@@ -136,6 +155,7 @@ pub fn sweep_with<E: From<SimError>>(
             rpm,
             meshes,
             shafts,
+            spectra,
         })?;
     }
     Ok(())
