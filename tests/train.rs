@@ -68,7 +68,17 @@ fn pair_as_train(method: Method, grid: &str, tol: f64) {
     let mut cfg = Config::default();
     cfg.solver.method = method;
     let grid: SpeedGrid = grid.parse().unwrap();
-    let pair = sweep(&cfg, &grid, Direction::Both).unwrap();
+    // The pair's exact solver skips settled periods by default (leaving the state to 1e-14 of
+    // its size, more near a bifurcation); the train's propagates every step: compare step by
+    // step.
+    let mut sim = gearphase::Simulation::new(&cfg).unwrap();
+    sim.set_steady_skip(false);
+    let mut pair = Vec::new();
+    gearphase::sweep::sweep_with(&mut sim, &grid, Direction::Both, |p| {
+        pair.push(p);
+        Ok::<(), gearphase::SimError>(())
+    })
+    .unwrap();
     let train = train_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both).unwrap();
     assert_eq!(pair.len(), train.len());
     let mut w = (0.0, "", 0.0);
@@ -121,11 +131,11 @@ fn the_pair_as_a_train_is_the_pair_in_its_other_branches() {
 }
 
 /// The exact solver of trains against the pair's exact solver (closed-form pieces, a separate
-/// implementation), the reference sweep on a 250-rpm grid: every metric to 1e-10 (measured
-/// 4.9e-12).
+/// implementation, its steady-state skip off), the reference sweep on a 250-rpm grid: every
+/// metric to 1e-12 (measured 7.0e-13; with the pair's skip on, 4.9e-12).
 #[test]
 fn the_pair_as_a_train_is_the_pair_exact() {
-    pair_as_train(Method::Exact, "500:6500:250", 1e-10);
+    pair_as_train(Method::Exact, "500:6500:250", 1e-12);
 }
 
 /// The same, in the reference mode (every switch and crossing located), on a coarser grid.

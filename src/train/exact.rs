@@ -41,6 +41,8 @@ struct Cell {
     /// `exp(Ã h j / GRID)` for j = 1..GRID-1: a piece of any length is one of these times a
     /// short Taylor series.
     grid: Vec<DMatrix<f64>>,
+    /// The value the constant component takes in this cell (the forcing column's size).
+    unit: f64,
 }
 
 /// Sub-divisions of a step whose maps a cell keeps.
@@ -141,8 +143,14 @@ impl Exact {
                 * h;
             let mut ah = DMatrix::<f64>::zeros(2 * nf + 1, 2 * nf + 1);
             ah.view_mut((0, 0), (2 * nf, 2 * nf)).copy_from(&scaled);
+            // The forcing column, scaled to unit size and the constant component carrying its
+            // size instead: the exponential's round-off is relative to the matrix's norm, and
+            // a tiny column would lose its own digits.
+            let forcing = c.select_rows(&rows).component_mul(&d) * h;
+            let unit = forcing.amax();
+            let unit = if unit > 0.0 { unit } else { 1.0 };
             ah.view_mut((0, 2 * nf), (2 * nf, 1))
-                .copy_from(&(c.select_rows(&rows).component_mul(&d) * h));
+                .copy_from(&(forcing / unit));
             let step = ah.clone().exp();
             let first = (&ah / GRID as f64).exp();
             let mut grid = vec![first.clone()];
@@ -150,7 +158,12 @@ impl Exact {
                 let next = &first * grid.last().expect("not empty");
                 grid.push(next);
             }
-            Cell { ah, step, grid }
+            Cell {
+                ah,
+                step,
+                grid,
+                unit,
+            }
         })
     }
 
@@ -169,6 +182,8 @@ impl Exact {
             ..
         } = self;
         let cell = &cells[i];
+        let last = z.len() - 1;
+        z[last] = cell.unit;
         next.copy_from(z);
         term.copy_from(z);
         for k in 1..40 {
@@ -178,7 +193,7 @@ impl Exact {
                 *t = x * f;
             }
             *next += &*term;
-            if term.amax() <= 1e-18 * next.amax() {
+            if term.amax() <= 1e-24 * next.amax() {
                 break;
             }
         }
@@ -380,6 +395,8 @@ impl Exact {
     fn end_state(&mut self, i: usize, tau: f64) {
         if tau == self.h {
             let Exact { cells, z, next, .. } = self;
+            let last = z.len() - 1;
+            z[last] = cells[i].unit;
             mul_into(&cells[i].step, z, next);
         } else if tau == 0.0 {
             self.next.copy_from(&self.z);
