@@ -148,9 +148,10 @@ impl StepCache {
             self.y0 = DVector::zeros(2 * nf);
             self.z = DVector::zeros(c.off.len());
         }
+        let y0 = self.y0.as_mut_slice();
         for (k, &b) in c.free.iter().enumerate() {
-            self.y0[k] = angle[b];
-            self.y0[nf + k] = rate[b];
+            y0[k] = angle[b];
+            y0[nf + k] = rate[b];
         }
         // z = off + map y0, column by column over contiguous slices: nalgebra's generic `gemv`
         // walks dynamic matrices with run-time strides one scalar at a time, which costs this

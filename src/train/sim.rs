@@ -972,12 +972,10 @@ impl TrainSim {
 
     fn check(&self) -> Result<(), SimError> {
         let s = &self.state;
-        let finite = s
-            .angle_rad
-            .iter()
-            .chain(&s.rate_rad_s)
-            .all(|v| v.is_finite())
-            && s.time_s.is_finite();
+        // A NaN or an infinity anywhere makes the sum non-finite (one pass, no branches); a
+        // finite sum of finite values can only overflow past 1e308, far beyond divergence.
+        let sum: f64 = s.angle_rad.iter().chain(&s.rate_rad_s).map(|v| v.abs()).sum();
+        let finite = sum.is_finite() && s.time_s.is_finite();
         let ok = finite
             && (0..self.model.meshes.len()).all(|g| self.dte_m(g).abs() < DIVERGENCE_LIMIT_M);
         if ok {
