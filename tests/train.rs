@@ -243,6 +243,23 @@ fn energy_balances_over_a_trace() {
     }
 }
 
+/// The ledger counts the reaction that holds a body at prescribed speed: the two-stage reducer
+/// (motor held at the commanded speed, a torque load, three damped shafts, two meshes)
+/// balances in the reference mode to the same 1e-9.
+#[test]
+fn energy_balances_with_a_prescribed_speed() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/trains/two-stage.toml"
+    );
+    let mut cfg =
+        TrainConfig::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    cfg.solver.method = Method::Reference;
+    let (err, switch, dissipated) = imbalance(&cfg);
+    println!("prescribed speed: imbalance {err:.3e} (switch work {switch:.3e} J, dissipated {dissipated:.3e} J)");
+    assert!(err <= 1e-9, "imbalance {err:.3e}");
+}
+
 /// With the mesh phase following the driving gear's actual angle (switches located by
 /// bisection on the state), the reference mode's ledger balances too, to the same 1e-9.
 #[test]

@@ -1,5 +1,6 @@
 //! Time simulation of a gear train: the compiled model ([`TrainModel`]) and a running
-//! simulation ([`TrainSim`]) with the paper's fixed-step RK5 and the reference mode.
+//! simulation ([`TrainSim`]) with the paper's fixed-step RK5 (by cached affine maps where it
+//! can, `affine.rs`), the reference mode, and the exact solver (`exact.rs`).
 //!
 //! The unknowns are the bodies' deviations `theta_i` from the nominal rotation and their rates
 //! (see [`crate::train`]); a body at prescribed speed keeps `theta_i = 0`. Two more components
@@ -974,7 +975,12 @@ impl TrainSim {
         let s = &self.state;
         // A NaN or an infinity anywhere makes the sum non-finite (one pass, no branches); a
         // finite sum of finite values can only overflow past 1e308, far beyond divergence.
-        let sum: f64 = s.angle_rad.iter().chain(&s.rate_rad_s).map(|v| v.abs()).sum();
+        let sum: f64 = s
+            .angle_rad
+            .iter()
+            .chain(&s.rate_rad_s)
+            .map(|v| v.abs())
+            .sum();
         let finite = sum.is_finite() && s.time_s.is_finite();
         let ok = finite
             && (0..self.model.meshes.len()).all(|g| self.dte_m(g).abs() < DIVERGENCE_LIMIT_M);
