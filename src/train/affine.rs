@@ -159,7 +159,7 @@ impl StepCache {
         let z = self.z.as_mut_slice();
         z.copy_from_slice(c.off.as_slice());
         let rows = z.len();
-        for (col, &y) in c.map.as_slice().chunks_exact(rows).zip(self.y0.iter()) {
+        for (col, &y) in c.map.as_slice().chunks_exact(rows).zip(self.y0.as_slice()) {
             for (zi, &mij) in z.iter_mut().zip(col) {
                 *zi += mij * y;
             }

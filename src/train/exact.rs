@@ -77,7 +77,7 @@ fn mul_into(m: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
     let o = out.as_mut_slice();
     o.fill(0.0);
     let rows = o.len();
-    for (col, &xj) in m.as_slice().chunks_exact(rows).zip(x.iter()) {
+    for (col, &xj) in m.as_slice().chunks_exact(rows).zip(x.as_slice()) {
         if xj != 0.0 {
             for (oi, &mij) in o.iter_mut().zip(col) {
                 *oi += mij * xj;
