@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{196cbb22-9be4-6540-1970-d3d6f709655b}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{f6273a41-2303-a264-b42a-cd4f8ce51869}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GearPair" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -11,6 +11,12 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
     </Unit>
     <Unit name="m">
       <BaseUnit m="1"/>
@@ -77,6 +83,19 @@
         <Item name="exact" value="3"/>
       </Enumeration>
     </SimpleType>
+    <SimpleType name="CouplingMode" description="coupling.mode">
+      <Enumeration>
+        <Item name="prescribed-speed" value="1"/>
+        <Item name="flange" value="2"/>
+        <Item name="torque-driven" value="3"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="CouplingTorqueExtrapolation" description="coupling.torque_extrapolation">
+      <Enumeration>
+        <Item name="hold" value="1"/>
+        <Item name="linear" value="2"/>
+      </Enumeration>
+    </SimpleType>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: bad calls, bad values, divergence"/>
@@ -99,365 +118,442 @@
       <Real unit="N.m" min="-1000000000.0" max="1000000000.0" start="150.0"/>
     </ScalarVariable>
     <!-- 4 -->
-    <ScalarVariable name="load_torque" valueReference="3" causality="input" variability="continuous" description="Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value)">
+    <ScalarVariable name="load_torque" valueReference="3" causality="input" variability="continuous" description="Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value); in the flange and torque-driven modes the output flange's torque input">
       <Real unit="N.m" min="-1000000000.0" max="1000000000.0" start="150.0"/>
     </ScalarVariable>
     <!-- 5 -->
+    <ScalarVariable name="input_angle" valueReference="4" causality="input" variability="continuous" description="Input flange angle from the upstream component (coupling.mode = flange); while never set after initialization the FMU integrates input_speed">
+      <Real unit="rad" min="-1000000000000.0" max="1000000000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 6 -->
     <ScalarVariable name="dte" valueReference="10" causality="output" variability="continuous" initial="calculated" description="Dynamic transmission error x = r1 theta1 - r2 theta2 (includes the backlash offset b)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 6 -->
+    <!-- 7 -->
     <ScalarVariable name="dte_velocity" valueReference="11" causality="output" variability="continuous" initial="calculated" description="Rate of the DTE">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- 7 -->
+    <!-- 8 -->
     <ScalarVariable name="mesh_force" valueReference="12" causality="output" variability="continuous" initial="calculated" description="Mesh force k(t) beta(x) + c x'">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 8 -->
+    <!-- 9 -->
     <ScalarVariable name="mesh_stiffness" valueReference="13" causality="output" variability="continuous" initial="calculated" description="Mesh stiffness k(t)">
       <Real unit="N/m"/>
     </ScalarVariable>
-    <!-- 9 -->
+    <!-- 10 -->
     <ScalarVariable name="contact_state" valueReference="14" causality="output" variability="discrete" initial="calculated" description="1 drive-side contact, 0 separated, -1 back-side contact">
       <Integer min="-1" max="1"/>
     </ScalarVariable>
-    <!-- 10 -->
+    <!-- 11 -->
     <ScalarVariable name="theta1" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Pinion vibration angle about rigid rotation">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- 11 -->
+    <!-- 12 -->
     <ScalarVariable name="theta2" valueReference="16" causality="output" variability="continuous" initial="calculated" description="Gear 2 vibration angle about rigid rotation">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- 12 -->
+    <!-- 13 -->
     <ScalarVariable name="omega1" valueReference="17" causality="output" variability="continuous" initial="calculated" description="Pinion vibration rate about rigid rotation">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 13 -->
+    <!-- 14 -->
     <ScalarVariable name="omega2" valueReference="18" causality="output" variability="continuous" initial="calculated" description="Gear 2 vibration rate about rigid rotation">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <!-- 14 -->
+    <!-- 15 -->
     <ScalarVariable name="mesh_phase" valueReference="19" causality="output" variability="continuous" initial="calculated" description="Fractional mesh phase, mesh cycles">
       <Real min="0.0" max="1.0"/>
     </ScalarVariable>
-    <!-- 15 -->
+    <!-- 16 -->
+    <ScalarVariable name="input_shaft_angle" valueReference="20" causality="output" variability="continuous" initial="calculated" description="Total angle of the input shaft (the pinion)">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- 17 -->
+    <ScalarVariable name="input_shaft_speed" valueReference="21" causality="output" variability="continuous" initial="calculated" description="Total speed of the input shaft (the pinion)">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 18 -->
+    <ScalarVariable name="output_angle" valueReference="22" causality="output" variability="continuous" initial="calculated" description="Total angle of the output shaft (gear 2): the output flange">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- 19 -->
+    <ScalarVariable name="output_speed" valueReference="23" causality="output" variability="continuous" initial="calculated" description="Total speed of the output shaft (gear 2): the output flange">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="input_flange_torque" valueReference="24" causality="output" variability="continuous" initial="calculated" description="Torque delivered into the stage at its input flange: input_torque (prescribed-speed, torque-driven) or the input shaft's torque k (input_angle - pinion angle) + c (input_speed - pinion speed) (flange); connect it to the upstream stage's load_torque">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="output_flange_torque" valueReference="25" causality="output" variability="continuous" initial="calculated" description="Torque the stage delivers at its output flange (equal to load_torque, which the neighbour sets)">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 22 -->
     <ScalarVariable name="gear.teeth_pinion" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="Teeth of the pinion (gear 1); sets the tooth mesh frequency z1 n / 60 (z1)">
       <Integer min="5" max="1000" start="50"/>
     </ScalarVariable>
-    <!-- 16 -->
+    <!-- 23 -->
     <ScalarVariable name="gear.teeth_gear" valueReference="101" causality="parameter" variability="fixed" initial="exact" description="Teeth of gear 2 (z2)">
       <Integer min="5" max="1000" start="50"/>
     </ScalarVariable>
-    <!-- 17 -->
+    <!-- 24 -->
     <ScalarVariable name="gear.module_m" valueReference="102" causality="parameter" variability="fixed" initial="exact" description="Module (m)">
       <Real unit="m" min="1e-6" max="1.0" start="0.003"/>
     </ScalarVariable>
-    <!-- 18 -->
+    <!-- 25 -->
     <ScalarVariable name="gear.pressure_angle_deg" valueReference="103" causality="parameter" variability="fixed" initial="exact" description="Pressure angle (alpha)">
       <Real unit="deg" min="1.0" max="44.0" start="20.0"/>
     </ScalarVariable>
-    <!-- 19 -->
+    <!-- 26 -->
     <ScalarVariable name="gear.face_width_m" valueReference="104" causality="parameter" variability="fixed" initial="exact" description="Face width of the normal gear (Table 1; not used by the dynamics) (w)">
       <Real unit="m" min="1e-6" max="10.0" start="0.02"/>
     </ScalarVariable>
-    <!-- 20 -->
+    <!-- 27 -->
     <ScalarVariable name="gear.youngs_modulus_pa" valueReference="105" causality="parameter" variability="fixed" initial="exact" description="Young's modulus (Table 1; not used by the dynamics) (E)">
       <Real unit="Pa" min="1.0" max="10000000000000.0" start="207000000000.0"/>
     </ScalarVariable>
-    <!-- 21 -->
+    <!-- 28 -->
     <ScalarVariable name="gear.density_kg_m3" valueReference="106" causality="parameter" variability="fixed" initial="exact" description="Density (Table 1; not used by the dynamics) (rho)">
       <Real unit="kg/m3" min="0.001" max="100000.0" start="7600.0"/>
     </ScalarVariable>
-    <!-- 22 -->
+    <!-- 29 -->
     <ScalarVariable name="gear.gear_mass_kg" valueReference="107" causality="parameter" variability="fixed" initial="exact" description="Mass of one gear (Table 1; not used by the dynamics) (m_g)">
       <Real unit="kg" min="1e-6" max="1000000.0" start="2.8"/>
     </ScalarVariable>
-    <!-- 23 -->
+    <!-- 30 -->
     <ScalarVariable name="gear.base_radius_pinion_m" valueReference="108" causality="parameter" variability="fixed" initial="exact" description="Base radius of the pinion (r1)">
       <Real unit="m" min="1e-6" max="100.0" start="0.07047"/>
     </ScalarVariable>
-    <!-- 24 -->
+    <!-- 31 -->
     <ScalarVariable name="gear.base_radius_gear_m" valueReference="109" causality="parameter" variability="fixed" initial="exact" description="Base radius of gear 2 (r2)">
       <Real unit="m" min="1e-6" max="100.0" start="0.07047"/>
     </ScalarVariable>
-    <!-- 25 -->
+    <!-- 32 -->
     <ScalarVariable name="gear.inertia_pinion_kg_m2" valueReference="110" causality="parameter" variability="fixed" initial="exact" description="Mass moment of inertia of the pinion (I1)">
       <Real unit="kg.m2" min="1e-12" max="1000000000.0" start="0.007875"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 33 -->
     <ScalarVariable name="gear.inertia_gear_kg_m2" valueReference="111" causality="parameter" variability="fixed" initial="exact" description="Mass moment of inertia of gear 2 (I2)">
       <Real unit="kg.m2" min="1e-12" max="1000000000.0" start="0.007875"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 34 -->
     <ScalarVariable name="gear.inertia_driver_kg_m2" valueReference="112" causality="parameter" variability="fixed" initial="exact" description="Inertia of the driver lumped on the input shaft (Ii)">
       <Real unit="kg.m2" min="0.0" max="1000000000.0" start="0.007875"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 35 -->
     <ScalarVariable name="gear.inertia_load_kg_m2" valueReference="113" causality="parameter" variability="fixed" initial="exact" description="Inertia of the load lumped on the output shaft (Io)">
       <Real unit="kg.m2" min="0.0" max="1000000000.0" start="0.007875"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 36 -->
     <ScalarVariable name="gear.backlash_m" valueReference="114" causality="parameter" variability="fixed" initial="exact" description="Total backlash along the line of action (Eq. 4 uses half of it, b) (2b)">
       <Real unit="m" displayUnit="um" min="0.0" max="0.1" start="0.0004"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 37 -->
     <ScalarVariable name="mesh.gear" valueReference="115" causality="parameter" variability="fixed" initial="exact" description="Mesh stiffness function: one full-width pair, the half-pitch phasing gear (Eq. 1), or general sub-pairs (normal, phasing, sub-pairs)">
       <Enumeration declaredType="MeshGear" min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 31 -->
+    <!-- 38 -->
     <ScalarVariable name="mesh.mean_stiffness_n_m" valueReference="116" causality="parameter" variability="fixed" initial="exact" description="Mean mesh stiffness over a mesh cycle (k0)">
       <Real unit="N/m" min="1.0" max="10000000000000.0" start="462100000.0"/>
     </ScalarVariable>
-    <!-- 32 -->
+    <!-- 39 -->
     <ScalarVariable name="mesh.contact_ratio" valueReference="117" causality="parameter" variability="fixed" initial="exact" description="Contact ratio (normal and phasing gears) (CR)">
       <Real min="1.0" max="2.0" start="1.75"/>
     </ScalarVariable>
-    <!-- 33 -->
+    <!-- 40 -->
     <ScalarVariable name="mesh.damping_ratio" valueReference="118" causality="parameter" variability="fixed" initial="exact" description="Mesh damping ratio of Eq. 5 (zeta)">
       <Real min="0.0" max="2.0" start="0.07"/>
     </ScalarVariable>
-    <!-- 34 -->
+    <!-- 41 -->
     <ScalarVariable name="mesh.damping_basis" valueReference="119" causality="parameter" variability="fixed" initial="exact" description="Inertias Eq. 5 uses to turn the damping ratio into a coefficient (gear-inertias, system-inertias)">
       <Enumeration declaredType="MeshDampingBasis" min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 35 -->
+    <!-- 42 -->
     <ScalarVariable name="mesh.damping_when" valueReference="120" causality="parameter" variability="fixed" initial="exact" description="When the mesh damping force acts (always, in-contact)">
       <Enumeration declaredType="MeshDampingWhen" min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 36 -->
+    <!-- 43 -->
     <ScalarVariable name="mesh.fourier_terms" valueReference="121" causality="parameter" variability="fixed" initial="exact" description="Fourier terms of s(t) in Eq. 6; 0 is the exact sawtooth (L)">
       <Integer min="0" max="2000" start="30"/>
     </ScalarVariable>
-    <!-- 37 -->
+    <!-- 44 -->
     <ScalarVariable name="mesh.tooth_stiffness_basis" valueReference="122" causality="parameter" variability="fixed" initial="exact" description="How each sub-pair's single-tooth stiffness is set (sub-pairs only) (mean-per-sub-pair, equal-tooth-stiffness)">
       <Enumeration declaredType="MeshToothStiffnessBasis" min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 38 -->
+    <!-- 45 -->
     <ScalarVariable name="solver.method" valueReference="125" causality="parameter" variability="fixed" initial="exact" description="Time integration: the paper's fixed-step RK5, a reference mode cut at every event, or the exact event-driven solver (rk5, reference, exact)">
       <Enumeration declaredType="SolverMethod" min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 39 -->
+    <!-- 46 -->
     <ScalarVariable name="solver.step_s" valueReference="126" causality="parameter" variability="fixed" initial="exact" description="Time step: the RK5 step and the sample interval of every output (at most 1/omega_max) (h)">
       <Real unit="s" min="1e-9" max="0.01" start="1e-5"/>
     </ScalarVariable>
-    <!-- 40 -->
+    <!-- 47 -->
     <ScalarVariable name="solver.reference_substeps" valueReference="127" causality="parameter" variability="fixed" initial="exact" description="RK5 sub-steps per step in the reference mode">
       <Integer min="1" max="1000" start="8"/>
     </ScalarVariable>
-    <!-- 41 -->
+    <!-- 48 -->
+    <ScalarVariable name="coupling.mode" valueReference="500" causality="parameter" variability="fixed" initial="exact" description="How the stage couples: prescribed-speed (the paper: input speed commanded, torques in), flange (input flange kinematic through an input shaft, output flange torque-driven) or torque-driven (torque in at both flanges) (prescribed-speed, flange, torque-driven)">
+      <Enumeration declaredType="CouplingMode" min="1" max="3" start="1"/>
+    </ScalarVariable>
+    <!-- 49 -->
+    <ScalarVariable name="coupling.shaft_stiffness_n_m_rad" valueReference="501" causality="parameter" variability="fixed" initial="exact" description="Torsional stiffness of the input shaft between the input flange and the pinion (flange mode)">
+      <Real unit="N.m/rad" min="1e-6" max="1000000000000.0" start="100000.0"/>
+    </ScalarVariable>
+    <!-- 50 -->
+    <ScalarVariable name="coupling.shaft_damping_n_m_s_rad" valueReference="502" causality="parameter" variability="fixed" initial="exact" description="Damping of the input shaft between the input flange and the pinion (flange mode)">
+      <Real unit="N.m.s/rad" min="0.0" max="1000000000.0" start="5.0"/>
+    </ScalarVariable>
+    <!-- 51 -->
+    <ScalarVariable name="coupling.torque_extrapolation" valueReference="503" causality="parameter" variability="fixed" initial="exact" description="How torque inputs vary within a communication step (flange and torque-driven modes): hold (FMI's convention) or linear (extrapolated from the last two communication points: second-order coupling for chains) (hold, linear)">
+      <Enumeration declaredType="CouplingTorqueExtrapolation" min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 52 -->
     <ScalarVariable name="mesh.sub_pair_count" valueReference="200" causality="parameter" variability="fixed" initial="exact" description="Number of sub-pairs used from the slots mesh.sub_pairs[1..16] (mesh.gear = sub-pairs)">
       <Integer min="0" max="16" start="0"/>
     </ScalarVariable>
-    <!-- 42 -->
+    <!-- 53 -->
     <ScalarVariable name="mesh.sub_pairs[1].width_share" valueReference="300" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 43 -->
+    <!-- 54 -->
     <ScalarVariable name="mesh.sub_pairs[1].contact_ratio" valueReference="301" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 44 -->
+    <!-- 55 -->
     <ScalarVariable name="mesh.sub_pairs[1].phase" valueReference="302" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 45 -->
+    <!-- 56 -->
     <ScalarVariable name="mesh.sub_pairs[2].width_share" valueReference="310" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 46 -->
+    <!-- 57 -->
     <ScalarVariable name="mesh.sub_pairs[2].contact_ratio" valueReference="311" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 47 -->
+    <!-- 58 -->
     <ScalarVariable name="mesh.sub_pairs[2].phase" valueReference="312" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 48 -->
+    <!-- 59 -->
     <ScalarVariable name="mesh.sub_pairs[3].width_share" valueReference="320" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 49 -->
+    <!-- 60 -->
     <ScalarVariable name="mesh.sub_pairs[3].contact_ratio" valueReference="321" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 50 -->
+    <!-- 61 -->
     <ScalarVariable name="mesh.sub_pairs[3].phase" valueReference="322" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 51 -->
+    <!-- 62 -->
     <ScalarVariable name="mesh.sub_pairs[4].width_share" valueReference="330" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 52 -->
+    <!-- 63 -->
     <ScalarVariable name="mesh.sub_pairs[4].contact_ratio" valueReference="331" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 53 -->
+    <!-- 64 -->
     <ScalarVariable name="mesh.sub_pairs[4].phase" valueReference="332" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 54 -->
+    <!-- 65 -->
     <ScalarVariable name="mesh.sub_pairs[5].width_share" valueReference="340" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 55 -->
+    <!-- 66 -->
     <ScalarVariable name="mesh.sub_pairs[5].contact_ratio" valueReference="341" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 56 -->
+    <!-- 67 -->
     <ScalarVariable name="mesh.sub_pairs[5].phase" valueReference="342" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 57 -->
+    <!-- 68 -->
     <ScalarVariable name="mesh.sub_pairs[6].width_share" valueReference="350" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 58 -->
+    <!-- 69 -->
     <ScalarVariable name="mesh.sub_pairs[6].contact_ratio" valueReference="351" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 59 -->
+    <!-- 70 -->
     <ScalarVariable name="mesh.sub_pairs[6].phase" valueReference="352" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 60 -->
+    <!-- 71 -->
     <ScalarVariable name="mesh.sub_pairs[7].width_share" valueReference="360" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 61 -->
+    <!-- 72 -->
     <ScalarVariable name="mesh.sub_pairs[7].contact_ratio" valueReference="361" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 62 -->
+    <!-- 73 -->
     <ScalarVariable name="mesh.sub_pairs[7].phase" valueReference="362" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 63 -->
+    <!-- 74 -->
     <ScalarVariable name="mesh.sub_pairs[8].width_share" valueReference="370" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 64 -->
+    <!-- 75 -->
     <ScalarVariable name="mesh.sub_pairs[8].contact_ratio" valueReference="371" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 65 -->
+    <!-- 76 -->
     <ScalarVariable name="mesh.sub_pairs[8].phase" valueReference="372" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 66 -->
+    <!-- 77 -->
     <ScalarVariable name="mesh.sub_pairs[9].width_share" valueReference="380" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 67 -->
+    <!-- 78 -->
     <ScalarVariable name="mesh.sub_pairs[9].contact_ratio" valueReference="381" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 68 -->
+    <!-- 79 -->
     <ScalarVariable name="mesh.sub_pairs[9].phase" valueReference="382" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 69 -->
+    <!-- 80 -->
     <ScalarVariable name="mesh.sub_pairs[10].width_share" valueReference="390" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 70 -->
+    <!-- 81 -->
     <ScalarVariable name="mesh.sub_pairs[10].contact_ratio" valueReference="391" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 71 -->
+    <!-- 82 -->
     <ScalarVariable name="mesh.sub_pairs[10].phase" valueReference="392" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 72 -->
+    <!-- 83 -->
     <ScalarVariable name="mesh.sub_pairs[11].width_share" valueReference="400" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 84 -->
     <ScalarVariable name="mesh.sub_pairs[11].contact_ratio" valueReference="401" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 85 -->
     <ScalarVariable name="mesh.sub_pairs[11].phase" valueReference="402" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 75 -->
+    <!-- 86 -->
     <ScalarVariable name="mesh.sub_pairs[12].width_share" valueReference="410" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 87 -->
     <ScalarVariable name="mesh.sub_pairs[12].contact_ratio" valueReference="411" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 88 -->
     <ScalarVariable name="mesh.sub_pairs[12].phase" valueReference="412" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 89 -->
     <ScalarVariable name="mesh.sub_pairs[13].width_share" valueReference="420" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 90 -->
     <ScalarVariable name="mesh.sub_pairs[13].contact_ratio" valueReference="421" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 91 -->
     <ScalarVariable name="mesh.sub_pairs[13].phase" valueReference="422" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 92 -->
     <ScalarVariable name="mesh.sub_pairs[14].width_share" valueReference="430" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 93 -->
     <ScalarVariable name="mesh.sub_pairs[14].contact_ratio" valueReference="431" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 94 -->
     <ScalarVariable name="mesh.sub_pairs[14].phase" valueReference="432" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 95 -->
     <ScalarVariable name="mesh.sub_pairs[15].width_share" valueReference="440" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 96 -->
     <ScalarVariable name="mesh.sub_pairs[15].contact_ratio" valueReference="441" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 97 -->
     <ScalarVariable name="mesh.sub_pairs[15].phase" valueReference="442" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 98 -->
     <ScalarVariable name="mesh.sub_pairs[16].width_share" valueReference="450" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 99 -->
     <ScalarVariable name="mesh.sub_pairs[16].contact_ratio" valueReference="451" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 100 -->
     <ScalarVariable name="mesh.sub_pairs[16].phase" valueReference="452" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 101 -->
+    <ScalarVariable name="mesh.gear_code" valueReference="1115" causality="parameter" variability="fixed" initial="exact" description="mesh.gear as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Mesh stiffness function: one full-width pair, the half-pitch phasing gear (Eq. 1), or general sub-pairs (normal, phasing, sub-pairs)">
+      <Integer min="1" max="3" start="1"/>
+    </ScalarVariable>
+    <!-- 102 -->
+    <ScalarVariable name="mesh.damping_basis_code" valueReference="1119" causality="parameter" variability="fixed" initial="exact" description="mesh.damping_basis as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Inertias Eq. 5 uses to turn the damping ratio into a coefficient (gear-inertias, system-inertias)">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 103 -->
+    <ScalarVariable name="mesh.damping_when_code" valueReference="1120" causality="parameter" variability="fixed" initial="exact" description="mesh.damping_when as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: When the mesh damping force acts (always, in-contact)">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 104 -->
+    <ScalarVariable name="mesh.tooth_stiffness_basis_code" valueReference="1122" causality="parameter" variability="fixed" initial="exact" description="mesh.tooth_stiffness_basis as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How each sub-pair's single-tooth stiffness is set (sub-pairs only) (mean-per-sub-pair, equal-tooth-stiffness)">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 105 -->
+    <ScalarVariable name="solver.method_code" valueReference="1125" causality="parameter" variability="fixed" initial="exact" description="solver.method as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Time integration: the paper's fixed-step RK5, a reference mode cut at every event, or the exact event-driven solver (rk5, reference, exact)">
+      <Integer min="1" max="3" start="1"/>
+    </ScalarVariable>
+    <!-- 106 -->
+    <ScalarVariable name="coupling.mode_code" valueReference="1500" causality="parameter" variability="fixed" initial="exact" description="coupling.mode as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How the stage couples: prescribed-speed (the paper: input speed commanded, torques in), flange (input flange kinematic through an input shaft, output flange torque-driven) or torque-driven (torque in at both flanges) (prescribed-speed, flange, torque-driven)">
+      <Integer min="1" max="3" start="1"/>
+    </ScalarVariable>
+    <!-- 107 -->
+    <ScalarVariable name="coupling.torque_extrapolation_code" valueReference="1503" causality="parameter" variability="fixed" initial="exact" description="coupling.torque_extrapolation as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How torque inputs vary within a communication step (flange and torque-driven modes): hold (FMI's convention) or linear (extrapolated from the last two communication points: second-order coupling for chains) (hold, linear)">
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
+      <Unknown index="6" dependencies="" dependenciesKind=""/>
+      <Unknown index="7" dependencies="" dependenciesKind=""/>
+      <Unknown index="8" dependencies="" dependenciesKind=""/>
+      <Unknown index="9" dependencies="" dependenciesKind=""/>
+      <Unknown index="10" dependencies="" dependenciesKind=""/>
+      <Unknown index="11" dependencies="" dependenciesKind=""/>
+      <Unknown index="12" dependencies="" dependenciesKind=""/>
+      <Unknown index="13" dependencies="" dependenciesKind=""/>
+      <Unknown index="14" dependencies="" dependenciesKind=""/>
+      <Unknown index="15" dependencies="" dependenciesKind=""/>
+      <Unknown index="16" dependencies="" dependenciesKind=""/>
+      <Unknown index="17" dependencies="" dependenciesKind=""/>
+      <Unknown index="18" dependencies="" dependenciesKind=""/>
+      <Unknown index="19" dependencies="" dependenciesKind=""/>
+      <Unknown index="20" dependencies="2 3 5" dependenciesKind="dependent dependent dependent"/>
+      <Unknown index="21" dependencies="4" dependenciesKind="dependent"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="5"/>
       <Unknown index="6"/>
       <Unknown index="7"/>
       <Unknown index="8"/>
@@ -467,6 +563,13 @@
       <Unknown index="12"/>
       <Unknown index="13"/>
       <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -10,9 +10,10 @@
 #include <stdint.h>
 
 /**
- * Version of the serialized state format (2: the parameters with their sub-pair slots).
+ * Version of the serialized state format (3: the coupling, the input angle and the plant of
+ * the coupling mode).
  */
-#define STATE_VERSION 2
+#define STATE_VERSION 3
 
 /**
  * Value reference of the first parameter; a scalar field's is this plus its row in
@@ -29,6 +30,16 @@
  * Value reference of `mesh.sub_pairs[1].*`; slot `i` field `j` is this plus `10 i + j`.
  */
 #define VR_SUB_PAIRS 300
+
+/**
+ * Value reference of the first `coupling.*` field; field `j` is this plus `j`.
+ */
+#define VR_COUPLING 500
+
+/**
+ * An enumeration parameter's Integer twin `<name>_code` has this plus its value reference.
+ */
+#define VR_CODES 1000
 
 /**
  * fmi2Component.

@@ -4,9 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::plant::{Inputs, Plant, PlantState};
 use crate::vars::{by_vr, Causality, Kind, Params, Role};
-use gearphase::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
-use gearphase::{Simulation, State};
+use gearphase::schema::{Choice, MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
+use gearphase::train::coupling::CouplingMode;
 
 /// Status codes, as fmi2Status.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -60,18 +61,20 @@ pub type LogFn = Box<dyn FnMut(Status, &str, &str)>;
 
 /// Magic and version at the start of a serialized FMU state.
 pub const STATE_MAGIC: &[u8; 8] = b"GEARPAIR";
-/// Version of the serialized state format (2: the parameters with their sub-pair slots).
-pub const STATE_VERSION: u32 = 2;
+/// Version of the serialized state format (3: the coupling, the input angle and the plant of
+/// the coupling mode).
+pub const STATE_VERSION: u32 = 3;
 
 /// An FMU state: everything needed to continue, as owned data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Saved {
     phase: Phase,
     params: Params,
-    inputs: [f64; 3],
+    inputs: Inputs,
+    angle_fresh: bool,
     start_time: f64,
     time: f64,
-    sim: Option<State>,
+    sim: Option<PlantState>,
 }
 
 /// One instance.
@@ -83,11 +86,14 @@ pub struct Instance {
     categories: Vec<bool>,
     phase: Phase,
     params: Params,
-    /// input_speed, input_torque, load_torque.
-    inputs: [f64; 3],
+    /// input_speed, input_torque, load_torque, input_angle.
+    inputs: Inputs,
+    /// Whether input_angle was set to a new value since the last step (a flange stage's input
+    /// then starts the next step there; otherwise it continues from where input_speed took it).
+    angle_fresh: bool,
     start_time: f64,
     time: f64,
-    sim: Option<Simulation>,
+    sim: Option<Plant>,
 }
 
 impl Instance {
@@ -103,6 +109,7 @@ impl Instance {
             phase: Phase::Instantiated,
             params,
             inputs,
+            angle_fresh: false,
             start_time: 0.0,
             time: 0.0,
             sim: None,
@@ -174,7 +181,7 @@ impl Instance {
     }
 
     fn build_sim(&mut self) -> Result<(), Status> {
-        match new_sim(&self.params, self.inputs) {
+        match Plant::new(&self.params, self.inputs) {
             Ok(sim) => {
                 self.sim = Some(sim);
                 Ok(())
@@ -220,6 +227,7 @@ impl Instance {
     pub fn reset(&mut self) -> Status {
         self.params = Params::default();
         self.inputs = default_inputs(&self.params);
+        self.angle_fresh = false;
         self.sim = None;
         self.start_time = 0.0;
         self.time = 0.0;
@@ -245,31 +253,19 @@ impl Instance {
         {
             self.build_sim()?;
         }
-        let o = self.sim.as_ref().map(|s| s.outputs());
         Ok(match var.role {
             Role::Time => self.time,
             Role::InputSpeed => self.inputs[0],
             Role::InputTorque => self.inputs[1],
             Role::LoadTorque => self.inputs[2],
+            Role::InputAngle => self.inputs[3],
             Role::Param(p) => self.params.get(p),
             role => {
-                let Some(o) = o else {
+                let Some(plant) = self.sim.as_ref() else {
                     let m = format!("{} is not available before initialization mode", var.name);
                     return Err(self.error(&m));
                 };
-                match role {
-                    Role::Dte => o.dte_m,
-                    Role::DteVelocity => o.dte_velocity_m_s,
-                    Role::MeshForce => o.mesh_force_n,
-                    Role::MeshStiffness => o.mesh_stiffness_n_m,
-                    Role::ContactState => f64::from(o.contact.code()),
-                    Role::Theta1 => o.theta1_rad,
-                    Role::Theta2 => o.theta2_rad,
-                    Role::Omega1 => o.omega1_rad_s,
-                    Role::Omega2 => o.omega2_rad_s,
-                    Role::MeshPhase => o.mesh_phase,
-                    _ => unreachable!("handled above"),
-                }
+                plant.output(role, &self.params, self.inputs, self.angle_fresh)
             }
         })
     }
@@ -354,6 +350,15 @@ impl Instance {
                 let m = format!("{e}; refused, the previous value stays");
                 return self.error(&m);
             }
+            if self.phase == Phase::StepComplete {
+                if let Some(why) = self.not_an_input(var.role, *x) {
+                    let m = format!(
+                        "{} = {x} refused, the previous value stays: {why}",
+                        var.name
+                    );
+                    return self.error(&m);
+                }
+            }
         }
         // Then apply, on a copy, so that nothing is half-applied.
         let mut params = self.params.clone();
@@ -364,6 +369,7 @@ impl Instance {
                 Role::InputSpeed => inputs[0] = *x,
                 Role::InputTorque => inputs[1] = *x,
                 Role::LoadTorque => inputs[2] = *x,
+                Role::InputAngle => inputs[3] = *x,
                 Role::Param(p) => {
                     if let Err(e) = params.set(p, &var.name, *x) {
                         let m = format!("{e}; refused, the previous value stays");
@@ -373,17 +379,19 @@ impl Instance {
                 _ => {}
             }
         }
-        self.params = params;
-        self.inputs = inputs;
         if let Some(sim) = self.sim.as_mut() {
-            let r = sim
-                .set_speed_rad_s(self.inputs[0])
-                .and_then(|()| sim.set_torques(self.inputs[1], self.inputs[2]));
-            if let Err(e) = r {
-                let m = e.to_string();
+            // Every value was checked above against the ranges the plant checks, so this
+            // cannot fail half-way; a failure would be an internal error.
+            if let Err(m) = sim.set_inputs(inputs) {
                 return self.error(&m);
             }
         }
+        if self.phase == Phase::StepComplete && inputs[3] != self.inputs[3] {
+            // A new input angle: the next step starts the input flange there.
+            self.angle_fresh = true;
+        }
+        self.params = params;
+        self.inputs = inputs;
         if self.phase == Phase::InitializationMode
             && vrs
                 .iter()
@@ -392,6 +400,35 @@ impl Instance {
             self.sim = None; // rebuilt with the new parameters when next needed
         }
         Status::Ok
+    }
+
+    /// Why `role` takes no value `x` after initialization in this coupling mode (`None` when
+    /// it does). Setting an input to the value it holds is always accepted, since masters
+    /// re-send start values; a different value of an input the mode does not read would be
+    /// silently ignored, so it is refused.
+    fn not_an_input(&self, role: Role, x: f64) -> Option<String> {
+        let mode = self.params.coupling.mode;
+        let (idx, ok) = match role {
+            Role::InputSpeed => (0, mode != CouplingMode::TorqueDriven),
+            Role::InputTorque => (1, mode != CouplingMode::Flange),
+            Role::InputAngle => (3, mode == CouplingMode::Flange),
+            _ => return None,
+        };
+        if ok || self.inputs[idx] == x {
+            return None;
+        }
+        Some(format!(
+            "it is not an input with coupling.mode = {:?} ({})",
+            mode.name(),
+            match mode {
+                CouplingMode::PrescribedSpeed =>
+                    "the input speed is commanded; the input angle is its integral",
+                CouplingMode::Flange =>
+                    "the input flange's torque is computed: read input_flange_torque",
+                CouplingMode::TorqueDriven =>
+                    "the speed follows from the torques; input_speed is only the initial speed",
+            }
+        ))
     }
 
     /// fmi2DoStep.
@@ -415,9 +452,10 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return self.error("fmi2DoStep: no simulation (internal)");
         };
-        match sim.advance(h) {
+        match sim.advance(&self.params, h, self.inputs, self.angle_fresh) {
             Ok(()) => {
                 self.time = t + h;
+                self.angle_fresh = false;
                 Status::Ok
             }
             // A step refused before any work (more solver steps than one call may take):
@@ -447,9 +485,10 @@ impl Instance {
             phase: self.phase,
             params: self.params.clone(),
             inputs: self.inputs,
+            angle_fresh: self.angle_fresh,
             start_time: self.start_time,
             time: self.time,
-            sim: self.sim.as_ref().map(|s| *s.state()),
+            sim: self.sim.as_ref().map(Plant::save),
         }
     }
 
@@ -461,6 +500,7 @@ impl Instance {
                 self.phase = saved.phase;
                 self.params = saved.params.clone();
                 self.inputs = saved.inputs;
+                self.angle_fresh = saved.angle_fresh;
                 self.start_time = saved.start_time;
                 self.time = saved.time;
                 self.sim = sim;
@@ -503,7 +543,7 @@ impl Saved {
 
     /// Checks every part of the state and builds the simulation it describes (`None` where
     /// the phase has none).
-    fn check(&self) -> Result<Option<Simulation>, String> {
+    fn check(&self) -> Result<Option<Plant>, String> {
         if !self.params.well_formed() {
             return Err("the sub-pair slots are malformed".into());
         }
@@ -514,6 +554,7 @@ impl Saved {
             ("input_speed", self.inputs[0], MAX_SPEED_RAD_S),
             ("input_torque", self.inputs[1], MAX_TORQUE_N_M),
             ("load_torque", self.inputs[2], MAX_TORQUE_N_M),
+            ("input_angle", self.inputs[3], 1e12),
         ] {
             if !(x.is_finite() && x.abs() <= lim) {
                 return Err(format!("{name} = {x}: allowed [{:e}, {lim:e}]", -lim));
@@ -526,43 +567,25 @@ impl Saved {
             ));
         }
         let needs_sim = matches!(self.phase, Phase::StepComplete | Phase::Terminated);
-        match (self.sim, needs_sim) {
+        match (&self.sim, needs_sim) {
             (None, true) => Err(format!(
                 "phase {:?} needs a simulation state and the FMU state has none",
                 self.phase
             )),
             (None, false) => Ok(None),
-            (Some(st), _) => {
-                let mut sim = new_sim(&self.params, self.inputs)?;
-                sim.set_state(st)
-                    .map_err(|e| format!("simulation state: {e}"))?;
-                Ok(Some(sim))
-            }
+            (Some(st), _) => Ok(Some(Plant::restore(&self.params, self.inputs, st)?)),
         }
     }
 }
 
-/// The default inputs of `params`: at rest under the configured torques.
-fn default_inputs(params: &Params) -> [f64; 3] {
+/// The default inputs of `params`: at rest under the configured torques, input angle 0.
+fn default_inputs(params: &Params) -> Inputs {
     [
         0.0,
         params.cfg.load.input_torque_n_m,
         params.cfg.load_torque_n_m(),
+        0.0,
     ]
-}
-
-/// A simulation of `params` at rest in static equilibrium under `inputs`.
-fn new_sim(params: &Params, inputs: [f64; 3]) -> Result<Simulation, String> {
-    let mut cfg = params
-        .config()
-        .map_err(|e| format!("invalid parameters: {e}"))?;
-    cfg.load.input_torque_n_m = inputs[1];
-    cfg.load.load_torque_n_m = Some(inputs[2]);
-    let mut sim = Simulation::new(&cfg).map_err(|e| format!("invalid parameters: {e}"))?;
-    sim.set_speed_rad_s(inputs[0])
-        .and_then(|()| sim.set_torques(inputs[1], inputs[2]))
-        .map_err(|e| e.to_string())?;
-    Ok(sim)
 }
 
 #[cfg(test)]
@@ -664,7 +687,7 @@ mod tests {
         let json = |s: &Saved| serde_json::to_value(s).unwrap();
         let mut cases = Vec::new();
         let mut v = json(&good);
-        v["sim"]["mesh_phase"] = serde_json::json!(7.5);
+        v["sim"]["Pair"]["state"]["mesh_phase"] = serde_json::json!(7.5);
         v["time"] = serde_json::json!(123.0);
         v["params"]["cfg"]["mesh"]["contact_ratio"] = serde_json::json!(1.2);
         cases.push(v);

@@ -7,5 +7,6 @@
 
 pub mod ffi;
 pub mod instance;
+pub mod plant;
 pub mod vars;
 pub mod xml;

@@ -7,6 +7,7 @@ use std::sync::LazyLock;
 
 use gearphase::params::SubPair;
 use gearphase::schema::{self, Field, Kind as SchemaKind, Scope, Value, MAX_SPEED_RAD_S};
+use gearphase::train::coupling::Coupling;
 use gearphase::Config;
 use serde::{Deserialize, Serialize};
 
@@ -65,6 +66,20 @@ pub enum Role {
     Omega2,
     /// Fractional mesh phase, cycles.
     MeshPhase,
+    /// Input flange angle, rad (input in the flange mode).
+    InputAngle,
+    /// Total angle of the input shaft (the pinion), rad.
+    InputShaftAngle,
+    /// Total speed of the input shaft (the pinion), rad/s.
+    InputShaftSpeed,
+    /// Total angle of the output shaft (the gear), rad.
+    OutputAngle,
+    /// Total speed of the output shaft (the gear), rad/s.
+    OutputSpeed,
+    /// Torque delivered into the stage at its input flange, N m.
+    InputFlangeTorque,
+    /// Torque the stage delivers at its output flange, N m.
+    OutputFlangeTorque,
     /// A model parameter stored in the core [`Config`].
     Param(Param),
 }
@@ -76,6 +91,8 @@ pub enum Param {
     Field(&'static Field<Config>),
     /// The number of sub-pairs taken from the slots (`mesh.sub_pairs` length).
     SubPairCount,
+    /// A field of the stage's coupling (`coupling.*`).
+    Coupling(&'static Field<Coupling>),
     /// Field `field` of sub-pair slot `index` (0-based; named 1-based).
     SubPair {
         /// 0-based slot.
@@ -92,6 +109,7 @@ impl PartialEq for Param {
         match (self, other) {
             (Param::Field(a), Param::Field(b)) => a.name == b.name,
             (Param::SubPairCount, Param::SubPairCount) => true,
+            (Param::Coupling(a), Param::Coupling(b)) => a.name == b.name,
             (Param::SubPair { index: i, field: f }, Param::SubPair { index: j, field: g }) => {
                 i == j && f.name == g.name
             }
@@ -125,6 +143,9 @@ pub struct Var {
     pub max: Option<f64>,
     /// Description.
     pub description: String,
+    /// For an output: the inputs it depends on directly within a communication point (FMI
+    /// ModelStructure dependencies); empty when it is a function of the state alone.
+    pub depends: &'static [Role],
 }
 
 #[allow(clippy::too_many_arguments)] // a table row constructor: one argument per column
@@ -151,6 +172,7 @@ fn v(
         min,
         max,
         description: description.to_string(),
+        depends: &[],
     }
 }
 
@@ -164,12 +186,30 @@ pub const VR_PARAMS: u32 = 100;
 pub const VR_SUB_PAIR_COUNT: u32 = 200;
 /// Value reference of `mesh.sub_pairs[1].*`; slot `i` field `j` is this plus `10 i + j`.
 pub const VR_SUB_PAIRS: u32 = 300;
+/// Value reference of the first `coupling.*` field; field `j` is this plus `j`.
+pub const VR_COUPLING: u32 = 500;
+/// An enumeration parameter's Integer twin `<name>_code` has this plus its value reference.
+pub const VR_CODES: u32 = 1000;
 
 /// The name of a choice field's enumeration type in modelDescription.xml.
 /// Derived from the path (`mesh.gear` -> `MeshGear`), so every choice row has its own.
 pub fn enumeration_name(f: &Field<Config>) -> String {
     f.name
         .split(['.', '_'])
+        .map(|w| {
+            let mut c = w.chars();
+            c.next()
+                .map(|h| h.to_ascii_uppercase().to_string() + c.as_str())
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
+/// The enumeration type of a `coupling.*` choice field (`mode` -> `CouplingMode`,
+/// `torque_extrapolation` -> `CouplingTorqueExtrapolation`).
+pub fn coupling_enumeration(f: &Field<Coupling>) -> String {
+    std::iter::once("coupling")
+        .chain(f.name.split('_'))
         .map(|w| {
             let mut c = w.chars();
             c.next()
@@ -258,7 +298,20 @@ fn build() -> Vec<Var> {
             Some("N.m"),
             Some(to.min),
             Some(to.max),
-            "Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value)",
+            "Load torque on gear 2 (To; the paper: (r2/r1) Ti, the start value); in the \
+             flange and torque-driven modes the output flange's torque input",
+        ),
+        v(
+            "input_angle",
+            4,
+            Real,
+            Input,
+            Role::InputAngle,
+            Some("rad"),
+            Some(-1e12),
+            Some(1e12),
+            "Input flange angle from the upstream component (coupling.mode = flange); \
+             while never set after initialization the FMU integrates input_speed",
         ),
         v(
             "dte",
@@ -370,6 +423,88 @@ fn build() -> Vec<Var> {
             Some(1.0),
             "Fractional mesh phase, mesh cycles",
         ),
+        v(
+            "input_shaft_angle",
+            20,
+            Real,
+            Output,
+            Role::InputShaftAngle,
+            Some("rad"),
+            None,
+            None,
+            "Total angle of the input shaft (the pinion)",
+        ),
+        Var {
+            display_unit: Some("rpm"),
+            ..v(
+                "input_shaft_speed",
+                21,
+                Real,
+                Output,
+                Role::InputShaftSpeed,
+                Some("rad/s"),
+                None,
+                None,
+                "Total speed of the input shaft (the pinion)",
+            )
+        },
+        v(
+            "output_angle",
+            22,
+            Real,
+            Output,
+            Role::OutputAngle,
+            Some("rad"),
+            None,
+            None,
+            "Total angle of the output shaft (gear 2): the output flange",
+        ),
+        Var {
+            display_unit: Some("rpm"),
+            ..v(
+                "output_speed",
+                23,
+                Real,
+                Output,
+                Role::OutputSpeed,
+                Some("rad/s"),
+                None,
+                None,
+                "Total speed of the output shaft (gear 2): the output flange",
+            )
+        },
+        Var {
+            depends: &[Role::InputSpeed, Role::InputTorque, Role::InputAngle],
+            ..v(
+                "input_flange_torque",
+                24,
+                Real,
+                Output,
+                Role::InputFlangeTorque,
+                Some("N.m"),
+                None,
+                None,
+                "Torque delivered into the stage at its input flange: input_torque \
+                 (prescribed-speed, torque-driven) or the input shaft's torque \
+                 k (input_angle - pinion angle) + c (input_speed - pinion speed) (flange); \
+                 connect it to the upstream stage's load_torque",
+            )
+        },
+        Var {
+            depends: &[Role::LoadTorque],
+            ..v(
+                "output_flange_torque",
+                25,
+                Real,
+                Output,
+                Role::OutputFlangeTorque,
+                Some("N.m"),
+                None,
+                None,
+                "Torque the stage delivers at its output flange (equal to load_torque, \
+                 which the neighbour sets)",
+            )
+        },
     ];
     for (i, f) in schema::FIELDS.iter().enumerate() {
         if f.scope != Scope::Model {
@@ -383,6 +518,19 @@ fn build() -> Vec<Var> {
         );
         if let SchemaKind::Choice(names) = f.kind {
             var.enumeration = Some(enumeration_name(f));
+            var.description = format!("{} ({})", f.description, names.join(", "));
+        }
+        out.push(var);
+    }
+    for (j, f) in schema::train::COUPLING.iter().enumerate() {
+        let mut var = param_var(
+            format!("coupling.{}", f.name),
+            VR_COUPLING + j as u32,
+            f,
+            Role::Param(Param::Coupling(f)),
+        );
+        if let SchemaKind::Choice(names) = f.kind {
+            var.enumeration = Some(coupling_enumeration(f));
             var.description = format!("{} ({})", f.description, names.join(", "));
         }
         out.push(var);
@@ -412,6 +560,24 @@ fn build() -> Vec<Var> {
             ));
         }
     }
+    // Every enumeration parameter again as a plain Integer, for masters that take no FMI
+    // Enumerations (libcosim ignores them): the same parameter, set through either name.
+    let codes: Vec<Var> = out
+        .iter()
+        .filter(|v| v.enumeration.is_some())
+        .map(|v| Var {
+            name: format!("{}_code", v.name),
+            vr: VR_CODES + v.vr,
+            enumeration: None,
+            description: format!(
+                "{} as an Integer (items numbered from 1 in the order listed), for masters \
+                 without FMI Enumerations: {}",
+                v.name, v.description
+            ),
+            ..v.clone()
+        })
+        .collect();
+    out.extend(codes);
     out
 }
 
@@ -433,6 +599,8 @@ pub struct Params {
     pub slots: Vec<SubPair>,
     /// How many slots are used.
     pub sub_pair_count: usize,
+    /// How the stage couples to its neighbours.
+    pub coupling: Coupling,
 }
 
 impl Default for Params {
@@ -448,11 +616,24 @@ impl Default for Params {
             cfg,
             slots: padded.mesh.sub_pairs,
             sub_pair_count: count,
+            coupling: Coupling::default(),
         }
     }
 }
 
 impl Params {
+    /// The parameters of pair `cfg` with coupling `coupling` (the sub-pairs in the first
+    /// slots, the remaining slots at their defaults).
+    pub fn from_config(cfg: &Config, coupling: Coupling) -> Params {
+        let mut p = Params::default();
+        let count = cfg.mesh.sub_pairs.len().min(p.slots.len());
+        p.slots[..count].clone_from_slice(&cfg.mesh.sub_pairs[..count]);
+        p.sub_pair_count = count;
+        p.cfg = cfg.clone();
+        p.coupling = coupling;
+        p
+    }
+
     /// The configuration the simulation runs: slots `..sub_pair_count` as the sub-pairs,
     /// validated by the core.
     pub fn config(&self) -> Result<Config, gearphase::ConfigError> {
@@ -472,6 +653,7 @@ impl Params {
         match p {
             Param::Field(f) => value_to_f64(f, &f.get(&self.cfg)),
             Param::SubPairCount => self.sub_pair_count as f64,
+            Param::Coupling(f) => value_to_f64(f, &f.get(&self.coupling)),
             Param::SubPair { index, field } => self
                 .slots
                 .get(index)
@@ -484,6 +666,7 @@ impl Params {
         match p {
             Param::Field(f) => f.check(name, &f64_to_value(f, x)).map(|_| ()),
             Param::SubPair { field, .. } => field.check(name, &f64_to_value(field, x)).map(|_| ()),
+            Param::Coupling(f) => f.check(name, &f64_to_value(f, x)).map(|_| ()),
             Param::SubPairCount => {
                 if x.fract() == 0.0 && (0.0..=schema::SUB_PAIRS.max_len as f64).contains(&x) {
                     Ok(())
@@ -510,6 +693,9 @@ impl Params {
                 self.sub_pair_count = x as usize;
                 Ok(())
             }
+            Param::Coupling(f) => f
+                .set(name, &mut self.coupling, &f64_to_value(f, x))
+                .map_err(|e| e.to_string()),
             Param::SubPair { index, field } => match self.slots.get_mut(index) {
                 Some(slot) => field
                     .set(name, slot, &f64_to_value(field, x))
@@ -566,6 +752,8 @@ pub const UNITS: &[UnitDef] = &[
     ("s", [0, 0, 1, 0], 1.0, &[]),
     ("rad/s", [0, 0, -1, 1], 1.0, &[("rpm", 9.549296585513721)]),
     ("N.m", [1, 2, -2, 0], 1.0, &[]),
+    ("N.m/rad", [1, 2, -2, -1], 1.0, &[]),
+    ("N.m.s/rad", [1, 2, -1, -1], 1.0, &[]),
     ("m", [0, 1, 0, 0], 1.0, &[("um", 1.0e6)]),
     ("m/s", [0, 1, -1, 0], 1.0, &[]),
     ("N", [1, 1, -2, 0], 1.0, &[]),
@@ -584,6 +772,7 @@ pub fn start_text(var: &Var, params: &Params) -> Option<String> {
         Role::InputSpeed => 0.0,
         Role::InputTorque => params.cfg.load.input_torque_n_m,
         Role::LoadTorque => params.cfg.load_torque_n_m(),
+        Role::InputAngle => 0.0,
         Role::Param(p) => params.get(p),
         _ => return None,
     };

@@ -68,6 +68,20 @@ fn body() -> String {
             s.push_str("      </Enumeration>\n    </SimpleType>\n");
         }
     }
+    for f in schema::train::COUPLING {
+        if let SchemaKind::Choice(names) = f.kind {
+            let _ = writeln!(
+                s,
+                "    <SimpleType name=\"{}\" description=\"coupling.{}\">\n      <Enumeration>",
+                crate::vars::coupling_enumeration(f),
+                esc(f.name)
+            );
+            for (i, n) in names.iter().enumerate() {
+                let _ = writeln!(s, "        <Item name=\"{}\" value=\"{}\"/>", esc(n), i + 1);
+            }
+            s.push_str("      </Enumeration>\n    </SimpleType>\n");
+        }
+    }
     s.push_str("  </TypeDefinitions>\n");
     s.push_str("  <LogCategories>\n");
     for (c, d) in crate::instance::LOG_CATEGORIES {
@@ -142,7 +156,20 @@ fn body() -> String {
         .map(|(i, _)| i + 1)
         .collect();
     for i in &outputs {
-        let _ = writeln!(s, "      <Unknown index=\"{i}\"/>");
+        // Direct dependencies within a communication point: the inputs an output passes
+        // through (none for the outputs of the state).
+        let deps: Vec<String> = VARIABLES[i - 1]
+            .depends
+            .iter()
+            .filter_map(|r| VARIABLES.iter().position(|v| v.role == *r))
+            .map(|k| (k + 1).to_string())
+            .collect();
+        let kinds = vec!["dependent"; deps.len()].join(" ");
+        let _ = writeln!(
+            s,
+            "      <Unknown index=\"{i}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+            deps.join(" ")
+        );
     }
     s.push_str("    </Outputs>\n    <InitialUnknowns>\n");
     for i in &outputs {

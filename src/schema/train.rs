@@ -6,6 +6,7 @@
 //! `train.mesh[i].mesh.*`) are the pair's rows themselves.
 
 use super::{real, Choice, Field, Kind, Live, Scope, Value, MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
+use crate::train::coupling::{Coupling, CouplingMode, Extrapolation};
 use crate::train::{Body, Boundary, Law, Mesh, PhaseSource, Shaft};
 
 /// Most bodies a train may have (its eigenproblems are dense).
@@ -199,3 +200,75 @@ choice!(
     PhaseSource,
     [Nominal = "nominal", DriverAngle = "driver-angle"]
 );
+choice!(Extrapolation, [Hold = "hold", Linear = "linear"]);
+choice!(
+    CouplingMode,
+    [
+        PrescribedSpeed = "prescribed-speed",
+        Flange = "flange",
+        TorqueDriven = "torque-driven"
+    ]
+);
+
+/// The fields of a stage's coupling to its neighbours ([`Coupling`]), named `coupling.FIELD`
+/// in the FMU and the node.
+pub static COUPLING: &[Field<Coupling>] = &[
+    Field {
+        name: "mode",
+        symbol: "",
+        unit: "",
+        kind: Kind::Choice(<CouplingMode as Choice>::NAMES),
+        min: 0.0,
+        max: 0.0,
+        description: "How the stage couples: prescribed-speed (the paper: input speed \
+                      commanded, torques in), flange (input flange kinematic through an input \
+                      shaft, output flange torque-driven) or torque-driven (torque in at both \
+                      flanges)",
+        live: Live::Start,
+        scope: Scope::Model,
+        get: |c: &Coupling| Value::Choice(c.mode.name().to_string()),
+        set: |c: &mut Coupling, v| {
+            if let Value::Choice(s) = v {
+                c.mode = CouplingMode::from_name(s).unwrap_or(c.mode);
+            }
+        },
+    },
+    el_real!(
+        Coupling,
+        "shaft_stiffness_n_m_rad",
+        "N.m/rad",
+        [1e-6, 1e12],
+        "Torsional stiffness of the input shaft between the input flange and the pinion \
+         (flange mode)",
+        shaft_stiffness_n_m_rad
+    ),
+    el_real!(
+        Coupling,
+        "shaft_damping_n_m_s_rad",
+        "N.m.s/rad",
+        [0.0, 1e9],
+        "Damping of the input shaft between the input flange and the pinion (flange mode)",
+        shaft_damping_n_m_s_rad
+    ),
+    Field {
+        name: "torque_extrapolation",
+        symbol: "",
+        unit: "",
+        kind: Kind::Choice(<Extrapolation as Choice>::NAMES),
+        min: 0.0,
+        max: 0.0,
+        description: "How torque inputs vary within a communication step (flange and \
+                      torque-driven modes): hold (FMI's convention) or linear (extrapolated \
+                      from the last two communication points: second-order coupling for \
+                      chains)",
+        live: Live::Start,
+        scope: Scope::Model,
+        get: |c: &Coupling| Value::Choice(c.torque_extrapolation.name().to_string()),
+        set: |c: &mut Coupling, v| {
+            if let Value::Choice(s) = v {
+                c.torque_extrapolation =
+                    Extrapolation::from_name(s).unwrap_or(c.torque_extrapolation);
+            }
+        },
+    },
+];

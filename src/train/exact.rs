@@ -97,6 +97,13 @@ struct Piece {
 }
 
 impl Exact {
+    /// Forgets every cell (the model's torques changed).
+    pub(super) fn forget(&mut self) {
+        self.h = f64::NAN;
+        self.cells.clear();
+        self.regions.clear();
+    }
+
     /// Makes the state vector's layout for `m`; clears every cache.
     fn layout(&mut self, m: &TrainModel) {
         self.free = (0..m.bodies()).filter(|&i| m.is_free(i)).collect();

@@ -41,6 +41,7 @@ use crate::schema::{self, Choice};
 
 mod affine;
 pub mod campbell;
+pub mod coupling;
 mod exact;
 pub mod sim;
 pub mod sweep;

@@ -40,8 +40,17 @@ use crate::stiffness::MeshStiffness;
 enum Applied {
     None,
     Torque(f64),
+    /// A co-simulation's torque input extrapolated linearly: `x0 + slope (t - t0)`.
+    Ramp {
+        t0: f64,
+        x0: f64,
+        slope: f64,
+    },
     Schedule(Vec<[f64; 2]>),
-    Motor { t0: f64, w0: f64 },
+    Motor {
+        t0: f64,
+        w0: f64,
+    },
     Quadratic(f64),
     Speed,
 }
@@ -54,6 +63,7 @@ impl Applied {
         match self {
             Applied::None | Applied::Speed => 0.0,
             Applied::Torque(x) => *x,
+            Applied::Ramp { t0, x0, slope } => x0 + slope * (t - t0),
             Applied::Motor { t0, w0 } => t0 * (1.0 - w / w0),
             Applied::Quadratic(c) => -c * w * w.abs(),
             Applied::Schedule(pts) => schedule_at(pts, t),
@@ -404,6 +414,10 @@ pub struct TrainState {
     pub rate_rad_s: Vec<f64>,
     /// Every mesh's fractional phase in [0, 1), mesh cycles.
     pub mesh_phase: Vec<f64>,
+    /// The nominal angle of a body of ratio 1 (the input's), rad: body `i`'s total angle is
+    /// `ratio_i` times this plus its deviation.
+    #[serde(default)]
+    pub nominal_angle_rad: f64,
     /// Whole mesh cycles completed, per mesh.
     pub mesh_cycles: Vec<i64>,
     /// Energy ledger.
@@ -451,6 +465,10 @@ pub struct TrainSim {
     track_energy: bool,
     /// The exact solver's cells and contact regions (with `solver.method = "exact"`).
     exact: Box<super::exact::Exact>,
+    /// Whether inputs changed from outside since the start ([`TrainSim::set_body_torque_n_m`],
+    /// [`TrainSim::set_input_motion`]): steps then take RK5's six stages, since cached maps
+    /// would be rebuilt at every change.
+    driven: bool,
 }
 
 /// The right-hand side over one step.
@@ -550,8 +568,10 @@ impl TrainSim {
                 rate_rad_s: vec![0.0; n],
                 mesh_phase: vec![0.0; nm],
                 mesh_cycles: vec![0; nm],
+                nominal_angle_rad: 0.0,
                 ledger: Ledger::default(),
             },
+            driven: false,
             speed: 0.0,
             fm: vec![0.0; nm],
             hints: vec![0; nm],
@@ -789,6 +809,256 @@ impl TrainSim {
         self.model.ratio[i] * self.speed + self.state.rate_rad_s[i]
     }
 
+    /// Total angle of body `i` now (nominal rotation plus deviation), rad.
+    pub fn body_angle_rad(&self, i: usize) -> f64 {
+        self.model.ratio[i] * self.state.nominal_angle_rad + self.state.angle_rad[i]
+    }
+
+    /// The torque the boundary exerts on body `i` now, N m: its law's torque for a free body,
+    /// and for a body at prescribed speed the reaction that holds its motion (minus the torque
+    /// its shafts and meshes exert on it: the torque an upstream component delivers into the
+    /// train there).
+    pub fn boundary_torque_n_m(&self, i: usize) -> f64 {
+        let m = &*self.model;
+        if m.inv_j[i] != 0.0 {
+            return m.applied[i].torque(self.state.time_s, self.body_speed_rad_s(i));
+        }
+        let th = &self.state.angle_rad;
+        let om = &self.state.rate_rad_s;
+        let mut on = 0.0;
+        for s in &m.shafts {
+            let t = s.k * (th[s.i] - th[s.j]) + s.c * (om[s.i] - om[s.j]);
+            if s.i == i {
+                on -= t;
+            }
+            if s.j == i {
+                on += t;
+            }
+        }
+        for (g, mesh) in m.meshes.iter().enumerate() {
+            let f = self.mesh(g).force_n;
+            if mesh.a == i {
+                on -= mesh.ra * f;
+            }
+            if mesh.b == i {
+                on += mesh.rb * f;
+            }
+        }
+        -on
+    }
+
+    /// Sets the constant torque of body `i`, whose boundary law must be `torque`, N m
+    /// (finite, |torque| <= [`crate::schema::MAX_TORQUE_N_M`]): a co-simulation's torque
+    /// input, held until the next call. A refused value changes nothing.
+    pub fn set_body_torque_n_m(&mut self, i: usize, torque: f64) -> Result<(), SimError> {
+        self.set_body_torque_ramp(i, torque, 0.0)
+    }
+
+    /// Sets the torque of body `i`, whose boundary law must be `torque`, to `torque` now
+    /// changing at `slope` N m/s (a co-simulation input extrapolated from its last two values;
+    /// both finite, the torque at most [`crate::schema::MAX_TORQUE_N_M`] in magnitude, the
+    /// slope at most that per microsecond). A non-zero slope needs the RK5 or reference
+    /// solver (the exact solver's forcing is constant between events). A refused value changes
+    /// nothing.
+    pub fn set_body_torque_ramp(
+        &mut self,
+        i: usize,
+        torque: f64,
+        slope: f64,
+    ) -> Result<(), SimError> {
+        let max = crate::schema::MAX_TORQUE_N_M;
+        let law = self.model.applied.get(i);
+        let bad = |value: f64, reason: String| SimError::BadInput {
+            name: "body torque",
+            value,
+            reason,
+        };
+        if !matches!(law, Some(Applied::Torque(_) | Applied::Ramp { .. })) {
+            return Err(bad(
+                torque,
+                format!(
+                    "body {} has no constant-torque boundary (law = \"torque\") to set",
+                    i + 1
+                ),
+            ));
+        }
+        if !(torque.is_finite() && torque.abs() <= max) {
+            return Err(bad(
+                torque,
+                format!("must be finite with magnitude at most {max:e} N m"),
+            ));
+        }
+        if !(slope.is_finite() && slope.abs() <= max * 1e6) {
+            return Err(bad(
+                slope,
+                format!(
+                    "the torque's slope must be finite with magnitude at most {:e} N m/s",
+                    max * 1e6
+                ),
+            ));
+        }
+        if slope != 0.0 && self.model.cfg.solver.method == Method::Exact {
+            return Err(bad(
+                slope,
+                "a torque that changes within a step needs solver.method rk5 or reference".into(),
+            ));
+        }
+        let next = if slope == 0.0 {
+            Applied::Torque(torque)
+        } else {
+            Applied::Ramp {
+                t0: self.state.time_s,
+                x0: torque,
+                slope,
+            }
+        };
+        if law != Some(&next) {
+            // Copy on write: a model shared with other simulations stays as it is.
+            Arc::make_mut(&mut self.model).applied[i] = next;
+            self.cache = Default::default();
+            self.exact.forget();
+            self.driven = true;
+        }
+        Ok(())
+    }
+
+    /// Drives the train's bodies at prescribed speed kinematically, as an upstream component's
+    /// flange does in a co-simulation: from now on the input body (the train's `input`, whose
+    /// law must be `speed`) turns at `speed_rad_s` from the total angle `angle_rad`, and every
+    /// other body at prescribed speed at its ratio of that. The free bodies keep their total
+    /// angles and speeds (their deviations are rebased), so the shafts and meshes that connect
+    /// them to the input see the jump. Angle finite with magnitude at most 1e12 rad; speed as
+    /// [`TrainSim::set_speed_rad_s`]. A refused input changes nothing.
+    pub fn set_input_motion(&mut self, angle_rad: f64, speed_rad_s: f64) -> Result<(), SimError> {
+        crate::sim::check_speed(speed_rad_s)?;
+        if !(angle_rad.is_finite() && angle_rad.abs() <= 1e12) {
+            return Err(SimError::BadInput {
+                name: "input_angle",
+                value: angle_rad,
+                reason: "must be finite with magnitude at most 1e12 rad".into(),
+            });
+        }
+        let m = Arc::clone(&self.model);
+        let p = m.cfg.train.input_index();
+        if m.inv_j[p] != 0.0 {
+            return Err(SimError::BadInput {
+                name: "input_angle",
+                value: angle_rad,
+                reason: format!(
+                    "the train's input body {:?} is not at prescribed speed (law = \"speed\")",
+                    m.cfg.train.body[p].name
+                ),
+            });
+        }
+        let before = self.kinetic_energy_j();
+        let (dw, da) = (
+            speed_rad_s - self.speed,
+            (angle_rad - self.body_angle_rad(p)) / m.ratio[p],
+        );
+        if dw == 0.0 && da == 0.0 {
+            return Ok(());
+        }
+        let s = &mut self.state;
+        for i in 0..m.n {
+            if m.inv_j[i] != 0.0 {
+                s.rate_rad_s[i] -= m.ratio[i] * dw;
+                s.angle_rad[i] -= m.ratio[i] * da;
+            }
+        }
+        s.nominal_angle_rad += da;
+        self.speed = speed_rad_s;
+        for g in 0..m.meshes.len() {
+            self.fm[g] = m.mesh_frequency_hz(g, speed_rad_s);
+        }
+        self.state.ledger.speed_change_work_j += self.kinetic_energy_j() - before;
+        self.driven = true;
+        Ok(())
+    }
+
+    /// Re-centres the deviation coordinates on the input body's present motion, for a train
+    /// with no body at prescribed speed (a torque-driven run-up): the nominal speed becomes
+    /// the input body's actual speed and the nominal angle its total angle, so the deviations
+    /// stay small however far the speed wanders. Nothing physical changes (total angles,
+    /// speeds, DTEs, mesh phases); the nominal-phase meshes' frequencies follow the new speed.
+    /// Returns false, changing nothing, when a body is at prescribed speed or the input's
+    /// speed is out of range.
+    pub fn recentre(&mut self) -> bool {
+        let m = Arc::clone(&self.model);
+        if m.inv_j.contains(&0.0) {
+            return false;
+        }
+        let p = m.cfg.train.input_index();
+        let w = self.body_speed_rad_s(p);
+        if crate::sim::check_speed(w).is_err() {
+            return false;
+        }
+        let (dw, da) = (
+            self.state.rate_rad_s[p] / m.ratio[p],
+            self.state.angle_rad[p] / m.ratio[p],
+        );
+        if dw == 0.0 && da == 0.0 {
+            return true;
+        }
+        let s = &mut self.state;
+        for i in 0..m.n {
+            s.rate_rad_s[i] -= m.ratio[i] * dw;
+            s.angle_rad[i] -= m.ratio[i] * da;
+        }
+        s.nominal_angle_rad += da;
+        self.speed += dw;
+        for g in 0..m.meshes.len() {
+            self.fm[g] = m.mesh_frequency_hz(g, self.speed);
+        }
+        self.driven = true;
+        true
+    }
+
+    /// Replaces the dynamic state (from [`TrainSim::state`] of a simulation of the same model),
+    /// after checking its sizes, that it is finite, its phases are in [0, 1) and its DTEs in
+    /// range. A refused state changes nothing.
+    pub fn set_state(&mut self, state: TrainState) -> Result<(), SimError> {
+        let m = &self.model;
+        let bad = |reason: String| SimError::BadInput {
+            name: "state",
+            value: f64::NAN,
+            reason,
+        };
+        if state.angle_rad.len() != m.n
+            || state.rate_rad_s.len() != m.n
+            || state.mesh_phase.len() != m.meshes.len()
+            || state.mesh_cycles.len() != m.meshes.len()
+        {
+            return Err(bad(format!(
+                "sizes do not match the train ({} bodies, {} meshes)",
+                m.n,
+                m.meshes.len()
+            )));
+        }
+        let finite = state
+            .angle_rad
+            .iter()
+            .chain(&state.rate_rad_s)
+            .chain([&state.time_s, &state.nominal_angle_rad])
+            .all(|x| x.is_finite());
+        if !finite || state.mesh_phase.iter().any(|p| !(0.0..1.0).contains(p)) {
+            return Err(bad(
+                "a value is not finite or a mesh phase is outside [0, 1)".into(),
+            ));
+        }
+        if (0..m.n)
+            .any(|i| m.inv_j[i] == 0.0 && (state.angle_rad[i] != 0.0 || state.rate_rad_s[i] != 0.0))
+        {
+            return Err(bad("a body at prescribed speed has a deviation".into()));
+        }
+        let old = std::mem::replace(&mut self.state, state);
+        if let Err(e) = self.check() {
+            self.state = old;
+            return Err(bad(format!("the state is out of range: {e}")));
+        }
+        self.exact.regions.clear();
+        Ok(())
+    }
+
     /// The stiffness segment index of every mesh at the current phases.
     fn segments_now(&mut self) -> Vec<usize> {
         let m = &self.model;
@@ -872,7 +1142,7 @@ impl TrainSim {
     /// segment over the step and every stage in its contact region. Returns false, changing
     /// nothing, otherwise.
     fn affine_step(&mut self, h: f64) -> bool {
-        if !self.model.affine || self.track_energy {
+        if !self.model.affine || self.track_energy || self.driven {
             return false;
         }
         let m = &*self.model;
@@ -996,7 +1266,43 @@ impl TrainSim {
 
     /// Advances by one solver step.
     pub fn step(&mut self) -> Result<(), SimError> {
+        self.step_by(self.step_s())
+    }
+
+    /// Advances by `dt` (finite, >= 0): whole solver steps, then one shorter step for the rest
+    /// (a rest within 1e-9 steps of zero or of a whole step is rounded to it). At most
+    /// [`MAX_ADVANCE_STEPS`] steps per call; a refused call changes nothing.
+    pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
         let h = self.step_s();
+        if !dt.is_finite() || dt < 0.0 || dt / h > MAX_ADVANCE_STEPS {
+            return Err(SimError::BadInput {
+                name: "dt",
+                value: dt,
+                reason: format!(
+                    "must be finite, non-negative and at most {MAX_ADVANCE_STEPS:e} solver \
+                     steps of {h:e} s"
+                ),
+            });
+        }
+        let mut whole = (dt / h).floor();
+        let mut rest = dt - whole * h;
+        if rest > h * (1.0 - 1e-9) {
+            whole += 1.0;
+            rest = 0.0;
+        } else if rest < h * 1e-9 {
+            rest = 0.0;
+        }
+        for _ in 0..whole as u64 {
+            self.step()?;
+        }
+        if rest > 0.0 {
+            self.step_by(rest)?;
+        }
+        Ok(())
+    }
+
+    /// Advances by one step of length `h`.
+    fn step_by(&mut self, h: f64) -> Result<(), SimError> {
         match self.model.cfg.solver.method {
             Method::Reference => self.advance_reference(h),
             Method::Exact => {
@@ -1037,6 +1343,7 @@ impl TrainSim {
                 }
             }
         }
+        self.state.nominal_angle_rad += self.speed * h;
         self.check()
     }
 

@@ -1,5 +1,8 @@
 //! Packaging tasks. `cargo xtask fmu` builds the release library and writes
-//! `target/fmu/GearPair.fmu`.
+//! `target/fmu/GearPair.fmu` and `target/fmu/TwoStage.ssp` (the two-stage gearbox of
+//! `examples/trains/gearbox.toml` as two chained GearPair.fmu stages).
+
+mod ssp;
 
 use anyhow::{bail, Context, Result};
 use std::io::Write;
@@ -92,6 +95,33 @@ fn fmu(out: &Path) -> Result<()> {
         add("extra/reference/GearPair_ref.csv", ref_csv.as_bytes())?;
         add("extra/reference/GearPair_in.csv", ref_in.as_bytes())?;
         add("extra/reference/GearPair_ref.opt", ref_opt.as_bytes())?;
+        zip.finish()?;
+    }
+    std::fs::rename(&tmp, out)?;
+    println!("wrote {}", out.display());
+    let fmu_bytes = std::fs::read(out)?;
+    two_stage_ssp(&out.with_file_name("TwoStage.ssp"), &fmu_bytes)
+}
+
+/// Writes the SSP of the two-stage gearbox (examples/trains/gearbox.toml) at 3000 rpm and a
+/// 1e-5 s communication step.
+fn two_stage_ssp(out: &Path, fmu: &[u8]) -> Result<()> {
+    let path = root().join("examples/trains/gearbox.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let train = gearphase::train::TrainConfig::from_toml_str(&text, &path.display().to_string())?;
+    let speed = gearphase::params::rpm_to_rad_s(3000.0);
+    let ssd = ssp::system_structure(&train, "TwoStage", speed, 1e-5)?;
+    let tmp = out.with_extension("ssp.partial");
+    {
+        let file =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut zip = zip::ZipWriter::new(file);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        zip.start_file("SystemStructure.ssd", opts)?;
+        zip.write_all(ssd.as_bytes())?;
+        zip.start_file("resources/GearPair.fmu", opts)?;
+        zip.write_all(fmu)?;
         zip.finish()?;
     }
     std::fs::rename(&tmp, out)?;

@@ -1,0 +1,308 @@
+//! What an instance simulates, by coupling mode: the pair itself (`prescribed-speed`, the
+//! core's [`Simulation`]) or the stage's train (`flange`, `torque-driven`, the core's
+//! [`TrainSim`] of [`Coupling::stage`]). One interface for inputs, steps, outputs and saved
+//! states, so the instance's state machine does not care which.
+
+use serde::{Deserialize, Serialize};
+
+use crate::vars::{Params, Role};
+use gearphase::train::coupling::{Extrapolation, StageBodies};
+use gearphase::train::sim::TrainState;
+use gearphase::train::TrainSim;
+use gearphase::{Simulation, State};
+
+/// The inputs, by value reference order: input_speed, input_torque, load_torque, input_angle.
+pub type Inputs = [f64; 4];
+
+/// The simulated plant.
+#[derive(Debug, Clone)]
+pub enum Plant {
+    /// The paper's pair at prescribed speed, with the rigid rotation's angle (the pinion's,
+    /// rad) integrated from the speed.
+    Pair {
+        /// The pair.
+        sim: Simulation,
+        /// The pinion's rigid-rotation angle, rad.
+        rigid_angle: f64,
+    },
+    /// A flange or torque-driven stage.
+    Stage {
+        /// The stage's train.
+        sim: Box<TrainSim>,
+        /// Where its parts are.
+        bodies: StageBodies,
+        /// The time and torque inputs (input torque, load torque) of the last step, for the
+        /// inputs' extrapolation.
+        last: Option<(f64, [f64; 2])>,
+    },
+}
+
+/// A plant's dynamic state, as owned data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum PlantState {
+    /// The pair's state and rigid angle.
+    Pair {
+        /// The pair's state.
+        state: State,
+        /// The pinion's rigid-rotation angle, rad.
+        rigid_angle: f64,
+    },
+    /// The stage's state and nominal speed.
+    Stage {
+        /// The train's state.
+        state: TrainState,
+        /// Its nominal speed, rad/s.
+        speed_rad_s: f64,
+        /// The last step's time and torque inputs.
+        last: Option<(f64, [f64; 2])>,
+    },
+}
+
+impl Plant {
+    /// A plant of `params` at rest relative to the input speed, in static equilibrium under
+    /// `inputs`' torques, the input at `inputs[3]`.
+    pub fn new(params: &Params, inputs: Inputs) -> Result<Plant, String> {
+        let mut cfg = params
+            .config()
+            .map_err(|e| format!("invalid parameters: {e}"))?;
+        cfg.load.input_torque_n_m = inputs[1];
+        cfg.load.load_torque_n_m = Some(inputs[2]);
+        let stage = params
+            .coupling
+            .stage(&cfg)
+            .map_err(|e| format!("invalid parameters: {e}"))?;
+        match stage {
+            None => {
+                let mut sim =
+                    Simulation::new(&cfg).map_err(|e| format!("invalid parameters: {e}"))?;
+                sim.set_speed_rad_s(inputs[0])
+                    .and_then(|()| sim.set_torques(inputs[1], inputs[2]))
+                    .map_err(|e| e.to_string())?;
+                Ok(Plant::Pair {
+                    sim,
+                    rigid_angle: inputs[3],
+                })
+            }
+            Some(t) => {
+                let mut sim = TrainSim::new(&t).map_err(|e| format!("invalid parameters: {e}"))?;
+                sim.set_speed_rad_s(inputs[0]).map_err(|e| e.to_string())?;
+                let mut st = sim.state().clone();
+                st.nominal_angle_rad = inputs[3];
+                sim.set_state(st).map_err(|e| e.to_string())?;
+                Ok(Plant::Stage {
+                    sim: Box::new(sim),
+                    bodies: params.coupling.bodies(),
+                    last: None,
+                })
+            }
+        }
+    }
+
+    /// Takes the speed and torque inputs now (the input angle is taken at the next step).
+    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), String> {
+        match self {
+            Plant::Pair { sim, .. } => sim
+                .set_speed_rad_s(inputs[0])
+                .and_then(|()| sim.set_torques(inputs[1], inputs[2])),
+            Plant::Stage { sim, bodies, .. } => {
+                let r = match bodies.input {
+                    Some(_) => Ok(()),
+                    None => sim.set_body_torque_n_m(bodies.pinion, inputs[1]),
+                };
+                r.and_then(|()| sim.set_body_torque_n_m(bodies.gear, -inputs[2]))
+            }
+        }
+        .map_err(|e| e.to_string())
+    }
+
+    /// Advances by `h` with the inputs held: a flange stage's input turns at `inputs[0]` from
+    /// `inputs[3]` when that is `angle_fresh` (set since the last step), from where the last
+    /// step left it otherwise (the FMU integrates the speed); a torque-driven stage re-centres
+    /// its coordinates on the pinion first.
+    pub fn advance(
+        &mut self,
+        params: &Params,
+        h: f64,
+        inputs: Inputs,
+        angle_fresh: bool,
+    ) -> Result<(), gearphase::SimError> {
+        match self {
+            Plant::Pair { sim, rigid_angle } => {
+                sim.advance(h)?;
+                *rigid_angle += inputs[0] * h;
+                Ok(())
+            }
+            Plant::Stage { sim, bodies, last } => {
+                let t = sim.state().time_s;
+                let extrapolate = params.coupling.torque_extrapolation == Extrapolation::Linear;
+                if extrapolate {
+                    if let Some((t0, [ti0, to0])) = *last {
+                        if t > t0 {
+                            let dt = t - t0;
+                            if bodies.input.is_none() {
+                                sim.set_body_torque_ramp(
+                                    bodies.pinion,
+                                    inputs[1],
+                                    (inputs[1] - ti0) / dt,
+                                )?;
+                            }
+                            sim.set_body_torque_ramp(
+                                bodies.gear,
+                                -inputs[2],
+                                -(inputs[2] - to0) / dt,
+                            )?;
+                        }
+                    }
+                }
+                *last = Some((t, [inputs[1], inputs[2]]));
+                match bodies.input {
+                    Some(i) => {
+                        let angle = if angle_fresh {
+                            inputs[3]
+                        } else {
+                            sim.body_angle_rad(i)
+                        };
+                        sim.set_input_motion(angle, inputs[0])?;
+                    }
+                    None => {
+                        sim.recentre();
+                    }
+                }
+                sim.advance(h)
+            }
+        }
+    }
+
+    /// The value of output `role` now, with `inputs` for the outputs that pass an input
+    /// through.
+    pub fn output(
+        &self,
+        role: Role,
+        params: &Params,
+        inputs: Inputs,
+        angle_fresh: bool,
+    ) -> f64 {
+        match self {
+            Plant::Pair { sim, rigid_angle } => {
+                let o = sim.outputs();
+                let g = &params.cfg.gear;
+                let ratio = g.base_radius_pinion_m / g.base_radius_gear_m;
+                match role {
+                    Role::Dte => o.dte_m,
+                    Role::DteVelocity => o.dte_velocity_m_s,
+                    Role::MeshForce => o.mesh_force_n,
+                    Role::MeshStiffness => o.mesh_stiffness_n_m,
+                    Role::ContactState => f64::from(o.contact.code()),
+                    Role::Theta1 => o.theta1_rad,
+                    Role::Theta2 => o.theta2_rad,
+                    Role::Omega1 => o.omega1_rad_s,
+                    Role::Omega2 => o.omega2_rad_s,
+                    Role::MeshPhase => o.mesh_phase,
+                    Role::InputShaftAngle => rigid_angle + o.theta1_rad,
+                    Role::InputShaftSpeed => inputs[0] + o.omega1_rad_s,
+                    Role::OutputAngle => rigid_angle * ratio + o.theta2_rad,
+                    Role::OutputSpeed => inputs[0] * ratio + o.omega2_rad_s,
+                    Role::InputFlangeTorque => inputs[1],
+                    Role::OutputFlangeTorque => inputs[2],
+                    _ => f64::NAN,
+                }
+            }
+            Plant::Stage { sim, bodies, .. } => {
+                let o = sim.mesh(0);
+                let s = sim.state();
+                let (p, g) = (bodies.pinion, bodies.gear);
+                match role {
+                    Role::Dte => o.dte_m,
+                    Role::DteVelocity => o.dte_velocity_m_s,
+                    Role::MeshForce => o.force_n,
+                    Role::MeshStiffness => o.stiffness_n_m,
+                    Role::ContactState => f64::from(o.contact.code()),
+                    Role::Theta1 => s.angle_rad[p],
+                    Role::Theta2 => s.angle_rad[g],
+                    Role::Omega1 => s.rate_rad_s[p],
+                    Role::Omega2 => s.rate_rad_s[g],
+                    Role::MeshPhase => o.phase,
+                    Role::InputShaftAngle => sim.body_angle_rad(p),
+                    Role::InputShaftSpeed => sim.body_speed_rad_s(p),
+                    Role::OutputAngle => sim.body_angle_rad(g),
+                    Role::OutputSpeed => sim.body_speed_rad_s(g),
+                    Role::InputFlangeTorque => match bodies.input {
+                        // The input shaft's torque with the input flange where the inputs
+                        // put it now (a direct feedthrough of input_angle and input_speed).
+                        Some(i) => {
+                            let c = &params.coupling;
+                            let angle = if angle_fresh {
+                                inputs[3]
+                            } else {
+                                sim.body_angle_rad(i)
+                            };
+                            c.shaft_stiffness_n_m_rad * (angle - sim.body_angle_rad(p))
+                                + c.shaft_damping_n_m_s_rad * (inputs[0] - sim.body_speed_rad_s(p))
+                        }
+                        None => inputs[1],
+                    },
+                    Role::OutputFlangeTorque => inputs[2],
+                    _ => f64::NAN,
+                }
+            }
+        }
+    }
+
+    /// The dynamic state.
+    pub fn save(&self) -> PlantState {
+        match self {
+            Plant::Pair { sim, rigid_angle } => PlantState::Pair {
+                state: *sim.state(),
+                rigid_angle: *rigid_angle,
+            },
+            Plant::Stage { sim, last, .. } => PlantState::Stage {
+                state: sim.state().clone(),
+                speed_rad_s: sim.speed_rad_s(),
+                last: *last,
+            },
+        }
+    }
+
+    /// A plant of `params` and `inputs` in state `st`, checked whole.
+    pub fn restore(params: &Params, inputs: Inputs, st: &PlantState) -> Result<Plant, String> {
+        let mut plant = Plant::new(params, inputs)?;
+        match (&mut plant, st) {
+            (
+                Plant::Pair { sim, rigid_angle },
+                PlantState::Pair {
+                    state,
+                    rigid_angle: a,
+                },
+            ) => {
+                if !(a.is_finite() && a.abs() <= 1e12) {
+                    return Err(format!("rigid angle {a} out of range"));
+                }
+                sim.set_state(*state)
+                    .map_err(|e| format!("simulation state: {e}"))?;
+                *rigid_angle = *a;
+            }
+            (
+                Plant::Stage { sim, last, .. },
+                PlantState::Stage {
+                    state,
+                    speed_rad_s,
+                    last: l,
+                },
+            ) => {
+                if let Some((t, x)) = l {
+                    let max = gearphase::schema::MAX_TORQUE_N_M;
+                    if !(t.is_finite() && x.iter().all(|v| v.is_finite() && v.abs() <= max)) {
+                        return Err("the last step's torque inputs are out of range".into());
+                    }
+                }
+                sim.set_speed_rad_s(*speed_rad_s)
+                    .map_err(|e| format!("simulation state: {e}"))?;
+                sim.set_state(state.clone())
+                    .map_err(|e| format!("simulation state: {e}"))?;
+                *last = *l;
+            }
+            _ => return Err("the simulation state is of another coupling mode".into()),
+        }
+        Ok(plant)
+    }
+}
