@@ -175,13 +175,7 @@ impl Plant {
 
     /// The value of output `role` now, with `inputs` for the outputs that pass an input
     /// through.
-    pub fn output(
-        &self,
-        role: Role,
-        params: &Params,
-        inputs: Inputs,
-        angle_fresh: bool,
-    ) -> f64 {
+    pub fn output(&self, role: Role, params: &Params, inputs: Inputs, angle_fresh: bool) -> f64 {
         match self {
             Plant::Pair { sim, rigid_angle } => {
                 let o = sim.outputs();

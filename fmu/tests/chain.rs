@@ -120,6 +120,8 @@ struct Agreement {
     ac: [f64; 2],
     /// Relative mean difference per mesh.
     mean: [f64; 2],
+    /// Mean difference per mesh relative to the train's AC RMS.
+    mean_of_ac: [f64; 2],
 }
 
 /// Chain against train at `rpm`, communication step = solver step = `h`, 0.3 s settled and
@@ -130,12 +132,14 @@ fn agreement(rpm: f64, h: f64) -> Agreement {
     let mut out = Agreement {
         ac: [0.0; 2],
         mean: [0.0; 2],
+        mean_of_ac: [0.0; 2],
     };
     for g in 0..2 {
         let (a, b) = (ac_rms(&chain[g]), ac_rms(&whole[g]));
         let (ma, mb) = (mean(&chain[g]), mean(&whole[g]));
         out.ac[g] = (a - b).abs() / b;
         out.mean[g] = (ma - mb).abs() / mb.abs();
+        out.mean_of_ac[g] = (ma - mb).abs() / b;
         eprintln!(
             "{rpm} rpm, h = {h:e} s, mesh {}: AC RMS chain {a:.6e} train {b:.6e} ({:.2e}), \
              mean {ma:.9e} {mb:.9e} ({:.2e})",

@@ -107,7 +107,8 @@ fn fmu(out: &Path) -> Result<()> {
 /// 1e-5 s communication step.
 fn two_stage_ssp(out: &Path, fmu: &[u8]) -> Result<()> {
     let path = root().join("examples/trains/gearbox.toml");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let train = gearphase::train::TrainConfig::from_toml_str(&text, &path.display().to_string())?;
     let speed = gearphase::params::rpm_to_rad_s(3000.0);
     let ssd = ssp::system_structure(&train, "TwoStage", speed, 1e-5)?;
