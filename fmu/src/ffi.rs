@@ -116,7 +116,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     instance_name: *const c_char,
     fmu_type: c_int,
     guid: *const c_char,
-    _resource_location: *const c_char,
+    resource_location: *const c_char,
     functions: *const Fmi2CallbackFunctions,
     _visible: Fmi2Boolean,
     logging_on: Fmi2Boolean,
@@ -167,13 +167,37 @@ pub unsafe extern "C" fn fmi2Instantiate(
         // SAFETY: null or NUL-terminated, per the FMI contract.
         let given = unsafe { string(guid) }.unwrap_or_default();
         let expected = xml::guid();
+        if given == expected {
+            return Box::into_raw(Box::new(instance)) as Fmi2Component;
+        }
+        // Not GearPair: a GearTrain.fmu carries its train in resources/train.toml.
+        // SAFETY: null or NUL-terminated, per the FMI contract.
+        let resources = unsafe { string(resource_location) };
+        let spec = match resources.as_deref().map(crate::spec::Spec::from_resources) {
+            Some(Ok(spec)) => spec,
+            Some(Err(e)) if !e.is_empty() => {
+                let m = format!("fmi2Instantiate: {e}");
+                instance.log(Status::Error, "logStatusError", &m);
+                return std::ptr::null_mut();
+            }
+            _ => {
+                let m = format!(
+                    "fmi2Instantiate: GUID {given:?} does not match this FMU's {expected:?}"
+                );
+                instance.log(Status::Error, "logStatusError", &m);
+                return std::ptr::null_mut();
+            }
+        };
+        let expected = xml::guid_of(&spec);
         if given != expected {
-            let m =
-                format!("fmi2Instantiate: GUID {given:?} does not match this FMU's {expected:?}");
+            let m = format!(
+                "fmi2Instantiate: GUID {given:?} does not match this FMU's {expected:?} (from \
+                 resources/train.toml)"
+            );
             instance.log(Status::Error, "logStatusError", &m);
             return std::ptr::null_mut();
         }
-        Box::into_raw(Box::new(instance)) as Fmi2Component
+        Box::into_raw(Box::new(instance.into_spec(std::sync::Arc::new(spec)))) as Fmi2Component
     })
 }
 
@@ -580,7 +604,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 );
                 return Status::Error;
             };
-            match Saved::from_bytes(data) {
+            match Saved::from_bytes_for(data, &i.spec()) {
                 Ok(saved) => {
                     match (*state as *mut Saved).as_mut() {
                         Some(s) => *s = saved,

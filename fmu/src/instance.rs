@@ -4,8 +4,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use std::sync::Arc;
+
 use crate::plant::{Inputs, Plant, PlantState};
-use crate::vars::{by_vr, Causality, Kind, Params, Role};
+use crate::spec::Spec;
+use crate::vars::{Causality, Kind, Params, Role};
 use gearphase::schema::{Choice, MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
 use gearphase::train::coupling::CouplingMode;
 
@@ -71,6 +74,9 @@ pub struct Saved {
     phase: Phase,
     params: Params,
     inputs: Inputs,
+    /// A train FMU's torque inputs, per body (0 for a body without a torque law).
+    #[serde(default)]
+    torques: Vec<f64>,
     angle_fresh: bool,
     start_time: f64,
     time: f64,
@@ -88,20 +94,31 @@ pub struct Instance {
     params: Params,
     /// input_speed, input_torque, load_torque, input_angle.
     inputs: Inputs,
+    /// A train FMU's torque inputs, per body (0 for a body without a torque law).
+    torques: Vec<f64>,
     /// Whether input_angle was set to a new value since the last step (a flange stage's input
     /// then starts the next step there; otherwise it continues from where input_speed took it).
     angle_fresh: bool,
+    /// What this FMU is (GearPair or a GearTrain).
+    spec: Arc<Spec>,
     start_time: f64,
     time: f64,
     sim: Option<Plant>,
 }
 
 impl Instance {
-    /// A new instance with the paper's defaults.
+    /// A new GearPair instance with the paper's defaults.
     pub fn new(name: &str, log: LogFn, logging_on: bool) -> Instance {
+        Self::of(crate::spec::PAIR.clone(), name, log, logging_on)
+    }
+
+    /// A new instance of `spec` with its defaults.
+    pub fn of(spec: Arc<Spec>, name: &str, log: LogFn, logging_on: bool) -> Instance {
         let params = Params::default();
         let inputs = default_inputs(&params);
         Instance {
+            torques: default_torques(&spec),
+            spec,
             name: name.to_string(),
             log,
             logging_on,
@@ -114,6 +131,18 @@ impl Instance {
             time: 0.0,
             sim: None,
         }
+    }
+
+    /// The instance, just instantiated, as one of `spec` (its defaults).
+    pub fn into_spec(mut self, spec: Arc<Spec>) -> Instance {
+        self.torques = default_torques(&spec);
+        self.spec = spec;
+        self
+    }
+
+    /// What this FMU is.
+    pub fn spec(&self) -> Arc<Spec> {
+        Arc::clone(&self.spec)
     }
 
     /// Current phase.
@@ -181,7 +210,7 @@ impl Instance {
     }
 
     fn build_sim(&mut self) -> Result<(), Status> {
-        match Plant::new(&self.params, self.inputs) {
+        match Plant::new(&self.spec, &self.params, self.inputs, &self.torques) {
             Ok(sim) => {
                 self.sim = Some(sim);
                 Ok(())
@@ -227,6 +256,7 @@ impl Instance {
     pub fn reset(&mut self) -> Status {
         self.params = Params::default();
         self.inputs = default_inputs(&self.params);
+        self.torques = default_torques(&self.spec);
         self.angle_fresh = false;
         self.sim = None;
         self.start_time = 0.0;
@@ -237,7 +267,8 @@ impl Instance {
     }
 
     fn value(&mut self, vr: u32, kind: Kind) -> Result<f64, Status> {
-        let Some(var) = by_vr(vr) else {
+        let spec = Arc::clone(&self.spec);
+        let Some(var) = spec.by_vr(vr) else {
             return Err(self.error(&format!("unknown value reference {vr}")));
         };
         if var.kind != kind {
@@ -259,6 +290,7 @@ impl Instance {
             Role::InputTorque => self.inputs[1],
             Role::LoadTorque => self.inputs[2],
             Role::InputAngle => self.inputs[3],
+            Role::BodyTorque(i) => self.torques.get(i).copied().unwrap_or(f64::NAN),
             Role::Param(p) => self.params.get(p),
             role => {
                 let Some(plant) = self.sim.as_ref() else {
@@ -307,6 +339,8 @@ impl Instance {
             return s;
         }
         // Check everything first.
+        let spec = Arc::clone(&self.spec);
+        let by_vr = |vr: u32| spec.by_vr(vr);
         for (vr, x) in vrs.iter().zip(values) {
             let Some(var) = by_vr(*vr) else {
                 return self.error(&format!("unknown value reference {vr}"));
@@ -363,6 +397,7 @@ impl Instance {
         // Then apply, on a copy, so that nothing is half-applied.
         let mut params = self.params.clone();
         let mut inputs = self.inputs;
+        let mut torques = self.torques.clone();
         for (vr, x) in vrs.iter().zip(values) {
             let Some(var) = by_vr(*vr) else { continue };
             match var.role {
@@ -370,6 +405,11 @@ impl Instance {
                 Role::InputTorque => inputs[1] = *x,
                 Role::LoadTorque => inputs[2] = *x,
                 Role::InputAngle => inputs[3] = *x,
+                Role::BodyTorque(i) => {
+                    if let Some(t) = torques.get_mut(i) {
+                        *t = *x;
+                    }
+                }
                 Role::Param(p) => {
                     if let Err(e) = params.set(p, &var.name, *x) {
                         let m = format!("{e}; refused, the previous value stays");
@@ -379,17 +419,18 @@ impl Instance {
                 _ => {}
             }
         }
+        let fresh =
+            self.angle_fresh || (self.phase == Phase::StepComplete && inputs[3] != self.inputs[3]);
         if let Some(sim) = self.sim.as_mut() {
             // Every value was checked above against the ranges the plant checks, so this
             // cannot fail half-way; a failure would be an internal error.
-            if let Err(m) = sim.set_inputs(inputs) {
+            if let Err(m) = sim.set_inputs(inputs, &torques, fresh) {
                 return self.error(&m);
             }
         }
-        if self.phase == Phase::StepComplete && inputs[3] != self.inputs[3] {
-            // A new input angle: the next step starts the input flange there.
-            self.angle_fresh = true;
-        }
+        // A new input angle: the next step starts the input flange there.
+        self.angle_fresh = fresh;
+        self.torques = torques;
         self.params = params;
         self.inputs = inputs;
         if self.phase == Phase::InitializationMode
@@ -452,7 +493,13 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return self.error("fmi2DoStep: no simulation (internal)");
         };
-        match sim.advance(&self.params, h, self.inputs, self.angle_fresh) {
+        match sim.advance(
+            &self.params,
+            h,
+            self.inputs,
+            &self.torques,
+            self.angle_fresh,
+        ) {
             Ok(()) => {
                 self.time = t + h;
                 self.angle_fresh = false;
@@ -485,6 +532,7 @@ impl Instance {
             phase: self.phase,
             params: self.params.clone(),
             inputs: self.inputs,
+            torques: self.torques.clone(),
             angle_fresh: self.angle_fresh,
             start_time: self.start_time,
             time: self.time,
@@ -495,11 +543,12 @@ impl Instance {
     /// fmi2SetFMUstate: the whole state is checked first (parameters, inputs, times, phase,
     /// simulation state); a refused state leaves the instance exactly as it was.
     pub fn restore(&mut self, saved: &Saved) -> Status {
-        match saved.check() {
+        match saved.check(&self.spec) {
             Ok(sim) => {
                 self.phase = saved.phase;
                 self.params = saved.params.clone();
                 self.inputs = saved.inputs;
+                self.torques = saved.torques.clone();
                 self.angle_fresh = saved.angle_fresh;
                 self.start_time = saved.start_time;
                 self.time = saved.time;
@@ -524,8 +573,13 @@ impl Saved {
         out
     }
 
-    /// Parses and checks a serialized state.
+    /// Parses and checks a serialized state of GearPair.fmu.
     pub fn from_bytes(bytes: &[u8]) -> Result<Saved, String> {
+        Self::from_bytes_for(bytes, &crate::spec::PAIR)
+    }
+
+    /// Parses and checks a serialized state of the FMU `spec`.
+    pub fn from_bytes_for(bytes: &[u8], spec: &Spec) -> Result<Saved, String> {
         if bytes.len() < 12 || &bytes[..8] != STATE_MAGIC {
             return Err("not a GearPair FMU state (bad magic)".into());
         }
@@ -537,13 +591,21 @@ impl Saved {
         }
         let saved: Saved =
             serde_json::from_slice(&bytes[12..]).map_err(|e| format!("corrupt FMU state: {e}"))?;
-        saved.check()?;
+        saved.check(spec)?;
         Ok(saved)
     }
 
     /// Checks every part of the state and builds the simulation it describes (`None` where
     /// the phase has none).
-    fn check(&self) -> Result<Option<Plant>, String> {
+    fn check(&self, spec: &Spec) -> Result<Option<Plant>, String> {
+        if self.torques.len() != default_torques(spec).len()
+            || self
+                .torques
+                .iter()
+                .any(|x| !(x.is_finite() && x.abs() <= MAX_TORQUE_N_M))
+        {
+            return Err("the body torque inputs do not fit this FMU or are out of range".into());
+        }
         if !self.params.well_formed() {
             return Err("the sub-pair slots are malformed".into());
         }
@@ -573,9 +635,32 @@ impl Saved {
                 self.phase
             )),
             (None, false) => Ok(None),
-            (Some(st), _) => Ok(Some(Plant::restore(&self.params, self.inputs, st)?)),
+            (Some(st), _) => Ok(Some(Plant::restore(
+                spec,
+                &self.params,
+                self.inputs,
+                &self.torques,
+                st,
+            )?)),
         }
     }
+}
+
+/// A train FMU's default torque inputs: the file's constant torques (empty for GearPair).
+fn default_torques(spec: &Spec) -> Vec<f64> {
+    spec.train.as_ref().map_or_else(Vec::new, |(t, _)| {
+        t.train
+            .body
+            .iter()
+            .map(|b| {
+                b.boundary
+                    .as_ref()
+                    .filter(|bc| bc.law == gearphase::train::Law::Torque)
+                    .and_then(|bc| bc.torque_n_m)
+                    .unwrap_or(0.0)
+            })
+            .collect()
+    })
 }
 
 /// The default inputs of `params`: at rest under the configured torques, input angle 0.

@@ -8,5 +8,6 @@
 pub mod ffi;
 pub mod instance;
 pub mod plant;
+pub mod spec;
 pub mod vars;
 pub mod xml;

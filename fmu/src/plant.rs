@@ -5,8 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::spec::Spec;
 use crate::vars::{Params, Role};
-use gearphase::train::coupling::{Extrapolation, StageBodies};
+use gearphase::train::coupling::{CouplingMode, Extrapolation, StageBodies};
 use gearphase::train::sim::TrainState;
 use gearphase::train::TrainSim;
 use gearphase::{Simulation, State};
@@ -35,6 +36,15 @@ pub enum Plant {
         /// inputs' extrapolation.
         last: Option<(f64, [f64; 2])>,
     },
+    /// A GearTrain.fmu's train.
+    Train {
+        /// The train.
+        sim: Box<TrainSim>,
+        /// Whether its input is a kinematic flange (`coupling.mode = flange`).
+        flange: bool,
+        /// The time and body torque inputs of the last step, for their extrapolation.
+        last: Option<(f64, Vec<f64>)>,
+    },
 }
 
 /// A plant's dynamic state, as owned data.
@@ -56,12 +66,30 @@ pub enum PlantState {
         /// The last step's time and torque inputs.
         last: Option<(f64, [f64; 2])>,
     },
+    /// A train's state and nominal speed.
+    Train {
+        /// The train's state.
+        state: TrainState,
+        /// Its nominal speed, rad/s.
+        speed_rad_s: f64,
+        /// The last step's time and body torque inputs.
+        last: Option<(f64, Vec<f64>)>,
+    },
 }
 
 impl Plant {
-    /// A plant of `params` at rest relative to the input speed, in static equilibrium under
-    /// `inputs`' torques, the input at `inputs[3]`.
-    pub fn new(params: &Params, inputs: Inputs) -> Result<Plant, String> {
+    /// A plant of `spec` with `params` at rest relative to the input speed, in static
+    /// equilibrium under the torque inputs (`inputs`, a train's `torques` per body), the input
+    /// at `inputs[3]`.
+    pub fn new(
+        spec: &Spec,
+        params: &Params,
+        inputs: Inputs,
+        torques: &[f64],
+    ) -> Result<Plant, String> {
+        if let Some((t, _)) = &spec.train {
+            return Self::new_train(t, params, inputs, torques);
+        }
         let mut cfg = params
             .config()
             .map_err(|e| format!("invalid parameters: {e}"))?;
@@ -98,9 +126,88 @@ impl Plant {
         }
     }
 
-    /// Takes the speed and torque inputs now (the input angle is taken at the next step).
-    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), String> {
+    fn new_train(
+        t: &gearphase::train::TrainConfig,
+        params: &Params,
+        inputs: Inputs,
+        torques: &[f64],
+    ) -> Result<Plant, String> {
+        let mut t = t.clone();
+        for (b, x) in t.train.body.iter_mut().zip(torques) {
+            if let Some(bc) = b.boundary.as_mut() {
+                if bc.law == gearphase::train::Law::Torque {
+                    bc.torque_n_m = Some(*x);
+                }
+            }
+        }
+        let input = t.train.input_index();
+        let prescribed = t.train.body[input].boundary.as_ref().map(|b| b.law)
+            == Some(gearphase::train::Law::Speed);
+        let flange = match params.coupling.mode {
+            CouplingMode::PrescribedSpeed => false,
+            CouplingMode::Flange if prescribed => true,
+            CouplingMode::Flange => {
+                return Err(format!(
+                    "coupling.mode = \"flange\" needs the train's input body {:?} at \
+                     prescribed speed (law = \"speed\" in the train file)",
+                    t.train.body[input].name
+                ))
+            }
+            CouplingMode::TorqueDriven => {
+                return Err(
+                    "coupling.mode = \"torque-driven\" is for GearPair.fmu: give a \
+                            train's input body a torque law in its file instead"
+                        .into(),
+                )
+            }
+        };
+        let mut sim = TrainSim::new(&t).map_err(|e| format!("invalid train: {e}"))?;
+        sim.set_speed_rad_s(inputs[0]).map_err(|e| e.to_string())?;
+        let mut st = sim.state().clone();
+        st.nominal_angle_rad = inputs[3];
+        sim.set_state(st).map_err(|e| e.to_string())?;
+        Ok(Plant::Train {
+            sim: Box::new(sim),
+            flange,
+            last: None,
+        })
+    }
+
+    /// Takes the speed and torque inputs now; a flange stage takes the input angle at the
+    /// next step, a train's flange input (angle when `angle_fresh`, and speed) at once.
+    pub fn set_inputs(
+        &mut self,
+        inputs: Inputs,
+        torques: &[f64],
+        angle_fresh: bool,
+    ) -> Result<(), String> {
         match self {
+            Plant::Train { sim, flange, .. } => {
+                for (i, x) in torques.iter().enumerate() {
+                    if sim.model().config().train.body[i]
+                        .boundary
+                        .as_ref()
+                        .map(|b| b.law)
+                        == Some(gearphase::train::Law::Torque)
+                    {
+                        sim.set_body_torque_n_m(i, *x).map_err(|e| e.to_string())?;
+                    }
+                }
+                let r = if *flange {
+                    let input = sim.model().config().train.input_index();
+                    let angle = if angle_fresh {
+                        inputs[3]
+                    } else {
+                        sim.body_angle_rad(input)
+                    };
+                    sim.set_input_motion(angle, inputs[0])
+                } else if inputs[0] != sim.speed_rad_s() {
+                    sim.set_speed_rad_s(inputs[0])
+                } else {
+                    Ok(())
+                };
+                return r.map_err(|e| e.to_string());
+            }
             Plant::Pair { sim, .. } => sim
                 .set_speed_rad_s(inputs[0])
                 .and_then(|()| sim.set_torques(inputs[1], inputs[2])),
@@ -124,9 +231,31 @@ impl Plant {
         params: &Params,
         h: f64,
         inputs: Inputs,
+        torques: &[f64],
         angle_fresh: bool,
     ) -> Result<(), gearphase::SimError> {
         match self {
+            Plant::Train { sim, last, .. } => {
+                let t = sim.state().time_s;
+                if params.coupling.torque_extrapolation == Extrapolation::Linear {
+                    if let Some((t0, x0)) = last.as_ref() {
+                        if t > *t0 {
+                            for (i, (x, x_0)) in torques.iter().zip(x0).enumerate() {
+                                if sim.model().config().train.body[i]
+                                    .boundary
+                                    .as_ref()
+                                    .map(|b| b.law)
+                                    == Some(gearphase::train::Law::Torque)
+                                {
+                                    sim.set_body_torque_ramp(i, *x, (x - x_0) / (t - t0))?;
+                                }
+                            }
+                        }
+                    }
+                }
+                *last = Some((t, torques.to_vec()));
+                sim.advance(h)
+            }
             Plant::Pair { sim, rigid_angle } => {
                 sim.advance(h)?;
                 *rigid_angle += inputs[0] * h;
@@ -177,6 +306,25 @@ impl Plant {
     /// through.
     pub fn output(&self, role: Role, params: &Params, inputs: Inputs, angle_fresh: bool) -> f64 {
         match self {
+            Plant::Train { sim, .. } => match role {
+                Role::Mesh(g, f) => {
+                    let o = sim.mesh(g);
+                    match f {
+                        0 => o.dte_m,
+                        1 => o.dte_velocity_m_s,
+                        2 => o.force_n,
+                        3 => o.stiffness_n_m,
+                        _ => f64::from(o.contact.code()),
+                    }
+                }
+                Role::ShaftTorque(s) => sim.shaft_torque_n_m(s),
+                Role::BodyAngle(i) => sim.body_angle_rad(i),
+                Role::BodySpeed(i) => sim.body_speed_rad_s(i),
+                Role::InputFlangeTorque => {
+                    sim.boundary_torque_n_m(sim.model().config().train.input_index())
+                }
+                _ => f64::NAN,
+            },
             Plant::Pair { sim, rigid_angle } => {
                 let o = sim.outputs();
                 let g = &params.cfg.gear;
@@ -249,6 +397,11 @@ impl Plant {
                 state: *sim.state(),
                 rigid_angle: *rigid_angle,
             },
+            Plant::Train { sim, last, .. } => PlantState::Train {
+                state: sim.state().clone(),
+                speed_rad_s: sim.speed_rad_s(),
+                last: last.clone(),
+            },
             Plant::Stage { sim, last, .. } => PlantState::Stage {
                 state: sim.state().clone(),
                 speed_rad_s: sim.speed_rad_s(),
@@ -258,9 +411,38 @@ impl Plant {
     }
 
     /// A plant of `params` and `inputs` in state `st`, checked whole.
-    pub fn restore(params: &Params, inputs: Inputs, st: &PlantState) -> Result<Plant, String> {
-        let mut plant = Plant::new(params, inputs)?;
+    pub fn restore(
+        spec: &Spec,
+        params: &Params,
+        inputs: Inputs,
+        torques: &[f64],
+        st: &PlantState,
+    ) -> Result<Plant, String> {
+        let mut plant = Plant::new(spec, params, inputs, torques)?;
         match (&mut plant, st) {
+            (
+                Plant::Train { sim, last, .. },
+                PlantState::Train {
+                    state,
+                    speed_rad_s,
+                    last: l,
+                },
+            ) => {
+                if let Some((t, x)) = l {
+                    let max = gearphase::schema::MAX_TORQUE_N_M;
+                    if !(t.is_finite()
+                        && x.len() == torques.len()
+                        && x.iter().all(|v| v.is_finite() && v.abs() <= max))
+                    {
+                        return Err("the last step's torque inputs are out of range".into());
+                    }
+                }
+                sim.set_speed_rad_s(*speed_rad_s)
+                    .map_err(|e| format!("simulation state: {e}"))?;
+                sim.set_state(state.clone())
+                    .map_err(|e| format!("simulation state: {e}"))?;
+                *last = l.clone();
+            }
             (
                 Plant::Pair { sim, rigid_angle },
                 PlantState::Pair {

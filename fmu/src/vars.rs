@@ -82,6 +82,17 @@ pub enum Role {
     OutputFlangeTorque,
     /// A model parameter stored in the core [`Config`].
     Param(Param),
+    /// A train FMU's torque input on body `i`, N m.
+    BodyTorque(usize),
+    /// A train FMU's mesh output: mesh `g`, field 0 DTE, 1 its rate, 2 force, 3 stiffness,
+    /// 4 contact state.
+    Mesh(usize, u8),
+    /// A train FMU's shaft torque, N m.
+    ShaftTorque(usize),
+    /// A train FMU's body total angle, rad.
+    BodyAngle(usize),
+    /// A train FMU's body total speed, rad/s.
+    BodySpeed(usize),
 }
 
 /// A model parameter: a row of the core's schema ([`gearphase::schema`]).
@@ -767,8 +778,15 @@ pub const UNITS: &[UnitDef] = &[
 ];
 
 /// The start value of a variable for the default parameters, formatted for the XML.
-pub fn start_text(var: &Var, params: &Params) -> Option<String> {
+pub fn start_text(var: &Var, params: &Params, spec: &crate::spec::Spec) -> Option<String> {
     let x = match var.role {
+        Role::BodyTorque(i) => spec
+            .train
+            .as_ref()
+            .and_then(|(t, _)| t.train.body.get(i))
+            .and_then(|b| b.boundary.as_ref())
+            .and_then(|b| b.torque_n_m)
+            .unwrap_or(0.0),
         Role::InputSpeed => 0.0,
         Role::InputTorque => params.cfg.load.input_torque_n_m,
         Role::LoadTorque => params.cfg.load_torque_n_m(),

@@ -3,7 +3,8 @@
 
 use std::fmt::Write;
 
-use crate::vars::{enumeration_name, start_text, Causality, Kind, Params, UNITS, VARIABLES};
+use crate::spec::Spec;
+use crate::vars::{enumeration_name, start_text, Causality, Kind, Params, UNITS};
 use gearphase::schema::{self, Kind as SchemaKind};
 
 /// The FMU's model identifier (the name of the shared library).
@@ -27,10 +28,17 @@ fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
 
 /// The body of the description without the GUID; the GUID is a hash of it, so any change of
 /// a variable changes the GUID.
-fn body() -> String {
+fn body(spec: &Spec) -> String {
     let params = Params::default();
+    let vars = &spec.variables;
+    let used = |t: &str| vars.iter().any(|v| v.enumeration.as_deref() == Some(t));
     let mut s = String::new();
-    s.push_str("  <CoSimulation modelIdentifier=\"GearPair\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
+    let _ = write!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool",
+        esc(&spec.model_identifier)
+    );
+    s.push_str("=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
     s.push_str("  <UnitDefinitions>\n");
     for (name, [kg, m, sec, rad], factor, displays) in UNITS {
         let mut base = String::new();
@@ -56,6 +64,9 @@ fn body() -> String {
     s.push_str("  <TypeDefinitions>\n");
     for f in schema::FIELDS {
         if let SchemaKind::Choice(names) = f.kind {
+            if !used(&enumeration_name(f)) {
+                continue;
+            }
             let _ = writeln!(
                 s,
                 "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
@@ -70,6 +81,9 @@ fn body() -> String {
     }
     for f in schema::train::COUPLING {
         if let SchemaKind::Choice(names) = f.kind {
+            if !used(&crate::vars::coupling_enumeration(f)) {
+                continue;
+            }
             let _ = writeln!(
                 s,
                 "    <SimpleType name=\"{}\" description=\"coupling.{}\">\n      <Enumeration>",
@@ -90,7 +104,7 @@ fn body() -> String {
     s.push_str("  </LogCategories>\n");
     s.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"0.1\" stepSize=\"1e-4\"/>\n");
     s.push_str("  <ModelVariables>\n");
-    for (i, v) in VARIABLES.iter().enumerate() {
+    for (i, v) in vars.iter().enumerate() {
         let (causality, variability, initial) = match v.causality {
             Causality::Independent => ("independent", "continuous", None),
             Causality::Input => ("input", "continuous", None),
@@ -143,13 +157,13 @@ fn body() -> String {
         if let Some(x) = v.max {
             let _ = write!(s, " max=\"{}\"", fmt_num(x));
         }
-        if let Some(st) = start_text(v, &params) {
+        if let Some(st) = start_text(v, &params, spec) {
             let _ = write!(s, " start=\"{st}\"");
         }
         s.push_str("/>\n    </ScalarVariable>\n");
     }
     s.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    let outputs: Vec<usize> = VARIABLES
+    let outputs: Vec<usize> = vars
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
@@ -158,10 +172,10 @@ fn body() -> String {
     for i in &outputs {
         // Direct dependencies within a communication point: the inputs an output passes
         // through (none for the outputs of the state).
-        let deps: Vec<String> = VARIABLES[i - 1]
+        let deps: Vec<String> = vars[i - 1]
             .depends
             .iter()
-            .filter_map(|r| VARIABLES.iter().position(|v| v.role == *r))
+            .filter_map(|r| vars.iter().position(|v| v.role == *r))
             .map(|k| (k + 1).to_string())
             .collect();
         let kinds = vec!["dependent"; deps.len()].join(" ");
@@ -179,9 +193,18 @@ fn body() -> String {
     s
 }
 
-/// The GUID: a 128-bit hash of the description's body, formatted as a UUID.
+/// The GUID of GearPair.fmu.
 pub fn guid() -> String {
-    let b = body();
+    guid_of(&crate::spec::PAIR)
+}
+
+/// The GUID of `spec`: a 128-bit hash of its description's body (and of a train FMU's train
+/// file), formatted as a UUID.
+pub fn guid_of(spec: &Spec) -> String {
+    let mut b = body(spec);
+    if let Some((_, text)) = &spec.train {
+        b.push_str(text);
+    }
     let h1 = fnv1a(0xcbf2_9ce4_8422_2325, b.as_bytes());
     let h2 = fnv1a(0x8422_2325_cbf2_9ce4, b.as_bytes());
     format!(
@@ -194,12 +217,39 @@ pub fn guid() -> String {
     )
 }
 
-/// The complete modelDescription.xml.
+/// The complete modelDescription.xml of GearPair.fmu.
 pub fn model_description() -> String {
+    model_description_of(&crate::spec::PAIR)
+}
+
+/// The complete modelDescription.xml of `spec`.
+pub fn model_description_of(spec: &Spec) -> String {
+    let (name, description) = match &spec.train {
+        None => (
+            "GearPair".to_string(),
+            format!(
+                "Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh \
+                 damping (gearphase {}); optional half-pitch phasing gear",
+                env!("CARGO_PKG_VERSION")
+            ),
+        ),
+        Some((t, _)) => (
+            spec.model_identifier.clone(),
+            format!(
+                "Torsional gear train of {} bodies, {} shafts and {} meshes with time-varying \
+                 mesh stiffness, backlash and damping (gearphase {})",
+                t.train.body.len(),
+                t.train.shaft.len(),
+                t.train.mesh.len(),
+                env!("CARGO_PKG_VERSION")
+            ),
+        ),
+    };
     format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" modelName=\"GearPair\" guid=\"{}\" description=\"Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase {}); optional half-pitch phasing gear\" generationTool=\"gearphase\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n{}</fmiModelDescription>\n",
-        guid(),
-        env!("CARGO_PKG_VERSION"),
-        body()
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{}\" description=\"{}\" generationTool=\"gearphase\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n{}</fmiModelDescription>\n",
+        esc(&name),
+        guid_of(spec),
+        esc(&description),
+        body(spec)
     )
 }

@@ -12,7 +12,7 @@ use std::process::Command;
 use gearphase_fmu::instance::{Instance, Status};
 use gearphase_fmu::vars::{Causality, Kind, VARIABLES};
 
-const USAGE: &str = "usage: cargo xtask fmu [--out PATH]\n\n  fmu   build the release cdylib and package target/fmu/GearPair.fmu\n        (modelDescription.xml, binaries/linux64/GearPair.so, documentation/,\n        sources/GearPair.h, extra/reference/ with a reference result)";
+const USAGE: &str = "usage: cargo xtask fmu [--out PATH] [--train FILE.toml [--name ID]]\n\n  fmu   build the release cdylib and package target/fmu/GearPair.fmu\n        (modelDescription.xml, binaries/linux64/GearPair.so, documentation/,\n        sources/GearPair.h, extra/reference/ with a reference result), then\n        target/fmu/TwoStage.ssp (examples/trains/gearbox.toml as two chained\n        GearPair.fmu stages) and target/fmu/GearTrain.fmu (the same train as one FMU)\n\n  --train FILE.toml   package only the gear train FILE as target/fmu/ID.fmu\n  --name ID           its model identifier (default GearTrain)\n  --out PATH          where the one FMU goes";
 
 fn main() {
     if let Err(e) = run() {
@@ -30,29 +30,55 @@ fn root() -> PathBuf {
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("fmu") => {
-            let out = match args.get(1).map(String::as_str) {
-                Some("--out") => PathBuf::from(args.get(2).context("--out needs a path")?),
-                Some(other) => bail!("unknown argument {other:?}\n{USAGE}"),
-                None => target_dir().join("fmu/GearPair.fmu"),
-            };
-            fmu(&out)
+    if args.first().map(String::as_str) != Some("fmu") {
+        eprintln!("{USAGE}");
+        std::process::exit(2);
+    }
+    let (mut out, mut train, mut name) = (None, None, "GearTrain".to_string());
+    let mut it = args[1..].iter();
+    while let Some(a) = it.next() {
+        let mut value = || {
+            it.next()
+                .with_context(|| format!("{a} needs a value\n{USAGE}"))
+        };
+        match a.as_str() {
+            "--out" => out = Some(PathBuf::from(value()?)),
+            "--train" => train = Some(PathBuf::from(value()?)),
+            "--name" => name = value()?.clone(),
+            other => bail!("unknown argument {other:?}\n{USAGE}"),
         }
-        _ => {
-            eprintln!("{USAGE}");
-            std::process::exit(2);
+    }
+    if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        || name.is_empty()
+        || name.starts_with(|c: char| c.is_ascii_digit())
+    {
+        bail!("--name {name:?}: a model identifier is letters, digits and '_', not starting with a digit");
+    }
+    let binary = build()?;
+    let dir = target_dir().join("fmu");
+    match train {
+        Some(file) => {
+            let out = out.unwrap_or_else(|| dir.join(format!("{name}.fmu")));
+            train_fmu(&out, &file, &name, &binary)
+        }
+        None => {
+            let out = out.unwrap_or_else(|| dir.join("GearPair.fmu"));
+            fmu(&out, &binary)?;
+            let fmu_bytes = std::fs::read(&out)?;
+            two_stage_ssp(&out.with_file_name("TwoStage.ssp"), &fmu_bytes)?;
+            let gearbox = root().join("examples/trains/gearbox.toml");
+            train_fmu(
+                &out.with_file_name("GearTrain.fmu"),
+                &gearbox,
+                "GearTrain",
+                &binary,
+            )
         }
     }
 }
 
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target"))
-}
-
-fn fmu(out: &Path) -> Result<()> {
+/// Builds the release library and returns its bytes.
+fn build() -> Result<Vec<u8>> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(root())
@@ -63,7 +89,81 @@ fn fmu(out: &Path) -> Result<()> {
         bail!("cargo build of gearphase-fmu failed");
     }
     let so = target_dir().join("fmu/libgearphase_fmu.so");
-    let binary = std::fs::read(&so).with_context(|| format!("reading {}", so.display()))?;
+    std::fs::read(&so).with_context(|| format!("reading {}", so.display()))
+}
+
+/// Writes a zip archive of `files` (name, bytes) at `out`, atomically.
+fn write_zip(out: &Path, files: &[(&str, &[u8])]) -> Result<()> {
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = out.with_extension("partial");
+    {
+        let file =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        let mut zip = zip::ZipWriter::new(file);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        for (name, data) in files {
+            zip.start_file(*name, opts)?;
+            zip.write_all(data)?;
+        }
+        zip.finish()?;
+    }
+    std::fs::rename(&tmp, out)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// GearTrain.fmu of the train in `file`: the same library under the name `id`, the train in
+/// resources/train.toml, a description generated from the train.
+fn train_fmu(out: &Path, file: &Path, id: &str, binary: &[u8]) -> Result<()> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let spec = gearphase_fmu::spec::Spec::train(&text, id)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let md = gearphase_fmu::xml::model_description_of(&spec);
+    let doc = documentation_of(
+        id,
+        &spec.variables,
+        &format!(
+            "<p>FMI 2.0 Co-Simulation unit of the gear train of <code>{}</code> (in \
+         <code>resources/train.toml</code>), from gearphase. Inputs hold over each doStep \
+         (<code>coupling.torque_extrapolation = linear</code> extrapolates the torque inputs \
+         from the last two communication points). <code>coupling.mode</code>: \
+         <code>prescribed-speed</code> (default: <code>input_speed</code> is the input \
+         body's commanded speed) or <code>flange</code> (the input body, which must be at \
+         prescribed speed in the file, follows <code>input_angle</code> and \
+         <code>input_speed</code> from upstream: a new <code>input_angle</code> is taken at \
+         once, and the angle is integrated from the speed while none comes; \
+         <code>input_flange_torque</code> is the torque delivered into the train there). \
+         Each body with a constant torque in the file has a torque input; the file's value is \
+         its start value. Angles and speeds are total.</p>",
+            file.file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        ),
+    );
+    let so = format!("binaries/linux64/{id}.so");
+    write_zip(
+        out,
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            (&so, binary),
+            ("resources/train.toml", text.as_bytes()),
+            ("resources/model_identifier.txt", id.as_bytes()),
+            ("documentation/index.html", doc.as_bytes()),
+        ],
+    )
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target"))
+}
+
+fn fmu(out: &Path, binary: &[u8]) -> Result<()> {
     let shipped = std::fs::read_to_string(root().join("modelDescription.xml"))
         .context("reading modelDescription.xml")?;
     if shipped != gearphase_fmu::xml::model_description() {
@@ -72,35 +172,18 @@ fn fmu(out: &Path) -> Result<()> {
     let header = std::fs::read_to_string(root().join("fmu/include/GearPair.h"))
         .context("reading fmu/include/GearPair.h")?;
     let (ref_csv, ref_in, ref_opt) = reference_result()?;
-
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    let tmp = out.with_extension("fmu.partial");
-    {
-        let file =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        let mut zip = zip::ZipWriter::new(file);
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated);
-        let mut add = |name: &str, data: &[u8]| -> Result<()> {
-            zip.start_file(name, opts)?;
-            zip.write_all(data)?;
-            Ok(())
-        };
-        add("modelDescription.xml", shipped.as_bytes())?;
-        add("binaries/linux64/GearPair.so", &binary)?;
-        add("documentation/index.html", documentation().as_bytes())?;
-        add("sources/GearPair.h", header.as_bytes())?;
-        add("extra/reference/GearPair_ref.csv", ref_csv.as_bytes())?;
-        add("extra/reference/GearPair_in.csv", ref_in.as_bytes())?;
-        add("extra/reference/GearPair_ref.opt", ref_opt.as_bytes())?;
-        zip.finish()?;
-    }
-    std::fs::rename(&tmp, out)?;
-    println!("wrote {}", out.display());
-    let fmu_bytes = std::fs::read(out)?;
-    two_stage_ssp(&out.with_file_name("TwoStage.ssp"), &fmu_bytes)
+    write_zip(
+        out,
+        &[
+            ("modelDescription.xml", shipped.as_bytes()),
+            ("binaries/linux64/GearPair.so", binary),
+            ("documentation/index.html", documentation().as_bytes()),
+            ("sources/GearPair.h", header.as_bytes()),
+            ("extra/reference/GearPair_ref.csv", ref_csv.as_bytes()),
+            ("extra/reference/GearPair_in.csv", ref_in.as_bytes()),
+            ("extra/reference/GearPair_ref.opt", ref_opt.as_bytes()),
+        ],
+    )
 }
 
 /// Writes the SSP of the two-stage gearbox (examples/trains/gearbox.toml) at 3000 rpm and a
@@ -112,22 +195,13 @@ fn two_stage_ssp(out: &Path, fmu: &[u8]) -> Result<()> {
     let train = gearphase::train::TrainConfig::from_toml_str(&text, &path.display().to_string())?;
     let speed = gearphase::params::rpm_to_rad_s(3000.0);
     let ssd = ssp::system_structure(&train, "TwoStage", speed, 1e-5)?;
-    let tmp = out.with_extension("ssp.partial");
-    {
-        let file =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        let mut zip = zip::ZipWriter::new(file);
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated);
-        zip.start_file("SystemStructure.ssd", opts)?;
-        zip.write_all(ssd.as_bytes())?;
-        zip.start_file("resources/GearPair.fmu", opts)?;
-        zip.write_all(fmu)?;
-        zip.finish()?;
-    }
-    std::fs::rename(&tmp, out)?;
-    println!("wrote {}", out.display());
-    Ok(())
+    write_zip(
+        out,
+        &[
+            ("SystemStructure.ssd", ssd.as_bytes()),
+            ("resources/GearPair.fmu", fmu),
+        ],
+    )
 }
 
 /// The reference result: 3000 rpm from rest, 0.1 s at a 1e-4 s communication step, computed
@@ -176,12 +250,13 @@ fn reference_result() -> Result<(String, String, String)> {
     Ok((csv, input, opt))
 }
 
-fn documentation() -> String {
+/// documentation/index.html of an FMU: `intro` (HTML), then its variables.
+fn documentation_of(id: &str, vars: &[gearphase_fmu::vars::Var], intro: &str) -> String {
     let mut rows = String::new();
-    for v in VARIABLES.iter() {
+    for v in vars {
         rows.push_str(&format!(
             "<tr><td>{}</td><td>{}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td></tr>\n",
-            v.name,
+            v.name.replace('<', "&lt;"),
             v.vr,
             v.kind,
             v.causality,
@@ -190,6 +265,10 @@ fn documentation() -> String {
         ));
     }
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>GearPair.fmu</title>\n<style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}td,th{{border:1px solid #bbb;padding:3px 6px}}table{{border-collapse:collapse}}</style></head><body>\n<h1>GearPair.fmu</h1>\n<p>FMI 2.0 Co-Simulation unit of a torsional spur gear pair with time-varying rectangular mesh stiffness, backlash and mesh damping (the gearphase model), optionally a half-pitch phasing gear. Inputs hold over each doStep; the internal solver advances at <code>solver.step_s</code> (<code>solver.method</code>: the fixed-step RK5, the reference mode or the exact event-driven solver) with a last partial step when the communication step is not a multiple. The mesh phase integrates <code>input_speed</code>, so speed changes are continuous. Parameters are the rows of the gearphase parameter schema, named by their TOML paths (same units and ranges as the command line and the ROS node); they are fixed after initialization; the start state is static equilibrium under the input torques.</p>\n<p>FMU states are owned data, serializable (versioned, checked whole on load: a refused state leaves the instance unchanged). Many instances may live in one process. One <code>fmi2DoStep</code> takes at most 1e7 internal solver steps (100 s of simulated time at the default step); a longer communication step is refused at once with a logged reason and the instance unchanged.</p>\n<table><tr><th>name</th><th>value reference</th><th>type</th><th>causality</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n<p>A reference result (3000 rpm from rest, 0.1 s, 1e-4 s communication step) is in <code>extra/reference/</code>.</p>\n</body></html>\n"
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{id}.fmu</title>\n<style>body{{font-family:sans-serif;max-width:1000px;margin:2em auto}}td,th{{border:1px solid #bbb;padding:3px 6px}}table{{border-collapse:collapse}}</style></head><body>\n<h1>{id}.fmu</h1>\n{intro}\n<p>FMU states are owned data, serializable (versioned, checked whole on load: a refused state leaves the instance unchanged). Many instances may live in one process. One <code>fmi2DoStep</code> takes at most 1e7 internal solver steps; a longer communication step is refused at once with a logged reason and the instance unchanged.</p>\n<table><tr><th>name</th><th>value reference</th><th>type</th><th>causality</th><th>unit</th><th>description</th></tr>\n{rows}</table>\n</body></html>\n"
     )
+}
+
+fn documentation() -> String {
+    documentation_of("GearPair", &VARIABLES, "<p>FMI 2.0 Co-Simulation unit of a torsional spur gear pair with time-varying rectangular mesh stiffness, backlash and mesh damping (the gearphase model), optionally a half-pitch phasing gear. Inputs hold over each doStep; the internal solver advances at <code>solver.step_s</code> (<code>solver.method</code>: the fixed-step RK5, the reference mode or the exact event-driven solver) with a last partial step when the communication step is not a multiple. Parameters are the rows of the gearphase parameter schema, named by their TOML paths (same units and ranges as the command line and the ROS node); they are fixed after initialization; the start state is static equilibrium under the input torques. Enumeration parameters also have an Integer twin <code>NAME_code</code> (items numbered from 1) for masters without FMI Enumerations.</p>\n<h2>Coupling modes (<code>coupling.mode</code>)</h2>\n<table><tr><th>mode</th><th>inputs read</th><th>model</th></tr>\n<tr><td>prescribed-speed (default)</td><td>input_speed, input_torque, load_torque</td><td>The paper's pair: the speed is commanded, the mesh phase integrates it, the angles are vibrations about the rigid rotation.</td></tr>\n<tr><td>flange</td><td>input_angle, input_speed, load_torque</td><td>Input flange kinematic: an input shaft (coupling.shaft_stiffness_n_m_rad, coupling.shaft_damping_n_m_s_rad) from the flange to the pinion (I1 + Ii); its torque is input_flange_torque (a direct feedthrough of input_angle and input_speed). Output flange torque-driven: load_torque against the gear (I2 + Io); output_angle, output_speed out. The mesh phase follows the pinion's actual angle. Set Ii or Io to 0 when a neighbour owns that inertia. A new input_angle starts the next step's flange there; while none comes the FMU integrates input_speed, so the head of a chain needs only a constant input_speed.</td></tr>\n<tr><td>torque-driven</td><td>input_torque, load_torque</td><td>Torque in at both flanges, angles and speeds out (input_speed is only the initial speed); the mesh phase follows the pinion's actual angle.</td></tr></table>\n<p>Chain stages with plain connections: <code>s1.output_angle -> s2.input_angle</code>, <code>s1.output_speed -> s2.input_speed</code>, <code>s2.input_flange_torque -> s1.load_torque</code>. With <code>coupling.torque_extrapolation = linear</code> the torque inputs are extrapolated from the last two communication points (second-order coupling). Setting an input the mode does not read to a new value after initialization is refused with fmi2Error (it would be ignored silently otherwise); setting it to the value it holds is accepted.</p>\n<p>A reference result (3000 rpm from rest, 0.1 s, 1e-4 s communication step) is in <code>extra/reference/</code>.</p>")
 }
