@@ -381,14 +381,17 @@ impl Instance {
                 }
             };
             if let Err(e) = checked {
-                let m = format!("{e}; refused, the previous value stays");
+                let m = format!(
+                    "{e}; refused at t = {}, the previous value stays",
+                    self.time
+                );
                 return self.error(&m);
             }
             if self.phase == Phase::StepComplete {
                 if let Some(why) = self.not_an_input(var.role, *x) {
                     let m = format!(
-                        "{} = {x} refused, the previous value stays: {why}",
-                        var.name
+                        "{} = {x} refused at t = {}, the previous value stays: {why}",
+                        var.name, self.time
                     );
                     return self.error(&m);
                 }

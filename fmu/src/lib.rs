@@ -3,8 +3,12 @@
 //! - [`vars`]: the one variable table; dispatch, modelDescription.xml and the GUID follow it;
 //! - [`xml`]: modelDescription.xml generated from the table;
 //! - [`instance`]: one instance in safe Rust (state machine, values, FMU states);
+//! - [`spec`]: what the FMU is (GearPair, or a GearTrain of one train file);
+//! - [`plant`]: what an instance simulates, by coupling mode;
+//! - [`chain`]: an in-process master for chained flange stages;
 //! - `ffi`: the C ABI, every body inside a panic boundary.
 
+pub mod chain;
 pub mod ffi;
 pub mod instance;
 pub mod plant;

@@ -1,0 +1,124 @@
+//! A small in-process master for a chain of GearPair instances in the flange coupling (the
+//! stages of [`gearphase::train::coupling::chain_stages`]): the same plain connections a
+//! master that connects FMUs makes, exchanged in Gauss-Seidel order (stage k+1's input flange
+//! from stage k's output, then stage k's load from stage k+1's input flange torque, a direct
+//! feedthrough), then every stage steps. For tests, benchmarks and Rust users who want the
+//! chained stages without an external master.
+
+use gearphase::train::coupling::ChainStage;
+
+use crate::instance::{Instance, Status};
+use crate::vars::{Causality, Params, Role, VARIABLES};
+
+/// Chained stages and their communication step.
+pub struct Chain {
+    stages: Vec<Instance>,
+    h: f64,
+    time: f64,
+}
+
+fn var(name: &str) -> Result<(u32, crate::vars::Kind), String> {
+    VARIABLES
+        .iter()
+        .find(|v| v.name == name)
+        .map(|v| (v.vr, v.kind))
+        .ok_or_else(|| format!("no variable {name}"))
+}
+
+fn check(s: Status, what: &str) -> Result<(), String> {
+    if s == Status::Ok {
+        Ok(())
+    } else {
+        Err(format!("{what}: {s:?}"))
+    }
+}
+
+/// Sets variable `name` of `i`.
+fn set(i: &mut Instance, name: &str, x: f64) -> Result<(), String> {
+    let (vr, kind) = var(name)?;
+    check(i.set(&[vr], kind, &[x]), &format!("setting {name} = {x}"))
+}
+
+/// Reads variable `name` of `i`.
+fn get(i: &mut Instance, name: &str) -> Result<f64, String> {
+    let (vr, kind) = var(name)?;
+    let mut out = [f64::NAN];
+    check(i.get(&[vr], kind, &mut out), &format!("reading {name}"))?;
+    Ok(out[0])
+}
+
+impl Chain {
+    /// Initialised instances of `stages`, the head at input speed `speed` rad/s (each stage at
+    /// its ratio of it, every input flange where its upstream output is), communicating every
+    /// `h` s. Errors name the stage and the call that failed.
+    pub fn new(stages: &[ChainStage], speed: f64, h: f64) -> Result<Chain, String> {
+        let mut out: Vec<Instance> = Vec::new();
+        let (mut w, mut angle) = (speed, 0.0);
+        for (k, st) in stages.iter().enumerate() {
+            let at = |e: String| format!("stage {}: {e}", k + 1);
+            let mut i = Instance::new(&format!("stage{}", k + 1), Box::new(|_, _, _| {}), false);
+            check(i.setup_experiment(0.0, None), "setup").map_err(at)?;
+            check(i.enter_initialization(), "initialization").map_err(at)?;
+            let params = Params::from_config(&st.config, st.coupling);
+            for v in VARIABLES.iter() {
+                if let (Causality::Parameter, Role::Param(p)) = (v.causality, v.role) {
+                    check(i.set(&[v.vr], v.kind, &[params.get(p)]), &v.name).map_err(at)?;
+                }
+            }
+            set(&mut i, "input_speed", w).map_err(at)?;
+            set(&mut i, "input_angle", angle).map_err(at)?;
+            set(&mut i, "load_torque", st.config.load_torque_n_m()).map_err(at)?;
+            angle = get(&mut i, "output_angle").map_err(at)?;
+            let g = &st.config.gear;
+            w *= g.base_radius_pinion_m / g.base_radius_gear_m;
+            out.push(i);
+        }
+        for (k, i) in out.iter_mut().enumerate() {
+            check(i.exit_initialization(), "exit initialization")
+                .map_err(|e| format!("stage {}: {e}", k + 1))?;
+        }
+        Ok(Chain {
+            stages: out,
+            h,
+            time: 0.0,
+        })
+    }
+
+    /// One communication step: the exchange, then every stage steps. An error names the stage
+    /// (a diverged stage reports fmi2Error).
+    pub fn step(&mut self) -> Result<(), String> {
+        for k in 1..self.stages.len() {
+            let (up, down) = self.stages.split_at_mut(k);
+            let (s1, s2) = (&mut up[k - 1], &mut down[0]);
+            set(s2, "input_angle", get(s1, "output_angle")?)?;
+            set(s2, "input_speed", get(s1, "output_speed")?)?;
+            set(s1, "load_torque", get(s2, "input_flange_torque")?)?;
+        }
+        for (k, s) in self.stages.iter_mut().enumerate() {
+            check(s.do_step(self.time, self.h), "doStep")
+                .map_err(|e| format!("stage {} at t = {}: {e}", k + 1, self.time))?;
+        }
+        self.time += self.h;
+        Ok(())
+    }
+
+    /// Sets the head's input speed, rad/s (held from the next step on; its angle integrates it).
+    pub fn set_speed(&mut self, speed: f64) -> Result<(), String> {
+        let head = self.stages.first_mut().ok_or("no stages")?;
+        set(head, "input_speed", speed)
+    }
+
+    /// Variable `name` of stage `k` (from 0).
+    pub fn get(&mut self, k: usize, name: &str) -> Result<f64, String> {
+        let i = self
+            .stages
+            .get_mut(k)
+            .ok_or_else(|| format!("no stage {}", k + 1))?;
+        get(i, name)
+    }
+
+    /// Communication time now, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+}
