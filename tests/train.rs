@@ -570,3 +570,114 @@ fn a_train_starts_in_static_equilibrium() {
     );
     assert!(sim.state().rate_rad_s.iter().all(|&w| w == 0.0));
 }
+
+fn gearbox() -> TrainConfig {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/trains/gearbox.toml"
+    ))
+    .unwrap();
+    TrainConfig::from_toml_str(&text, "gearbox.toml").unwrap()
+}
+
+/// Driving the input kinematically along the motion it has at prescribed speed changes
+/// nothing: `set_input_motion` at the held speed and the integrated angle every step equals
+/// the plain run to round-off (1e-12 relative; the driven run takes the six-stage path, the
+/// plain one the cached maps: the same formula). A refused input changes nothing.
+#[test]
+fn input_motion_along_the_prescribed_one_is_the_prescribed_run() {
+    let cfg = gearbox();
+    let w = 400.0;
+    let (mut a, mut b) = (TrainSim::new(&cfg).unwrap(), TrainSim::new(&cfg).unwrap());
+    a.set_speed_rad_s(w).unwrap();
+    b.set_speed_rad_s(w).unwrap();
+    for k in 0..5000 {
+        let angle = b.body_angle_rad(0);
+        b.set_input_motion(angle, w).unwrap();
+        a.step().unwrap();
+        b.step().unwrap();
+        if k % 500 == 0 {
+            for g in 0..2 {
+                let (x, y) = (a.dte_m(g), b.dte_m(g));
+                assert!(
+                    (x - y).abs() <= 1e-12 * x.abs(),
+                    "step {k} mesh {g}: {x} vs {y}"
+                );
+            }
+        }
+    }
+    let before = b.state().clone();
+    for (angle, speed) in [(f64::NAN, w), (0.0, f64::INFINITY), (2e12, w), (0.0, 2e5)] {
+        assert!(b.set_input_motion(angle, speed).is_err());
+        assert_eq!(b.state(), &before);
+    }
+    // A train whose input is free has no kinematic input.
+    let mut m = TrainSim::new(&motor_line()).unwrap();
+    assert!(m.set_input_motion(0.0, 10.0).is_err());
+}
+
+/// Reference: the same run without re-centring. `recentre` moves the coordinates, not the
+/// bodies: every DTE, total speed and mesh phase agrees to round-off (1e-9 relative on the
+/// DTE, whose digits the deviations' size limits) after a run-up of a free train.
+#[test]
+fn recentring_changes_nothing_physical() {
+    let mut cfg = motor_line();
+    cfg.train.mesh[0].phase = gearphase::train::PhaseSource::DriverAngle;
+    let (mut a, mut b) = (TrainSim::new(&cfg).unwrap(), TrainSim::new(&cfg).unwrap());
+    for k in 0..20_000 {
+        if k % 100 == 0 {
+            assert!(b.recentre());
+        }
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    let (x, y) = (a.dte_m(0), b.dte_m(0));
+    assert!((x - y).abs() <= 1e-9 * x.abs(), "{x} vs {y}");
+    for i in 0..cfg.train.body.len() {
+        let (u, v) = (a.body_speed_rad_s(i), b.body_speed_rad_s(i));
+        assert!(
+            (u - v).abs() <= 1e-9 * u.abs().max(1.0),
+            "body {i}: {u} vs {v}"
+        );
+    }
+    assert!((a.state().mesh_phase[0] - b.state().mesh_phase[0]).abs() < 1e-9);
+    // With a body at prescribed speed the coordinates stay on it.
+    assert!(!TrainSim::new(&gearbox()).unwrap().recentre());
+}
+
+/// `set_state` takes a state of the same train and refuses, changing nothing, one of the wrong
+/// size, with a NaN, a phase outside [0, 1), or a deviation on a body at prescribed speed.
+#[test]
+fn set_state_refuses_what_does_not_fit() {
+    let cfg = gearbox();
+    let mut s = TrainSim::new(&cfg).unwrap();
+    s.set_speed_rad_s(300.0).unwrap();
+    s.advance(1e-3).unwrap();
+    let good = s.state().clone();
+    let mut bads = Vec::new();
+    let mut v = good.clone();
+    v.angle_rad.pop();
+    bads.push(v);
+    let mut v = good.clone();
+    v.rate_rad_s[2] = f64::NAN;
+    bads.push(v);
+    let mut v = good.clone();
+    v.mesh_phase[1] = 1.0;
+    bads.push(v);
+    let mut v = good.clone();
+    v.angle_rad[0] = 1e-3;
+    bads.push(v);
+    let mut v = good.clone();
+    v.angle_rad[1] = 1e3;
+    bads.push(v);
+    for bad in bads {
+        assert!(s.set_state(bad).is_err());
+        assert_eq!(s.state(), &good);
+    }
+    let mut t = TrainSim::new(&cfg).unwrap();
+    t.set_speed_rad_s(300.0).unwrap();
+    t.set_state(good.clone()).unwrap();
+    s.advance(1e-3).unwrap();
+    t.advance(1e-3).unwrap();
+    assert_eq!(s.state(), t.state());
+}
