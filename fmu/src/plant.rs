@@ -1,6 +1,6 @@
 //! What an instance simulates, by coupling mode: the pair itself (`prescribed-speed`, the
 //! core's [`Simulation`]) or the stage's train (`flange`, `torque-driven`, the core's
-//! [`TrainSim`] of [`Coupling::stage`]). One interface for inputs, steps, outputs and saved
+//! [`TrainSim`] of [`gearphase::train::coupling::Coupling::stage`]). One interface for inputs, steps, outputs and saved
 //! states, so the instance's state machine does not care which.
 
 use serde::{Deserialize, Serialize};
