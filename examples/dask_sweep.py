@@ -36,18 +36,22 @@ def enumeration_item(md, variable, item):
     return next(i.value for i in var.declaredType.items if i.name == item)
 
 
-def staircase(fmu_path, phasing, cr, zeta, rpms, dwell=0.05, step=1e-4):
-    """AC RMS DTE (m) at each speed of `rpms`, one FMU run from rest with the speed stepped up."""
+def open_slave(fmu_path, name):
+    """The FMU's model description, its value references by name, and an instantiated slave."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
     md = read_model_description(fmu_path)
-    vr = value_references(md)
-    gear = enumeration_item(md, "mesh.gear", "phasing" if phasing else "normal")
-    unzipdir = extract(fmu_path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="GearPair",
-                    instanceName="study")
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu_path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
     fmu.instantiate()
+    return md, value_references(md), fmu
+
+
+def staircase(fmu_path, phasing, cr, zeta, rpms, dwell=0.05, step=1e-4):
+    """AC RMS DTE (m) at each speed of `rpms`, one FMU run from rest with the speed stepped up."""
+    md, vr, fmu = open_slave(fmu_path, "study")
+    gear = enumeration_item(md, "mesh.gear", "phasing" if phasing else "normal")
     try:
         fmu.setupExperiment(startTime=0.0)
         fmu.setInteger([vr["mesh.gear"]], [int(gear)])
@@ -75,16 +79,8 @@ def staircase(fmu_path, phasing, cr, zeta, rpms, dwell=0.05, step=1e-4):
 def train_staircase(fmu_path, load, rpms, dwell=0.05, step=1e-5, load_input="gear_2.torque"):
     """Every mesh's AC RMS DTE (m) at each speed of `rpms` for a GearTrain.fmu, its torque input
     `load_input` at `load` N m; one run, the speed stepped up, the second half of each dwell."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    md = read_model_description(fmu_path)
-    vr = value_references(md)
+    md, vr, fmu = open_slave(fmu_path, "train")
     dtes = [v.name for v in md.modelVariables if v.name.endswith(".dte")]
-    unzipdir = extract(fmu_path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="train")
-    fmu.instantiate()
     try:
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()

@@ -77,6 +77,26 @@ pub enum PlantState {
     },
 }
 
+/// A simulation of train `t` in static equilibrium turning rigidly at `inputs[0]`, its input
+/// at angle `inputs[3]`.
+fn rotating(t: &gearphase::train::TrainConfig, inputs: Inputs) -> Result<TrainSim, String> {
+    let mut sim = TrainSim::new(t).map_err(|e| format!("invalid parameters: {e}"))?;
+    sim.set_speed_rad_s(inputs[0]).map_err(|e| e.to_string())?;
+    let mut st = sim.state().clone();
+    st.nominal_angle_rad = inputs[3];
+    sim.set_state(st).map_err(|e| e.to_string())?;
+    Ok(sim)
+}
+
+/// Whether body `i` of `sim`'s train has a constant-torque law (a torque input).
+fn torque_body(sim: &TrainSim, i: usize) -> bool {
+    sim.model().config().train.body[i]
+        .boundary
+        .as_ref()
+        .map(|b| b.law)
+        == Some(gearphase::train::Law::Torque)
+}
+
 impl Plant {
     /// A plant of `spec` with `params` at rest relative to the input speed, in static
     /// equilibrium under the torque inputs (`inputs`, a train's `torques` per body), the input
@@ -111,18 +131,11 @@ impl Plant {
                     rigid_angle: inputs[3],
                 })
             }
-            Some(t) => {
-                let mut sim = TrainSim::new(&t).map_err(|e| format!("invalid parameters: {e}"))?;
-                sim.set_speed_rad_s(inputs[0]).map_err(|e| e.to_string())?;
-                let mut st = sim.state().clone();
-                st.nominal_angle_rad = inputs[3];
-                sim.set_state(st).map_err(|e| e.to_string())?;
-                Ok(Plant::Stage {
-                    sim: Box::new(sim),
-                    bodies: params.coupling.bodies(),
-                    last: None,
-                })
-            }
+            Some(t) => Ok(Plant::Stage {
+                sim: Box::new(rotating(&t, inputs)?),
+                bodies: params.coupling.bodies(),
+                last: None,
+            }),
         }
     }
 
@@ -161,13 +174,8 @@ impl Plant {
                 )
             }
         };
-        let mut sim = TrainSim::new(&t).map_err(|e| format!("invalid train: {e}"))?;
-        sim.set_speed_rad_s(inputs[0]).map_err(|e| e.to_string())?;
-        let mut st = sim.state().clone();
-        st.nominal_angle_rad = inputs[3];
-        sim.set_state(st).map_err(|e| e.to_string())?;
         Ok(Plant::Train {
-            sim: Box::new(sim),
+            sim: Box::new(rotating(&t, inputs)?),
             flange,
             last: None,
         })
@@ -241,12 +249,7 @@ impl Plant {
                     if let Some((t0, x0)) = last.as_ref() {
                         if t > *t0 {
                             for (i, (x, x_0)) in torques.iter().zip(x0).enumerate() {
-                                if sim.model().config().train.body[i]
-                                    .boundary
-                                    .as_ref()
-                                    .map(|b| b.law)
-                                    == Some(gearphase::train::Law::Torque)
-                                {
+                                if torque_body(sim, i) {
                                     sim.set_body_torque_ramp(i, *x, (x - x_0) / (t - t0))?;
                                 }
                             }

@@ -205,8 +205,12 @@ pub const VR_CODES: u32 = 1000;
 /// The name of a choice field's enumeration type in modelDescription.xml.
 /// Derived from the path (`mesh.gear` -> `MeshGear`), so every choice row has its own.
 pub fn enumeration_name(f: &Field<Config>) -> String {
-    f.name
-        .split(['.', '_'])
+    camel(f.name.split(['.', '_']))
+}
+
+/// Words joined, each capitalised.
+fn camel<'a>(words: impl Iterator<Item = &'a str>) -> String {
+    words
         .map(|w| {
             let mut c = w.chars();
             c.next()
@@ -219,15 +223,7 @@ pub fn enumeration_name(f: &Field<Config>) -> String {
 /// The enumeration type of a `coupling.*` choice field (`mode` -> `CouplingMode`,
 /// `torque_extrapolation` -> `CouplingTorqueExtrapolation`).
 pub fn coupling_enumeration(f: &Field<Coupling>) -> String {
-    std::iter::once("coupling")
-        .chain(f.name.split('_'))
-        .map(|w| {
-            let mut c = w.chars();
-            c.next()
-                .map(|h| h.to_ascii_uppercase().to_string() + c.as_str())
-                .unwrap_or_default()
-        })
-        .collect()
+    camel(std::iter::once("coupling").chain(f.name.split('_')))
 }
 
 fn unit_of(u: &'static str) -> Option<&'static str> {
@@ -517,34 +513,34 @@ fn build() -> Vec<Var> {
             )
         },
     ];
+    // A choice row's variable is an Enumeration of its own type, its items listed.
+    fn enumerated<T>(mut var: Var, f: &Field<T>, type_name: String) -> Var {
+        if let SchemaKind::Choice(names) = f.kind {
+            var.enumeration = Some(type_name);
+            var.description = format!("{} ({})", f.description, names.join(", "));
+        }
+        var
+    }
     for (i, f) in schema::FIELDS.iter().enumerate() {
         if f.scope != Scope::Model {
             continue;
         }
-        let mut var = param_var(
+        let var = param_var(
             f.name.to_string(),
             VR_PARAMS + i as u32,
             f,
             Role::Param(Param::Field(f)),
         );
-        if let SchemaKind::Choice(names) = f.kind {
-            var.enumeration = Some(enumeration_name(f));
-            var.description = format!("{} ({})", f.description, names.join(", "));
-        }
-        out.push(var);
+        out.push(enumerated(var, f, enumeration_name(f)));
     }
     for (j, f) in schema::train::COUPLING.iter().enumerate() {
-        let mut var = param_var(
+        let var = param_var(
             format!("coupling.{}", f.name),
             VR_COUPLING + j as u32,
             f,
             Role::Param(Param::Coupling(f)),
         );
-        if let SchemaKind::Choice(names) = f.kind {
-            var.enumeration = Some(coupling_enumeration(f));
-            var.description = format!("{} ({})", f.description, names.join(", "));
-        }
-        out.push(var);
+        out.push(enumerated(var, f, coupling_enumeration(f)));
     }
     let list = &schema::SUB_PAIRS;
     out.push(v(

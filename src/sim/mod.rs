@@ -156,6 +156,20 @@ pub use crate::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
 
 /// Ok for a commanded input speed every simulation takes: finite, |speed| <=
 /// [`MAX_SPEED_RAD_S`] rad/s.
+/// `dt` as whole steps of `h` and a rest: a rest within 1e-9 steps of a whole step is that
+/// step, one within 1e-9 steps of zero is nothing.
+pub(crate) fn split_interval(dt: f64, h: f64) -> (u64, f64) {
+    let mut whole = (dt / h).floor();
+    let mut rest = dt - whole * h;
+    if rest > h * (1.0 - 1e-9) {
+        whole += 1.0;
+        rest = 0.0;
+    } else if rest < h * 1e-9 {
+        rest = 0.0;
+    }
+    (whole as u64, rest)
+}
+
 pub(crate) fn check_speed(speed: f64) -> Result<(), SimError> {
     if speed.is_finite() && speed.abs() <= MAX_SPEED_RAD_S {
         Ok(())
@@ -357,18 +371,8 @@ impl Simulation {
             ex.advance(&mut self.core, dt)?;
             return self.core.check_all();
         }
-        let ratio = dt / h;
-        let mut whole = ratio.floor();
-        let mut rest = dt - whole * h;
-        // A remainder within round-off of a whole step is that step; one within round-off of
-        // zero is nothing.
-        if rest > h * (1.0 - 1e-9) {
-            whole += 1.0;
-            rest = 0.0;
-        } else if rest < h * 1e-9 {
-            rest = 0.0;
-        }
-        for _ in 0..whole as u64 {
+        let (whole, rest) = split_interval(dt, h);
+        for _ in 0..whole {
             self.step()?;
         }
         if rest > 0.0 {

@@ -1284,15 +1284,8 @@ impl TrainSim {
                 ),
             });
         }
-        let mut whole = (dt / h).floor();
-        let mut rest = dt - whole * h;
-        if rest > h * (1.0 - 1e-9) {
-            whole += 1.0;
-            rest = 0.0;
-        } else if rest < h * 1e-9 {
-            rest = 0.0;
-        }
-        for _ in 0..whole as u64 {
+        let (whole, rest) = crate::sim::split_interval(dt, h);
+        for _ in 0..whole {
             self.step()?;
         }
         if rest > 0.0 {

@@ -7,32 +7,17 @@ Run by scripts/test.sh after `cargo xtask fmu`; GEARPAIR_FMU and GEARPHASE_BIN p
 FMU and the CLI.
 """
 
-import csv
 import os
-import subprocess
-import tempfile
 
 import numpy as np
 import pytest
 
+from gearbox_ref import DISCARD, RECORD, train_trace
+
 FMU = os.environ.get("GEARPAIR_FMU", "target/fmu/GearPair.fmu")
 SSP = os.path.join(os.path.dirname(FMU), "TwoStage.ssp")
-BIN = os.environ.get("GEARPHASE_BIN", "target/release/gearphase")
-TRAIN = "examples/trains/gearbox.toml"
 STEP_NS = 10_000  # 1e-5 s, the train's solver step: one solver step per communication step
-DISCARD, RECORD = 50_000, 10_000  # the train file's sweep.discard, then 0.1 s recorded
 RATIO_1 = 0.028191 / 0.070477  # stage 1's base radii (pinion / gear)
-
-
-def train_trace(rpm):
-    """Each mesh's DTE from the monolithic train: static equilibrium at the speed, the file's
-    sweep.discard steps discarded, RECORD samples at the solver step."""
-    with tempfile.TemporaryDirectory() as d:
-        out = os.path.join(d, "t.csv")
-        subprocess.run([BIN, "train-trace", "--train", TRAIN, "--rpm", str(rpm), "--samples",
-                        str(RECORD), "--quiet", "--out", out], check=True)
-        rows = list(csv.DictReader(open(out)))
-    return [np.array([float(r[f"mesh[{g}].dte_m"]) for r in rows]) for g in (1, 2)]
 
 
 def libcosim_chain(rpm):

@@ -16,22 +16,13 @@ import pytest
 import fmpy
 from fmpy.validation import validate_fmu
 
+from gearbox_ref import DISCARD, RECORD, train_trace
+
 FMU = os.path.join(os.path.dirname(os.environ.get("GEARPAIR_FMU", "target/fmu/GearPair.fmu")),
                    "GearTrain.fmu")
-BIN = os.environ.get("GEARPHASE_BIN", "target/release/gearphase")
 FMI_SIM = os.environ.get("FMI_SIM")
-TRAIN = "examples/trains/gearbox.toml"
-DISCARD, RECORD, STEP = 50_000, 10_000, 1e-5
+STEP = 1e-5
 MESHES = ["stage_1.dte", "stage_2.dte"]
-
-
-def train_trace(rpm):
-    with tempfile.TemporaryDirectory() as d:
-        out = os.path.join(d, "t.csv")
-        subprocess.run([BIN, "train-trace", "--train", TRAIN, "--rpm", str(rpm), "--samples",
-                        str(RECORD), "--quiet", "--out", out], check=True)
-        rows = list(csv.DictReader(open(out)))
-    return [np.array([float(r[f"mesh[{g}].dte_m"]) for r in rows]) for g in (1, 2)]
 
 
 def fmpy_run(rpm, **start):
