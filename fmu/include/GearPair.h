@@ -16,6 +16,11 @@
 #define STATE_VERSION 3
 
 /**
+ * Longest train file a GearTrain.fmu reads, bytes.
+ */
+#define MAX_TRAIN_FILE_BYTES (16 << 20)
+
+/**
  * Value reference of the first parameter; a scalar field's is this plus its row in
  * [`gearphase::schema::FIELDS`].
  */
@@ -95,7 +100,7 @@ const char *fmi2GetTypesPlatform(void);
 
 const char *fmi2GetVersion(void);
 
-fmi2Component fmi2Instantiate(const char *instance_name, int fmu_type, const char *guid, const char *_resource_location, const fmi2CallbackFunctions *functions, fmi2Boolean _visible, fmi2Boolean logging_on);
+fmi2Component fmi2Instantiate(const char *instance_name, int fmu_type, const char *guid, const char *resource_location, const fmi2CallbackFunctions *functions, fmi2Boolean _visible, fmi2Boolean logging_on);
 
 void fmi2FreeInstance(fmi2Component c);
 

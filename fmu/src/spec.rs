@@ -68,8 +68,8 @@ fn out(name: String, vr: u32, kind: Kind, role: Role, unit: &'static str, desc: 
     }
 }
 
-/// The local path of a `file:` URI (`file:///p`, `file://localhost/p`, `file:/p`), with
-/// `%XX` escapes decoded.
+/// The local absolute path of a `file:` URI (`file:///p`, `file://localhost/p`, `file:/p`),
+/// with `%XX` escapes decoded; `None` for anything else.
 pub fn uri_path(uri: &str) -> Option<std::path::PathBuf> {
     let rest = uri.strip_prefix("file:")?;
     let rest = rest
@@ -89,7 +89,8 @@ pub fn uri_path(uri: &str) -> Option<std::path::PathBuf> {
             i += 1;
         }
     }
-    Some(std::path::PathBuf::from(String::from_utf8(out).ok()?))
+    let path = std::path::PathBuf::from(String::from_utf8(out).ok()?);
+    path.is_absolute().then_some(path)
 }
 
 /// Longest train file a GearTrain.fmu reads, bytes.

@@ -119,6 +119,25 @@ impl Fmu {
         unsafe { self.lib.get(name.as_bytes()) }.unwrap_or_else(|_| panic!("symbol {name}"))
     }
 
+    fn instantiate_at(&self, guid: &str, resources: &str) -> *mut c_void {
+        let name = CString::new("train").unwrap();
+        let guid = CString::new(guid).unwrap();
+        let res = CString::new(resources).unwrap();
+        let f: Symbol<Instantiate> = self.sym("fmi2Instantiate");
+        // SAFETY: valid strings and callbacks that outlive the instance.
+        unsafe {
+            f(
+                name.as_ptr(),
+                1,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &*self.callbacks,
+                0,
+                0,
+            )
+        }
+    }
+
     fn instantiate_with(&self, guid: &str) -> *mut c_void {
         let name = CString::new("gear").unwrap();
         let guid = CString::new(guid).unwrap();
@@ -533,4 +552,82 @@ fn schema_bounds_through_the_abi() {
         }
     }
     assert!(checked >= 20, "{checked} rows checked");
+}
+
+fn logged(text: &str) -> bool {
+    LOG.lock().unwrap().iter().any(|m| m.contains(text))
+}
+
+/// The library is also a GearTrain.fmu when its resources hold a train: instantiated through
+/// the C ABI with the train's GUID and a `file:` URI (percent-escaped), it steps; a broken
+/// train file, a GUID of another train, and resource locations that are not usable file URIs
+/// are refused with a null component and a message.
+#[test]
+fn the_library_is_a_gear_train_fmu_from_its_resources() {
+    let fmu = Fmu::load();
+    let text = include_str!("../../examples/trains/gearbox.toml");
+    let dir = std::env::temp_dir().join(format!("gear train {}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("train.toml"), text).unwrap();
+    std::fs::write(dir.join("model_identifier.txt"), "GearTrain").unwrap();
+    let uri = format!("file://{}", dir.display()).replace(' ', "%20");
+    let spec = gearphase_fmu::spec::Spec::train(text, "GearTrain").unwrap();
+    let guid = gearphase_fmu::xml::guid_of(&spec);
+    let c = fmu.instantiate_at(&guid, &uri);
+    assert!(!c.is_null(), "{:?}", LOG.lock().unwrap());
+    let setup: Symbol<Setup> = fmu.sym("fmi2SetupExperiment");
+    let step: Symbol<DoStep> = fmu.sym("fmi2DoStep");
+    let get: Symbol<GetReal> = fmu.sym("fmi2GetReal");
+    let set: Symbol<SetReal> = fmu.sym("fmi2SetReal");
+    let dte = spec
+        .variables
+        .iter()
+        .find(|v| v.name == "stage_2.dte")
+        .unwrap()
+        .vr;
+    let speed = spec
+        .variables
+        .iter()
+        .find(|v| v.name == "input_speed")
+        .unwrap()
+        .vr;
+    // SAFETY: a live component; arrays of the lengths passed.
+    unsafe {
+        assert_eq!(setup(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(fmu.call("fmi2EnterInitializationMode", c), OK);
+        assert_eq!(set(c, &speed, 1, &300.0), OK);
+        assert_eq!(fmu.call("fmi2ExitInitializationMode", c), OK);
+        for k in 0..100 {
+            assert_eq!(step(c, k as f64 * 1e-5, 1e-5, 1), OK);
+        }
+        let mut x = f64::NAN;
+        assert_eq!(get(c, &dte, 1, &mut x), OK);
+        assert!(x > 1e-5 && x < 1e-4, "stage 2 DTE {x}");
+        // A GearPair value reference the train does not have.
+        assert_eq!(get(c, &vr("theta1"), 1, &mut x), ERROR);
+    }
+    let free: Symbol<Free> = fmu.sym("fmi2FreeInstance");
+    // SAFETY: freed once.
+    unsafe { free(c) };
+    // Another train's GUID.
+    assert!(fmu
+        .instantiate_at("{00000000-0000-0000-0000-000000000000}", &uri)
+        .is_null());
+    assert!(logged("from resources/train.toml"));
+    // A broken train file.
+    std::fs::write(dir.join("train.toml"), "[train]\ninput = 3\n").unwrap();
+    assert!(fmu.instantiate_at(&guid, &uri).is_null());
+    assert!(logged("resources/train.toml:"));
+    // Resource locations that lead nowhere: the GUID is then GearPair's or nothing.
+    for bad in [
+        "http://example.com/r",
+        "file:///nonexistent/dir",
+        "file:///tmp/%zz",
+        "",
+        "file:",
+    ] {
+        assert!(fmu.instantiate_at(&guid, bad).is_null(), "{bad}");
+    }
+    assert!(logged("does not match this FMU"));
+    std::fs::remove_dir_all(&dir).ok();
 }
