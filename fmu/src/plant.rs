@@ -156,6 +156,16 @@ impl Plant {
         let input = t.train.input_index();
         let prescribed = t.train.body[input].boundary.as_ref().map(|b| b.law)
             == Some(gearphase::train::Law::Speed);
+        if params.coupling.torque_extrapolation == Extrapolation::Linear
+            && t.solver.method == gearphase::params::Method::Exact
+        {
+            return Err(
+                "coupling.torque_extrapolation = \"linear\" needs the train file's \
+                        solver.method rk5 or reference (the exact solver's torques are constant \
+                        between events)"
+                    .into(),
+            );
+        }
         let flange = match params.coupling.mode {
             CouplingMode::PrescribedSpeed => false,
             CouplingMode::Flange if prescribed => true,

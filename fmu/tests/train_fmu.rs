@@ -96,6 +96,23 @@ fn train_fmu_refuses_what_does_not_fit() {
     assert_eq!(i.exit_initialization(), Status::Error);
     assert_eq!(set(&mut i, &spec, "coupling.mode_code", 1.0), Status::Ok);
     assert_eq!(i.exit_initialization(), Status::Ok);
+    // Extrapolated torques need a solver whose forcing may change within a step.
+    let two = include_str!("../../examples/trains/two-stage.toml")
+        .replace("[solver]\n", "[solver]\nmethod = \"exact\"\n");
+    let spec = Arc::new(Spec::train(&two, "GearTrain").unwrap());
+    let mut i = instance(&spec);
+    assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization(), Status::Ok);
+    assert_eq!(
+        set(&mut i, &spec, "coupling.torque_extrapolation_code", 2.0),
+        Status::Ok
+    );
+    assert_eq!(i.exit_initialization(), Status::Error);
+    assert_eq!(
+        set(&mut i, &spec, "coupling.torque_extrapolation_code", 1.0),
+        Status::Ok
+    );
+    assert_eq!(i.exit_initialization(), Status::Ok);
     // Elements whose identifiers collide, and a broken file, are refused when built.
     let clash = GEARBOX
         .replace("name = \"pinion 2\"", "name = \"pinion_1\"")

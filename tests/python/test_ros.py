@@ -676,8 +676,12 @@ def test_three_faces_agree_on_every_range(run_node):
     bound and one step beyond exactly when the core does (the CLI reading a config)."""
     from fmpy import read_model_description
     md = read_model_description(str(MODEL_DESCRIPTION), validate=False)
+    # The model's parameters: not the sub-pair slots, not the FMU's coupling to neighbours
+    # (coupling.*, FMU-only until the node takes flanges) and not the Integer twins of the
+    # enumerations (NAME_code, an FMI convenience for masters without Enumerations).
     fmu_params = [v for v in md.modelVariables
-                  if v.causality == "parameter" and "[" not in v.name and v.name != "mesh.sub_pair_count"]
+                  if v.causality == "parameter" and "[" not in v.name and v.name != "mesh.sub_pair_count"
+                  and not v.name.startswith("coupling.") and not v.name.endswith("_code")]
     assert len(fmu_params) >= 20
     # The default publish rate (1 kHz): at 1e-9 s, one period is 1e6 steps, the node's bound.
     node = run_node()
