@@ -88,6 +88,24 @@ fn rotating(t: &gearphase::train::TrainConfig, inputs: Inputs) -> Result<TrainSi
     Ok(sim)
 }
 
+/// A saved last step's torque inputs: finite time, `n` values in range.
+fn check_last(t: f64, x: &[f64], n: usize) -> Result<(), String> {
+    let max = gearphase::schema::MAX_TORQUE_N_M;
+    if t.is_finite() && x.len() == n && x.iter().all(|v| v.is_finite() && v.abs() <= max) {
+        Ok(())
+    } else {
+        Err("the last step's torque inputs are out of range".into())
+    }
+}
+
+/// `sim` at nominal speed `speed` in `state`, both checked.
+fn resume(sim: &mut TrainSim, speed: f64, state: &TrainState) -> Result<(), String> {
+    sim.set_speed_rad_s(speed)
+        .map_err(|e| format!("simulation state: {e}"))?;
+    sim.set_state(state.clone())
+        .map_err(|e| format!("simulation state: {e}"))
+}
+
 /// Whether body `i` of `sim`'s train has a constant-torque law (a torque input).
 fn torque_body(sim: &TrainSim, i: usize) -> bool {
     sim.model().config().train.body[i]
@@ -442,18 +460,9 @@ impl Plant {
                 },
             ) => {
                 if let Some((t, x)) = l {
-                    let max = gearphase::schema::MAX_TORQUE_N_M;
-                    if !(t.is_finite()
-                        && x.len() == torques.len()
-                        && x.iter().all(|v| v.is_finite() && v.abs() <= max))
-                    {
-                        return Err("the last step's torque inputs are out of range".into());
-                    }
+                    check_last(*t, x, torques.len())?;
                 }
-                sim.set_speed_rad_s(*speed_rad_s)
-                    .map_err(|e| format!("simulation state: {e}"))?;
-                sim.set_state(state.clone())
-                    .map_err(|e| format!("simulation state: {e}"))?;
+                resume(sim, *speed_rad_s, state)?;
                 *last = l.clone();
             }
             (
@@ -479,15 +488,9 @@ impl Plant {
                 },
             ) => {
                 if let Some((t, x)) = l {
-                    let max = gearphase::schema::MAX_TORQUE_N_M;
-                    if !(t.is_finite() && x.iter().all(|v| v.is_finite() && v.abs() <= max)) {
-                        return Err("the last step's torque inputs are out of range".into());
-                    }
+                    check_last(*t, x, 2)?;
                 }
-                sim.set_speed_rad_s(*speed_rad_s)
-                    .map_err(|e| format!("simulation state: {e}"))?;
-                sim.set_state(state.clone())
-                    .map_err(|e| format!("simulation state: {e}"))?;
+                resume(sim, *speed_rad_s, state)?;
                 *last = *l;
             }
             _ => return Err("the simulation state is of another coupling mode".into()),
