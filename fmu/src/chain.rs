@@ -15,6 +15,35 @@ pub struct Chain {
     stages: Vec<Instance>,
     h: f64,
     time: f64,
+    /// The exchanged variables, looked up once: output angle, output speed, input angle,
+    /// input speed, load torque, input flange torque.
+    vrs: [(u32, crate::vars::Kind); 6],
+}
+
+/// The variables the exchange moves, in [`Chain`]'s `vrs` order.
+const EXCHANGED: [&str; 6] = [
+    "output_angle",
+    "output_speed",
+    "input_angle",
+    "input_speed",
+    "load_torque",
+    "input_flange_torque",
+];
+
+fn set_vr(i: &mut Instance, (vr, kind): (u32, crate::vars::Kind), x: f64) -> Result<(), String> {
+    check(
+        i.set(&[vr], kind, &[x]),
+        &format!("setting value reference {vr} = {x}"),
+    )
+}
+
+fn get_vr(i: &mut Instance, (vr, kind): (u32, crate::vars::Kind)) -> Result<f64, String> {
+    let mut out = [f64::NAN];
+    check(
+        i.get(&[vr], kind, &mut out),
+        &format!("reading value reference {vr}"),
+    )?;
+    Ok(out[0])
 }
 
 fn var(name: &str) -> Result<(u32, crate::vars::Kind), String> {
@@ -35,16 +64,12 @@ fn check(s: Status, what: &str) -> Result<(), String> {
 
 /// Sets variable `name` of `i`.
 fn set(i: &mut Instance, name: &str, x: f64) -> Result<(), String> {
-    let (vr, kind) = var(name)?;
-    check(i.set(&[vr], kind, &[x]), &format!("setting {name} = {x}"))
+    set_vr(i, var(name)?, x).map_err(|e| format!("{name}: {e}"))
 }
 
 /// Reads variable `name` of `i`.
 fn get(i: &mut Instance, name: &str) -> Result<f64, String> {
-    let (vr, kind) = var(name)?;
-    let mut out = [f64::NAN];
-    check(i.get(&[vr], kind, &mut out), &format!("reading {name}"))?;
-    Ok(out[0])
+    get_vr(i, var(name)?).map_err(|e| format!("{name}: {e}"))
 }
 
 impl Chain {
@@ -77,10 +102,15 @@ impl Chain {
             check(i.exit_initialization(), "exit initialization")
                 .map_err(|e| format!("stage {}: {e}", k + 1))?;
         }
+        let mut vrs = [(0, crate::vars::Kind::Real); 6];
+        for (v, name) in vrs.iter_mut().zip(EXCHANGED) {
+            *v = var(name)?;
+        }
         Ok(Chain {
             stages: out,
             h,
             time: 0.0,
+            vrs,
         })
     }
 
@@ -90,9 +120,10 @@ impl Chain {
         for k in 1..self.stages.len() {
             let (up, down) = self.stages.split_at_mut(k);
             let (s1, s2) = (&mut up[k - 1], &mut down[0]);
-            set(s2, "input_angle", get(s1, "output_angle")?)?;
-            set(s2, "input_speed", get(s1, "output_speed")?)?;
-            set(s1, "load_torque", get(s2, "input_flange_torque")?)?;
+            let [out_angle, out_speed, in_angle, in_speed, load, flange] = self.vrs;
+            set_vr(s2, in_angle, get_vr(s1, out_angle)?)?;
+            set_vr(s2, in_speed, get_vr(s1, out_speed)?)?;
+            set_vr(s1, load, get_vr(s2, flange)?)?;
         }
         for (k, s) in self.stages.iter_mut().enumerate() {
             check(s.do_step(self.time, self.h), "doStep")

@@ -295,14 +295,7 @@ pub fn chain_stages(t: &TrainConfig) -> Result<Vec<ChainStage>, ConfigError> {
                 k + 1
             )));
         }
-        let c = match (s.damping_n_m_s_rad, s.damping_ratio) {
-            (Some(c), _) => c,
-            (None, Some(z)) => {
-                let (ja, jb) = (tr.body[a].inertia_kg_m2, tr.body[b].inertia_kg_m2);
-                2.0 * z * (s.stiffness_n_m_rad * ja * jb / (ja + jb)).sqrt()
-            }
-            (None, None) => 0.0,
-        };
+        let c = s.damping_coefficient(tr.body[a].inertia_kg_m2, tr.body[b].inertia_kg_m2);
         let config = Config {
             gear,
             mesh: m.mesh.clone(),

@@ -151,6 +151,22 @@ pub struct Shaft {
     pub damping_ratio: Option<f64>,
 }
 
+impl Shaft {
+    /// The damping coefficient, N m s/rad: the given one, or the damping ratio of the shaft's
+    /// two-inertia mode between bodies of inertias `j_from` and `j_to`
+    /// (`2 zeta sqrt(k J_e)`, `J_e = j_from j_to / (j_from + j_to)`), or 0.
+    pub fn damping_coefficient(&self, j_from: f64, j_to: f64) -> f64 {
+        match (self.damping_n_m_s_rad, self.damping_ratio) {
+            (Some(c), _) => c,
+            (None, Some(z)) => {
+                let je = j_from * j_to / (j_from + j_to);
+                2.0 * z * (self.stiffness_n_m_rad * je).sqrt()
+            }
+            (None, None) => 0.0,
+        }
+    }
+}
+
 /// A gear mesh between a driving and a driven gear body, with the pair's stage description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

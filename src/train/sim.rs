@@ -197,14 +197,7 @@ impl TrainModel {
             .iter()
             .map(|s| {
                 let (i, j) = (idx(&s.from), idx(&s.to));
-                let c = match (s.damping_n_m_s_rad, s.damping_ratio) {
-                    (Some(c), _) => c,
-                    (None, Some(z)) => {
-                        let je = inertia[i] * inertia[j] / (inertia[i] + inertia[j]);
-                        2.0 * z * (s.stiffness_n_m_rad * je).sqrt()
-                    }
-                    (None, None) => 0.0,
-                };
+                let c = s.damping_coefficient(inertia[i], inertia[j]);
                 CShaft {
                     i,
                     j,
