@@ -9,16 +9,20 @@
 //! - [`plant`]: the simulation as a plant with validated commands (no DDS);
 //! - [`msg`]: the message types and their CDR;
 //! - [`node`]: topics, QoS, parameter services and the paced loop;
+//! - [`simctl`]: the simulation_interfaces states, stepping and SimulateSteps goals (no DDS);
+//! - [`lifecycle`]: the managed-node state machine (no DDS);
 //! - [`harness`]: start a node and talk to it from Rust test harnesses.
 
 #![warn(missing_docs)]
 
 pub mod args;
 pub mod harness;
+pub mod lifecycle;
 pub mod msg;
 pub mod node;
 pub mod params;
 pub mod plant;
+pub mod simctl;
 
 /// The text of `gear_pair_node --help`, including the parameter table.
 pub fn help() -> String {
@@ -46,12 +50,30 @@ TOPICS (node in the root namespace; ~ = /gear_pair):
     Outputs are stamped with simulation time at publish_rate (Hz of simulated time). QoS:
     commands reliable keep-last 10; outputs reliable keep-last 10 (or qos_profile:=sensor_data).
 
+SIMULATION CONTROL (simulation_interfaces 1.x; one step = one publish period):
+    srv  ~/get_simulator_features  GetSimulatorFeatures  what is supported
+    srv  ~/get_simulation_state    GetSimulationState    stopped 0, playing 1, paused 2
+    srv  ~/set_simulation_state    SetSimulationState    play, pause, stop (= reset + pause), quit
+    srv  ~/reset_simulation        ResetSimulation       scope time 1, state 2, all 0/255
+    srv  ~/step_simulation         StepSimulation        N steps while paused, then the answer
+    act  ~/simulate_steps          SimulateSteps         N steps, feedback per step, cancelable
+    While paused nothing advances or is published; each step publishes that step's messages
+    and /clock. The node is the clock: use_sim_time stays false here, set it true on followers.
+    Start paused with -p start_state:=paused.
+
+LIFECYCLE (-p managed:=true; lifecycle_msgs):
+    srv  ~/change_state ~/get_state ~/get_available_states ~/get_available_transitions
+         ~/get_transition_graph;  out ~/transition_event
+    Starts unconfigured (every parameter settable); configure builds the model, activate
+    starts simulating and publishing, deactivate stops both, cleanup, shutdown.
+
 ENVIRONMENT:
     ROS_DOMAIN_ID    DDS domain (default 0)
 
 EXAMPLES:
     gear_pair_node --ros-args -p mesh.gear:=phasing -p real_time_factor:=0.5
     gear_pair_node --ros-args --params-file rig.yaml -r __ns:=/rig -r ~/dte:=/rig/dte
+    gear_pair_node --ros-args -p start_state:=paused -p managed:=true
 
 PARAMETERS (settable with -p, a params file, or the ROS 2 parameter services):
 ",

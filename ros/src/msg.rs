@@ -154,6 +154,291 @@ pub struct DiagnosticArray {
 }
 impl Message for DiagnosticArray {}
 
+/// The one member ROS 2 gives a message with no fields (`uint8
+/// structure_needs_at_least_one_member`): the request of `GetSimulatorFeatures`, `GetState`, ...
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Empty {
+    /// Always 0 on the wire.
+    pub structure_needs_at_least_one_member: u8,
+}
+impl Message for Empty {}
+
+/// The `simulation_interfaces` package (version 1): the ROS 2 standard for controlling
+/// simulators, as Gazebo, Isaac Sim and O3DE implement it.
+pub mod sim {
+    use super::*;
+
+    /// `simulation_interfaces/msg/Result` codes.
+    pub mod result {
+        /// The simulator does not support the feature (see GetSimulatorFeatures).
+        pub const FEATURE_UNSUPPORTED: u8 = 0;
+        /// Done.
+        pub const OK: u8 = 1;
+        /// No match for the input.
+        pub const NOT_FOUND: u8 = 2;
+        /// The simulator is in the wrong state for the call.
+        pub const INCORRECT_STATE: u8 = 3;
+        /// Supported and well formed, but it failed: see the message.
+        pub const OPERATION_FAILED: u8 = 4;
+        /// SetSimulationState: already in the target state.
+        pub const ALREADY_IN_TARGET_STATE: u8 = 101;
+        /// SetSimulationState: the transition failed.
+        pub const STATE_TRANSITION_ERROR: u8 = 102;
+        /// SetSimulationState: a transition the state machine does not have.
+        pub const INCORRECT_TRANSITION: u8 = 103;
+    }
+
+    /// `simulation_interfaces/msg/Result`.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct SimResult {
+        /// One of [`result`].
+        pub result: u8,
+        /// What went wrong, or a remark.
+        pub error_message: String,
+    }
+    impl SimResult {
+        /// `OK` with a remark.
+        pub fn ok(msg: impl Into<String>) -> SimResult {
+            SimResult {
+                result: result::OK,
+                error_message: msg.into(),
+            }
+        }
+        /// A failure code with its message.
+        pub fn fail(code: u8, msg: impl Into<String>) -> SimResult {
+            SimResult {
+                result: code,
+                error_message: msg.into(),
+            }
+        }
+    }
+
+    /// `simulation_interfaces/msg/SimulationState` values.
+    pub mod state {
+        /// Stopped: paused at the start.
+        pub const STOPPED: u8 = 0;
+        /// Playing.
+        pub const PLAYING: u8 = 1;
+        /// Paused.
+        pub const PAUSED: u8 = 2;
+        /// Quitting the simulator.
+        pub const QUITTING: u8 = 3;
+        /// No world loaded.
+        pub const NO_WORLD: u8 = 4;
+        /// A world is loading.
+        pub const LOADING_WORLD: u8 = 5;
+    }
+
+    /// `simulation_interfaces/msg/SimulationState`.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    pub struct SimulationState {
+        /// One of [`state`].
+        pub state: u8,
+    }
+
+    /// `simulation_interfaces/msg/SimulatorFeatures` values this node can report.
+    pub mod feature {
+        /// ResetSimulation.
+        pub const SIMULATION_RESET: u16 = 20;
+        /// ResetSimulation with SCOPE_TIME.
+        pub const SIMULATION_RESET_TIME: u16 = 21;
+        /// ResetSimulation with SCOPE_STATE.
+        pub const SIMULATION_RESET_STATE: u16 = 22;
+        /// GetSimulationState.
+        pub const SIMULATION_STATE_GETTING: u16 = 24;
+        /// SetSimulationState.
+        pub const SIMULATION_STATE_SETTING: u16 = 25;
+        /// SetSimulationState to STATE_PAUSED.
+        pub const SIMULATION_STATE_PAUSE: u16 = 26;
+        /// StepSimulation with steps = 1.
+        pub const STEP_SIMULATION_SINGLE: u16 = 31;
+        /// StepSimulation with steps > 1, and SimulateSteps.
+        pub const STEP_SIMULATION_MULTIPLE: u16 = 32;
+        /// The SimulateSteps action.
+        pub const STEP_SIMULATION_ACTION: u16 = 33;
+    }
+
+    /// `simulation_interfaces/msg/SimulatorFeatures`.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct SimulatorFeatures {
+        /// The supported features, from [`feature`].
+        pub features: Vec<u16>,
+        /// Formats for spawning (none here).
+        pub spawn_formats: Vec<String>,
+        /// Free text: what a step is, where the documentation is.
+        pub custom_info: String,
+    }
+
+    /// `simulation_interfaces/srv/GetSimulatorFeatures` response.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct GetSimulatorFeaturesResponse {
+        /// The features.
+        pub features: SimulatorFeatures,
+    }
+    impl Message for GetSimulatorFeaturesResponse {}
+
+    /// `simulation_interfaces/srv/GetSimulationState` response.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct GetSimulationStateResponse {
+        /// Current state.
+        pub state: SimulationState,
+        /// Outcome.
+        pub result: SimResult,
+    }
+    impl Message for GetSimulationStateResponse {}
+
+    /// `simulation_interfaces/srv/SetSimulationState` request.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    pub struct SetSimulationStateRequest {
+        /// Target state.
+        pub state: SimulationState,
+    }
+    impl Message for SetSimulationStateRequest {}
+
+    /// A response that is one `Result`: SetSimulationState, ResetSimulation, StepSimulation,
+    /// and the SimulateSteps action's result.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct ResultResponse {
+        /// Outcome.
+        pub result: SimResult,
+    }
+    impl Message for ResultResponse {}
+
+    /// ResetSimulation scopes (a bit field).
+    pub mod scope {
+        /// Same as ALL.
+        pub const DEFAULT: u8 = 0;
+        /// Time back to 0.
+        pub const TIME: u8 = 1;
+        /// State back to the start (static equilibrium, mesh phase 0).
+        pub const STATE: u8 = 2;
+        /// Despawn spawned entities (nothing is ever spawned here).
+        pub const SPAWNED: u8 = 4;
+        /// Everything, as if relaunched.
+        pub const ALL: u8 = 255;
+    }
+
+    /// `simulation_interfaces/srv/ResetSimulation` request.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    pub struct ResetSimulationRequest {
+        /// A bit field of [`scope`].
+        pub scope: u8,
+    }
+    impl Message for ResetSimulationRequest {}
+
+    /// `simulation_interfaces/srv/StepSimulation` request, and the SimulateSteps action goal.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    pub struct Steps {
+        /// Steps to take.
+        pub steps: u64,
+    }
+    impl Message for Steps {}
+
+    /// The SimulateSteps action's feedback.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    pub struct StepsFeedback {
+        /// Steps done in this goal so far.
+        pub completed_steps: u64,
+        /// Steps left.
+        pub remaining_steps: u64,
+    }
+    impl Message for StepsFeedback {}
+}
+
+/// The `lifecycle_msgs` package: managed (lifecycle) nodes.
+pub mod lifecycle {
+    use super::*;
+
+    /// `lifecycle_msgs/msg/State`.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct State {
+        /// `PRIMARY_STATE_*` or `TRANSITION_STATE_*`.
+        pub id: u8,
+        /// Its lower-case label.
+        pub label: String,
+    }
+    impl Message for State {}
+
+    /// `lifecycle_msgs/msg/Transition`.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct Transition {
+        /// `TRANSITION_*`.
+        pub id: u8,
+        /// Its label.
+        pub label: String,
+    }
+    impl Message for Transition {}
+
+    /// `lifecycle_msgs/msg/TransitionDescription`.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct TransitionDescription {
+        /// The transition.
+        pub transition: Transition,
+        /// Where it starts.
+        pub start_state: State,
+        /// Where it ends.
+        pub goal_state: State,
+    }
+
+    /// `lifecycle_msgs/msg/TransitionEvent`.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct TransitionEvent {
+        /// Wall-clock time of the event, ns since the epoch.
+        pub timestamp: u64,
+        /// The transition taken.
+        pub transition: Transition,
+        /// State before.
+        pub start_state: State,
+        /// State after.
+        pub goal_state: State,
+    }
+    impl Message for TransitionEvent {}
+
+    /// `lifecycle_msgs/srv/ChangeState` request.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct ChangeStateRequest {
+        /// The transition wanted (by id, or by label when the id is 0).
+        pub transition: Transition,
+    }
+    impl Message for ChangeStateRequest {}
+
+    /// `lifecycle_msgs/srv/ChangeState` response.
+    #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+    pub struct ChangeStateResponse {
+        /// Whether the transition was taken.
+        pub success: bool,
+    }
+    impl Message for ChangeStateResponse {}
+
+    /// `lifecycle_msgs/srv/GetState` response.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct GetStateResponse {
+        /// The current state.
+        pub current_state: State,
+    }
+    impl Message for GetStateResponse {}
+
+    /// `lifecycle_msgs/srv/GetAvailableStates` response.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct GetAvailableStatesResponse {
+        /// Every state of the machine.
+        pub available_states: Vec<State>,
+    }
+    impl Message for GetAvailableStatesResponse {}
+
+    /// `lifecycle_msgs/srv/GetAvailableTransitions` response (also the type of
+    /// `get_transition_graph`).
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    pub struct GetAvailableTransitionsResponse {
+        /// The transitions.
+        pub available_transitions: Vec<TransitionDescription>,
+    }
+    impl Message for GetAvailableTransitionsResponse {}
+}
+impl TypeName for lifecycle::TransitionEvent {
+    const ROS_TYPE: (&'static str, &'static str) = ("lifecycle_msgs", "TransitionEvent");
+}
+
 /// Diagnostic levels of `diagnostic_msgs/msg/DiagnosticStatus`.
 pub mod level {
     /// Everything is fine.

@@ -3,13 +3,21 @@
 //! (discovery, graph) runs on its own thread.
 
 use crate::args::{self, Names, RosArgs, Severity};
+use crate::msg::lifecycle as lc;
+use crate::msg::sim::{self as si, SimResult};
 use crate::msg::{
     self, level, time_of, Clock, DiagnosticArray, DiagnosticStatus, Float64, Float64MultiArray,
     Header, JointState, KeyValue, MultiArrayDimension, MultiArrayLayout, TypeName,
 };
-use crate::params::{Mapping, ParamError, QosChoice, Settings};
+use crate::params::{Mapping, ParamError, QosChoice, Settings, StartState};
 use crate::plant::{Limits, Plant};
+use crate::simctl::{self, goal_status, Goal, Goals, SetAction, SimState};
 use gearphase::Config;
+use ros2_client::action::{
+    ActionServer, ActionServerQosPolicies, CancelGoalResponse, GetResultResponse, GoalId, GoalInfo,
+    GoalStatusEnum, SendGoalResponse,
+};
+use ros2_client::action_msgs::{CancelGoalResponseEnum, GoalStatus, GoalStatusArray};
 use ros2_client::parameters::raw;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use ros2_client::rcl_interfaces::{
@@ -23,8 +31,8 @@ use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
 use ros2_client::service::{Server, ServiceMapping};
 use ros2_client::RmwRequestId;
 use ros2_client::{
-    Context, ContextOptions, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher,
-    QosProfile, ServiceTypeName, Subscription,
+    ActionTypeName, Context, ContextOptions, Name, Node, NodeName, NodeOptions, ParameterValue,
+    Publisher, QosProfile, ServiceTypeName, Subscription,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -156,6 +164,35 @@ struct ParamServers {
     describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
 }
 
+/// The simulation_interfaces services and the SimulateSteps action.
+struct SimServers {
+    features: Server<msg::Empty, si::GetSimulatorFeaturesResponse>,
+    get_state: Server<msg::Empty, si::GetSimulationStateResponse>,
+    set_state: Server<si::SetSimulationStateRequest, si::ResultResponse>,
+    reset: Server<si::ResetSimulationRequest, si::ResultResponse>,
+    step: Server<si::Steps, si::ResultResponse>,
+    action: ActionServer<si::Steps, si::ResultResponse, si::StepsFeedback>,
+}
+
+/// The lifecycle_msgs services and the transition_event topic of a managed node.
+struct LifecycleServers {
+    change_state: Server<lc::ChangeStateRequest, lc::ChangeStateResponse>,
+    get_state: Server<msg::Empty, lc::GetStateResponse>,
+    get_available_states: Server<msg::Empty, lc::GetAvailableStatesResponse>,
+    get_available_transitions: Server<msg::Empty, lc::GetAvailableTransitionsResponse>,
+    get_transition_graph: Server<msg::Empty, lc::GetAvailableTransitionsResponse>,
+    events: Publisher<lc::TransitionEvent>,
+}
+
+/// Most SimulateSteps `get_result` requests held until their goal ends.
+const MAX_PENDING_RESULTS: usize = 64;
+
+/// Longest a slice of stepping runs before the loop serves requests again.
+const STEP_SLICE: Duration = Duration::from_millis(2);
+
+/// Longest wait for a request while nothing advances (also bounds the delay of shutdown).
+const IDLE_WAIT: Duration = Duration::from_millis(20);
+
 struct Outputs {
     dte: Publisher<Float64>,
     force: Publisher<Float64>,
@@ -257,6 +294,20 @@ impl Wiring<'_> {
         Req: ros2_client::Message + Clone + 'static,
         Resp: ros2_client::Message + 'static,
     {
+        self.server_of(mapping, service, "rcl_interfaces", ty)
+    }
+
+    fn server_of<Req, Resp>(
+        &mut self,
+        mapping: ServiceMapping,
+        service: &str,
+        package: &str,
+        ty: &str,
+    ) -> Result<Server<Req, Resp>, StartError>
+    where
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    {
         let qos = QosProfile::publisher_default()
             .reliability(Reliability::Reliable {
                 when_full: WhenFull::DEFAULT,
@@ -268,7 +319,7 @@ impl Wiring<'_> {
             .create_server(
                 mapping,
                 &name,
-                &ServiceTypeName::new("rcl_interfaces", ty),
+                &ServiceTypeName::new(package, ty),
                 qos.clone(),
                 qos,
             )
@@ -303,7 +354,7 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
         Mapping::Enhanced => ServiceMapping::Enhanced,
         Mapping::Cyclone => ServiceMapping::Cyclone,
     };
-    let (outputs, inputs, servers) = {
+    let (outputs, mut inputs, mut servers, mut sim_servers, mut lifecycle_servers) = {
         let mut w = Wiring {
             node: &mut node,
             names: &names,
@@ -345,7 +396,88 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
             list: w.server(mapping, "list_parameters", "ListParameters")?,
             describe: w.server(mapping, "describe_parameters", "DescribeParameters")?,
         };
-        (outputs, inputs, servers)
+        let sim_servers = {
+            let reliable = QosProfile::publisher_default()
+                .reliability(Reliability::Reliable {
+                    when_full: WhenFull::DEFAULT,
+                })
+                .history(History::KeepLast { depth: 10 });
+            let status_qos = QosProfile::publisher_default()
+                .reliability(Reliability::Reliable {
+                    when_full: WhenFull::DEFAULT,
+                })
+                .durability(Durability::TransientLocal)
+                .history(History::KeepLast { depth: 1 });
+            let pkg = "simulation_interfaces";
+            let action_name = Name::new(&names.fqn(), "simulate_steps")
+                .map_err(|e| usage(format!("simulate_steps: {e:?}")))?;
+            SimServers {
+                features: w.server_of(
+                    mapping,
+                    "get_simulator_features",
+                    pkg,
+                    "GetSimulatorFeatures",
+                )?,
+                get_state: w.server_of(
+                    mapping,
+                    "get_simulation_state",
+                    pkg,
+                    "GetSimulationState",
+                )?,
+                set_state: w.server_of(
+                    mapping,
+                    "set_simulation_state",
+                    pkg,
+                    "SetSimulationState",
+                )?,
+                reset: w.server_of(mapping, "reset_simulation", pkg, "ResetSimulation")?,
+                step: w.server_of(mapping, "step_simulation", pkg, "StepSimulation")?,
+                action: w
+                    .node
+                    .create_action_server(
+                        mapping,
+                        &action_name,
+                        &ActionTypeName::new(pkg, "SimulateSteps"),
+                        ActionServerQosPolicies {
+                            goal_service: reliable.clone(),
+                            result_service: reliable.clone(),
+                            cancel_service: reliable.clone(),
+                            feedback_publisher: reliable.clone(),
+                            status_publisher: status_qos,
+                        },
+                    )
+                    .map_err(|e| dds("action simulate_steps", e))?,
+            }
+        };
+        let lifecycle_servers = if settings.node.managed {
+            let pkg = "lifecycle_msgs";
+            Some(LifecycleServers {
+                change_state: w.server_of(mapping, "change_state", pkg, "ChangeState")?,
+                get_state: w.server_of(mapping, "get_state", pkg, "GetState")?,
+                get_available_states: w.server_of(
+                    mapping,
+                    "get_available_states",
+                    pkg,
+                    "GetAvailableStates",
+                )?,
+                get_available_transitions: w.server_of(
+                    mapping,
+                    "get_available_transitions",
+                    pkg,
+                    "GetAvailableTransitions",
+                )?,
+                get_transition_graph: w.server_of(
+                    mapping,
+                    "get_transition_graph",
+                    pkg,
+                    "GetAvailableTransitions",
+                )?,
+                events: w.publisher("~/transition_event", &output_qos(QosChoice::Reliable))?,
+            })
+        } else {
+            None
+        };
+        (outputs, inputs, servers, sim_servers, lifecycle_servers)
     };
 
     let log = Logger {
@@ -403,19 +535,86 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
         }
     ));
 
+    // Wake-ups for the idle wait: every request and command reader.
+    let poll = mio::Poll::new().map_err(|e| dds("poll", e))?;
+    {
+        use mio::{Interest, Token};
+        let r = poll.registry();
+        let i = Interest::READABLE;
+        let reg = |src: &mut dyn mio::event::Source| r.register(src, Token(0), i);
+        let regs = [
+            reg(&mut inputs.speed),
+            reg(&mut inputs.torque),
+            reg(&mut inputs.load),
+            reg(&mut servers.get),
+            reg(&mut servers.types),
+            reg(&mut servers.set),
+            reg(&mut servers.set_atomic),
+            reg(&mut servers.list),
+            reg(&mut servers.describe),
+            reg(&mut sim_servers.features),
+            reg(&mut sim_servers.get_state),
+            reg(&mut sim_servers.set_state),
+            reg(&mut sim_servers.reset),
+            reg(&mut sim_servers.step),
+            reg(sim_servers.action.goal_server()),
+            reg(sim_servers.action.cancel_server()),
+            reg(sim_servers.action.result_server()),
+        ];
+        let mut all: Vec<std::io::Result<()>> = regs.into_iter().collect();
+        if let Some(l) = lifecycle_servers.as_mut() {
+            all.extend([
+                reg(&mut l.change_state),
+                reg(&mut l.get_state),
+                reg(&mut l.get_available_states),
+                reg(&mut l.get_available_transitions),
+                reg(&mut l.get_transition_graph),
+            ]);
+        }
+        if let Some(Err(e)) = all.into_iter().find(|r| r.is_err()) {
+            return Err(dds("poll registration", e));
+        }
+    }
+
+    let managed = settings.node.managed;
+    let sim_state = match settings.node.start_state {
+        StartState::Playing => SimState::Playing,
+        StartState::Paused => SimState::Paused,
+        StartState::Stopped => SimState::Stopped,
+    };
     let mut lp = Loop {
         plant: &mut plant,
         settings: &mut settings,
         outputs: &outputs,
         inputs: &inputs,
         servers: &servers,
+        sim_servers: &sim_servers,
+        lifecycle_servers: lifecycle_servers.as_ref(),
         log: &log,
         names: &names,
         stats: Stats::default(),
         rebuild: None,
         peers,
         warned_duplicate: false,
+        sim: sim_state,
+        lifecycle: if managed {
+            crate::lifecycle::state::UNCONFIGURED
+        } else {
+            crate::lifecycle::state::ACTIVE
+        },
+        job: None,
+        goals: Goals::default(),
+        pending_results: Vec::new(),
+        quit: false,
+        reanchor: true,
+        t_pub: 0.0,
+        poll,
+        events: mio::Events::with_capacity(64),
     };
+    lp.t_pub = lp.plant.time_s();
+    if managed {
+        log.info("managed node: unconfigured; configure and activate it through ~/change_state");
+    }
     lp.run(&stop);
     log.info("shutting down");
     node.stop_spinner();
@@ -430,12 +629,32 @@ fn limits_of(s: &Settings) -> Limits {
     }
 }
 
+/// What is executing steps: a StepSimulation request (answered at the end) or a
+/// SimulateSteps goal.
+#[derive(Debug, Clone, Copy)]
+enum JobSource {
+    Service(RmwRequestId),
+    Action(GoalId),
+}
+
+/// Steps being executed, a slice per tick.
+#[derive(Debug, Clone, Copy)]
+struct Job {
+    source: JobSource,
+    total: u64,
+    done: u64,
+    /// Divergences (resets to rest) met on the way.
+    resets: u64,
+}
+
 struct Loop<'a> {
     plant: &'a mut Plant,
     settings: &'a mut Settings,
     outputs: &'a Outputs,
     inputs: &'a Inputs,
     servers: &'a ParamServers,
+    sim_servers: &'a SimServers,
+    lifecycle_servers: Option<&'a LifecycleServers>,
     log: &'a Logger,
     names: &'a Names,
     stats: Stats,
@@ -443,6 +662,31 @@ struct Loop<'a> {
     /// Fully qualified names of the nodes other participants announced since the last call.
     peers: Box<dyn FnMut() -> Vec<String> + 'a>,
     warned_duplicate: bool,
+    /// simulation_interfaces state.
+    sim: SimState,
+    /// Lifecycle primary state (always active for an unmanaged node).
+    lifecycle: u8,
+    job: Option<Job>,
+    goals: Goals<GoalId>,
+    /// `get_result` requests waiting for their goal to end.
+    pending_results: Vec<(RmwRequestId, GoalId)>,
+    /// SetSimulationState STATE_QUITTING was answered: leave the loop.
+    quit: bool,
+    /// Pacing starts afresh at the next playing tick (after a pause, a reset, a step).
+    reanchor: bool,
+    /// Simulated time of the last publication, s.
+    t_pub: f64,
+    poll: mio::Poll,
+    events: mio::Events,
+}
+
+/// What one round of request serving changed.
+#[derive(Debug, Default, Clone, Copy)]
+struct Served {
+    /// A parameter changed.
+    params: bool,
+    /// The simulation or lifecycle state changed, or time was reset.
+    control: bool,
 }
 
 impl Loop<'_> {
@@ -487,81 +731,108 @@ impl Loop<'_> {
         }
     }
 
+    /// Whether the node simulates and publishes (lifecycle active, or unmanaged).
+    fn active(&self) -> bool {
+        self.lifecycle == crate::lifecycle::state::ACTIVE
+    }
+
+    /// Serves every pending request of every service (a bounded number each).
+    fn serve_all(&mut self) -> Served {
+        let params = self.serve_parameters();
+        let mut control = self.serve_simulation();
+        control |= self.serve_lifecycle();
+        Served { params, control }
+    }
+
+    /// Waits until a request or command arrives, or `limit` passes.
+    fn wait_idle(&mut self, limit: Duration) {
+        // Readiness is a hint (edge-triggered); the limit bounds any missed wake-up.
+        let _ = self.poll.poll(&mut self.events, Some(limit));
+    }
+
     fn run(&mut self, stop: &AtomicBool) {
         let mut wall0 = Instant::now();
         let mut sim0 = self.plant.time_s();
         let mut rtf = self.settings.node.real_time_factor;
-        let mut t_pub = self.plant.time_s();
         let mut diag_wall = Instant::now();
         let mut diag_sim = self.plant.time_s();
-        while !stop.load(Ordering::Relaxed) {
+        while !stop.load(Ordering::Relaxed) && !self.quit {
+            self.serve_all();
+            if self.quit {
+                break;
+            }
+            self.take_commands();
+            self.finish_rebuild();
+            // Every tick: discovery events queue only 8 deep and are dropped beyond.
+            self.check_duplicate_name();
+            // A change served here or during the last pacing wait.
+            if self.settings.node.real_time_factor != rtf {
+                rtf = self.settings.node.real_time_factor;
+                self.reanchor = true;
+            }
+            if self.job.is_some() {
+                self.step_slice();
+                self.reanchor = true;
+                continue;
+            }
+            if !(self.active() && self.sim == SimState::Playing) {
+                self.wait_idle(IDLE_WAIT);
+                self.reanchor = true;
+                continue;
+            }
+            if self.reanchor {
+                self.reanchor = false;
+                wall0 = Instant::now();
+                sim0 = self.plant.time_s();
+                self.t_pub = sim0;
+                diag_wall = Instant::now();
+                diag_sim = sim0;
+            }
             let period = 1.0 / self.settings.node.publish_rate_hz;
-            t_pub += period;
-            let mut params_changed = false;
+            let t_next = self.t_pub + period;
             if rtf > 0.0 {
                 // Both spans are bounded (rtf >= 1e-6, publish_rate >= 1 Hz); saturate anyway.
                 let span = |s: f64| {
                     Duration::try_from_secs_f64(s.max(0.0)).unwrap_or(Duration::from_secs(1 << 32))
                 };
                 let due = wall0
-                    .checked_add(span((t_pub - sim0) / rtf))
+                    .checked_add(span((t_next - sim0) / rtf))
                     .unwrap_or(wall0);
                 let now = Instant::now();
                 if due > now {
                     // In slices, so that a slow pacing (real_time_factor 1e-6 at 1 Hz is a
-                    // wait of 1e6 s) never delays shutdown, or a parameter request, by more
-                    // than a slice; a parameter change ends the wait (pacing re-anchors below
-                    // if it changed).
+                    // wait of 1e6 s) never delays shutdown, or a request, by more than a
+                    // slice; a parameter or state change ends the wait (the next tick
+                    // re-anchors the pacing if it must).
+                    let mut interrupted = false;
                     while !stop.load(Ordering::Relaxed) {
                         let left = due.saturating_duration_since(Instant::now());
                         if left.is_zero() {
                             break;
                         }
-                        std::thread::sleep(left.min(Duration::from_millis(50)));
-                        if self.serve_parameters() | params_changed {
-                            params_changed = true;
+                        self.wait_idle(left.min(Duration::from_millis(50)));
+                        let got = self.serve_all();
+                        if got.params || got.control || self.quit {
+                            interrupted = true;
                             break;
                         }
                     }
-                    if stop.load(Ordering::Relaxed) {
-                        break;
+                    if interrupted || stop.load(Ordering::Relaxed) {
+                        // Serve the change at the top of the loop; nothing advanced.
+                        continue;
                     }
                 } else if now - due > span(period / rtf) {
                     self.stats.overruns += 1;
                     // Far behind (a stall, a slow step): start pacing afresh instead of racing.
                     if now - due > Duration::from_millis(100) {
                         self.stats.resyncs += 1;
-                        wall0 = now;
-                        sim0 = self.plant.time_s();
-                        t_pub = sim0 + period;
+                        self.reanchor = true;
                     }
                 }
+                self.take_commands();
             }
-            self.take_commands();
-            self.finish_rebuild();
-            // Every tick: discovery events queue only 8 deep and are dropped beyond.
-            self.check_duplicate_name();
-            if self.serve_parameters() | params_changed {
-                let new_rtf = self.settings.node.real_time_factor;
-                if new_rtf != rtf {
-                    rtf = new_rtf;
-                    wall0 = Instant::now();
-                    sim0 = self.plant.time_s();
-                    t_pub = sim0 + 1.0 / self.settings.node.publish_rate_hz;
-                }
-            }
-            if let Err(r) = self.plant.advance_to(t_pub) {
-                self.stats.resets += 1;
-                self.stats.reset_in_window = true;
-                self.stats.last_reset = format!("t = {:.6} s at {} rad/s", r.time_s, r.speed_rad_s);
-                self.log.error(&format!(
-                    "{}; reset to rest (speed 0, torques kept): send a new ~/cmd_speed",
-                    r.message
-                ));
-                // The plant kept the time; publish from there.
-                t_pub = self.plant.time_s();
-            }
-            self.publish(t_pub, rtf == 0.0);
+            self.t_pub = t_next;
+            self.advance_and_publish(rtf == 0.0);
             let elapsed = diag_wall.elapsed();
             if elapsed >= Duration::from_secs(1) {
                 let measured = (self.plant.time_s() - diag_sim) / elapsed.as_secs_f64();
@@ -569,6 +840,603 @@ impl Loop<'_> {
                 diag_wall = Instant::now();
                 diag_sim = self.plant.time_s();
             }
+        }
+        // Goals still executing end with the node.
+        self.abort_job("the node is shutting down");
+    }
+
+    /// Advances the plant to `t_pub` and publishes that instant; on divergence the plant
+    /// resets to rest and publishing goes on from the time it kept. Returns whether it diverged.
+    fn advance_and_publish(&mut self, own_clock: bool) -> bool {
+        let mut diverged = false;
+        if let Err(r) = self.plant.advance_to(self.t_pub) {
+            diverged = true;
+            self.stats.resets += 1;
+            self.stats.reset_in_window = true;
+            self.stats.last_reset = format!("t = {:.6} s at {} rad/s", r.time_s, r.speed_rad_s);
+            self.log.error(&format!(
+                "{}; reset to rest (speed 0, torques kept): send a new ~/cmd_speed",
+                r.message
+            ));
+            // The plant kept the time; publish from there.
+            self.t_pub = self.plant.time_s();
+        }
+        self.publish(self.t_pub, own_clock);
+        diverged
+    }
+
+    /// Executes steps of the current job for one slice of wall time, then returns so that the
+    /// loop serves requests; answers the request (or ends the goal) when the job is done.
+    fn step_slice(&mut self) {
+        let Some(mut job) = self.job else { return };
+        let t_end = Instant::now() + STEP_SLICE;
+        let period = 1.0 / self.settings.node.publish_rate_hz;
+        loop {
+            if let JobSource::Action(id) = job.source {
+                if self
+                    .goals
+                    .get(&id)
+                    .is_some_and(|g| g.status == goal_status::CANCELING)
+                {
+                    self.job = None;
+                    let r = SimResult::ok(format!(
+                        "canceled after {} of {} steps",
+                        job.done, job.total
+                    ));
+                    self.end_goal(id, goal_status::CANCELED, r);
+                    return;
+                }
+            }
+            // Commands sent before the step request apply from this step on.
+            self.take_commands();
+            self.finish_rebuild();
+            self.t_pub += period;
+            job.resets += self.advance_and_publish(true) as u64;
+            job.done += 1;
+            if let JobSource::Action(id) = job.source {
+                if let Some(g) = self.goals.get_mut(&id) {
+                    g.done = job.done;
+                }
+                let fb = si::StepsFeedback {
+                    completed_steps: job.done,
+                    remaining_steps: job.total - job.done,
+                };
+                if self.sim_servers.action.send_feedback(id, fb).is_err() {
+                    self.stats.publish_failures += 1;
+                }
+            }
+            if job.done == job.total {
+                self.job = None;
+                let msg = if job.resets > 0 {
+                    format!(
+                        "{} steps to t = {:.9} s; the model diverged {} time(s) and was reset to rest (see /rosout)",
+                        job.total, self.t_pub, job.resets
+                    )
+                } else {
+                    format!("{} steps to t = {:.9} s", job.total, self.t_pub)
+                };
+                match job.source {
+                    JobSource::Service(id) => self.respond(
+                        self.sim_servers.step.send_response(
+                            id,
+                            si::ResultResponse {
+                                result: SimResult::ok(msg),
+                            },
+                        ),
+                        "step_simulation",
+                    ),
+                    JobSource::Action(id) => {
+                        self.end_goal(id, goal_status::SUCCEEDED, SimResult::ok(msg))
+                    }
+                }
+                return;
+            }
+            if Instant::now() >= t_end {
+                self.job = Some(job);
+                return;
+            }
+        }
+    }
+
+    /// Ends the executing job early (deactivation, shutdown), answering its requester.
+    fn abort_job(&mut self, why: &str) {
+        let Some(job) = self.job.take() else { return };
+        let r = SimResult::fail(
+            si::result::OPERATION_FAILED,
+            format!("{why}: stopped after {} of {} steps", job.done, job.total),
+        );
+        match job.source {
+            JobSource::Service(id) => self.respond(
+                self.sim_servers
+                    .step
+                    .send_response(id, si::ResultResponse { result: r }),
+                "step_simulation",
+            ),
+            JobSource::Action(id) => self.end_goal(id, goal_status::ABORTED, r),
+        }
+    }
+
+    /// Puts a goal in a terminal status, answers the `get_result` requests waiting for it and
+    /// publishes the statuses.
+    fn end_goal(&mut self, id: GoalId, status: i8, result: SimResult) {
+        if let Some(g) = self.goals.get_mut(&id) {
+            g.status = status;
+            g.result = Some(result.clone());
+        }
+        let (ready, waiting): (Vec<_>, Vec<_>) =
+            self.pending_results.drain(..).partition(|(_, g)| *g == id);
+        self.pending_results = waiting;
+        for (req, _) in ready {
+            self.send_result(req, status, result.clone());
+        }
+        self.publish_goal_statuses();
+    }
+
+    fn send_result(&self, req: RmwRequestId, status: i8, result: SimResult) {
+        let status = match status {
+            goal_status::ACCEPTED => GoalStatusEnum::Accepted,
+            goal_status::EXECUTING => GoalStatusEnum::Executing,
+            goal_status::CANCELING => GoalStatusEnum::Canceling,
+            goal_status::SUCCEEDED => GoalStatusEnum::Succeeded,
+            goal_status::CANCELED => GoalStatusEnum::Canceled,
+            goal_status::ABORTED => GoalStatusEnum::Aborted,
+            _ => GoalStatusEnum::Unknown,
+        };
+        self.respond(
+            self.sim_servers.action.send_result(
+                req,
+                GetResultResponse {
+                    status,
+                    result: si::ResultResponse { result },
+                },
+            ),
+            "simulate_steps get_result",
+        );
+    }
+
+    fn publish_goal_statuses(&mut self) {
+        let status_list = self
+            .goals
+            .list
+            .iter()
+            .map(|g| GoalStatus {
+                goal_info: GoalInfo {
+                    goal_id: g.id,
+                    stamp: ros2_client::builtin_interfaces::Time::from_nanos(g.stamp_ns),
+                },
+                status: match g.status {
+                    goal_status::ACCEPTED => GoalStatusEnum::Accepted,
+                    goal_status::EXECUTING => GoalStatusEnum::Executing,
+                    goal_status::CANCELING => GoalStatusEnum::Canceling,
+                    goal_status::SUCCEEDED => GoalStatusEnum::Succeeded,
+                    goal_status::CANCELED => GoalStatusEnum::Canceled,
+                    goal_status::ABORTED => GoalStatusEnum::Aborted,
+                    _ => GoalStatusEnum::Unknown,
+                },
+            })
+            .collect();
+        if self
+            .sim_servers
+            .action
+            .send_goal_statuses(GoalStatusArray { status_list })
+            .is_err()
+        {
+            self.stats.publish_failures += 1;
+        }
+    }
+
+    fn busy(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Answers the simulation_interfaces services and the SimulateSteps action; true if the
+    /// simulation state changed or time was reset.
+    fn serve_simulation(&mut self) -> bool {
+        let mut changed = false;
+        let sv = self.sim_servers;
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, _)) = self.next_request(&sv.features, "get_simulator_features") else {
+                break;
+            };
+            self.respond(
+                sv.features.send_response(id, simulator_features()),
+                "get_simulator_features",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, _)) = self.next_request(&sv.get_state, "get_simulation_state") else {
+                break;
+            };
+            let resp = si::GetSimulationStateResponse {
+                state: si::SimulationState {
+                    state: self.sim.code(),
+                },
+                result: SimResult::ok(format!("t = {:.9} s", self.plant.time_s())),
+            };
+            self.respond(sv.get_state.send_response(id, resp), "get_simulation_state");
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.set_state, "set_simulation_state") else {
+                break;
+            };
+            let result = match simctl::set_state(self.sim, req.state.state, self.busy()) {
+                Err(r) => r,
+                Ok(action) => {
+                    changed = true;
+                    match action {
+                        SetAction::Play => self.sim = SimState::Playing,
+                        SetAction::Pause => self.sim = SimState::Paused,
+                        SetAction::Stop => {
+                            self.plant.reset(true, true);
+                            self.t_pub = self.plant.time_s();
+                            self.sim = SimState::Stopped;
+                        }
+                        SetAction::Quit => self.quit = true,
+                    }
+                    self.log.info(&format!(
+                        "simulation {}",
+                        if self.quit {
+                            "quitting"
+                        } else {
+                            self.sim.name()
+                        }
+                    ));
+                    SimResult::ok(String::new())
+                }
+            };
+            self.respond(
+                sv.set_state
+                    .send_response(id, si::ResultResponse { result }),
+                "set_simulation_state",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.reset, "reset_simulation") else {
+                break;
+            };
+            let result = match simctl::reset_scope(req.scope, self.busy()) {
+                Err(r) => r,
+                Ok(scope) => {
+                    changed = true;
+                    self.plant.reset(scope.time, scope.state);
+                    self.t_pub = self.plant.time_s();
+                    self.log.info(&format!(
+                        "simulation reset (time: {}, state: {}); t = {} s",
+                        scope.time, scope.state, self.t_pub
+                    ));
+                    SimResult::ok(String::new())
+                }
+            };
+            self.respond(
+                sv.reset.send_response(id, si::ResultResponse { result }),
+                "reset_simulation",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.step, "step_simulation") else {
+                break;
+            };
+            match simctl::check_steps(req.steps, self.sim, self.active(), self.busy()) {
+                Err(result) => {
+                    self.log.warn(&format!(
+                        "step_simulation refused: {}",
+                        result.error_message
+                    ));
+                    self.respond(
+                        sv.step.send_response(id, si::ResultResponse { result }),
+                        "step_simulation",
+                    );
+                }
+                Ok(()) => {
+                    self.job = Some(Job {
+                        source: JobSource::Service(id),
+                        total: req.steps,
+                        done: 0,
+                        resets: 0,
+                    });
+                }
+            }
+        }
+        self.serve_action();
+        changed
+    }
+
+    fn serve_action(&mut self) {
+        let action = &self.sim_servers.action;
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let (id, req) = match action.receive_goal() {
+                Ok(Some(r)) => r,
+                Ok(None) => break,
+                Err(e) => {
+                    self.log
+                        .warn(&format!("unreadable simulate_steps goal: {e:?}"));
+                    break;
+                }
+            };
+            let stamp = ros2_client::builtin_interfaces::Time::now();
+            let check = simctl::check_steps(req.goal.steps, self.sim, self.active(), self.busy());
+            let duplicate = self.goals.get(&req.goal_id).is_some();
+            self.respond(
+                action.send_goal_response(
+                    id,
+                    SendGoalResponse {
+                        accepted: !duplicate,
+                        stamp,
+                    },
+                ),
+                "simulate_steps send_goal",
+            );
+            if duplicate {
+                self.log
+                    .warn("simulate_steps: a goal with this id exists; rejected");
+                continue;
+            }
+            // A goal the simulation cannot take now is accepted and aborted at once, so that
+            // its result says why (the standard's OPERATION_FAILED).
+            self.goals.add(Goal {
+                id: req.goal_id,
+                stamp_ns: stamp.to_nanos(),
+                total: req.goal.steps,
+                done: 0,
+                status: goal_status::EXECUTING,
+                result: None,
+            });
+            match check {
+                Ok(()) => {
+                    self.job = Some(Job {
+                        source: JobSource::Action(req.goal_id),
+                        total: req.goal.steps,
+                        done: 0,
+                        resets: 0,
+                    });
+                    self.publish_goal_statuses();
+                }
+                Err(r) => {
+                    self.log
+                        .warn(&format!("simulate_steps goal aborted: {}", r.error_message));
+                    self.end_goal(req.goal_id, goal_status::ABORTED, r);
+                }
+            }
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let (id, req) = match action.receive_cancel_request() {
+                Ok(Some(r)) => r,
+                Ok(None) => break,
+                Err(e) => {
+                    self.log
+                        .warn(&format!("unreadable simulate_steps cancel: {e:?}"));
+                    break;
+                }
+            };
+            let info = cancel_target(&req);
+            let (goal, stamp_ns) = match &info {
+                Some(i) => (
+                    (i.goal_id != GoalId::ZERO).then_some(i.goal_id),
+                    i.stamp.to_nanos(),
+                ),
+                None => (None, 0),
+            };
+            let (canceling, unknown) = self.goals.cancel(goal, stamp_ns);
+            let return_code = if !canceling.is_empty() {
+                CancelGoalResponseEnum::None
+            } else if unknown {
+                CancelGoalResponseEnum::UnknownGoal
+            } else if goal.is_some() {
+                CancelGoalResponseEnum::GoalTerminated
+            } else {
+                CancelGoalResponseEnum::Rejected
+            };
+            let goals_canceling = canceling
+                .iter()
+                .map(|(g, t)| GoalInfo {
+                    goal_id: *g,
+                    stamp: ros2_client::builtin_interfaces::Time::from_nanos(*t),
+                })
+                .collect();
+            self.respond(
+                action.send_cancel_response(
+                    id,
+                    CancelGoalResponse {
+                        return_code,
+                        goals_canceling,
+                    },
+                ),
+                "simulate_steps cancel_goal",
+            );
+            if !canceling.is_empty() {
+                self.publish_goal_statuses();
+            }
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let (id, req) = match action.receive_result_request() {
+                Ok(Some(r)) => r,
+                Ok(None) => break,
+                Err(e) => {
+                    self.log
+                        .warn(&format!("unreadable simulate_steps get_result: {e:?}"));
+                    break;
+                }
+            };
+            match self.goals.get(&req.goal_id) {
+                Some(g) if g.terminal() => {
+                    let (st, r) = (
+                        g.status,
+                        g.result.clone().unwrap_or_else(|| SimResult::ok("")),
+                    );
+                    self.send_result(id, st, r);
+                }
+                Some(_) if self.pending_results.len() < MAX_PENDING_RESULTS => {
+                    self.pending_results.push((id, req.goal_id));
+                }
+                Some(_) => self.send_result(
+                    id,
+                    goal_status::UNKNOWN,
+                    SimResult::fail(
+                        si::result::OPERATION_FAILED,
+                        format!(
+                            "{MAX_PENDING_RESULTS} result requests already wait; ask again later"
+                        ),
+                    ),
+                ),
+                None => self.send_result(
+                    id,
+                    goal_status::UNKNOWN,
+                    SimResult::fail(si::result::NOT_FOUND, "no goal with this id"),
+                ),
+            }
+        }
+    }
+
+    /// Answers the lifecycle services of a managed node; true if its state changed.
+    fn serve_lifecycle(&mut self) -> bool {
+        use crate::lifecycle as lcm;
+        let Some(sv) = self.lifecycle_servers else {
+            return false;
+        };
+        let mut changed = false;
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, _)) = self.next_request(&sv.get_state, "get_state") else {
+                break;
+            };
+            let current_state = lcm::state_msg(self.lifecycle);
+            self.respond(
+                sv.get_state
+                    .send_response(id, lc::GetStateResponse { current_state }),
+                "get_state",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, _)) = self.next_request(&sv.get_available_states, "get_available_states")
+            else {
+                break;
+            };
+            let available_states = lcm::STATES.iter().map(|s| lcm::state_msg(*s)).collect();
+            self.respond(
+                sv.get_available_states
+                    .send_response(id, lc::GetAvailableStatesResponse { available_states }),
+                "get_available_states",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, _)) =
+                self.next_request(&sv.get_available_transitions, "get_available_transitions")
+            else {
+                break;
+            };
+            let available_transitions = lcm::available(self.lifecycle);
+            self.respond(
+                sv.get_available_transitions.send_response(
+                    id,
+                    lc::GetAvailableTransitionsResponse {
+                        available_transitions,
+                    },
+                ),
+                "get_available_transitions",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, _)) = self.next_request(&sv.get_transition_graph, "get_transition_graph")
+            else {
+                break;
+            };
+            self.respond(
+                sv.get_transition_graph.send_response(
+                    id,
+                    lc::GetAvailableTransitionsResponse {
+                        available_transitions: lcm::graph(),
+                    },
+                ),
+                "get_transition_graph",
+            );
+        }
+        for _ in 0..MAX_REQUESTS_PER_TICK {
+            let Some((id, req)) = self.next_request(&sv.change_state, "change_state") else {
+                break;
+            };
+            let success = match lcm::resolve(self.lifecycle, &req.transition) {
+                Err(e) => {
+                    self.log.warn(&format!("change_state refused: {e}"));
+                    false
+                }
+                Ok((tid, label, via)) => {
+                    changed = true;
+                    self.transition_event(sv, tid, label, self.lifecycle, via);
+                    let ok = self.on_transition(via);
+                    let (oid, olabel, goal) = lcm::outcome(via, ok);
+                    self.transition_event(sv, oid, olabel, via, goal);
+                    self.lifecycle = goal;
+                    self.log
+                        .info(&format!("lifecycle: {label} -> {}", lcm::state_label(goal)));
+                    ok
+                }
+            };
+            self.respond(
+                sv.change_state
+                    .send_response(id, lc::ChangeStateResponse { success }),
+                "change_state",
+            );
+        }
+        changed
+    }
+
+    fn transition_event(&self, sv: &LifecycleServers, id: u8, label: &str, from: u8, to: u8) {
+        use crate::lifecycle as lcm;
+        let ev = lc::TransitionEvent {
+            timestamp: ros2_client::builtin_interfaces::Time::now()
+                .to_nanos()
+                .max(0) as u64,
+            transition: lc::Transition {
+                id,
+                label: label.to_owned(),
+            },
+            start_state: lcm::state_msg(from),
+            goal_state: lcm::state_msg(to),
+        };
+        if sv.events.publish(ev).is_err() {
+            self.log.warn("could not publish ~/transition_event");
+        }
+    }
+
+    /// The callback of transition state `via`; true on success.
+    fn on_transition(&mut self, via: u8) -> bool {
+        use crate::lifecycle::state;
+        match via {
+            state::CONFIGURING => {
+                // The parameters in force now (set while unconfigured) build the model.
+                let limits = limits_of(self.settings);
+                match Plant::new(&self.settings.config, limits) {
+                    Ok(mut p) => {
+                        p.set_batch(self.settings.node.publish_batch);
+                        *self.plant = p;
+                        self.rebuild = None;
+                        self.t_pub = self.plant.time_s();
+                        self.sim = match self.settings.node.start_state {
+                            StartState::Playing => SimState::Playing,
+                            StartState::Paused => SimState::Paused,
+                            StartState::Stopped => SimState::Stopped,
+                        };
+                        true
+                    }
+                    Err(e) => {
+                        self.log.error(&format!("configure failed: {e}"));
+                        false
+                    }
+                }
+            }
+            state::ACTIVATING => {
+                self.reanchor = true;
+                true
+            }
+            state::DEACTIVATING => {
+                self.abort_job("the node was deactivated");
+                true
+            }
+            state::CLEANINGUP => true,
+            state::SHUTTINGDOWN => {
+                self.abort_job("the node was shut down");
+                true
+            }
+            _ => true,
         }
     }
 
@@ -817,12 +1685,21 @@ impl Loop<'_> {
 
     /// Applies parameter changes to the running node, all or nothing.
     fn apply(&mut self, change: &[(String, ParameterValue)]) -> Result<(), ParamError> {
+        // An unconfigured managed node has no running model: configure builds one from
+        // whatever is set, so parameters that need a restart may change too.
+        let unconfigured = self.lifecycle == crate::lifecycle::state::UNCONFIGURED;
         let outcome = (|| {
             for (name, _) in change {
-                Settings::check_live(name)?;
+                if let Err(e) = Settings::check_live(name) {
+                    let restart = crate::params::spec_of(name)
+                        .is_some_and(|s| s.live == crate::params::Live::Restart);
+                    if !(unconfigured && restart) {
+                        return Err(e);
+                    }
+                }
             }
             let new = self.settings.with(change)?;
-            if new.config != self.settings.config {
+            if new.config != self.settings.config && !unconfigured {
                 // Validated already; the model (a stiffness table of up to 2000 Fourier terms)
                 // is built on a worker thread and swapped in when ready, so that publishing
                 // never waits for it. The previous model runs meanwhile.
@@ -880,6 +1757,47 @@ impl Loop<'_> {
         }
         outcome
     }
+}
+
+/// The GetSimulatorFeatures answer: exactly what this node implements.
+fn simulator_features() -> si::GetSimulatorFeaturesResponse {
+    use si::feature::*;
+    si::GetSimulatorFeaturesResponse {
+        features: si::SimulatorFeatures {
+            features: vec![
+                SIMULATION_RESET,
+                SIMULATION_RESET_TIME,
+                SIMULATION_RESET_STATE,
+                SIMULATION_STATE_GETTING,
+                SIMULATION_STATE_SETTING,
+                SIMULATION_STATE_PAUSE,
+                STEP_SIMULATION_SINGLE,
+                STEP_SIMULATION_MULTIPLE,
+                STEP_SIMULATION_ACTION,
+            ],
+            spawn_formats: Vec::new(),
+            custom_info: format!(
+                "gearphase gear_pair_node {}: one step is one publish period (1/publish_rate s of \
+                 simulated time), after which the step's messages and /clock are published; at \
+                 most {} steps per request",
+                env!("CARGO_PKG_VERSION"),
+                simctl::MAX_STEPS_PER_REQUEST
+            ),
+        },
+    }
+}
+
+/// The goal id and stamp of a CancelGoal request (ros2-client keeps the field private; its
+/// serde form is public).
+fn cancel_target(req: &ros2_client::action::CancelGoalRequest) -> Option<GoalInfo> {
+    #[derive(serde::Deserialize)]
+    struct Target {
+        goal_info: GoalInfo,
+    }
+    let v = serde_json::to_value(req).ok()?;
+    serde_json::from_value::<Target>(v)
+        .ok()
+        .map(|t| t.goal_info)
 }
 
 fn set_result(r: Result<(), ParamError>) -> raw::SetParametersResult {
@@ -969,6 +1887,31 @@ mod tests {
         let top = list_parameters(&[], 1);
         assert!(top.names.contains(&"publish_rate".to_string()));
         assert!(!top.names.contains(&"mesh.contact_ratio".to_string()));
+    }
+
+    /// The goal id and stamp of a CancelGoal request survive the serde round trip that reads
+    /// them (reference: the request's own CDR bytes, decoded by the serializer the server uses).
+    #[test]
+    fn cancel_target_reads_id_and_stamp() {
+        use ros2_client::dds::rustdds::RepresentationIdentifier as R;
+        use ros2_client::dds::rustdds::{no_key::DeserializerAdapter, CDRDeserializerAdapter};
+        type Req = ros2_client::action::CancelGoalRequest;
+        let id = [7u8; 16];
+        let mut cdr = id.to_vec();
+        cdr.extend_from_slice(&12i32.to_le_bytes());
+        cdr.extend_from_slice(&345u32.to_le_bytes());
+        let req =
+            <CDRDeserializerAdapter<Req> as DeserializerAdapter<Req>>::from_bytes(&cdr, R::CDR_LE)
+                .unwrap();
+        let info = cancel_target(&req).unwrap();
+        assert_eq!(info.goal_id.uuid.as_bytes(), &id);
+        assert_eq!(info.stamp.to_nanos(), 12_000_000_345);
+    }
+
+    #[test]
+    fn features_are_the_implemented_ones() {
+        let f = simulator_features().features.features;
+        assert_eq!(f, vec![20, 21, 22, 24, 25, 26, 31, 32, 33]);
     }
 
     #[test]

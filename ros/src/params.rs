@@ -239,6 +239,9 @@ fn build_specs() -> Vec<Spec> {
         node_spec("joint_names", StringArray, "Names of the pinion and gear joints in ~/joint_states", &format!("exactly two names, each {strings}"), Range::None, Yes),
         node_spec("qos_profile", Kind::String, "QoS of the outputs", "one of: reliable (keep last 10), sensor_data (best effort, keep last 5)", Range::None, ReadOnly),
         node_spec("service_mapping", Kind::String, "Request/reply layout of the parameter services", "one of: enhanced (rmw_fastrtps, RustDDS), cyclone (rmw_cyclonedds)", Range::None, ReadOnly),
+        node_spec("managed", Bool, "Run as a lifecycle (managed) node: start unconfigured, publish only when active", "", Range::None, ReadOnly),
+        node_spec("start_state", Kind::String, "simulation_interfaces state at start (playing runs at once; paused waits for StepSimulation or SetSimulationState)", "one of: playing, paused, stopped", Range::None, ReadOnly),
+        node_spec("use_sim_time", Bool, "Whether the node follows /clock: never, it is the clock (it publishes /clock when stepped or unpaced)", "false only", Range::None, Yes),
     ]);
     out
 }
@@ -297,6 +300,21 @@ pub struct NodeSettings {
     pub qos: QosChoice,
     /// Service layout.
     pub mapping: Mapping,
+    /// A lifecycle (managed) node.
+    pub managed: bool,
+    /// Simulation state at start.
+    pub start_state: StartState,
+}
+
+/// The `simulation_interfaces` state a node starts in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartState {
+    /// Running (paced or not).
+    Playing,
+    /// Paused at time 0: advances only when stepped.
+    Paused,
+    /// Stopped (paused at the start).
+    Stopped,
 }
 
 impl Default for NodeSettings {
@@ -315,6 +333,8 @@ impl Default for NodeSettings {
             joint_names: ["pinion_joint".into(), "gear_joint".into()],
             qos: QosChoice::Reliable,
             mapping: Mapping::Enhanced,
+            managed: false,
+            start_state: StartState::Playing,
         }
     }
 }
@@ -437,6 +457,16 @@ impl Settings {
                 }
                 .into(),
             ),
+            "managed" => P::Boolean(n.managed),
+            "start_state" => P::String(
+                match n.start_state {
+                    StartState::Playing => "playing",
+                    StartState::Paused => "paused",
+                    StartState::Stopped => "stopped",
+                }
+                .into(),
+            ),
+            "use_sim_time" => P::Boolean(false),
             _ => return None,
         })
     }
@@ -724,6 +754,22 @@ fn set_node(n: &mut NodeSettings, name: &str, v: &ParameterValue) -> Result<bool
                 "enhanced" => Mapping::Enhanced,
                 _ => Mapping::Cyclone,
             }
+        }
+        ("managed", P::Boolean(b)) => n.managed = *b,
+        ("start_state", v) => {
+            n.start_state = match choice(v, &["playing", "paused", "stopped"])?.as_str() {
+                "playing" => StartState::Playing,
+                "paused" => StartState::Paused,
+                _ => StartState::Stopped,
+            }
+        }
+        ("use_sim_time", P::Boolean(false)) => {}
+        ("use_sim_time", P::Boolean(true)) => {
+            return Err(err(
+                name,
+                "true is not supported: this node is the simulation's clock (it publishes /clock \
+                 when stepped or unpaced); set use_sim_time:=true on the nodes that follow it",
+            ))
         }
         _ => return Ok(false),
     }

@@ -304,6 +304,29 @@ impl Plant {
         self.batch.clear();
     }
 
+    /// ResetSimulation: with `state`, back to the start (static equilibrium, mesh phase 0) with
+    /// the commands in force kept, as `gearphase trace` starts; with `time`, simulated time back
+    /// to 0. Collected batch samples are dropped either way.
+    pub fn reset(&mut self, time: bool, state: bool) {
+        let t = if time { 0.0 } else { self.time_s() };
+        if state {
+            let mut sim = Simulation::from_model(self.sim.model_arc());
+            let mut st = *sim.state();
+            st.time_s = t;
+            // A fresh simulation's state is finite; set_state cannot fail on it.
+            let _ = sim.set_state(st);
+            self.sim = sim;
+            // The commands were accepted before; re-applying them cannot fail.
+            let _ = self.apply_commands();
+        } else {
+            let mut st = *self.sim.state();
+            st.time_s = t;
+            let _ = self.sim.set_state(st);
+        }
+        self.sim_rebase(t);
+        self.batch.clear();
+    }
+
     fn sim_rebase(&mut self, t_s: f64) {
         self.t_base_s = t_s;
         self.steps = 0;

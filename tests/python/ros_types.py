@@ -3,7 +3,7 @@ the .msg definitions (final structs, plain CDR: what ROS 2 and RustDDS read)."""
 from dataclasses import dataclass, field
 
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import float64, int32, int64, sequence, uint8, uint32, uint64, array
+from cyclonedds.idl.types import array, float64, int8, int32, int64, sequence, uint8, uint16, uint32, uint64
 
 
 @dataclass
@@ -197,3 +197,204 @@ class MalformedFloat64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
 class LongFloat64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
     data: float64
     extra: float64
+
+
+# simulation_interfaces (version 1), written from its .msg/.srv/.action definitions.
+def _empty(typename):
+    """A request without fields: rosidl gives it one member, `uint8
+    structure_needs_at_least_one_member`."""
+    @dataclass
+    class Empty(IdlStruct, typename=typename):
+        structure_needs_at_least_one_member: uint8 = 0
+    return Empty
+
+
+@dataclass
+class SimResult(IdlStruct, typename="simulation_interfaces::msg::dds_::Result_"):
+    result: uint8
+    error_message: str
+
+
+@dataclass
+class SimulationState(IdlStruct, typename="simulation_interfaces::msg::dds_::SimulationState_"):
+    state: uint8
+
+
+@dataclass
+class SimulatorFeatures(IdlStruct, typename="simulation_interfaces::msg::dds_::SimulatorFeatures_"):
+    features: sequence[uint16]
+    spawn_formats: sequence[str]
+    custom_info: str
+
+
+GetSimulatorFeaturesRequest = _empty("simulation_interfaces::srv::dds_::GetSimulatorFeatures_Request_")
+GetSimulationStateRequest = _empty("simulation_interfaces::srv::dds_::GetSimulationState_Request_")
+
+
+@dataclass
+class GetSimulatorFeaturesResponse(IdlStruct, typename="simulation_interfaces::srv::dds_::GetSimulatorFeatures_Response_"):
+    features: SimulatorFeatures
+
+
+@dataclass
+class GetSimulationStateResponse(IdlStruct, typename="simulation_interfaces::srv::dds_::GetSimulationState_Response_"):
+    state: SimulationState
+    result: SimResult
+
+
+@dataclass
+class SetSimulationStateRequest(IdlStruct, typename="simulation_interfaces::srv::dds_::SetSimulationState_Request_"):
+    state: SimulationState
+
+
+@dataclass
+class SetSimulationStateResponse(IdlStruct, typename="simulation_interfaces::srv::dds_::SetSimulationState_Response_"):
+    result: SimResult
+
+
+@dataclass
+class ResetSimulationRequest(IdlStruct, typename="simulation_interfaces::srv::dds_::ResetSimulation_Request_"):
+    scope: uint8
+
+
+@dataclass
+class ResetSimulationResponse(IdlStruct, typename="simulation_interfaces::srv::dds_::ResetSimulation_Response_"):
+    result: SimResult
+
+
+@dataclass
+class StepSimulationRequest(IdlStruct, typename="simulation_interfaces::srv::dds_::StepSimulation_Request_"):
+    steps: uint64
+
+
+@dataclass
+class StepSimulationResponse(IdlStruct, typename="simulation_interfaces::srv::dds_::StepSimulation_Response_"):
+    result: SimResult
+
+
+# An old (pre-1.0) StepSimulation request: uint16 steps. It must be refused, not misread.
+@dataclass
+class StepSimulationRequestU16(IdlStruct, typename="simulation_interfaces::srv::dds_::StepSimulation_Request_"):
+    steps: uint16
+
+
+# The SimulateSteps action: its services and topics as ROS 2 actions lay them out.
+@dataclass
+class UUID(IdlStruct, typename="unique_identifier_msgs::msg::dds_::UUID_"):
+    uuid: array[uint8, 16]
+
+
+@dataclass
+class GoalInfo(IdlStruct, typename="action_msgs::msg::dds_::GoalInfo_"):
+    goal_id: UUID
+    stamp: Time
+
+
+@dataclass
+class GoalStatus(IdlStruct, typename="action_msgs::msg::dds_::GoalStatus_"):
+    goal_info: GoalInfo
+    status: int8
+
+
+@dataclass
+class GoalStatusArray(IdlStruct, typename="action_msgs::msg::dds_::GoalStatusArray_"):
+    status_list: sequence[GoalStatus]
+
+
+@dataclass
+class CancelGoalRequest(IdlStruct, typename="action_msgs::srv::dds_::CancelGoal_Request_"):
+    goal_info: GoalInfo
+
+
+@dataclass
+class CancelGoalResponse(IdlStruct, typename="action_msgs::srv::dds_::CancelGoal_Response_"):
+    return_code: int8
+    goals_canceling: sequence[GoalInfo]
+
+
+@dataclass
+class SimulateStepsSendGoalRequest(IdlStruct, typename="simulation_interfaces::action::dds_::SimulateSteps_SendGoal_Request_"):
+    goal_id: UUID
+    steps: uint64
+
+
+@dataclass
+class SimulateStepsSendGoalResponse(IdlStruct, typename="simulation_interfaces::action::dds_::SimulateSteps_SendGoal_Response_"):
+    accepted: bool
+    stamp: Time
+
+
+@dataclass
+class SimulateStepsGetResultRequest(IdlStruct, typename="simulation_interfaces::action::dds_::SimulateSteps_GetResult_Request_"):
+    goal_id: UUID
+
+
+@dataclass
+class SimulateStepsGetResultResponse(IdlStruct, typename="simulation_interfaces::action::dds_::SimulateSteps_GetResult_Response_"):
+    status: int8
+    result: SimResult
+
+
+@dataclass
+class SimulateStepsFeedbackMessage(IdlStruct, typename="simulation_interfaces::action::dds_::SimulateSteps_FeedbackMessage_"):
+    goal_id: UUID
+    completed_steps: uint64
+    remaining_steps: uint64
+
+
+# lifecycle_msgs
+@dataclass
+class LcState(IdlStruct, typename="lifecycle_msgs::msg::dds_::State_"):
+    id: uint8
+    label: str
+
+
+@dataclass
+class LcTransition(IdlStruct, typename="lifecycle_msgs::msg::dds_::Transition_"):
+    id: uint8
+    label: str
+
+
+@dataclass
+class TransitionDescription(IdlStruct, typename="lifecycle_msgs::msg::dds_::TransitionDescription_"):
+    transition: LcTransition
+    start_state: LcState
+    goal_state: LcState
+
+
+@dataclass
+class TransitionEvent(IdlStruct, typename="lifecycle_msgs::msg::dds_::TransitionEvent_"):
+    timestamp: uint64
+    transition: LcTransition
+    start_state: LcState
+    goal_state: LcState
+
+
+@dataclass
+class ChangeStateRequest(IdlStruct, typename="lifecycle_msgs::srv::dds_::ChangeState_Request_"):
+    transition: LcTransition
+
+
+@dataclass
+class ChangeStateResponse(IdlStruct, typename="lifecycle_msgs::srv::dds_::ChangeState_Response_"):
+    success: bool
+
+
+GetStateRequest = _empty("lifecycle_msgs::srv::dds_::GetState_Request_")
+GetAvailableStatesRequest = _empty("lifecycle_msgs::srv::dds_::GetAvailableStates_Request_")
+GetAvailableTransitionsRequest = _empty("lifecycle_msgs::srv::dds_::GetAvailableTransitions_Request_")
+
+
+@dataclass
+class GetStateResponse(IdlStruct, typename="lifecycle_msgs::srv::dds_::GetState_Response_"):
+    current_state: LcState
+
+
+@dataclass
+class GetAvailableStatesResponse(IdlStruct, typename="lifecycle_msgs::srv::dds_::GetAvailableStates_Response_"):
+    available_states: sequence[LcState]
+
+
+@dataclass
+class GetAvailableTransitionsResponse(IdlStruct, typename="lifecycle_msgs::srv::dds_::GetAvailableTransitions_Response_"):
+    available_transitions: sequence[TransitionDescription]

@@ -1,0 +1,477 @@
+"""gear_pair_node as a simulation component: the simulation_interfaces services and the
+SimulateSteps action, /clock, and the lifecycle (managed) node, against independent peers
+(PyPI cyclonedds for DDS, rosbags for CDR and MCAP).
+
+Must run inside a private network namespace (scripts/netns-run), as test_ros.py.
+"""
+import math
+import subprocess
+import time
+import uuid
+
+import numpy as np
+import pytest
+
+import ros_types as T
+from test_ros import CLI, RELIABLE, ROSOUT_QOS, Peer, Service, rosbags_typestore, run_node  # noqa: F401
+from cyclonedds.core import Policy, Qos
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+FQN = "/gear_pair"
+ACTION = FQN + "/simulate_steps/_action"
+STATUS_QOS = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
+                 Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+# simulation_interfaces/msg/Result codes, SetSimulationState's own codes, states, features.
+FEATURE_UNSUPPORTED, OK, NOT_FOUND, INCORRECT_STATE, OPERATION_FAILED = 0, 1, 2, 3, 4
+ALREADY_IN_TARGET_STATE = 101
+STOPPED, PLAYING, PAUSED = 0, 1, 2
+FEATURES = {20, 21, 22, 24, 25, 26, 31, 32, 33}
+# action_msgs/msg/GoalStatus
+SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
+
+
+class Sim:
+    """A simulation_interfaces client of the node."""
+
+    def __init__(self, peer, fqn=FQN):
+        self.features = Service(peer, fqn, "get_simulator_features", T.GetSimulatorFeaturesRequest,
+                                T.GetSimulatorFeaturesResponse)
+        self.get = Service(peer, fqn, "get_simulation_state", T.GetSimulationStateRequest,
+                           T.GetSimulationStateResponse)
+        self.set = Service(peer, fqn, "set_simulation_state", T.SetSimulationStateRequest,
+                           T.SetSimulationStateResponse)
+        self.reset_srv = Service(peer, fqn, "reset_simulation", T.ResetSimulationRequest,
+                                 T.ResetSimulationResponse)
+        self.step_srv = Service(peer, fqn, "step_simulation", T.StepSimulationRequest,
+                                T.StepSimulationResponse)
+
+    def state(self):
+        return self.get.call(T.GetSimulationStateRequest()).state.state
+
+    def set_state(self, s):
+        return self.set.call(T.SetSimulationStateRequest(T.SimulationState(s))).result
+
+    def reset(self, scope=0):
+        return self.reset_srv.call(T.ResetSimulationRequest(scope)).result
+
+    def step(self, n, timeout=30.0):
+        return self.step_srv.call(T.StepSimulationRequest(n), timeout=timeout).result
+
+
+# A reader that keeps every sample of a burst of steps (the node's writers keep the last
+# `qos_depth` samples for it).
+DEEP = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)),
+           Policy.History.KeepLast(10000))
+
+
+def stepped_peer():
+    peer = Peer()
+    for name, cls in [("/gear_pair/dte", T.Float64), ("/gear_pair/dte_batch", T.Float64MultiArray),
+                      ("/clock", T.Clock), ("/gear_pair/joint_states", T.JointState)]:
+        peer.read(name, cls, qos=DEEP)
+    return peer
+
+
+def settle(peer, names, quiet=0.3, timeout=10.0):
+    """Waits until nothing new arrived on the topics for `quiet` seconds."""
+    t0 = time.monotonic()
+    last = None
+    while time.monotonic() - t0 < timeout:
+        now = tuple(len(peer.get(n)) for n in names)
+        if now == last:
+            return
+        last = now
+        time.sleep(quiet)
+
+
+def stamp_s(t):
+    return t.sec + t.nanosec * 1e-9
+
+
+def test_features_and_paused_start(run_node):
+    """GetSimulatorFeatures lists exactly what is implemented; a node started paused reports
+    STATE_PAUSED and publishes nothing, /clock included, until stepped."""
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer().start()
+    try:
+        sim = Sim(peer)
+        f = sim.features.call(T.GetSimulatorFeaturesRequest()).features
+        assert set(f.features) == FEATURES and len(f.features) == len(FEATURES)
+        assert list(f.spawn_formats) == [] and "publish period" in f.custom_info
+        assert sim.state() == PAUSED
+        time.sleep(0.5)
+        for name in ("/gear_pair/dte", "/clock", "/gear_pair/dte_batch"):
+            assert peer.get(name) == [], name
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def test_step_publishes_exactly_that_step(run_node):
+    """StepSimulation(3) at publish_rate 1 kHz and step 1e-5 s: three DTE messages, three /clock
+    stamps 1, 2, 3 ms, 300 batch samples at 1e-5 s spacing, then the answer; nothing more."""
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer().start()
+    try:
+        sim = Sim(peer)
+        r = sim.step(3)
+        assert r.result == OK, r.error_message
+        settle(peer, ["/gear_pair/dte", "/clock"])
+        assert len(peer.get("/gear_pair/dte")) == 3
+        clocks = [stamp_s(s.msg.clock) for _, s in peer.get("/clock")]
+        assert clocks == pytest.approx([0.001, 0.002, 0.003], abs=1e-12)
+        rows = np.concatenate([np.array(s.msg.data).reshape(-1, 2) for _, s in peer.get("/gear_pair/dte_batch")])
+        assert len(rows) == 300
+        assert np.allclose(np.diff(rows[:, 0]), 1e-5, rtol=1e-9)
+        js = [stamp_s(s.msg.header.stamp) for _, s in peer.get("/gear_pair/joint_states")]
+        assert js == pytest.approx([0.001, 0.002, 0.003], abs=1e-12)
+        assert "t = 0.003" in r.error_message
+        time.sleep(0.3)
+        assert len(peer.get("/gear_pair/dte")) == 3, "published while paused"
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def cli_trace(rpm, samples):
+    out = subprocess.run([CLI, "trace", "--rpm", str(rpm), "--discard", "0", "--samples", str(samples)],
+                         check=True, capture_output=True, text=True).stdout.splitlines()
+    return np.array([[float(v) for v in line.split(",")[:2]] for line in out[1:]])
+
+
+def test_reset_and_steps_equal_a_fresh_trace(run_node):
+    """After a speed command, ResetSimulation and K steps, the DTE series is `gearphase trace`
+    at that speed, sample by sample (same core, same RK5 from the same static equilibrium with
+    mesh phase 0; tolerance 1e-12 of the mean DTE), with times from 0."""
+    k = 40
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer().start()
+    cmd = peer.writer("/gear_pair/cmd_speed")
+    try:
+        sim = Sim(peer)
+        assert sim.step(5).result == OK  # some history to reset
+        cmd.write(T.Float64(3000 * 2 * math.pi / 60))
+        time.sleep(0.3)
+        assert sim.reset().result == OK
+        settle(peer, ["/gear_pair/dte_batch"])
+        peer.clear("/gear_pair/dte_batch")
+        r = sim.step(k)
+        assert r.result == OK, r.error_message
+        settle(peer, ["/gear_pair/dte_batch"])
+        rows = np.concatenate([np.array(s.msg.data).reshape(-1, 2) for _, s in peer.get("/gear_pair/dte_batch")])
+        ref = cli_trace(3000, k * 100)
+        assert rows.shape == ref.shape
+        scale = abs(ref[:, 1].mean())
+        assert np.max(np.abs(rows[:, 1] - ref[:, 1])) <= 1e-12 * scale
+        assert np.max(np.abs(rows[:, 0] - ref[:, 0])) <= 1e-12
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def test_state_machine_and_refusals(run_node):
+    """SetSimulationState through stopped, playing and paused, with the standard's codes for
+    the same state, worlds and unknown values; steps refused while playing; stop resets time."""
+    node = run_node("-p", "start_state:=stopped")
+    peer = stepped_peer().start()
+    try:
+        sim = Sim(peer)
+        assert sim.state() == STOPPED
+        assert sim.step(1).result == OPERATION_FAILED
+        assert sim.set_state(STOPPED).result == ALREADY_IN_TARGET_STATE
+        assert sim.set_state(PLAYING).result == OK
+        peer.wait_for("/gear_pair/dte", timeout=5)
+        r = sim.step(1)
+        assert r.result == OPERATION_FAILED and "playing" in r.error_message
+        assert sim.set_state(PAUSED).result == OK
+        settle(peer, ["/gear_pair/dte"])
+        n = len(peer.get("/gear_pair/dte"))
+        time.sleep(0.3)
+        assert len(peer.get("/gear_pair/dte")) == n, "advanced while paused"
+        assert sim.get.call(T.GetSimulationStateRequest()).result.error_message != "t = 0.000000000 s"
+        assert sim.set_state(4).result == FEATURE_UNSUPPORTED
+        r = sim.set_state(9)
+        assert r.result == OPERATION_FAILED and "9" in r.error_message
+        assert sim.set_state(STOPPED).result == OK
+        assert sim.get.call(T.GetSimulationStateRequest()).result.error_message == "t = 0.000000000 s"
+        r = sim.reset(4)
+        assert r.result == FEATURE_UNSUPPORTED and "SPAWNED" in r.error_message
+        assert sim.reset(1).result == OK
+        # Stopped can be paused, then stepped from the start.
+        assert sim.set_state(PAUSED).result == OK
+        assert sim.step(2).result == OK
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def test_bad_step_requests_keep_the_node(run_node):
+    """steps = 0, a 'negative' count (uint64 of -1) and an old uint16 layout: refused (the last
+    not even readable, logged); the node then steps normally."""
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer().start()
+    log = peer.read("/rosout", T.Log, qos=ROSOUT_QOS)
+    try:
+        sim = Sim(peer)
+        r = sim.step(0)
+        assert r.result == OPERATION_FAILED and "at least 1" in r.error_message
+        r = sim.step(2**64 - 1)
+        assert r.result == OPERATION_FAILED and "18446744073709551615" in r.error_message
+        old = Service(peer, FQN, "step_simulation", T.StepSimulationRequestU16, T.StepSimulationResponse)
+        with pytest.raises(AssertionError, match="no reply"):
+            old.call(T.StepSimulationRequestU16(5), timeout=1.0)
+        log.wait_for("/rosout", lambda m: "step_simulation" in m.msg, timeout=5)
+        assert sim.step(4).result == OK
+        settle(peer, ["/gear_pair/dte"])
+        assert len(peer.get("/gear_pair/dte")) == 4
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+class StepsAction:
+    """A SimulateSteps action client: send_goal, get_result, cancel_goal, feedback, status."""
+
+    def __init__(self, peer):
+        self.peer = peer
+        self.send = Service(peer, ACTION, "send_goal", T.SimulateStepsSendGoalRequest,
+                            T.SimulateStepsSendGoalResponse)
+        self.result = Service(peer, ACTION, "get_result", T.SimulateStepsGetResultRequest,
+                              T.SimulateStepsGetResultResponse)
+        self.cancel = Service(peer, ACTION, "cancel_goal", T.CancelGoalRequest, T.CancelGoalResponse)
+        peer.read(ACTION + "/feedback", T.SimulateStepsFeedbackMessage, qos=DEEP)
+        peer.read(ACTION + "/status", T.GoalStatusArray, qos=STATUS_QOS)
+
+    def goal(self, steps):
+        gid = T.UUID(list(uuid.uuid4().bytes))
+        resp = self.send.call(T.SimulateStepsSendGoalRequest(gid, steps))
+        return gid, resp
+
+    def feedback(self, gid):
+        return [s.msg for _, s in self.peer.get(ACTION + "/feedback") if list(s.msg.goal_id.uuid) == list(gid.uuid)]
+
+
+def test_simulate_steps_action(run_node):
+    """A goal of 200 steps: accepted, feedback after every step (completed + remaining = 200),
+    SUCCEEDED with an OK result; a long goal canceled midway ends CANCELED with fewer steps;
+    while it runs, reset and StepSimulation are refused and the node keeps stepping."""
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer()
+    act = StepsAction(peer)
+    peer.start()
+    try:
+        sim = Sim(peer)
+        gid, resp = act.goal(200)
+        assert resp.accepted
+        res = act.result.call(T.SimulateStepsGetResultRequest(gid), timeout=30)
+        assert res.status == SUCCEEDED and res.result.result == OK, res
+        settle(peer, [ACTION + "/feedback", "/gear_pair/dte"])
+        fb = act.feedback(gid)
+        assert [f.completed_steps for f in fb] == list(range(1, 201))
+        assert all(f.completed_steps + f.remaining_steps == 200 for f in fb)
+        assert len(peer.get("/gear_pair/dte")) == 200
+
+        gid2, resp = act.goal(1_000_000)
+        assert resp.accepted
+        peer.wait_for(ACTION + "/feedback", lambda m: list(m.goal_id.uuid) == list(gid2.uuid), timeout=10)
+        r = sim.reset()
+        assert r.result == INCORRECT_STATE, r
+        r = sim.step(1)
+        assert r.result == INCORRECT_STATE, r
+        assert sim.set_state(PLAYING).result == INCORRECT_STATE
+        zero = T.Time(0, 0)
+        c = act.cancel.call(T.CancelGoalRequest(T.GoalInfo(gid2, zero)))
+        assert c.return_code == 0 and [list(g.goal_id.uuid) for g in c.goals_canceling] == [list(gid2.uuid)]
+        res = act.result.call(T.SimulateStepsGetResultRequest(gid2), timeout=10)
+        assert res.status == CANCELED, res
+        done = int(res.result.error_message.split()[2])
+        assert 0 < done < 1_000_000
+        # Canceling a finished goal, and an unknown one.
+        c = act.cancel.call(T.CancelGoalRequest(T.GoalInfo(gid2, zero)))
+        assert c.return_code == 3  # ERROR_GOAL_TERMINATED
+        c = act.cancel.call(T.CancelGoalRequest(T.GoalInfo(T.UUID([7] * 16), zero)))
+        assert c.return_code == 2  # ERROR_UNKNOWN_GOAL_ID
+        # A goal while playing: accepted, then aborted with the standard's OPERATION_FAILED.
+        assert sim.set_state(PLAYING).result == OK
+        gid3, resp = act.goal(5)
+        res = act.result.call(T.SimulateStepsGetResultRequest(gid3))
+        assert res.status == ABORTED and res.result.result == OPERATION_FAILED
+        status = peer.wait_for(ACTION + "/status", lambda m: len(m.status_list) >= 3)
+        by_id = {bytes(s.goal_info.goal_id.uuid): s.status for s in status.status_list}
+        assert by_id[bytes(gid.uuid)] == SUCCEEDED and by_id[bytes(gid2.uuid)] == CANCELED
+        r = act.result.call(T.SimulateStepsGetResultRequest(T.UUID([9] * 16)))
+        assert r.status == 0 and r.result.result == NOT_FOUND
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def test_quitting_ends_the_node(run_node):
+    """SetSimulationState STATE_QUITTING is answered, then the node exits cleanly."""
+    node = run_node("-p", "start_state:=paused")
+    peer = Peer().start()
+    try:
+        assert Sim(peer).set_state(3).result == OK
+        assert node.proc.wait(timeout=10) == 0
+    finally:
+        peer.close()
+
+
+def test_stepped_run_recorded_to_mcap(run_node, tmp_path):
+    """A stepped run recorded into an MCAP bag (rosbags writer) and read back equals the
+    stepped outputs as they arrived, message by message."""
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer().start()
+    cmd = peer.writer("/gear_pair/cmd_speed")
+    try:
+        sim = Sim(peer)
+        cmd.write(T.Float64(2000 * 2 * math.pi / 60))
+        time.sleep(0.3)
+        assert sim.step(50).result == OK
+        settle(peer, ["/gear_pair/dte", "/clock"])
+    finally:
+        peer.close()
+    assert node.stop() == 0
+    ts = rosbags_typestore()
+    got = {n: peer.get(n) for n in ("/gear_pair/dte", "/clock")}
+    assert len(got["/gear_pair/dte"]) == 50 and len(got["/clock"]) == 50
+    bag = tmp_path / "stepped"
+    types = {"/gear_pair/dte": "std_msgs/msg/Float64", "/clock": "rosgraph_msgs/msg/Clock"}
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        for name, msgtype in types.items():
+            conn = w.add_connection(name, msgtype, typestore=ts)
+            for _, s in got[name]:
+                clock = got["/clock"][0][1].msg.clock
+                w.write(conn, clock.sec * 10**9 + clock.nanosec, s.raw)
+    back = {n: [] for n in types}
+    with Reader(bag) as r:
+        for conn, _, raw in r.messages():
+            back[conn.topic].append(ts.deserialize_cdr(raw, conn.msgtype))
+    assert [m.data for m in back["/gear_pair/dte"]] == [s.msg.data for _, s in got["/gear_pair/dte"]]
+    assert [(m.clock.sec, m.clock.nanosec) for m in back["/clock"]] == \
+        [(s.msg.clock.sec, s.msg.clock.nanosec) for _, s in got["/clock"]]
+
+
+# --- lifecycle ------------------------------------------------------------------------------
+
+class Lifecycle:
+    def __init__(self, peer, fqn=FQN):
+        self.change = Service(peer, fqn, "change_state", T.ChangeStateRequest, T.ChangeStateResponse)
+        self.get = Service(peer, fqn, "get_state", T.GetStateRequest, T.GetStateResponse)
+        self.states = Service(peer, fqn, "get_available_states", T.GetAvailableStatesRequest,
+                              T.GetAvailableStatesResponse)
+        self.transitions = Service(peer, fqn, "get_available_transitions", T.GetAvailableTransitionsRequest,
+                                   T.GetAvailableTransitionsResponse)
+        self.graph = Service(peer, fqn, "get_transition_graph", T.GetAvailableTransitionsRequest,
+                             T.GetAvailableTransitionsResponse)
+
+    def state(self):
+        return self.get.call(T.GetStateRequest()).current_state
+
+    def do(self, tid=0, label=""):
+        return self.change.call(T.ChangeStateRequest(T.LcTransition(tid, label))).success
+
+    def available(self):
+        return [(t.transition.id, t.transition.label, t.goal_state.label)
+                for t in self.transitions.call(T.GetAvailableTransitionsRequest()).available_transitions]
+
+
+def test_lifecycle_transitions(run_node):
+    """managed:=true: unconfigured and silent; every valid transition of the standard machine
+    (configure, activate, deactivate, cleanup, shutdown) with its transition_event pair, three
+    invalid ones refused (success false, state kept, no event); publishing only while active."""
+    node = run_node("-p", "managed:=true")
+    peer = stepped_peer().read(FQN + "/transition_event", T.TransitionEvent, qos=DEEP).start()
+    try:
+        lc = Lifecycle(peer)
+        assert (lc.state().id, lc.state().label) == (1, "unconfigured")
+        states = lc.states.call(T.GetAvailableStatesRequest()).available_states
+        assert {s.label for s in states} >= {"unconfigured", "inactive", "active", "finalized", "configuring"}
+        assert lc.available() == [(1, "configure", "configuring"), (50, "shutdown", "shuttingdown")]
+        assert len(lc.graph.call(T.GetAvailableTransitionsRequest()).available_transitions) == 25
+        # Restart-only parameters may change while unconfigured (configure builds the model).
+        setp = Service(peer, FQN, "set_parameters", T.SetParametersRequest, T.SetParametersResponse)
+        res = setp.call(T.SetParametersRequest([T.Parameter("gear.inertia_pinion_kg_m2",
+                                                            T.ParameterValue(type=3, double_value=0.01))]))
+        assert res.results[0].successful, res.results[0].reason
+        time.sleep(0.3)
+        assert peer.get("/gear_pair/dte") == [] and peer.get("/clock") == []
+
+        # Invalid: activate from unconfigured, deactivate (by label) from inactive, and
+        # configure after shutdown (below).
+        assert not lc.do(3)
+        assert lc.state().id == 1
+        assert lc.do(1)
+        assert lc.state().label == "inactive"
+        assert not lc.do(0, "deactivate")
+        assert lc.state().label == "inactive"
+        time.sleep(0.3)
+        assert peer.get("/gear_pair/dte") == [], "published while inactive"
+        assert lc.do(0, "activate")
+        peer.wait_for("/gear_pair/dte", timeout=5)
+        assert lc.do(4)
+        settle(peer, ["/gear_pair/dte"])
+        n = len(peer.get("/gear_pair/dte"))
+        time.sleep(0.3)
+        assert len(peer.get("/gear_pair/dte")) == n, "published after deactivate"
+        assert lc.do(2)
+        assert lc.state().label == "unconfigured"
+        assert lc.do(1) and lc.do(0, "shutdown")
+        assert lc.state().label == "finalized"
+        assert not lc.do(1)
+        assert lc.available() == []
+        settle(peer, [FQN + "/transition_event"])
+        ev = [(e.msg.transition.id, e.msg.start_state.label, e.msg.goal_state.label)
+              for _, e in peer.get(FQN + "/transition_event")]
+        assert ev == [
+            (1, "unconfigured", "configuring"), (10, "configuring", "inactive"),
+            (3, "inactive", "activating"), (30, "activating", "active"),
+            (4, "active", "deactivating"), (40, "deactivating", "inactive"),
+            (2, "inactive", "cleaningup"), (20, "cleaningup", "unconfigured"),
+            (1, "unconfigured", "configuring"), (10, "configuring", "inactive"),
+            (51, "inactive", "shuttingdown"), (53, "shuttingdown", "finalized"),
+        ]
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def test_transition_spam(run_node):
+    """200 change_state requests in a burst (deactivate, activate, ...): the node answers those
+    its request history kept (services are keep-last 10, as in ROS 2), each transition it takes
+    shows in transition_event, it ends in the state the last event names, and it still steps."""
+    node = run_node("-p", "managed:=true", "-p", "start_state:=paused")
+    peer = stepped_peer().read(FQN + "/transition_event", T.TransitionEvent, qos=DEEP).start()
+    try:
+        lc = Lifecycle(peer)
+        assert lc.do(1) and lc.do(3)
+        w = lc.change.w
+        r = DataReader(peer.dp, Topic(peer.dp, f"rr{FQN}/change_stateReply", T.ChangeStateResponse), qos=DEEP)
+        time.sleep(0.5)
+        for i in range(200):
+            w.write(T.ChangeStateRequest(T.LcTransition(4 if i % 2 == 0 else 3, "")))
+        answers = []
+        quiet_since = time.monotonic()
+        while time.monotonic() - quiet_since < 1.0:
+            got = r.take(N=256)
+            if got:
+                answers.extend(got)
+                quiet_since = time.monotonic()
+            time.sleep(0.01)
+        assert len(answers) >= 10
+        settle(peer, [FQN + "/transition_event"])
+        ev = [e.msg for _, e in peer.get(FQN + "/transition_event")]
+        # Every taken transition is a request/outcome pair; successes equal the answers' trues.
+        assert len(ev) % 2 == 0
+        assert len(ev) // 2 == 2 + sum(a.success for a in answers)
+        assert lc.state().label == ev[-1].goal_state.label
+        if lc.state().label != "active":
+            assert lc.do(3)
+        assert Sim(peer).step(3).result == OK
+    finally:
+        peer.close()
+    assert node.stop() == 0
