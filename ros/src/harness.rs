@@ -176,3 +176,127 @@ pub fn diagnostic<'a>(d: &'a DiagnosticArray, key: &str) -> Option<&'a str> {
         .find(|kv| kv.key == key)
         .map(|kv| kv.value.as_str())
 }
+
+/// A client of the node's simulation_interfaces services, for Rust harnesses that step the
+/// node: `step(n)` returns when the node has published the n steps and answered.
+pub struct SimClient {
+    get_state: ros2_client::Client<crate::msg::Empty, crate::msg::sim::GetSimulationStateResponse>,
+    set_state: ros2_client::Client<
+        crate::msg::sim::SetSimulationStateRequest,
+        crate::msg::sim::ResultResponse,
+    >,
+    reset: ros2_client::Client<
+        crate::msg::sim::ResetSimulationRequest,
+        crate::msg::sim::ResultResponse,
+    >,
+    step: ros2_client::Client<crate::msg::sim::Steps, crate::msg::sim::ResultResponse>,
+}
+
+impl SimClient {
+    /// Clients of the services of the node `fqn` (e.g. `/gear_pair`), on the peer's node.
+    pub fn new(peer: &mut Peer, fqn: &str) -> Result<SimClient, String> {
+        let qos = crate::node::command_qos();
+        let ty = |t: &str| ros2_client::ServiceTypeName::new("simulation_interfaces", t);
+        let name = |s: &str| Name::new(fqn, s).map_err(|e| format!("{fqn}/{s}: {e:?}"));
+        let m = ros2_client::ServiceMapping::Enhanced;
+        let n = &mut peer.node;
+        let e = |e| format!("{e:?}");
+        Ok(SimClient {
+            get_state: n
+                .create_client(
+                    m,
+                    &name("get_simulation_state")?,
+                    &ty("GetSimulationState"),
+                    qos.clone(),
+                    qos.clone(),
+                )
+                .map_err(e)?,
+            set_state: n
+                .create_client(
+                    m,
+                    &name("set_simulation_state")?,
+                    &ty("SetSimulationState"),
+                    qos.clone(),
+                    qos.clone(),
+                )
+                .map_err(e)?,
+            reset: n
+                .create_client(
+                    m,
+                    &name("reset_simulation")?,
+                    &ty("ResetSimulation"),
+                    qos.clone(),
+                    qos.clone(),
+                )
+                .map_err(e)?,
+            step: n
+                .create_client(
+                    m,
+                    &name("step_simulation")?,
+                    &ty("StepSimulation"),
+                    qos.clone(),
+                    qos,
+                )
+                .map_err(e)?,
+        })
+    }
+
+    fn call<Q, R>(
+        client: &ros2_client::Client<Q, R>,
+        req: Q,
+        timeout: Duration,
+    ) -> Result<R, String>
+    where
+        Q: ros2_client::Message + Clone + 'static,
+        R: ros2_client::Message + 'static,
+    {
+        let id = client
+            .send_request(req)
+            .map_err(|e| format!("send: {e:?}"))?;
+        let t0 = Instant::now();
+        while t0.elapsed() < timeout {
+            match client.receive_response() {
+                Ok(Some((rid, r))) if rid == id => return Ok(r),
+                Ok(_) => std::thread::sleep(Duration::from_micros(50)),
+                Err(e) => return Err(format!("receive: {e:?}")),
+            }
+        }
+        Err(format!("no answer within {timeout:?}"))
+    }
+
+    /// The simulation state (`simulation_interfaces/msg/SimulationState` value).
+    pub fn state(&self, timeout: Duration) -> Result<u8, String> {
+        Self::call(&self.get_state, crate::msg::Empty::default(), timeout).map(|r| r.state.state)
+    }
+
+    /// SetSimulationState; the standard's result.
+    pub fn set_state(
+        &self,
+        state: u8,
+        timeout: Duration,
+    ) -> Result<crate::msg::sim::SimResult, String> {
+        let req = crate::msg::sim::SetSimulationStateRequest {
+            state: crate::msg::sim::SimulationState { state },
+        };
+        Self::call(&self.set_state, req, timeout).map(|r| r.result)
+    }
+
+    /// ResetSimulation of `scope`; the standard's result.
+    pub fn reset(
+        &self,
+        scope: u8,
+        timeout: Duration,
+    ) -> Result<crate::msg::sim::SimResult, String> {
+        let req = crate::msg::sim::ResetSimulationRequest { scope };
+        Self::call(&self.reset, req, timeout).map(|r| r.result)
+    }
+
+    /// StepSimulation of `steps`; the standard's result, once the steps are published.
+    pub fn step(
+        &self,
+        steps: u64,
+        timeout: Duration,
+    ) -> Result<crate::msg::sim::SimResult, String> {
+        Self::call(&self.step, crate::msg::sim::Steps { steps }, timeout).map(|r| r.result)
+    }
+}

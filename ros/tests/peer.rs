@@ -185,3 +185,48 @@ fn call<R>(
     }
     None
 }
+
+/// A Rust harness steps the node: paused at start, StepSimulation(5) publishes five DTE
+/// messages and answers after them; steps are refused while playing (the standard's
+/// OPERATION_FAILED), and a stop resets time to zero.
+#[test]
+fn ros2_client_harness_steps_the_node() {
+    use gearphase_ros::harness::SimClient;
+    use gearphase_ros::msg::sim::result;
+    if !inside_private_netns("ros2_client_harness_steps_the_node") {
+        return;
+    }
+    let node = NodeProcess::spawn(NODE, &["-p", "start_state:=paused"]).expect("start");
+    let mut peer = Peer::new(0, "/gear_pair").expect("peer");
+    let sim = SimClient::new(&mut peer, "/gear_pair").expect("clients");
+    assert!(peer.wait_for_node(Duration::from_secs(15)));
+    let t = Duration::from_secs(10);
+    // The first call may go out before the node's server matched this client: retry.
+    let t0 = Instant::now();
+    let state = loop {
+        match sim.state(Duration::from_secs(1)) {
+            Ok(s) => break s,
+            Err(e) if t0.elapsed() > Duration::from_secs(15) => panic!("{e}"),
+            Err(_) => {}
+        }
+    };
+    assert_eq!(state, 2, "paused");
+    let r = sim.step(5, t).expect("step");
+    assert_eq!(r.result, result::OK, "{}", r.error_message);
+    let mut n = 0;
+    let t1 = Instant::now();
+    while t1.elapsed() < Duration::from_millis(500) {
+        match peer.dte.take() {
+            Ok(Some(_)) => n += 1,
+            _ => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+    assert_eq!(n, 5, "DTE messages of five steps");
+    assert_eq!(sim.set_state(1, t).unwrap().result, result::OK);
+    assert_eq!(sim.step(1, t).unwrap().result, result::OPERATION_FAILED);
+    assert_eq!(sim.set_state(0, t).unwrap().result, result::OK);
+    assert_eq!(sim.state(t).unwrap(), 0);
+    assert_eq!(sim.reset(4, t).unwrap().result, result::FEATURE_UNSUPPORTED);
+    let status = node.stop(Duration::from_secs(10)).expect("stop");
+    assert!(status.is_some_and(|s| s.success()), "{status:?}");
+}
