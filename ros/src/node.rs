@@ -3,6 +3,7 @@
 //! (discovery, graph) runs on its own thread.
 
 use crate::args::{self, Names, RosArgs, Severity};
+use crate::model::Model;
 use crate::msg::lifecycle as lc;
 use crate::msg::sim::{self as si, SimResult};
 use crate::msg::{
@@ -10,7 +11,7 @@ use crate::msg::{
     Header, JointState, KeyValue, MultiArrayDimension, MultiArrayLayout, TypeName,
 };
 use crate::params::{Mapping, ParamError, QosChoice, Settings, StartState};
-use crate::plant::{Limits, Plant};
+use crate::plant::Limits;
 use crate::simctl::{self, goal_status, Goal, Goals, SetAction, SimState};
 use gearphase::Config;
 use ros2_client::action::{
@@ -89,7 +90,16 @@ pub fn settings_from_args(args: &RosArgs, names: &Names) -> Result<Settings, Sta
         };
         let text =
             std::fs::read_to_string(path).map_err(|e| usage(format!("config_file {path}: {e}")))?;
-        base.config = Config::from_toml_str(&text, path).map_err(usage)?;
+        // A train file has a [train] table; anything else is the pair's config.
+        let is_train = text
+            .parse::<toml::Table>()
+            .is_ok_and(|t| t.contains_key("train"));
+        if is_train {
+            base.train =
+                Some(gearphase::train::TrainConfig::from_toml_str(&text, path).map_err(usage)?);
+        } else {
+            base.config = Config::from_toml_str(&text, path).map_err(usage)?;
+        }
     }
     base.with(&changes).map_err(usage)
 }
@@ -193,7 +203,18 @@ const STEP_SLICE: Duration = Duration::from_millis(2);
 /// Longest wait for a request while nothing advances (also bounds the delay of shutdown).
 const IDLE_WAIT: Duration = Duration::from_millis(20);
 
+/// A train's outputs beyond the pair's: per-mesh topics (when it has more than one mesh), the
+/// flanges.
+struct TrainOutputs {
+    meshes: Vec<(Publisher<Float64>, Publisher<Float64>)>,
+    input_flange_torque: Publisher<Float64>,
+    output_flange: Publisher<JointState>,
+    output_name: String,
+    body_names: Vec<String>,
+}
+
 struct Outputs {
+    train: Option<TrainOutputs>,
     dte: Publisher<Float64>,
     force: Publisher<Float64>,
     batch: Publisher<Float64MultiArray>,
@@ -204,6 +225,8 @@ struct Outputs {
 }
 
 struct Inputs {
+    /// `~/input_flange` of a train or flange stage.
+    input_flange: Option<Subscription<JointState>>,
     speed: Subscription<msg::Command>,
     torque: Subscription<msg::Command>,
     load: Subscription<msg::Command>,
@@ -273,14 +296,21 @@ impl Wiring<'_> {
     }
 
     fn subscription(&mut self, name: &str) -> Result<Subscription<msg::Command>, StartError> {
+        self.subscription_of::<msg::Command>(name)
+    }
+
+    fn subscription_of<T: TypeName + serde::de::DeserializeOwned + 'static>(
+        &mut self,
+        name: &str,
+    ) -> Result<Subscription<T>, StartError> {
         let full = self.names.resolve(name).map_err(usage)?;
         let qos = command_qos();
         let topic = self
             .node
-            .create_topic(&topic_name(&full)?, msg::type_name::<msg::Command>(), &qos)
+            .create_topic(&topic_name(&full)?, msg::type_name::<T>(), &qos)
             .map_err(|e| dds(&format!("topic {full}"), e))?;
         self.node
-            .create_subscription::<msg::Command>(&topic, Some(qos))
+            .create_subscription::<T>(&topic, Some(qos))
             .map_err(|e| dds(&format!("subscription {full}"), e))
     }
 
@@ -333,7 +363,7 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
     let mut settings = settings_from_args(&args, &names)?;
     let domain = domain_id_from_env()?;
     let limits = limits_of(&settings);
-    let mut plant = Plant::new(&settings.config, limits).map_err(usage)?;
+    let mut plant = Model::build(&settings, limits).map_err(usage)?;
     plant.set_batch(settings.node.publish_batch);
 
     let context = Context::with_options(ContextOptions::new().domain_id(domain))
@@ -365,7 +395,53 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
             })
             .history(History::KeepLast { depth: 1 });
         let diag_qos = output_qos(QosChoice::Reliable);
+        let train = match &plant {
+            Model::Pair(_) => None,
+            Model::Train(tp) => {
+                let cfg = tp.config();
+                let mut meshes = Vec::new();
+                if cfg.train.mesh.len() > 1 {
+                    let mut seen: Vec<String> = Vec::new();
+                    for (g, m) in cfg.train.mesh.iter().enumerate() {
+                        let seg = crate::train_plant::ros_segment(
+                            &m.name.clone().unwrap_or_else(|| format!("mesh_{}", g + 1)),
+                        );
+                        if seen.contains(&seg) {
+                            return Err(usage(format!(
+                                "mesh {} of the train: its topic name ~/{seg} is another \
+                                 mesh's; give the meshes distinct names",
+                                g + 1
+                            )));
+                        }
+                        meshes.push((
+                            w.publisher(&format!("~/{seg}/dte"), &out_qos)?,
+                            w.publisher(&format!("~/{seg}/mesh_force"), &out_qos)?,
+                        ));
+                        seen.push(seg);
+                    }
+                }
+                let names = tp.body_names();
+                let output_name = tp
+                    .config()
+                    .train
+                    .body
+                    .iter()
+                    .rev()
+                    .find(|b| {
+                        b.boundary.as_ref().map(|x| x.law) == Some(gearphase::train::Law::Torque)
+                    })
+                    .map_or_else(String::new, |b| b.name.clone());
+                Some(TrainOutputs {
+                    meshes,
+                    input_flange_torque: w.publisher("~/input_flange_torque", &out_qos)?,
+                    output_flange: w.publisher("~/output_flange", &out_qos)?,
+                    output_name,
+                    body_names: names,
+                })
+            }
+        };
         let outputs = Outputs {
+            train,
             dte: w.publisher("~/dte", &out_qos)?,
             force: w.publisher("~/mesh_force", &out_qos)?,
             batch: w.publisher("~/dte_batch", &out_qos)?,
@@ -380,6 +456,12 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
             },
         };
         let inputs = Inputs {
+            input_flange: match &plant {
+                Model::Train(tp) if tp.is_flange() => {
+                    Some(w.subscription_of::<JointState>("~/input_flange")?)
+                }
+                _ => None,
+            },
             speed: w.subscription("~/cmd_speed")?,
             torque: w.subscription("~/cmd_torque")?,
             load: w.subscription("~/cmd_load_torque")?,
@@ -562,6 +644,9 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
             reg(sim_servers.action.result_server()),
         ];
         let mut all: Vec<std::io::Result<()>> = regs.into_iter().collect();
+        if let Some(f) = inputs.input_flange.as_mut() {
+            all.push(reg(f));
+        }
         if let Some(l) = lifecycle_servers.as_mut() {
             all.extend([
                 reg(&mut l.change_state),
@@ -648,7 +733,7 @@ struct Job {
 }
 
 struct Loop<'a> {
-    plant: &'a mut Plant,
+    plant: &'a mut Model,
     settings: &'a mut Settings,
     outputs: &'a Outputs,
     inputs: &'a Inputs,
@@ -723,7 +808,11 @@ impl Loop<'_> {
         };
         let torque = r.torque;
         self.rebuild = None;
-        match got.and_then(|m| self.plant.reconfigure_with(m, torque)) {
+        let taken = match &mut *self.plant {
+            Model::Pair(p) => got.and_then(|m| p.reconfigure_with(m, torque)),
+            Model::Train(_) => Err("a train's model parameters are fixed".into()),
+        };
+        match taken {
             Ok(()) => self.log.info("new model in force"),
             Err(e) => self.log.error(&format!(
                 "could not take the new model ({e}); the previous one runs on"
@@ -1025,6 +1114,14 @@ impl Loop<'_> {
         }
     }
 
+    /// After a reset: the reset instant's outputs and `/clock` (time may have gone back), so
+    /// that followers and chained stages start from it.
+    fn publish_reset(&mut self) {
+        if self.active() {
+            self.publish(self.t_pub, true);
+        }
+    }
+
     fn busy(&self) -> bool {
         self.job.is_some()
     }
@@ -1070,6 +1167,7 @@ impl Loop<'_> {
                             self.plant.reset(true, true);
                             self.t_pub = self.plant.time_s();
                             self.sim = SimState::Stopped;
+                            self.publish_reset();
                         }
                         SetAction::Quit => self.quit = true,
                     }
@@ -1100,6 +1198,7 @@ impl Loop<'_> {
                     changed = true;
                     self.plant.reset(scope.time, scope.state);
                     self.t_pub = self.plant.time_s();
+                    self.publish_reset();
                     self.log.info(&format!(
                         "simulation reset (time: {}, state: {}); t = {} s",
                         scope.time, scope.state, self.t_pub
@@ -1404,7 +1503,7 @@ impl Loop<'_> {
             state::CONFIGURING => {
                 // The parameters in force now (set while unconfigured) build the model.
                 let limits = limits_of(self.settings);
-                match Plant::new(&self.settings.config, limits) {
+                match Model::build(self.settings, limits) {
                     Ok(mut p) => {
                         p.set_batch(self.settings.node.publish_batch);
                         *self.plant = p;
@@ -1441,11 +1540,46 @@ impl Loop<'_> {
     }
 
     fn take_commands(&mut self) {
-        type Cmd = fn(&mut Plant, f64) -> Result<(), crate::plant::Rejected>;
+        if let (Some(sub), Model::Train(tp)) = (&self.inputs.input_flange, &mut *self.plant) {
+            for _ in 0..MAX_TAKES_PER_TICK {
+                match sub.take() {
+                    Ok(Some((m, _))) => {
+                        let r = match (m.position.first(), m.velocity.first()) {
+                            (Some(a), Some(w)) => {
+                                let t = m.header.stamp;
+                                tp.input_flange(*a, *w, Some(t.to_nanos() as f64 * 1e-9))
+                            }
+                            _ => Err(crate::plant::Rejected {
+                                what: "input_flange",
+                                value: f64::NAN,
+                                reason: format!(
+                                    "needs position[0] and velocity[0]; got {} positions and {} \
+                                     velocities",
+                                    m.position.len(),
+                                    m.velocity.len()
+                                ),
+                                kept: tp.speed_rad_s(),
+                            }),
+                        };
+                        if let Err(e) = r {
+                            self.stats.rejected += 1;
+                            self.stats.last_reject = e.to_string();
+                            self.log.warn(&e.to_string());
+                        }
+                    }
+                    Ok(None) => break,
+                    Err(e) => {
+                        self.stats.rejected += 1;
+                        self.log.warn(&format!("unreadable input_flange: {e:?}"));
+                    }
+                }
+            }
+        }
+        type Cmd = fn(&mut Model, f64) -> Result<(), crate::plant::Rejected>;
         let subs: [(&Subscription<msg::Command>, Cmd); 3] = [
-            (&self.inputs.speed, Plant::command_speed),
-            (&self.inputs.torque, Plant::command_torque),
-            (&self.inputs.load, Plant::command_load_torque),
+            (&self.inputs.speed, Model::command_speed),
+            (&self.inputs.torque, Model::command_torque),
+            (&self.inputs.load, Model::command_load_torque),
         ];
         for (sub, apply) in subs {
             for _ in 0..MAX_TAKES_PER_TICK {
@@ -1468,33 +1602,74 @@ impl Loop<'_> {
     }
 
     fn publish(&mut self, t: f64, own_clock: bool) {
-        let o = self.plant.outputs();
         let stamp = time_of(t);
         let header = Header {
             stamp,
             frame_id: self.settings.node.frame_id.clone(),
         };
         let mut fails = 0;
-        fails += self.outputs.dte.publish(Float64 { data: o.dte_m }).is_err() as u64;
-        fails += self
-            .outputs
-            .force
-            .publish(Float64 {
-                data: o.mesh_force_n,
-            })
-            .is_err() as u64;
-        let j = self.plant.joints();
-        let js = JointState {
-            header,
-            name: self.settings.node.joint_names.to_vec(),
-            position: j.position_rad.to_vec(),
-            velocity: j.velocity_rad_s.to_vec(),
-            effort: j.effort_n_m.to_vec(),
-        };
-        fails += self.outputs.joints.publish(js).is_err() as u64;
-        if self.settings.node.publish_batch {
-            let samples = self.plant.take_batch();
-            fails += self.outputs.batch.publish(batch_message(&samples)).is_err() as u64;
+        let f64_msg =
+            |p: &Publisher<Float64>, data: f64| p.publish(Float64 { data }).is_err() as u64;
+        match &mut *self.plant {
+            Model::Pair(plant) => {
+                let o = plant.outputs();
+                fails += f64_msg(&self.outputs.dte, o.dte_m);
+                fails += f64_msg(&self.outputs.force, o.mesh_force_n);
+                let j = plant.joints();
+                let js = JointState {
+                    header,
+                    name: self.settings.node.joint_names.to_vec(),
+                    position: j.position_rad.to_vec(),
+                    velocity: j.velocity_rad_s.to_vec(),
+                    effort: j.effort_n_m.to_vec(),
+                };
+                fails += self.outputs.joints.publish(js).is_err() as u64;
+                if self.settings.node.publish_batch {
+                    let samples = plant.take_batch();
+                    fails += self.outputs.batch.publish(batch_message(&samples)).is_err() as u64;
+                }
+            }
+            Model::Train(plant) => {
+                let first = plant.mesh(0);
+                fails += f64_msg(&self.outputs.dte, first.dte_m);
+                fails += f64_msg(&self.outputs.force, first.force_n);
+                if let Some(tp) = &self.outputs.train {
+                    for (g, (dte, force)) in tp.meshes.iter().enumerate() {
+                        let m = plant.mesh(g);
+                        fails += f64_msg(dte, m.dte_m);
+                        fails += f64_msg(force, m.force_n);
+                    }
+                    fails += f64_msg(&tp.input_flange_torque, plant.input_flange_torque_n_m());
+                    if let Some(f) = plant.output_flange() {
+                        let js = JointState {
+                            header: header.clone(),
+                            name: vec![tp.output_name.clone()],
+                            position: vec![f.angle_rad],
+                            velocity: vec![f.speed_rad_s],
+                            effort: vec![f.torque_n_m],
+                        };
+                        fails += tp.output_flange.publish(js).is_err() as u64;
+                    }
+                    let j = plant.joints();
+                    let js = JointState {
+                        header,
+                        name: tp.body_names.clone(),
+                        position: j.position_rad,
+                        velocity: j.velocity_rad_s,
+                        effort: j.effort_n_m,
+                    };
+                    fails += self.outputs.joints.publish(js).is_err() as u64;
+                }
+                if self.settings.node.publish_batch {
+                    let cols = 1 + plant.meshes();
+                    let rows = plant.take_batch();
+                    fails += self
+                        .outputs
+                        .batch
+                        .publish(train_batch_message(&rows, cols))
+                        .is_err() as u64;
+                }
+            }
         }
         if own_clock || self.settings.node.publish_clock {
             fails += self.outputs.clock.publish(Clock { clock: stamp }).is_err() as u64;
@@ -1504,7 +1679,7 @@ impl Loop<'_> {
 
     fn publish_diagnostics(&mut self, measured_rtf: f64, rtf: f64) {
         let s = &self.stats;
-        let c = self.plant.commands();
+        let (speed, input_torque) = (self.plant.speed_rad_s(), self.plant.input_torque_n_m());
         let lvl = if s.reset_in_window {
             level::ERROR
         } else if rtf > 0.0 && measured_rtf < 0.9 * rtf {
@@ -1528,8 +1703,8 @@ impl Loop<'_> {
             kv("resyncs", s.resyncs.to_string()),
             kv("sim_time_s", format!("{:.6}", self.plant.time_s())),
             kv("internal_step_s", format!("{:e}", self.plant.step_s())),
-            kv("speed_rad_s", format!("{}", c.speed_rad_s)),
-            kv("input_torque_n_m", format!("{}", c.input_torque_n_m)),
+            kv("speed_rad_s", format!("{speed}")),
+            kv("input_torque_n_m", format!("{input_torque}")),
             kv("rejected_commands", s.rejected.to_string()),
             kv("last_rejected", s.last_reject.clone()),
             kv("resets", s.resets.to_string()),
@@ -1699,6 +1874,14 @@ impl Loop<'_> {
                 }
             }
             let new = self.settings.with(change)?;
+            if new.config != self.settings.config && self.plant.is_train() {
+                return Err(ParamError {
+                    name: change.first().map_or_else(String::new, |c| c.0.clone()),
+                    reason: "the node runs a train (config_file, chain_stage or coupling.mode): \
+                             its model is the train file's, not these parameters"
+                        .into(),
+                });
+            }
             if new.config != self.settings.config && !unconfigured {
                 // Validated already; the model (a stiffness table of up to 2000 Fourier terms)
                 // is built on a worker thread and swapped in when ready, so that publishing
@@ -1846,6 +2029,35 @@ pub fn list_parameters(prefixes: &[String], depth: u64) -> ListParametersResult 
     ListParametersResult {
         names,
         prefixes: found_prefixes,
+    }
+}
+
+/// A train's `~/dte_batch`: rows of `(time s, DTE of each mesh m)`, `cols` values each.
+pub fn train_batch_message(flat: &[f64], cols: usize) -> Float64MultiArray {
+    let n = (flat.len() / cols.max(1)) as u32;
+    let c = cols as u32;
+    Float64MultiArray {
+        layout: MultiArrayLayout {
+            dim: vec![
+                MultiArrayDimension {
+                    label: "sample".into(),
+                    size: n,
+                    stride: c * n,
+                },
+                MultiArrayDimension {
+                    label: format!(
+                        "time_s{}",
+                        (1..cols)
+                            .map(|g| format!(",mesh_{g}_dte_m"))
+                            .collect::<String>()
+                    ),
+                    size: c,
+                    stride: c,
+                },
+            ],
+            data_offset: 0,
+        },
+        data: flat.to_vec(),
     }
 }
 

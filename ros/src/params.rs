@@ -13,6 +13,8 @@ use gearphase::params::SubPair;
 use gearphase::schema::{
     self, Field, Kind as SchemaKind, Live as SchemaLive, Scope, Value, MAX_SUB_PAIRS,
 };
+use gearphase::train::coupling::Coupling;
+use gearphase::train::TrainConfig;
 use gearphase::{Config, ConfigError};
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor, ParameterType};
 use ros2_client::ParameterValue;
@@ -88,6 +90,8 @@ pub enum Source {
     Field(&'static Field<Config>),
     /// One field of every sub-pair, as an array (`mesh.sub_pairs.width_share`).
     SubPairs(&'static Field<SubPair>),
+    /// A field of the stage coupling (`coupling.mode`, ...), the core schema's row.
+    Coupling(&'static Field<Coupling>),
     /// A setting of the node itself.
     Node,
 }
@@ -223,6 +227,30 @@ fn build_specs() -> Vec<Spec> {
             out.extend(schema::SUB_PAIRS.fields.iter().map(sub_pair_spec));
         }
     }
+    // The coupling of a stage to its neighbours, as GearPair.fmu has it (the node holds its
+    // torque inputs between messages, so it has no torque extrapolation).
+    for f in schema::train::COUPLING
+        .iter()
+        .filter(|f| f.name != "torque_extrapolation")
+    {
+        let (kind, range, constraints) = match f.kind {
+            SchemaKind::Choice(_) => (
+                Kind::String,
+                Range::None,
+                "one of: prescribed-speed, flange".to_owned(),
+            ),
+            _ => (Kind::Double, Range::Float(f.min, f.max), String::new()),
+        };
+        out.push(Spec {
+            name: format!("coupling.{}", f.name),
+            kind,
+            description: with_unit(f.description, f.symbol, f.unit),
+            constraints,
+            range,
+            live: ReadOnly,
+            source: Source::Coupling(f),
+        });
+    }
     let speed = schema::MAX_SPEED_RAD_S;
     let torque = schema::MAX_TORQUE_N_M;
     let strings = format!("at most {MAX_STRING_BYTES} bytes");
@@ -239,6 +267,7 @@ fn build_specs() -> Vec<Spec> {
         node_spec("joint_names", StringArray, "Names of the pinion and gear joints in ~/joint_states", &format!("exactly two names, each {strings}"), Range::None, Yes),
         node_spec("qos_profile", Kind::String, "QoS of the outputs", "one of: reliable (keep last 10), sensor_data (best effort, keep last 5)", Range::None, ReadOnly),
         node_spec("service_mapping", Kind::String, "Request/reply layout of the parameter services", "one of: enhanced (rmw_fastrtps, RustDDS), cyclone (rmw_cyclonedds)", Range::None, ReadOnly),
+        node_spec("chain_stage", Kind::Integer, "With a chain train as config_file (input at prescribed speed, then shaft - mesh per stage): simulate its stage K alone as a flange stage, 0 = the whole train", "", Range::Int(0, gearphase::train::MAX_BODIES as i64), ReadOnly),
         node_spec("managed", Bool, "Run as a lifecycle (managed) node: start unconfigured, publish only when active", "", Range::None, ReadOnly),
         node_spec("start_state", Kind::String, "simulation_interfaces state at start (playing runs at once; paused waits for StepSimulation or SetSimulationState)", "one of: playing, paused, stopped", Range::None, ReadOnly),
         node_spec("use_sim_time", Bool, "Whether the node follows /clock: never, it is the clock (it publishes /clock when stepped or unpaced)", "false only", Range::None, Yes),
@@ -302,6 +331,10 @@ pub struct NodeSettings {
     pub mapping: Mapping,
     /// A lifecycle (managed) node.
     pub managed: bool,
+    /// The stage of a chain train to run (0 = the whole train).
+    pub chain_stage: i64,
+    /// The pair's coupling to its neighbours.
+    pub coupling: Coupling,
     /// Simulation state at start.
     pub start_state: StartState,
 }
@@ -334,6 +367,8 @@ impl Default for NodeSettings {
             qos: QosChoice::Reliable,
             mapping: Mapping::Enhanced,
             managed: false,
+            chain_stage: 0,
+            coupling: Coupling::default(),
             start_state: StartState::Playing,
         }
     }
@@ -346,6 +381,8 @@ pub struct Settings {
     pub config: Config,
     /// The node.
     pub node: NodeSettings,
+    /// The train of a train file given as `config_file` (then the pair's `config` is unused).
+    pub train: Option<TrainConfig>,
 }
 
 /// A rejected parameter value or change.
@@ -415,6 +452,7 @@ impl Settings {
     pub fn get(&self, name: &str) -> Option<ParameterValue> {
         match spec_of(name)?.source {
             Source::Node => self.node_get(name),
+            Source::Coupling(f) => Some(to_ros(&f.get(&self.node.coupling))),
             Source::Field(f) => Some(to_ros(&f.get(&self.config))),
             Source::SubPairs(f) => Some(ParameterValue::DoubleArray(
                 schema::SUB_PAIRS
@@ -458,6 +496,7 @@ impl Settings {
                 .into(),
             ),
             "managed" => P::Boolean(n.managed),
+            "chain_stage" => P::Integer(n.chain_stage),
             "start_state" => P::String(
                 match n.start_state {
                     StartState::Playing => "playing",
@@ -504,6 +543,22 @@ impl Settings {
                 Source::Node => {
                     set_node(&mut node, name, &value)?;
                 }
+                Source::Coupling(f) => {
+                    if f.name == "mode"
+                        && !matches!(&value, ParameterValue::String(m) if m == "prescribed-speed" || m == "flange")
+                    {
+                        return Err(err(
+                            name,
+                            format!(
+                                "{} is not one of: prescribed-speed, flange (torque-driven is \
+                                 GearPair.fmu's)",
+                                describe_value(&value)
+                            ),
+                        ));
+                    }
+                    f.set(name, &mut node.coupling, &from_ros(&value))
+                        .map_err(|e| config_err(&e))?;
+                }
                 Source::Field(f) => {
                     touched_model = true;
                     f.set(f.name, &mut config, &from_ros(&value))
@@ -532,7 +587,11 @@ impl Settings {
         if touched_model {
             config.validate().map_err(|e| config_err(&e))?;
         }
-        let per_tick = 1.0 / node.publish_rate_hz / config.solver.step_s;
+        let step_s = self
+            .train
+            .as_ref()
+            .map_or(config.solver.step_s, |t| t.solver.step_s);
+        let per_tick = 1.0 / node.publish_rate_hz / step_s;
         if per_tick > MAX_STEPS_PER_TICK {
             let name = changes
                 .iter()
@@ -545,11 +604,15 @@ impl Settings {
                 format!(
                     "one publish period (1 / {} Hz) would take {per_tick:.3e} solver steps of {:e} s, \
                      at most {MAX_STEPS_PER_TICK:e}: raise publish_rate or solver.step_s",
-                    node.publish_rate_hz, config.solver.step_s
+                    node.publish_rate_hz, step_s
                 ),
             ));
         }
-        Ok(Settings { config, node })
+        Ok(Settings {
+            config,
+            node,
+            train: self.train.clone(),
+        })
     }
 
     /// Whether a running node can take a change of `name`; the error gives the reason.
@@ -756,6 +819,15 @@ fn set_node(n: &mut NodeSettings, name: &str, v: &ParameterValue) -> Result<bool
             }
         }
         ("managed", P::Boolean(b)) => n.managed = *b,
+        ("chain_stage", P::Integer(k)) => {
+            if !(0..=gearphase::train::MAX_BODIES as i64).contains(k) {
+                return Err(err(
+                    name,
+                    format!("{k} is outside [0, {}]", gearphase::train::MAX_BODIES),
+                ));
+            }
+            n.chain_stage = *k
+        }
         ("start_state", v) => {
             n.start_state = match choice(v, &["playing", "paused", "stopped"])?.as_str() {
                 "playing" => StartState::Playing,
@@ -819,7 +891,7 @@ mod tests {
     /// Every schema row is a parameter (the rows cover the config, a core test checks), except
     /// the sweep protocol of the CLI and the load torque, which is a command here
     /// (~/cmd_load_torque; by default To = r2/r1 Ti); every dotted parameter is a schema row or
-    /// a sub-pair array; every parameter has a value.
+    /// a sub-pair array or a coupling row; every parameter has a value.
     #[test]
     fn table_covers_every_model_field() {
         let mut names: Vec<String> = schema::FIELDS
@@ -833,6 +905,11 @@ mod tests {
                 .iter()
                 .map(|f| format!("{}.{}", schema::SUB_PAIRS.name, f.name)),
         );
+        let coupling: Vec<String> = schema::train::COUPLING
+            .iter()
+            .filter(|f| f.name != "torque_extrapolation")
+            .map(|f| format!("coupling.{}", f.name))
+            .collect();
         for n in &names {
             assert!(spec_of(n).is_some(), "config field {n} has no parameter");
         }
@@ -841,7 +918,7 @@ mod tests {
             assert!(s.get(&spec.name).is_some(), "{} has no value", spec.name);
             if spec.name.contains('.') {
                 assert!(
-                    names.contains(&spec.name),
+                    names.contains(&spec.name) || coupling.contains(&spec.name),
                     "{} is not a config field",
                     spec.name
                 );

@@ -534,7 +534,7 @@ class Service:
             got = self.r.take(N=1)
             if got:
                 return got[0]
-            time.sleep(0.005)
+            time.sleep(0.0002)
         raise AssertionError("no reply")
 
 
@@ -677,7 +677,8 @@ def test_three_faces_agree_on_every_range(run_node):
     from fmpy import read_model_description
     md = read_model_description(str(MODEL_DESCRIPTION), validate=False)
     # The model's parameters: not the sub-pair slots, not the FMU's coupling to neighbours
-    # (coupling.*, FMU-only until the node takes flanges) and not the Integer twins of the
+    # (coupling.*: the node takes prescribed-speed and flange, with no torque extrapolation;
+    # its shaft rows are the same schema rows) and not the Integer twins of the
     # enumerations (NAME_code, an FMI convenience for masters without Enumerations).
     fmu_params = [v for v in md.modelVariables
                   if v.causality == "parameter" and "[" not in v.name and v.name != "mesh.sub_pair_count"

@@ -5,6 +5,7 @@ SimulateSteps action, /clock, and the lifecycle (managed) node, against independ
 Must run inside a private network namespace (scripts/netns-run), as test_ros.py.
 """
 import math
+import os
 import subprocess
 import time
 import uuid
@@ -475,3 +476,111 @@ def test_transition_spam(run_node):
     finally:
         peer.close()
     assert node.stop() == 0
+
+
+# --- flanges, chains and trains --------------------------------------------------------------
+
+GEARBOX = "examples/trains/gearbox.toml"
+
+
+def ac_rms(x):
+    return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
+
+
+def test_two_chained_nodes_in_lockstep_reproduce_the_train(run_node):
+    """The two stages of examples/trains/gearbox.toml as two nodes (chain_stage 1 and 2),
+    chained by remapping (stage 1's ~/output_flange is stage 2's ~/input_flange, stage 2's
+    ~/input_flange_torque is stage 1's ~/cmd_load_torque) and stepped in lockstep (stage 1,
+    then stage 2, at a 2e-5 s exchange) from static equilibrium at 3000 rpm. Reference: the
+    core's monolithic train (`gearphase train-trace`), each mesh's DTE over 0.1 s after 0.5 s.
+    Tolerance: docs/COSIM.md's figures for the in-process chain with held torques at this step
+    (AC RMS 4.66e-3, mean 3.58e-5 relative, worst mesh, at 3000 rpm) with a quarter of margin:
+    the nodes couple as GearPair.fmu's stages do (flange samples at their time, the flange
+    torque a feedthrough of the flange's motion)."""
+    import gearbox_ref
+    rate = "50000.0"
+    common = ["-p", f"config_file:={GEARBOX}", "-p", "start_state:=paused", "-p", f"publish_rate:={rate}"]
+    n1 = run_node(*common, "-p", "chain_stage:=1", "-r", "__node:=stage1",
+                  "-r", "~/cmd_load_torque:=/stage2/input_flange_torque")
+    n2 = run_node(*common, "-p", "chain_stage:=2", "-r", "__node:=stage2",
+                  "-r", "~/input_flange:=/stage1/output_flange")
+    peer = Peer()
+    for st in ("stage1", "stage2"):
+        peer.read(f"/{st}/dte_batch", T.Float64MultiArray, qos=DEEP)
+    peer.start()
+    w = 3000 * 2 * math.pi / 60
+    try:
+        s1, s2 = Sim(peer, "/stage1"), Sim(peer, "/stage2")
+        peer.writer("/stage1/cmd_speed").write(T.Float64(w))
+        peer.writer("/stage2/cmd_speed").write(T.Float64(w * 20 / 50))
+        time.sleep(0.3)
+        # Stage 2 first: stage 1's reset publishes its output flange at the start, which stage 2
+        # then starts from.
+        assert s2.reset().result == OK and s1.reset().result == OK
+        settle(peer, ["/stage1/dte_batch", "/stage2/dte_batch"])
+        for st in ("stage1", "stage2"):
+            peer.clear(f"/{st}/dte_batch")
+        steps = 30000  # 0.6 s at 2e-5 s
+        for _ in range(steps):
+            r1 = s1.step(1)
+            r2 = s2.step(1)
+            assert r1.result == OK and r2.result == OK, (r1, r2)
+        settle(peer, ["/stage1/dte_batch", "/stage2/dte_batch"])
+        ref = gearbox_ref.train_trace(3000)
+        for k, st in enumerate(("stage1", "stage2")):
+            rows = np.concatenate([np.array(s.msg.data).reshape(-1, 2) for _, s in peer.get(f"/{st}/dte_batch")])
+            assert len(rows) == steps * 2, (st, len(rows))
+            x = rows[(rows[:, 0] > 0.5 + 1e-9), 1]
+            assert len(x) == len(ref[k])
+            e_ac = abs(ac_rms(x) - ac_rms(ref[k])) / ac_rms(ref[k])
+            e_mean = abs(x.mean() - ref[k].mean()) / abs(ref[k].mean())
+            print(f"{st}: AC RMS {e_ac:.3e}, mean {e_mean:.3e} relative")
+            assert e_ac <= 1.25 * 4.66e-3 and e_mean <= 1.25 * 3.58e-5, (st, e_ac, e_mean)
+    finally:
+        peer.close()
+    assert n1.stop() == 0 and n2.stop() == 0
+
+
+def test_train_file_topics_per_mesh_and_flanges(run_node):
+    """config_file:=gearbox.toml runs the whole train: ~/stage_1/dte and ~/stage_2/dte, joint
+    states of all five bodies, the output flange (gear 2: angle, speed, the 300 N m load), the
+    input flange torque in static balance (300 * 20/50 * 25/60 = 50 N m), a batch with both
+    meshes; model parameters are refused (the train file is the model)."""
+    node = run_node("-p", f"config_file:={GEARBOX}", "-p", "start_state:=paused")
+    peer = Peer()
+    for name, cls in [("/gear_pair/stage_1/dte", T.Float64), ("/gear_pair/stage_2/dte", T.Float64),
+                      ("/gear_pair/joint_states", T.JointState), ("/gear_pair/output_flange", T.JointState),
+                      ("/gear_pair/input_flange_torque", T.Float64), ("/gear_pair/dte_batch", T.Float64MultiArray)]:
+        peer.read(name, cls, qos=DEEP)
+    peer.start()
+    try:
+        sim = Sim(peer)
+        assert sim.step(50).result == OK
+        settle(peer, ["/gear_pair/joint_states"])
+        assert len(peer.get("/gear_pair/stage_1/dte")) == 50 and len(peer.get("/gear_pair/stage_2/dte")) == 50
+        js = peer.get("/gear_pair/joint_states")[-1][1].msg
+        assert list(js.name) == ["motor", "pinion 1", "gear 1", "pinion 2", "gear 2"]
+        of = peer.get("/gear_pair/output_flange")[-1][1].msg
+        assert list(of.name) == ["gear 2"] and of.effort[0] == 300.0
+        tq = peer.get("/gear_pair/input_flange_torque")[-1][1].msg.data
+        assert abs(tq - 50.0) < 1e-5 * 50
+        b = peer.get("/gear_pair/dte_batch")[-1][1].msg
+        assert b.layout.dim[1].size == 3 and b.layout.dim[1].label == "time_s,mesh_1_dte_m,mesh_2_dte_m"
+        setp = Service(peer, FQN, "set_parameters", T.SetParametersRequest, T.SetParametersResponse)
+        res = setp.call(T.SetParametersRequest([T.Parameter("mesh.damping_ratio", T.ParameterValue(type=3, double_value=0.1))]))
+        assert not res.results[0].successful and "train" in res.results[0].reason
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["-p", "chain_stage:=3", "-p", f"config_file:={GEARBOX}"], "has 2 stages"),
+    (["-p", "chain_stage:=1"], "needs a chain train"),
+    (["-p", "coupling.mode:=torque-driven"], "coupling.mode"),
+    (["-p", "coupling.shaft_stiffness_n_m_rad:=-1.0"], "coupling.shaft_stiffness_n_m_rad"),
+])
+def test_bad_train_arguments_exit_2(args, needle):
+    out = subprocess.run([os.environ.get("GEARPHASE_ROS_NODE", "target/debug/gear_pair_node"), "--ros-args", *args],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2 and needle in out.stderr, out.stderr
