@@ -1630,9 +1630,11 @@ impl Loop<'_> {
                 }
             }
             Model::Train(plant) => {
-                let first = plant.mesh(0);
-                fails += f64_msg(&self.outputs.dte, first.dte_m);
-                fails += f64_msg(&self.outputs.force, first.force_n);
+                if plant.meshes() == 1 {
+                    let m = plant.mesh(0);
+                    fails += f64_msg(&self.outputs.dte, m.dte_m);
+                    fails += f64_msg(&self.outputs.force, m.force_n);
+                }
                 if let Some(tp) = &self.outputs.train {
                     for (g, (dte, force)) in tp.meshes.iter().enumerate() {
                         let m = plant.mesh(g);

@@ -56,8 +56,8 @@ def stepped(batch_samples):
         node.stop()
 
 
-def unpaced(seconds=3.0):
-    node = Node("-p", "real_time_factor:=0.0", "-p", "publish_rate:=1000.0")
+def unpaced(*args, seconds=3.0):
+    node = Node("-p", "real_time_factor:=0.0", "-p", "publish_rate:=1000.0", *args)
     peer = Peer().read("/clock", T.Clock).start()
     try:
         peer.wait_for("/clock", timeout=10)
@@ -78,3 +78,6 @@ if __name__ == "__main__":
               f"(slowest {low:,.0f}); {got}/{want} step messages received; single-step round "
               f"trip median {rtt * 1e3:.3f} ms, 90th percentile {rtt90 * 1e3:.3f} ms")
     print(f"pair unpaced: {unpaced():.1f}x real time")
+    train = ["-p", "config_file:=examples/trains/gearbox.toml"]
+    print(f"two-stage train (examples/trains/gearbox.toml) unpaced: {unpaced(*train):.1f}x real time")
+    print(f"  without ~/dte_batch: {unpaced(*train, '-p', 'publish_batch:=false'):.1f}x real time")

@@ -584,3 +584,151 @@ def test_bad_train_arguments_exit_2(args, needle):
     out = subprocess.run([os.environ.get("GEARPHASE_ROS_NODE", "target/debug/gear_pair_node"), "--ros-args", *args],
                          capture_output=True, text=True, timeout=30)
     assert out.returncode == 2 and needle in out.stderr, out.stderr
+
+
+# --- wire layouts against an independent serializer -----------------------------------------
+
+# The standard's definitions, field lines as in simulation_interfaces 1.x's .msg/.srv/.action
+# files (constants left out: they are not on the wire). Service and action parts are
+# registered under msg/ names: only their layout is compared.
+SIM_DEFS = {
+    "simulation_interfaces/msg/Result": "uint8 result\nstring error_message",
+    "simulation_interfaces/msg/SimulationState": "uint8 state",
+    "simulation_interfaces/msg/SimulatorFeatures": "uint16[] features\nstring[] spawn_formats\nstring custom_info",
+    "simulation_interfaces/msg/GetSimulatorFeatures_Response": "simulation_interfaces/msg/SimulatorFeatures features",
+    "simulation_interfaces/msg/GetSimulationState_Response":
+        "simulation_interfaces/msg/SimulationState state\nsimulation_interfaces/msg/Result result",
+    "simulation_interfaces/msg/StepSimulation_Response": "simulation_interfaces/msg/Result result",
+    "simulation_interfaces/action/SimulateSteps_FeedbackMessage":
+        "unique_identifier_msgs/msg/UUID goal_id\nuint64 completed_steps\nuint64 remaining_steps",
+    "simulation_interfaces/action/SimulateSteps_GetResult_Response":
+        "int8 status\nsimulation_interfaces/msg/Result result",
+    "lifecycle_msgs/msg/GetAvailableTransitions_Response":
+        "lifecycle_msgs/msg/TransitionDescription[] available_transitions",
+}
+
+
+def sim_typestore():
+    from rosbags.typesys import get_types_from_msg
+    ts = rosbags_typestore()
+    types = {}
+    for name, text in SIM_DEFS.items():
+        types.update(get_types_from_msg(text, name))
+    ts.register(types)
+    return ts
+
+
+def to_ros(ts, value, msgtype):
+    """The IDL value as a rosbags message of `msgtype`, field by field."""
+    dtypes = {"uint8": np.uint8, "uint16": np.uint16, "int8": np.int8, "uint64": np.uint64,
+              "float64": np.float64}
+    kw = {}
+    for fname, (node, sub) in ts.fielddefs[msgtype][1]:
+        v = getattr(value, fname)
+        if node.name == "NAME":
+            kw[fname] = to_ros(ts, v, sub)
+        elif node.name in ("SEQUENCE", "ARRAY"):
+            (elem_node, elem), _ = sub
+            if elem_node.name == "NAME":
+                kw[fname] = [to_ros(ts, x, elem) for x in v]
+            elif elem[0] == "string":
+                kw[fname] = list(v)
+            else:
+                kw[fname] = np.array(list(v), dtype=dtypes[elem[0]])
+        else:
+            kw[fname] = v
+    return ts.types[msgtype](**kw)
+
+
+def test_wire_layouts_equal_rosbags(run_node):
+    """The replies, feedback and events as they arrive equal rosbags' CDR of the same values
+    under the standard's definitions (simulation_interfaces' written out here, lifecycle_msgs'
+    and action_msgs' from rosbags' ROS 2 Jazzy store)."""
+    from test_ros import _Capture
+    ts = sim_typestore()
+    node = run_node("-p", "start_state:=paused", "-p", "managed:=true")
+    peer = Peer()
+    captures = {}
+
+    def capture(topic, cls, qos=DEEP):
+        r = DataReader(peer.dp, Topic(peer.dp, topic, cls), qos=qos)
+        r._topic.data_type = _Capture(cls)
+        captures[topic] = r
+        return r
+
+    capture(f"rr{FQN}/get_simulator_featuresReply", T.GetSimulatorFeaturesResponse)
+    capture(f"rr{FQN}/get_simulation_stateReply", T.GetSimulationStateResponse)
+    capture(f"rr{FQN}/step_simulationReply", T.StepSimulationResponse)
+    capture(f"rr{FQN}/get_available_transitionsReply", T.GetAvailableTransitionsResponse)
+    capture(f"rt{ACTION}/feedback", T.SimulateStepsFeedbackMessage)
+    capture(f"rr{ACTION}/get_resultReply", T.SimulateStepsGetResultResponse)
+    capture(f"rt{FQN}/transition_event", T.TransitionEvent)
+    act = StepsAction(peer)
+    peer.start()
+    try:
+        sim, lc = Sim(peer), Lifecycle(peer)
+        lc.transitions.call(T.GetAvailableTransitionsRequest())
+        assert lc.do(1) and lc.do(3)
+        sim.features.call(T.GetSimulatorFeaturesRequest())
+        sim.get.call(T.GetSimulationStateRequest())
+        sim.step(1)
+        gid, _ = act.goal(3)
+        act.result.call(T.SimulateStepsGetResultRequest(gid))
+        time.sleep(0.5)
+        types = {
+            f"rr{FQN}/get_simulator_featuresReply": "simulation_interfaces/msg/GetSimulatorFeatures_Response",
+            f"rr{FQN}/get_simulation_stateReply": "simulation_interfaces/msg/GetSimulationState_Response",
+            f"rr{FQN}/step_simulationReply": "simulation_interfaces/msg/StepSimulation_Response",
+            f"rr{FQN}/get_available_transitionsReply": "lifecycle_msgs/msg/GetAvailableTransitions_Response",
+            f"rt{ACTION}/feedback": "simulation_interfaces/action/SimulateSteps_FeedbackMessage",
+            f"rr{ACTION}/get_resultReply": "simulation_interfaces/action/SimulateSteps_GetResult_Response",
+            f"rt{FQN}/transition_event": "lifecycle_msgs/msg/TransitionEvent",
+        }
+        for topic, msgtype in types.items():
+            got = captures[topic].take(N=64)
+            assert got, f"nothing on {topic}"
+            for s in got:
+                want = bytes(ts.serialize_cdr(to_ros(ts, s.msg, msgtype), msgtype))
+                raw = s.raw
+                assert raw[: len(want)] == want and set(raw[len(want):]) <= {0} and len(raw) - len(want) < 4, (
+                    topic, raw.hex(), want.hex())
+    finally:
+        peer.close()
+    assert node.stop() == 0
+
+
+def test_pair_in_the_flange_coupling(run_node):
+    """coupling.mode:=flange makes the pair a flange stage (input flange - input shaft - pinion |
+    gear): at rest the input flange carries the input torque (static balance: Ti = 150 N m), the
+    output flange the load (To = r2/r1 Ti = 150 N m); an ~/input_flange sample turning at
+    100 rad/s drives it (after 0.2 s the output turns at 100 rad/s, z1 = z2, within 1 %); a
+    flange sample without a velocity is refused and the node goes on."""
+    node = run_node("-p", "coupling.mode:=flange", "-p", "start_state:=paused")
+    peer = Peer()
+    for name, cls in [("/gear_pair/output_flange", T.JointState), ("/gear_pair/input_flange_torque", T.Float64),
+                      ("/gear_pair/joint_states", T.JointState)]:
+        peer.read(name, cls, qos=DEEP)
+    log = peer.read("/rosout", T.Log, qos=ROSOUT_QOS)
+    flange = peer.writer("/gear_pair/input_flange", T.JointState)
+    peer.start()
+    try:
+        sim = Sim(peer)
+        assert sim.step(10).result == OK
+        settle(peer, ["/gear_pair/output_flange"])
+        assert abs(peer.get("/gear_pair/input_flange_torque")[-1][1].msg.data - 150.0) < 1e-3
+        of = peer.get("/gear_pair/output_flange")[-1][1].msg
+        assert list(of.name) == ["gear"] and of.effort[0] == 150.0
+        assert list(peer.get("/gear_pair/joint_states")[-1][1].msg.name) == ["input", "pinion", "gear"]
+        stamp = T.Time(0, 10_000_000)
+        flange.write(T.JointState(T.Header(stamp, ""), ["input"], [0.0], [100.0], []))
+        time.sleep(0.3)
+        assert sim.step(200).result == OK
+        settle(peer, ["/gear_pair/output_flange"])
+        of = peer.get("/gear_pair/output_flange")[-1][1].msg
+        assert abs(of.velocity[0] - 100.0) < 1.0, of
+        flange.write(T.JointState(T.Header(stamp, ""), ["input"], [0.0], [], []))
+        log.wait_for("/rosout", lambda m: "input_flange" in m.msg and "velocity" in m.msg, timeout=5)
+        assert sim.step(1).result == OK
+    finally:
+        peer.close()
+    assert node.stop() == 0
