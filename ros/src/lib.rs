@@ -6,7 +6,9 @@
 //!
 //! - [`args`]: `--ros-args` (`-p`, `--params-file`, `-r`, `__ns`, `__node`), names and remaps;
 //! - [`params`]: the parameter table over the core config and the node settings;
-//! - [`plant`]: the simulation as a plant with validated commands (no DDS);
+//! - [`plant`]: the pair as a plant with validated commands (no DDS);
+//! - [`train_plant`]: a train or flange stage as a plant, with its flanges (no DDS);
+//! - [`model`]: which of the two the settings describe;
 //! - [`msg`]: the message types and their CDR;
 //! - [`node`]: topics, QoS, parameter services and the paced loop;
 //! - [`simctl`]: the simulation_interfaces states, stepping and SimulateSteps goals (no DDS);
@@ -62,6 +64,22 @@ SIMULATION CONTROL (simulation_interfaces 1.x; one step = one publish period):
     While paused nothing advances or is published; each step publishes that step's messages
     and /clock. The node is the clock: use_sim_time stays false here, set it true on followers.
     Start paused with -p start_state:=paused.
+
+TRAINS AND FLANGES (start-up parameters):
+    -p config_file:=train.toml   a gear train file ([train] table): the whole train; with two or
+                                 more meshes ~/<mesh>/dte and ~/<mesh>/mesh_force per mesh
+                                 instead of ~/dte and ~/mesh_force; ~/joint_states of every
+                                 body (angle, speed, boundary torque); ~/dte_batch rows of
+                                 (time, DTE of each mesh)
+    -p chain_stage:=K            with a chain train file: its stage K alone, a flange stage
+    -p coupling.mode:=flange     the pair as a flange stage (input shaft: coupling.shaft_*)
+    in   ~/input_flange         sensor_msgs/JointState      upstream flange: position[0] rad,
+                                                          velocity[0] rad/s, at its stamp
+    out  ~/output_flange        sensor_msgs/JointState      output body: angle, speed, load
+    out  ~/input_flange_torque  std_msgs/Float64            torque the input flange takes, N m
+    ~/cmd_speed drives the input body; ~/cmd_load_torque loads the output body (resisting when
+    positive). Chain stages by remapping: stage 2 -r ~/input_flange:=/stage1/output_flange,
+    stage 1 -r ~/cmd_load_torque:=/stage2/input_flange_torque; step them in turn.
 
 LIFECYCLE (-p managed:=true; lifecycle_msgs):
     srv  ~/change_state ~/get_state ~/get_available_states ~/get_available_transitions

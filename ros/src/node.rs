@@ -389,11 +389,13 @@ pub fn run(args: RosArgs) -> Result<(), StartError> {
             node: &mut node,
             names: &names,
         };
+        // Keep-last 10 as the other outputs: a burst of steps keeps every tick for a reader
+        // that keeps up (best-effort clock readers match too).
         let clock_qos = QosProfile::publisher_default()
             .reliability(Reliability::Reliable {
                 when_full: WhenFull::Fail,
             })
-            .history(History::KeepLast { depth: 1 });
+            .history(History::KeepLast { depth: 10 });
         let diag_qos = output_qos(QosChoice::Reliable);
         let train = match &plant {
             Model::Pair(_) => None,
@@ -1546,8 +1548,13 @@ impl Loop<'_> {
                     Ok(Some((m, _))) => {
                         let r = match (m.position.first(), m.velocity.first()) {
                             (Some(a), Some(w)) => {
-                                let t = m.header.stamp;
-                                tp.input_flange(*a, *w, Some(t.to_nanos() as f64 * 1e-9))
+                                // A stamp within a step and a half of the node's time is taken
+                                // as the sample's time; any other (zero, wall clock, stale)
+                                // means now.
+                                let t = m.header.stamp.to_nanos() as f64 * 1e-9;
+                                let horizon = 1.5 / self.settings.node.publish_rate_hz;
+                                let stamp = ((t - tp.time_s()).abs() <= horizon).then_some(t);
+                                tp.input_flange(*a, *w, stamp)
                             }
                             _ => Err(crate::plant::Rejected {
                                 what: "input_flange",

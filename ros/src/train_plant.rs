@@ -243,7 +243,9 @@ impl TrainPlant {
     }
 
     /// The input flange's angle (rad) and speed (rad/s) from upstream (`~/input_flange`), at
-    /// simulated time `stamp_s` (None: now). A sample applies from its time on: each step
+    /// simulated time `stamp_s` (None: now; the node passes a stamp only when it lies within a
+    /// step and a half of its time, so wall-clock or zero stamps mean now). A sample applies
+    /// from its time on: each step
     /// starts from the latest sample not later than its start, carried to it at the sample's
     /// speed; samples stamped later wait (at most [`MAX_FLANGE_SAMPLES`], the oldest dropped).
     /// So a chain of stages stepped upstream first exchanges flange states of the same instant,

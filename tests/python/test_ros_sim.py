@@ -33,10 +33,22 @@ FEATURES = {20, 21, 22, 24, 25, 26, 31, 32, 33}
 SUCCEEDED, CANCELED, ABORTED = 4, 5, 6
 
 
+def readers_matched(peer, timeout=10.0):
+    """Waits until every reader of the peer has matched a writer (the node's side may still be
+    matching: a volatile sample published before that is never delivered), plus a grace
+    period."""
+    t0 = time.monotonic()
+    for r in list(peer.readers.values()):
+        while not r.get_matched_publications() and time.monotonic() - t0 < timeout:
+            time.sleep(0.02)
+    time.sleep(0.2)
+
+
 class Sim:
-    """A simulation_interfaces client of the node."""
+    """A simulation_interfaces client of the node (created once the peer's readers matched)."""
 
     def __init__(self, peer, fqn=FQN):
+        readers_matched(peer)
         self.features = Service(peer, fqn, "get_simulator_features", T.GetSimulatorFeaturesRequest,
                                 T.GetSimulatorFeaturesResponse)
         self.get = Service(peer, fqn, "get_simulation_state", T.GetSimulationStateRequest,
