@@ -24,6 +24,13 @@ impl Model {
     pub fn build(s: &Settings, limits: Limits) -> Result<Model, String> {
         let flange = s.node.coupling.mode == CouplingMode::Flange;
         let k = s.node.chain_stage;
+        if s.train.is_some() && s.config != gearphase::Config::default() {
+            return Err(
+                "the model's parameters (-p gear..., mesh..., solver..., load...) do not apply \
+                 with a train file as config_file: the file is the model"
+                    .into(),
+            );
+        }
         match &s.train {
             Some(t) if k > 0 => {
                 let stages = chain_stages(t).map_err(|e| format!("chain_stage {k}: {e}"))?;

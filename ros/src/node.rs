@@ -1167,6 +1167,7 @@ impl Loop<'_> {
                         SetAction::Pause => self.sim = SimState::Paused,
                         SetAction::Stop => {
                             self.plant.reset(true, true);
+                            self.reanchor = true;
                             self.t_pub = self.plant.time_s();
                             self.sim = SimState::Stopped;
                             self.publish_reset();
@@ -1199,6 +1200,7 @@ impl Loop<'_> {
                 Ok(scope) => {
                     changed = true;
                     self.plant.reset(scope.time, scope.state);
+                    self.reanchor = true;
                     self.t_pub = self.plant.time_s();
                     self.publish_reset();
                     self.log.info(&format!(

@@ -343,14 +343,14 @@ impl TrainPlant {
     /// Applies the latest input flange sample not later than now (dropping older ones).
     fn apply_due_flange(&mut self, t_s: f64) -> Result<(), Reset> {
         let now = self.time_s();
-        let mut due = None;
-        while let Some(&(a, w, ts)) = self.pending_flange.front() {
-            if ts > now + 1e-12 {
-                break;
+        // The latest sample not later than now; the later ones wait.
+        let mut due: Option<(f64, f64, f64)> = None;
+        for &(a, w, ts) in &self.pending_flange {
+            if ts <= now + 1e-12 && due.is_none_or(|d| ts >= d.2) {
+                due = Some((a, w, ts));
             }
-            due = Some((a, w, ts));
-            self.pending_flange.pop_front();
         }
+        self.pending_flange.retain(|&(_, _, ts)| ts > now + 1e-12);
         if let Some((a, w, ts)) = due {
             let angle = a + w * (now - ts);
             let r = if self.at_start {
@@ -418,6 +418,8 @@ impl TrainPlant {
             self.t_base_s = t;
             self.steps = 0;
             self.batch.clear();
+            // Their stamps are of the old time.
+            self.pending_flange.clear();
         }
     }
 
@@ -557,6 +559,31 @@ mod tests {
         p.input_flange(1.0, 10.0, None).unwrap();
         p.advance_to(0.06).unwrap();
         assert!((p.joints().position_rad[0] - 1.1).abs() < 1e-9);
+    }
+
+    /// Samples apply from their time: one stamped in the coming step waits for it, a later
+    /// stale one does not block it, and a time reset drops samples of the old time.
+    #[test]
+    fn flange_samples_apply_at_their_time() {
+        let mut p = TrainPlant::new(&gearbox(), true, limits()).unwrap();
+        p.advance_to(0.001).unwrap();
+        // Due now: carried from its stamp (0.0005 s) to now at its speed.
+        p.input_flange(2.0, 10.0, Some(0.0005)).unwrap();
+        // Due at the end of the next step.
+        p.input_flange(3.0, 10.0, Some(0.002)).unwrap();
+        p.advance_to(0.002).unwrap();
+        // Taken at 0.001 s as 2 + 10 * 0.0005 = 2.005, turned 0.01 rad, then the 0.002 s
+        // sample replaced it at the step's end.
+        assert!((p.joints().position_rad[0] - 3.0).abs() < 1e-12);
+        p.input_flange(9.0, 10.0, Some(5.0)).unwrap();
+        p.reset(true, false);
+        p.input_flange(4.0, 10.0, Some(0.0)).unwrap();
+        p.advance_to(0.001).unwrap();
+        assert!(
+            (p.joints().position_rad[0] - 4.01).abs() < 1e-9,
+            "{}",
+            p.joints().position_rad[0]
+        );
     }
 
     #[test]

@@ -589,6 +589,7 @@ def test_train_file_topics_per_mesh_and_flanges(run_node):
 @pytest.mark.parametrize("args,needle", [
     (["-p", "chain_stage:=3", "-p", f"config_file:={GEARBOX}"], "has 2 stages"),
     (["-p", "chain_stage:=1"], "needs a chain train"),
+    (["-p", f"config_file:={GEARBOX}", "-p", "mesh.damping_ratio:=0.1"], "the file is the model"),
     (["-p", "coupling.mode:=torque-driven"], "coupling.mode"),
     (["-p", "coupling.shaft_stiffness_n_m_rad:=-1.0"], "coupling.shaft_stiffness_n_m_rad"),
 ])
