@@ -1,6 +1,7 @@
-//! The DDS side: topics, QoS, parameter services, logging and the paced main loop around a
-//! [`Plant`]. One thread runs the simulation and all message handling; the ros2-client spinner
-//! (discovery, graph) runs on its own thread.
+//! The DDS side: topics, QoS, parameter, simulation_interfaces and lifecycle services, the
+//! SimulateSteps action, logging, and the loop around a [`Model`] (the pair or a train). One
+//! thread runs the simulation and all message handling; the ros2-client spinner (discovery,
+//! graph) runs on its own thread.
 
 use crate::args::{self, Names, RosArgs, Severity};
 use crate::model::Model;
