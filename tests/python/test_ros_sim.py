@@ -44,6 +44,17 @@ def readers_matched(peer, timeout=10.0):
     time.sleep(0.2)
 
 
+def warm_up(sim, peer, names, timeout=10.0):
+    """One step whose messages prove that the node's writers reach the peer's readers (DDS
+    matching completes on each side in its own time), then forget them."""
+    assert sim.step(1).result == OK
+    for n in names:
+        peer.wait_for(n, timeout=timeout)
+    settle(peer, names)
+    for n in names:
+        peer.clear(n)
+
+
 class Sim:
     """A simulation_interfaces client of the node (created once the peer's readers matched)."""
 
@@ -123,24 +134,27 @@ def test_features_and_paused_start(run_node):
 
 
 def test_step_publishes_exactly_that_step(run_node):
-    """StepSimulation(3) at publish_rate 1 kHz and step 1e-5 s: three DTE messages, three /clock
-    stamps 1, 2, 3 ms, 300 batch samples at 1e-5 s spacing, then the answer; nothing more."""
+    """StepSimulation(3) at publish_rate 1 kHz and step 1e-5 s (after a first step): three DTE
+    messages, three /clock stamps 2, 3, 4 ms, 300 batch samples at 1e-5 s spacing, then the
+    answer; nothing more."""
     node = run_node("-p", "start_state:=paused")
     peer = stepped_peer().start()
     try:
         sim = Sim(peer)
+        topics = ["/gear_pair/dte", "/clock", "/gear_pair/dte_batch", "/gear_pair/joint_states"]
+        warm_up(sim, peer, topics)
         r = sim.step(3)
         assert r.result == OK, r.error_message
-        settle(peer, ["/gear_pair/dte", "/clock"])
+        settle(peer, topics)
         assert len(peer.get("/gear_pair/dte")) == 3
         clocks = [stamp_s(s.msg.clock) for _, s in peer.get("/clock")]
-        assert clocks == pytest.approx([0.001, 0.002, 0.003], abs=1e-12)
+        assert clocks == pytest.approx([0.002, 0.003, 0.004], abs=1e-12)
         rows = np.concatenate([np.array(s.msg.data).reshape(-1, 2) for _, s in peer.get("/gear_pair/dte_batch")])
         assert len(rows) == 300
         assert np.allclose(np.diff(rows[:, 0]), 1e-5, rtol=1e-9)
         js = [stamp_s(s.msg.header.stamp) for _, s in peer.get("/gear_pair/joint_states")]
-        assert js == pytest.approx([0.001, 0.002, 0.003], abs=1e-12)
-        assert "t = 0.003" in r.error_message
+        assert js == pytest.approx([0.002, 0.003, 0.004], abs=1e-12)
+        assert "t = 0.004" in r.error_message
         time.sleep(0.3)
         assert len(peer.get("/gear_pair/dte")) == 3, "published while paused"
     finally:
@@ -164,7 +178,8 @@ def test_reset_and_steps_equal_a_fresh_trace(run_node):
     cmd = peer.writer("/gear_pair/cmd_speed")
     try:
         sim = Sim(peer)
-        assert sim.step(5).result == OK  # some history to reset
+        warm_up(sim, peer, ["/gear_pair/dte_batch"])
+        assert sim.step(4).result == OK  # some history to reset
         cmd.write(T.Float64(3000 * 2 * math.pi / 60))
         time.sleep(0.3)
         assert sim.reset().result == OK
@@ -236,6 +251,7 @@ def test_bad_step_requests_keep_the_node(run_node):
         with pytest.raises(AssertionError, match="no reply"):
             old.call(T.StepSimulationRequestU16(5), timeout=1.0)
         log.wait_for("/rosout", lambda m: "step_simulation" in m.msg, timeout=5)
+        warm_up(sim, peer, ["/gear_pair/dte"])
         assert sim.step(4).result == OK
         settle(peer, ["/gear_pair/dte"])
         assert len(peer.get("/gear_pair/dte")) == 4
@@ -276,6 +292,13 @@ def test_simulate_steps_action(run_node):
     peer.start()
     try:
         sim = Sim(peer)
+        warm_up(sim, peer, ["/gear_pair/dte"])
+        gid0, _ = act.goal(1)
+        peer.wait_for(ACTION + "/feedback", timeout=10)
+        act.result.call(T.SimulateStepsGetResultRequest(gid0))
+        settle(peer, [ACTION + "/feedback", "/gear_pair/dte"])
+        peer.clear(ACTION + "/feedback")
+        peer.clear("/gear_pair/dte")
         gid, resp = act.goal(200)
         assert resp.accepted
         res = act.result.call(T.SimulateStepsGetResultRequest(gid), timeout=30)
@@ -311,7 +334,11 @@ def test_simulate_steps_action(run_node):
         gid3, resp = act.goal(5)
         res = act.result.call(T.SimulateStepsGetResultRequest(gid3))
         assert res.status == ABORTED and res.result.result == OPERATION_FAILED
-        status = peer.wait_for(ACTION + "/status", lambda m: len(m.status_list) >= 3)
+        def final(m):
+            ids = {bytes(s.goal_info.goal_id.uuid): s.status for s in m.status_list}
+            return ids.get(bytes(gid3.uuid)) == ABORTED
+
+        status = peer.wait_for(ACTION + "/status", final)
         by_id = {bytes(s.goal_info.goal_id.uuid): s.status for s in status.status_list}
         assert by_id[bytes(gid.uuid)] == SUCCEEDED and by_id[bytes(gid2.uuid)] == CANCELED
         r = act.result.call(T.SimulateStepsGetResultRequest(T.UUID([9] * 16)))
@@ -342,6 +369,7 @@ def test_stepped_run_recorded_to_mcap(run_node, tmp_path):
     cmd = peer.writer("/gear_pair/cmd_speed")
     try:
         sim = Sim(peer)
+        warm_up(sim, peer, ["/gear_pair/dte", "/clock"])
         cmd.write(T.Float64(2000 * 2 * math.pi / 60))
         time.sleep(0.3)
         assert sim.step(50).result == OK
@@ -373,6 +401,7 @@ def test_stepped_run_recorded_to_mcap(run_node, tmp_path):
 
 class Lifecycle:
     def __init__(self, peer, fqn=FQN):
+        readers_matched(peer)
         self.change = Service(peer, fqn, "change_state", T.ChangeStateRequest, T.ChangeStateResponse)
         self.get = Service(peer, fqn, "get_state", T.GetStateRequest, T.GetStateResponse)
         self.states = Service(peer, fqn, "get_available_states", T.GetAvailableStatesRequest,
@@ -523,6 +552,8 @@ def test_two_chained_nodes_in_lockstep_reproduce_the_train(run_node):
     w = 3000 * 2 * math.pi / 60
     try:
         s1, s2 = Sim(peer, "/stage1"), Sim(peer, "/stage2")
+        warm_up(s1, peer, ["/stage1/dte_batch"])
+        warm_up(s2, peer, ["/stage2/dte_batch"])
         peer.writer("/stage1/cmd_speed").write(T.Float64(w))
         peer.writer("/stage2/cmd_speed").write(T.Float64(w * 20 / 50))
         time.sleep(0.3)
@@ -567,6 +598,7 @@ def test_train_file_topics_per_mesh_and_flanges(run_node):
     peer.start()
     try:
         sim = Sim(peer)
+        warm_up(sim, peer, ["/gear_pair/stage_1/dte", "/gear_pair/stage_2/dte"])
         assert sim.step(50).result == OK
         settle(peer, ["/gear_pair/joint_states"])
         assert len(peer.get("/gear_pair/stage_1/dte")) == 50 and len(peer.get("/gear_pair/stage_2/dte")) == 50
