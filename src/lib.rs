@@ -44,6 +44,7 @@ pub mod params;
 pub mod periodic;
 pub mod reference;
 pub mod rk5;
+pub mod scenario;
 pub mod schema;
 pub mod sim;
 pub mod spectrum;

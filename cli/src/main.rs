@@ -6,6 +6,7 @@ mod branch;
 mod output;
 mod paper;
 mod plot;
+mod scenario;
 mod trains;
 
 use anyhow::Context;
@@ -119,6 +120,36 @@ enum ApproachFlag {
     Up,
     /// Sweep down through the grid's higher speeds first.
     Down,
+}
+
+#[derive(Debug, Subcommand)]
+enum ScenarioAction {
+    /// Run every case and judge it.
+    Run {
+        /// Scenario file (TOML).
+        #[arg(value_name = "FILE.toml")]
+        file: PathBuf,
+        /// What runs the cases: core (the in-process model).
+        #[arg(long, default_value = "core")]
+        target: String,
+        /// JUnit XML report.
+        #[arg(long, value_name = "FILE.xml")]
+        junit: Option<PathBuf>,
+        /// Directory for each case's CSV and plot (PNG and SVG).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Cases run in parallel (default: one per core).
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
+        jobs: Option<u16>,
+        #[command(flatten)]
+        common: args::CommonArgs,
+    },
+    /// Validate a scenario file without running it.
+    Check {
+        /// Scenario file (TOML).
+        #[arg(value_name = "FILE.toml")]
+        file: PathBuf,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -445,6 +476,30 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
         #[command(flatten)]
         model: ModelArgs,
     },
+    /// Scenarios with verdicts: run every case of a scenario file (input timelines, recorded
+    /// signals, assertions over time windows), print a summary, write per-case CSV and plots
+    /// and a JUnit XML report. Exit status 0 when every case passes, 1 when any fails, 2 for a
+    /// bad scenario (named by file, line and field before anything runs).
+    #[command(after_help = "\
+A scenario file is TOML: an optional [model] (config = \"pair.toml\", relative to the file, and
+set = { \"mesh.gear\" = \"phasing\" }: schema paths as `gearphase params` lists them), then
+[[case]] tables: name, duration_s, optional step_s (inputs applied and samples taken every
+step_s, a whole number of solver steps), record = [signals], set = { overrides }, input = [
+{ signal, kind, ... } ] and assert = [ { signal, stat, window = [t0, t1], then expected with
+tolerance and/or rel_tolerance, or min and/or max } ].
+Inputs: input_speed (rad/s), input_torque, load_torque (N m). Kinds: hold (value), step (t_s,
+before, after), ramp (t0_s, t1_s, from, to), table (points = [[t, v], ...]), runup and
+coastdown for input_speed (from_rpm, to in rpm, rate_rpm_s, optional t0_s).
+Signals: dte, dte_velocity, mesh_force, mesh_stiffness, contact_state, mesh_phase and the
+inputs. Stats: max, min, mean, rms, ac_rms, p2p, dominant_order, contact_loss_fraction,
+settling_time (band = [low, high]), no_divergence.
+
+Example: gearphase scenario run examples/scenarios/phasing-acceptance.toml --junit report.xml \\
+                                --out scenario-out")]
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
     /// Time one sweep (default: 121 points, 500..6500 rpm step 50, paper defaults: 1.45e7 RK5
     /// steps) and report ns per step and peak memory. On one thread unless --sweep-threads 2,
     /// which overlaps each point's metrics with the next point's simulation, as `sweep` does.
@@ -483,9 +538,13 @@ fn main() -> ExitCode {
             }
             eprintln!("{msg}");
             // A bad value is a usage error (2); a failure to compute or write is 1.
-            if e.chain().any(|c| c.downcast_ref::<ConfigError>().is_some())
-                || e.downcast_ref::<gearphase::SimError>()
-                    .is_some_and(|s| matches!(s, gearphase::SimError::Config(_)))
+            if e.chain().any(|c| {
+                c.downcast_ref::<ConfigError>().is_some()
+                    || c.downcast_ref::<gearphase::scenario::ScenarioError>()
+                        .is_some()
+            }) || e
+                .downcast_ref::<gearphase::SimError>()
+                .is_some_and(|s| matches!(s, gearphase::SimError::Config(_)))
             {
                 ExitCode::from(2)
             } else {
@@ -840,6 +899,28 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 plot.as_deref(),
             )
         }
+        Command::Scenario { action } => match action {
+            ScenarioAction::Run {
+                file,
+                target,
+                junit,
+                out,
+                jobs,
+                common: args::CommonArgs { quiet },
+            } => scenario::run_command(
+                &file,
+                &target,
+                junit.as_deref(),
+                out.as_deref(),
+                jobs.map(usize::from),
+                quiet,
+            ),
+            ScenarioAction::Check { file } => {
+                let sc = scenario::load(&file)?;
+                println!("{}: {} cases, valid", sc.origin, sc.cases.len());
+                Ok(())
+            }
+        },
         Command::TrainTrace {
             train,
             rpm,

@@ -1,0 +1,371 @@
+//! `gearphase scenario run`: every case of a scenario file on the core, a summary table, per-case
+//! CSV and plots, and a JUnit XML report as CI servers read it.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use gearphase::scenario::{self, CaseRun, Scenario};
+use plotters::prelude::*;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, BytesText, Event};
+use quick_xml::Writer;
+use rayon::prelude::*;
+
+use crate::plot::{self, Frame};
+
+/// Some assertions failed (exit status 1, not a usage error).
+#[derive(Debug, thiserror::Error)]
+#[error("{failed} of {total} cases failed")]
+pub struct Failed {
+    /// Failed cases.
+    pub failed: usize,
+    /// All cases.
+    pub total: usize,
+}
+
+/// One case's outcome, with its wall time.
+struct Outcome {
+    run: CaseRun,
+    wall_s: f64,
+}
+
+/// Runs the scenario and reports; an error of the scenario itself is a `ScenarioError`.
+pub fn run_command(
+    file: &Path,
+    target: &str,
+    junit: Option<&Path>,
+    out: Option<&Path>,
+    jobs: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    if target != "core" {
+        anyhow::bail!(gearphase::ConfigError::out_of_range(
+            "--target",
+            format!("{target:?}"),
+            "core (the FMU and ROS targets are not available yet)"
+        ));
+    }
+    let sc = load(file)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.unwrap_or(0))
+        .build()
+        .context("thread pool")?;
+    let pb = crate::progress(sc.cases.len() as u64, quiet);
+    let t0 = Instant::now();
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        sc.cases
+            .par_iter()
+            .map(|c| {
+                let t = Instant::now();
+                let run = scenario::run(c);
+                pb.inc(1);
+                Outcome {
+                    run,
+                    wall_s: t.elapsed().as_secs_f64(),
+                }
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let total_s = t0.elapsed().as_secs_f64();
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (c, o) in sc.cases.iter().zip(&outcomes) {
+            let stem = dir.join(file_stem(&c.name));
+            write_csv(&stem.with_extension("csv"), &o.run)?;
+            plot_case(&stem, c, &o.run)?;
+        }
+    }
+    print_summary(&sc, &outcomes)?;
+    if let Some(path) = junit {
+        let xml = junit_xml(file, &sc, &outcomes, target, total_s)?;
+        std::fs::write(path, xml).with_context(|| format!("writing {}", path.display()))?;
+    }
+    let failed = outcomes.iter().filter(|o| !o.run.passed()).count();
+    if failed > 0 {
+        return Err(Failed {
+            failed,
+            total: outcomes.len(),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// Reads and validates a scenario file; config files it names are read relative to it.
+pub fn load(path: &Path) -> anyhow::Result<Scenario> {
+    let origin = path.display().to_string();
+    let text = crate::args::read_config(path)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let read = |name: &str| -> Result<String, String> {
+        let p = dir.join(name);
+        crate::args::read_config(&p).map_err(|e| format!("{e:#}"))
+    };
+    Ok(Scenario::parse(&text, &origin, &read)?)
+}
+
+/// A file name for a case: letters, digits, `-` and `_`.
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+fn write_csv(path: &Path, r: &CaseRun) -> anyhow::Result<()> {
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+    w.write_record(&r.columns)?;
+    for row in &r.rows {
+        w.write_record(row.iter().map(|v| format!("{v:e}")))?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn print_summary(sc: &Scenario, outcomes: &[Outcome]) -> anyhow::Result<()> {
+    let mut o = std::io::stdout().lock();
+    writeln!(o, "{}", sc.origin)?;
+    for (c, out) in sc.cases.iter().zip(outcomes) {
+        let r = &out.run;
+        let mark = if r.passed() { "PASS" } else { "FAIL" };
+        writeln!(o, "  {mark}  {}  ({:.3} s)", c.name, out.wall_s)?;
+        if let Some(e) = &r.error {
+            writeln!(o, "        error: {e}")?;
+        }
+        for v in &r.verdicts {
+            writeln!(
+                o,
+                "        {} {}: measured {:e}, expected {} (line {})",
+                if v.pass { "ok  " } else { "FAIL" },
+                v.what,
+                v.measured,
+                v.expected,
+                v.line
+            )?;
+        }
+    }
+    let failed = outcomes.iter().filter(|o| !o.run.passed()).count();
+    writeln!(
+        o,
+        "{} cases: {} passed, {failed} failed",
+        outcomes.len(),
+        outcomes.len() - failed
+    )?;
+    Ok(())
+}
+
+/// The JUnit XML of a run: one testsuite for the file, one testcase per case, a failure per
+/// failed case listing its failed assertions (measured against expected), an error for a run
+/// that stopped early, timings, and the model and target as properties.
+fn junit_xml(
+    file: &Path,
+    sc: &Scenario,
+    outcomes: &[Outcome],
+    target: &str,
+    total_s: f64,
+) -> anyhow::Result<Vec<u8>> {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    let failures = outcomes
+        .iter()
+        .filter(|o| o.run.error.is_none() && !o.run.passed())
+        .count();
+    let errors = outcomes.iter().filter(|o| o.run.error.is_some()).count();
+    let suite_name = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| sc.origin.clone());
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .map_err(xml_err)?;
+    let n = outcomes.len().to_string();
+    let (f, e, t) = (
+        failures.to_string(),
+        errors.to_string(),
+        format!("{total_s:.6}"),
+    );
+    let mut suites = BytesStart::new("testsuites");
+    suites.push_attribute(("name", "gearphase scenario"));
+    suites.push_attribute(("tests", n.as_str()));
+    suites.push_attribute(("failures", f.as_str()));
+    suites.push_attribute(("errors", e.as_str()));
+    suites.push_attribute(("time", t.as_str()));
+    w.write_event(Event::Start(suites)).map_err(xml_err)?;
+    let mut suite = BytesStart::new("testsuite");
+    suite.push_attribute(("name", suite_name.as_str()));
+    suite.push_attribute(("tests", n.as_str()));
+    suite.push_attribute(("failures", f.as_str()));
+    suite.push_attribute(("errors", e.as_str()));
+    suite.push_attribute(("skipped", "0"));
+    suite.push_attribute(("time", t.as_str()));
+    suite.push_attribute(("file", sc.origin.as_str()));
+    w.write_event(Event::Start(suite)).map_err(xml_err)?;
+    w.write_event(Event::Start(BytesStart::new("properties")))
+        .map_err(xml_err)?;
+    for (k, v) in [
+        ("target", target.to_owned()),
+        ("model", "gear pair (gearphase core)".to_owned()),
+        ("gearphase.version", env!("CARGO_PKG_VERSION").to_owned()),
+    ] {
+        let mut p = BytesStart::new("property");
+        p.push_attribute(("name", k));
+        p.push_attribute(("value", v.as_str()));
+        w.write_event(Event::Empty(p)).map_err(xml_err)?;
+    }
+    w.write_event(Event::End(BytesEnd::new("properties")))
+        .map_err(xml_err)?;
+    for (c, o) in sc.cases.iter().zip(outcomes) {
+        let mut tc = BytesStart::new("testcase");
+        let time = format!("{:.6}", o.wall_s);
+        tc.push_attribute(("name", c.name.as_str()));
+        tc.push_attribute(("classname", suite_name.as_str()));
+        tc.push_attribute(("time", time.as_str()));
+        w.write_event(Event::Start(tc)).map_err(xml_err)?;
+        let r = &o.run;
+        if let Some(err) = &r.error {
+            let mut el = BytesStart::new("error");
+            el.push_attribute(("message", err.as_str()));
+            el.push_attribute(("type", "RunError"));
+            w.write_event(Event::Start(el)).map_err(xml_err)?;
+            w.write_event(Event::Text(BytesText::new(err)))
+                .map_err(xml_err)?;
+            w.write_event(Event::End(BytesEnd::new("error")))
+                .map_err(xml_err)?;
+        } else if !r.passed() {
+            let lines: Vec<String> = r
+                .verdicts
+                .iter()
+                .filter(|v| !v.pass)
+                .map(|v| {
+                    format!(
+                        "{}: measured {:e}, expected {} ({}:{})",
+                        v.what, v.measured, v.expected, sc.origin, v.line
+                    )
+                })
+                .collect();
+            let mut el = BytesStart::new("failure");
+            let msg = lines.first().cloned().unwrap_or_default();
+            el.push_attribute(("message", msg.as_str()));
+            el.push_attribute(("type", "AssertionError"));
+            w.write_event(Event::Start(el)).map_err(xml_err)?;
+            w.write_event(Event::Text(BytesText::new(&lines.join("\n"))))
+                .map_err(xml_err)?;
+            w.write_event(Event::End(BytesEnd::new("failure")))
+                .map_err(xml_err)?;
+        }
+        let out: Vec<String> = r
+            .verdicts
+            .iter()
+            .map(|v| {
+                format!(
+                    "{} {}: measured {:e}, expected {}",
+                    if v.pass { "ok" } else { "FAIL" },
+                    v.what,
+                    v.measured,
+                    v.expected
+                )
+            })
+            .collect();
+        w.write_event(Event::Start(BytesStart::new("system-out")))
+            .map_err(xml_err)?;
+        w.write_event(Event::Text(BytesText::new(&out.join("\n"))))
+            .map_err(xml_err)?;
+        w.write_event(Event::End(BytesEnd::new("system-out")))
+            .map_err(xml_err)?;
+        w.write_event(Event::End(BytesEnd::new("testcase")))
+            .map_err(xml_err)?;
+    }
+    w.write_event(Event::End(BytesEnd::new("testsuite")))
+        .map_err(xml_err)?;
+    w.write_event(Event::End(BytesEnd::new("testsuites")))
+        .map_err(xml_err)?;
+    let mut v = w.into_inner();
+    v.push(b'\n');
+    Ok(v)
+}
+
+fn xml_err(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow!("JUnit XML: {e}")
+}
+
+/// One panel per recorded signal against time, each assertion's window shaded on the panel of
+/// its signal (green passed, red failed). `STEM.png` and `STEM.svg`.
+fn plot_case(stem: &Path, c: &scenario::Case, r: &CaseRun) -> anyhow::Result<()> {
+    plot::init_fonts()?;
+    let signals: Vec<&String> = r
+        .columns
+        .iter()
+        .skip(1)
+        .filter(|s| c.record.contains(s))
+        .collect();
+    if signals.is_empty() || r.rows.is_empty() {
+        return Ok(());
+    }
+    let h = 220 * signals.len() as u32 + 40;
+    let stem: PathBuf = stem.to_path_buf();
+    crate::render!(&stem, (900, h), |root| {
+        root.fill(&WHITE).map_err(|e| anyhow!("{e:?}"))?;
+        let root = root
+            .titled(&c.name, ("sans-serif", 18))
+            .map_err(|e| anyhow!("{e:?}"))?;
+        let areas = root.split_evenly((signals.len(), 1));
+        let t: Vec<f64> = r.rows.iter().map(|row| row[0]).collect();
+        for (area, name) in areas.iter().zip(&signals) {
+            let i = r.columns.iter().position(|x| x == *name).unwrap_or(0);
+            let y: Vec<f64> = r.rows.iter().map(|row| row[i]).collect();
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for v in y.iter().filter(|v| v.is_finite()) {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+            if !lo.is_finite() {
+                (lo, hi) = (0.0, 1.0);
+            }
+            let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-6).max(1e-15);
+            let (lo, hi) = (lo - pad, hi + pad);
+            let t1 = t.last().copied().unwrap_or(1.0).max(1e-12);
+            let mut chart = plot::frame(
+                area,
+                &Frame {
+                    x_desc: "time (s)",
+                    y_desc: name.as_str(),
+                    y_area: 80,
+                    ..Frame::default()
+                },
+                0.0..t1,
+                lo..hi,
+            )?;
+            for (a, v) in c.asserts.iter().zip(&r.verdicts) {
+                if &&a.signal != name {
+                    continue;
+                }
+                let col = if v.pass {
+                    GREEN.mix(0.15)
+                } else {
+                    RED.mix(0.2)
+                };
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(a.window.0, lo), (a.window.1, hi)],
+                        col.filled(),
+                    )))
+                    .map_err(|e| anyhow!("{e:?}"))?;
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    t.iter()
+                        .copied()
+                        .zip(y.iter().copied())
+                        .filter(|p| p.1.is_finite()),
+                    BLUE.stroke_width(1),
+                ))
+                .map_err(|e| anyhow!("{e:?}"))?;
+        }
+        anyhow::Ok(())
+    })
+}

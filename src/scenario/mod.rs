@@ -1,0 +1,974 @@
+//! Scenarios with verdicts: a model, then cases, each an input timeline per input, the signals
+//! to record and assertions over time windows, in one TOML file. [`Scenario::from_toml_str`]
+//! parses and validates everything before anything runs (errors name the file, the line and
+//! the field); [`run()`] runs a case on the core and [`Assertion::judge`] gives the verdicts.
+//!
+//! Signals and inputs are named as GearPair.fmu names its variables (`input_speed` rad/s,
+//! `input_torque` and `load_torque` N m in; `dte` m, `dte_velocity` m/s, `mesh_force` N,
+//! `mesh_stiffness` N/m, `contact_state` 1/0/-1, `mesh_phase` out), so that a scenario means the
+//! same on every target. SI units inside; run-up rates in rpm/s at the edge.
+//!
+//! ```toml
+//! [model]
+//! set = { "mesh.gear" = "phasing" }   # schema paths, as `gearphase params` lists them
+//!
+//! [[case]]
+//! name = "3000 rpm"
+//! duration_s = 0.4
+//! record = ["dte", "mesh_force"]
+//! input = [{ signal = "input_speed", kind = "hold", value = 314.159 }]
+//! assert = [{ signal = "dte", stat = "ac_rms", window = [0.3, 0.4], max = 2e-7 }]
+//! ```
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::schema::Value;
+use crate::{Config, ConfigError};
+
+pub mod run;
+
+pub use run::{run, CaseRun};
+
+/// Most cases in one scenario.
+pub const MAX_CASES: usize = 1000;
+/// Most solver steps one case may take.
+pub const MAX_CASE_STEPS: f64 = 1e9;
+/// Most samples one case may record (per signal).
+pub const MAX_RECORDED: f64 = 2e7;
+/// Most points of a table timeline.
+pub const MAX_TABLE_POINTS: usize = 100_000;
+
+/// The inputs a scenario can drive.
+pub const INPUTS: &[(&str, &str)] = &[
+    ("input_speed", "rad/s"),
+    ("input_torque", "N m"),
+    ("load_torque", "N m"),
+];
+
+/// The signals a scenario can record and assert on (besides the inputs and `time`).
+pub const SIGNALS: &[(&str, &str)] = &[
+    ("dte", "m"),
+    ("dte_velocity", "m/s"),
+    ("mesh_force", "N"),
+    ("mesh_stiffness", "N/m"),
+    ("contact_state", "1 drive side, 0 separated, -1 back side"),
+    ("mesh_phase", "mesh cycles"),
+];
+
+/// A scenario error: the file, the line (1-based, 0 when unknown), the field and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}:{line}: {field}: {reason}")]
+pub struct ScenarioError {
+    /// The file.
+    pub origin: String,
+    /// The line.
+    pub line: usize,
+    /// The field's path (`case[2].assert[1].window`).
+    pub field: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// How an input varies in time (SI units; `t` in s of simulated time).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Timeline {
+    /// Constant.
+    Hold(f64),
+    /// `before` until `t_s`, `after` from then on.
+    Step {
+        /// Switch time, s.
+        t_s: f64,
+        /// Value before.
+        before: f64,
+        /// Value after.
+        after: f64,
+    },
+    /// Linear from `from` at `t0_s` to `to` at `t1_s`, held outside.
+    Ramp {
+        /// Start, s.
+        t0_s: f64,
+        /// End, s.
+        t1_s: f64,
+        /// Value at the start.
+        from: f64,
+        /// Value at the end.
+        to: f64,
+    },
+    /// Piecewise linear through `(t, value)` points (times increasing), held outside.
+    Table(Vec<(f64, f64)>),
+}
+
+impl Timeline {
+    /// The value at time `t`.
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Timeline::Hold(v) => *v,
+            Timeline::Step { t_s, before, after } => {
+                if t < *t_s {
+                    *before
+                } else {
+                    *after
+                }
+            }
+            Timeline::Ramp {
+                t0_s,
+                t1_s,
+                from,
+                to,
+            } => {
+                if t <= *t0_s {
+                    *from
+                } else if t >= *t1_s {
+                    *to
+                } else {
+                    from + (to - from) * (t - t0_s) / (t1_s - t0_s)
+                }
+            }
+            Timeline::Table(p) => {
+                let i = p.partition_point(|(tp, _)| *tp <= t);
+                if i == 0 {
+                    p[0].1
+                } else if i == p.len() {
+                    p[p.len() - 1].1
+                } else {
+                    let ((t0, v0), (t1, v1)) = (p[i - 1], p[i]);
+                    v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+                }
+            }
+        }
+    }
+}
+
+/// What an assertion measures over its window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stat {
+    /// Largest value.
+    Max,
+    /// Smallest value.
+    Min,
+    /// Mean.
+    Mean,
+    /// Root mean square.
+    Rms,
+    /// RMS about the mean.
+    AcRms,
+    /// Peak to peak.
+    P2p,
+    /// Frequency of the largest spectral peak over the mesh frequency (teeth of the pinion
+    /// times the mean input speed over the window).
+    DominantOrder,
+    /// Fraction of samples out of drive-side contact (`contact_state` != 1).
+    ContactLossFraction,
+    /// Time from the window's start after which the signal stays inside `band` to the
+    /// window's end, s (the window's length when it never settles).
+    SettlingTime,
+    /// 1 if the run reached its end with every recorded value finite, else 0.
+    NoDivergence,
+}
+
+impl Stat {
+    /// Its name in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stat::Max => "max",
+            Stat::Min => "min",
+            Stat::Mean => "mean",
+            Stat::Rms => "rms",
+            Stat::AcRms => "ac_rms",
+            Stat::P2p => "p2p",
+            Stat::DominantOrder => "dominant_order",
+            Stat::ContactLossFraction => "contact_loss_fraction",
+            Stat::SettlingTime => "settling_time",
+            Stat::NoDivergence => "no_divergence",
+        }
+    }
+}
+
+/// What the measured value must satisfy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Check {
+    /// `|measured - expected| <= abs + rel |expected|`.
+    Near {
+        /// Expected value.
+        expected: f64,
+        /// Absolute tolerance.
+        abs: f64,
+        /// Relative tolerance.
+        rel: f64,
+    },
+    /// `lo <= measured <= hi` (either may be infinite).
+    Within {
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+}
+
+impl Check {
+    /// Whether `x` passes.
+    pub fn passes(&self, x: f64) -> bool {
+        match *self {
+            Check::Near { expected, abs, rel } => {
+                (x - expected).abs() <= abs + rel * expected.abs()
+            }
+            Check::Within { lo, hi } => x >= lo && x <= hi,
+        }
+    }
+
+    /// The expectation in words, for reports.
+    pub fn describe(&self) -> String {
+        match *self {
+            Check::Near { expected, abs, rel } => {
+                let mut s = format!("{expected:e}");
+                if abs > 0.0 {
+                    s += &format!(" +- {abs:e}");
+                }
+                if rel > 0.0 {
+                    s += &format!(" +- {:.3}%", rel * 100.0);
+                }
+                s
+            }
+            Check::Within { lo, hi } => match (lo.is_finite(), hi.is_finite()) {
+                (true, true) => format!("in [{lo:e}, {hi:e}]"),
+                (true, false) => format!(">= {lo:e}"),
+                (false, true) => format!("<= {hi:e}"),
+                (false, false) => "any value".into(),
+            },
+        }
+    }
+}
+
+/// One assertion of a case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assertion {
+    /// The signal it reads (`dte`, ...).
+    pub signal: String,
+    /// What it measures.
+    pub stat: Stat,
+    /// Time window, s.
+    pub window: (f64, f64),
+    /// The band of `settling_time`.
+    pub band: Option<(f64, f64)>,
+    /// The check.
+    pub check: Check,
+    /// Where it is written (line).
+    pub line: usize,
+}
+
+/// A verdict of one assertion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// `dte ac_rms over [0.3, 0.4] s`.
+    pub what: String,
+    /// The measured value (NaN when it could not be measured).
+    pub measured: f64,
+    /// The expectation in words.
+    pub expected: String,
+    /// Passed.
+    pub pass: bool,
+    /// The line of the assertion.
+    pub line: usize,
+}
+
+/// One case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Its name.
+    pub name: String,
+    /// The model with the scenario's and the case's overrides.
+    pub config: Config,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// Interval at which inputs are applied and samples taken, s (a whole number of solver
+    /// steps; default one solver step).
+    pub step_s: f64,
+    /// Signals recorded (besides `time`).
+    pub record: Vec<String>,
+    /// Input timelines; inputs not given keep the model's values (speed 0 rad/s).
+    pub inputs: Vec<(String, Timeline)>,
+    /// Assertions.
+    pub asserts: Vec<Assertion>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The file it came from.
+    pub origin: String,
+    /// Its cases.
+    pub cases: Vec<Case>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileModel {
+    /// A config file, relative to the scenario.
+    config: Option<Spanned<String>>,
+    #[serde(default)]
+    set: BTreeMap<String, Spanned<toml::Value>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileInput {
+    signal: Spanned<String>,
+    kind: Spanned<String>,
+    value: Option<f64>,
+    t_s: Option<f64>,
+    before: Option<f64>,
+    after: Option<f64>,
+    t0_s: Option<f64>,
+    t1_s: Option<f64>,
+    from: Option<f64>,
+    to: Option<f64>,
+    points: Option<Vec<[f64; 2]>>,
+    from_rpm: Option<f64>,
+    rate_rpm_s: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileAssert {
+    signal: Spanned<String>,
+    stat: Spanned<String>,
+    window: Option<Spanned<[f64; 2]>>,
+    band: Option<[f64; 2]>,
+    expected: Option<f64>,
+    tolerance: Option<f64>,
+    rel_tolerance: Option<f64>,
+    min: Option<f64>,
+    max: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileCase {
+    name: Spanned<String>,
+    duration_s: Spanned<f64>,
+    step_s: Option<Spanned<f64>>,
+    #[serde(default)]
+    record: Vec<Spanned<String>>,
+    #[serde(default)]
+    set: BTreeMap<String, Spanned<toml::Value>>,
+    #[serde(default)]
+    input: Vec<Spanned<FileInput>>,
+    #[serde(default)]
+    assert: Vec<Spanned<FileAssert>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(default)]
+    model: Option<FileModel>,
+    #[serde(default)]
+    case: Vec<Spanned<FileCase>>,
+}
+
+struct Ctx<'a> {
+    origin: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn line(&self, span: std::ops::Range<usize>) -> usize {
+        let end = span.start.min(self.text.len());
+        self.text[..end].bytes().filter(|b| *b == b'\n').count() + 1
+    }
+    fn err(
+        &self,
+        line: usize,
+        field: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> ScenarioError {
+        ScenarioError {
+            origin: self.origin.to_owned(),
+            line,
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+fn to_value(v: &toml::Value) -> Option<Value> {
+    match v {
+        toml::Value::Float(x) => Some(Value::Real(*x)),
+        toml::Value::Integer(i) => Some(Value::Integer(*i)),
+        toml::Value::String(s) => Some(Value::Choice(s.clone())),
+        _ => None,
+    }
+}
+
+fn apply_set(
+    cx: &Ctx,
+    base: &Config,
+    set: &BTreeMap<String, Spanned<toml::Value>>,
+    prefix: &str,
+) -> Result<Config, ScenarioError> {
+    let mut changes = Vec::new();
+    for (path, v) in set {
+        let line = cx.line(v.span());
+        let value = to_value(v.get_ref()).ok_or_else(|| {
+            cx.err(
+                line,
+                format!("{prefix}set.{path}"),
+                "expected a number or a string",
+            )
+        })?;
+        changes.push((path.as_str(), value, line));
+    }
+    let mut c = base.clone();
+    for (path, value, line) in &changes {
+        c.set(path, value)
+            .map_err(|e| cx.err(*line, format!("{prefix}set.{path}"), config_reason(&e)))?;
+    }
+    c.validate().map_err(|e| {
+        let line = changes.first().map_or(0, |c| c.2);
+        cx.err(line, format!("{prefix}set"), config_reason(&e))
+    })?;
+    Ok(c)
+}
+
+fn config_reason(e: &ConfigError) -> String {
+    e.to_string()
+}
+
+fn finite(cx: &Ctx, line: usize, field: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(cx.err(line, field, format!("{v} is not a finite number")))
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario's text; it may name no config file.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        Self::parse(text, origin, &|name| {
+            Err(format!(
+                "{name}: no config files here (see Scenario::parse)"
+            ))
+        })
+    }
+
+    /// Parses and validates a scenario's text (from `origin`, for messages); `read` gives the
+    /// text of a config file the scenario names, or why it cannot (the core does no I/O).
+    pub fn parse(
+        text: &str,
+        origin: &str,
+        read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Scenario, ScenarioError> {
+        let cx = Ctx { origin, text };
+        let file: File = toml::from_str(text).map_err(|e| {
+            let line = e.span().map_or(0, |s| cx.line(s));
+            cx.err(line, "(syntax)", e.message().to_string())
+        })?;
+        let mut base = Config::default();
+        if let Some(m) = &file.model {
+            if let Some(c) = &m.config {
+                let line = cx.line(c.span());
+                let t = read(c.get_ref()).map_err(|e| cx.err(line, "model.config", e))?;
+                base = Config::from_toml_str(&t, c.get_ref())
+                    .map_err(|e| cx.err(line, "model.config", e.to_string()))?;
+            }
+            base = apply_set(&cx, &base, &m.set, "model.")?;
+        }
+        if file.case.is_empty() {
+            return Err(cx.err(0, "case", "a scenario needs at least one [[case]]"));
+        }
+        if file.case.len() > MAX_CASES {
+            return Err(cx.err(
+                0,
+                "case",
+                format!("{} cases, at most {MAX_CASES}", file.case.len()),
+            ));
+        }
+        let mut cases = Vec::new();
+        let mut names: Vec<String> = Vec::new();
+        for (ci, fc) in file.case.iter().enumerate() {
+            let p = format!("case[{}]", ci + 1);
+            let c = fc.get_ref();
+            let name = c.name.get_ref().trim().to_owned();
+            let nline = cx.line(c.name.span());
+            if name.is_empty() || name.len() > 200 {
+                return Err(cx.err(nline, format!("{p}.name"), "needs 1 to 200 characters"));
+            }
+            if names.contains(&name) {
+                return Err(cx.err(
+                    nline,
+                    format!("{p}.name"),
+                    format!("{name:?} names another case too"),
+                ));
+            }
+            names.push(name.clone());
+            let config = apply_set(&cx, &base, &c.set, &format!("{p}."))?;
+            let h = config.solver.step_s;
+            let dline = cx.line(c.duration_s.span());
+            let duration = finite(
+                &cx,
+                dline,
+                &format!("{p}.duration_s"),
+                *c.duration_s.get_ref(),
+            )?;
+            if duration <= 0.0 || duration / h > MAX_CASE_STEPS {
+                return Err(cx.err(
+                    dline,
+                    format!("{p}.duration_s"),
+                    format!("{duration} s: must be > 0 and at most {MAX_CASE_STEPS:e} solver steps of {h:e} s"),
+                ));
+            }
+            let step_s = match &c.step_s {
+                None => h,
+                Some(s) => {
+                    let line = cx.line(s.span());
+                    let v = finite(&cx, line, &format!("{p}.step_s"), *s.get_ref())?;
+                    let n = (v / h).round();
+                    if n < 1.0 || (v / h - n).abs() > 1e-9 * n || v > duration {
+                        return Err(cx.err(
+                            line,
+                            format!("{p}.step_s"),
+                            format!("{v} s: must be a whole number of solver steps ({h:e} s) and at most duration_s"),
+                        ));
+                    }
+                    n * h
+                }
+            };
+            if duration / step_s > MAX_RECORDED {
+                return Err(cx.err(
+                    dline,
+                    format!("{p}.duration_s"),
+                    format!(
+                        "{:e} samples per signal, at most {MAX_RECORDED:e}: raise step_s",
+                        duration / step_s
+                    ),
+                ));
+            }
+            let known = |s: &str| {
+                s == "time" || SIGNALS.iter().any(|x| x.0 == s) || INPUTS.iter().any(|x| x.0 == s)
+            };
+            let list = || {
+                SIGNALS
+                    .iter()
+                    .chain(INPUTS)
+                    .map(|x| x.0)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let mut record = Vec::new();
+            for (ri, r) in c.record.iter().enumerate() {
+                let line = cx.line(r.span());
+                if !known(r.get_ref()) || r.get_ref() == "time" {
+                    return Err(cx.err(
+                        line,
+                        format!("{p}.record[{}]", ri + 1),
+                        format!("unknown signal {:?}; signals: {}", r.get_ref(), list()),
+                    ));
+                }
+                if !record.contains(r.get_ref()) {
+                    record.push(r.get_ref().clone());
+                }
+            }
+            let mut inputs: Vec<(String, Timeline)> = Vec::new();
+            for (ii, fi) in c.input.iter().enumerate() {
+                let ip = format!("{p}.input[{}]", ii + 1);
+                let line = cx.line(fi.span());
+                let i = fi.get_ref();
+                let sig = i.signal.get_ref();
+                if !INPUTS.iter().any(|x| x.0 == sig) {
+                    return Err(cx.err(
+                        cx.line(i.signal.span()),
+                        format!("{ip}.signal"),
+                        format!(
+                            "{sig:?} is not an input; inputs: {}",
+                            INPUTS.iter().map(|x| x.0).collect::<Vec<_>>().join(", ")
+                        ),
+                    ));
+                }
+                if inputs.iter().any(|(s, _)| s == sig) {
+                    return Err(cx.err(
+                        line,
+                        format!("{ip}.signal"),
+                        format!("{sig} has a timeline already"),
+                    ));
+                }
+                let t = timeline(&cx, line, &ip, i)?;
+                inputs.push((sig.clone(), t));
+            }
+            let mut asserts = Vec::new();
+            for (ai, fa) in c.assert.iter().enumerate() {
+                let ap = format!("{p}.assert[{}]", ai + 1);
+                let line = cx.line(fa.span());
+                let a = fa.get_ref();
+                let sline = cx.line(a.stat.span());
+                let stat: Stat = Stat::deserialize(toml::Value::String(a.stat.get_ref().clone()))
+                    .map_err(|_| {
+                        cx.err(
+                            sline,
+                            format!("{ap}.stat"),
+                            format!(
+                                "unknown stat {:?}; stats: max, min, mean, rms, ac_rms, p2p, \
+                                 dominant_order, contact_loss_fraction, settling_time, no_divergence",
+                                a.stat.get_ref()
+                            ),
+                        )
+                    })?;
+                let sig = a.signal.get_ref();
+                if !known(sig) || sig == "time" {
+                    return Err(cx.err(
+                        cx.line(a.signal.span()),
+                        format!("{ap}.signal"),
+                        format!("unknown signal {sig:?}; signals: {}", list()),
+                    ));
+                }
+                if stat == Stat::ContactLossFraction && sig != "contact_state" {
+                    return Err(cx.err(
+                        line,
+                        format!("{ap}.signal"),
+                        "contact_loss_fraction reads contact_state",
+                    ));
+                }
+                let window = match &a.window {
+                    None => (0.0, duration),
+                    Some(w) => {
+                        let wl = cx.line(w.span());
+                        let [t0, t1] = *w.get_ref();
+                        if !(t0.is_finite()
+                            && t1.is_finite()
+                            && 0.0 <= t0
+                            && t0 < t1
+                            && t1 <= duration * (1.0 + 1e-12))
+                        {
+                            return Err(cx.err(
+                                wl,
+                                format!("{ap}.window"),
+                                format!("[{t0}, {t1}] s is not inside the run [0, {duration}] s (start before end)"),
+                            ));
+                        }
+                        if (t1 - t0) < step_s {
+                            return Err(cx.err(
+                                wl,
+                                format!("{ap}.window"),
+                                format!("shorter than one sample ({step_s:e} s)"),
+                            ));
+                        }
+                        (t0, t1)
+                    }
+                };
+                let band = match (stat, a.band) {
+                    (Stat::SettlingTime, Some([lo, hi]))
+                        if lo.is_finite() && hi.is_finite() && lo < hi =>
+                    {
+                        Some((lo, hi))
+                    }
+                    (Stat::SettlingTime, _) => {
+                        return Err(cx.err(
+                            line,
+                            format!("{ap}.band"),
+                            "settling_time needs band = [low, high] (finite, low < high)",
+                        ))
+                    }
+                    (_, Some(_)) => {
+                        return Err(cx.err(
+                            line,
+                            format!("{ap}.band"),
+                            "only settling_time takes a band",
+                        ))
+                    }
+                    (_, None) => None,
+                };
+                let check = check_of(&cx, line, &ap, a)?;
+                asserts.push(Assertion {
+                    signal: sig.clone(),
+                    stat,
+                    window,
+                    band,
+                    check,
+                    line,
+                });
+            }
+            cases.push(Case {
+                name,
+                config,
+                duration_s: duration,
+                step_s,
+                record,
+                inputs,
+                asserts,
+            });
+        }
+        Ok(Scenario {
+            origin: origin.to_owned(),
+            cases,
+        })
+    }
+}
+
+fn check_of(cx: &Ctx, line: usize, ap: &str, a: &FileAssert) -> Result<Check, ScenarioError> {
+    let tol = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
+        match v {
+            None => Ok(0.0),
+            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            Some(x) => Err(cx.err(
+                line,
+                format!("{ap}.{name}"),
+                format!("{x}: a tolerance is finite and >= 0"),
+            )),
+        }
+    };
+    match (a.expected, a.min, a.max) {
+        (Some(e), None, None) => {
+            let e = finite(cx, line, &format!("{ap}.expected"), e)?;
+            let (abs, rel) = (
+                tol("tolerance", a.tolerance)?,
+                tol("rel_tolerance", a.rel_tolerance)?,
+            );
+            if a.tolerance.is_none() && a.rel_tolerance.is_none() {
+                return Err(cx.err(
+                    line,
+                    format!("{ap}.tolerance"),
+                    "expected needs tolerance and/or rel_tolerance",
+                ));
+            }
+            Ok(Check::Near {
+                expected: e,
+                abs,
+                rel,
+            })
+        }
+        (None, lo, hi) if lo.is_some() || hi.is_some() => {
+            if a.tolerance.is_some() || a.rel_tolerance.is_some() {
+                return Err(cx.err(
+                    line,
+                    format!("{ap}.tolerance"),
+                    "tolerances go with expected, not with min/max",
+                ));
+            }
+            let lo = match lo {
+                Some(x) => finite(cx, line, &format!("{ap}.min"), x)?,
+                None => f64::NEG_INFINITY,
+            };
+            let hi = match hi {
+                Some(x) => finite(cx, line, &format!("{ap}.max"), x)?,
+                None => f64::INFINITY,
+            };
+            if lo > hi {
+                return Err(cx.err(
+                    line,
+                    format!("{ap}.min"),
+                    format!("min {lo} is above max {hi}"),
+                ));
+            }
+            Ok(Check::Within { lo, hi })
+        }
+        _ => Err(cx.err(
+            line,
+            ap.to_owned(),
+            "give expected with tolerance and/or rel_tolerance, or min and/or max",
+        )),
+    }
+}
+
+fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, ScenarioError> {
+    let need = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
+        let v = v.ok_or_else(|| {
+            cx.err(
+                line,
+                format!("{ip}.{name}"),
+                format!("kind {:?} needs {name}", i.kind.get_ref()),
+            )
+        })?;
+        finite(cx, line, &format!("{ip}.{name}"), v)
+    };
+    let speed = i.signal.get_ref() == "input_speed";
+    let t = match i.kind.get_ref().as_str() {
+        "hold" => Timeline::Hold(need("value", i.value)?),
+        "step" => Timeline::Step {
+            t_s: need("t_s", i.t_s)?,
+            before: need("before", i.before)?,
+            after: need("after", i.after)?,
+        },
+        "ramp" => {
+            let (t0, t1) = (need("t0_s", i.t0_s)?, need("t1_s", i.t1_s)?);
+            if t1 <= t0 {
+                return Err(cx.err(line, format!("{ip}.t1_s"), "t1_s must be after t0_s"));
+            }
+            Timeline::Ramp {
+                t0_s: t0,
+                t1_s: t1,
+                from: need("from", i.from)?,
+                to: need("to", i.to)?,
+            }
+        }
+        "table" => {
+            let pts = i.points.as_ref().ok_or_else(|| {
+                cx.err(
+                    line,
+                    format!("{ip}.points"),
+                    "kind \"table\" needs points = [[t, value], ...]",
+                )
+            })?;
+            if pts.is_empty() || pts.len() > MAX_TABLE_POINTS {
+                return Err(cx.err(
+                    line,
+                    format!("{ip}.points"),
+                    format!("needs 1 to {MAX_TABLE_POINTS} points"),
+                ));
+            }
+            let mut out = Vec::with_capacity(pts.len());
+            for (k, [t, v]) in pts.iter().enumerate() {
+                if !(t.is_finite() && v.is_finite())
+                    || out.last().is_some_and(|(tp, _): &(f64, f64)| *t <= *tp)
+                {
+                    return Err(cx.err(
+                        line,
+                        format!("{ip}.points[{}]", k + 1),
+                        "times must increase and values be finite",
+                    ));
+                }
+                out.push((*t, *v));
+            }
+            Timeline::Table(out)
+        }
+        "runup" | "coastdown" if speed => {
+            // rpm and rpm/s at the edge; a ramp in rad/s inside.
+            let from = need("from_rpm", i.from_rpm)?;
+            let rate = need("rate_rpm_s", i.rate_rpm_s)?;
+            let to_rpm = i.to.ok_or_else(|| {
+                cx.err(
+                    line,
+                    format!("{ip}.to"),
+                    "a run-up needs to (rpm) where it ends",
+                )
+            })?;
+            let t0 = i.t0_s.unwrap_or(0.0);
+            let rate = if i.kind.get_ref() == "coastdown" {
+                -rate.abs()
+            } else {
+                rate.abs()
+            };
+            if rate == 0.0 || (to_rpm - from) * rate <= 0.0 {
+                return Err(cx.err(
+                    line,
+                    format!("{ip}.rate_rpm_s"),
+                    "the rate must move from from_rpm towards to",
+                ));
+            }
+            let rpm = |x: f64| x * std::f64::consts::PI / 30.0;
+            Timeline::Ramp {
+                t0_s: t0,
+                t1_s: t0 + (to_rpm - from) / rate,
+                from: rpm(from),
+                to: rpm(to_rpm),
+            }
+        }
+        other => {
+            return Err(cx.err(
+                cx.line(i.kind.span()),
+                format!("{ip}.kind"),
+                format!(
+                    "unknown kind {other:?}; kinds: hold, step, ramp, table{}",
+                    if speed {
+                        ", runup, coastdown (input_speed)"
+                    } else {
+                        ""
+                    }
+                ),
+            ))
+        }
+    };
+    Ok(t)
+}
+
+impl Assertion {
+    /// `dte ac_rms over [0.3, 0.4] s`.
+    pub fn what(&self) -> String {
+        format!(
+            "{} {} over [{}, {}] s",
+            self.signal,
+            self.stat.name(),
+            self.window.0,
+            self.window.1
+        )
+    }
+
+    /// The verdict on a run: `time` and `values` the samples of the signal, `diverged` whether
+    /// the run ended early, `teeth` and `speed` (rad/s samples) for the dominant order.
+    pub fn judge(
+        &self,
+        time: &[f64],
+        values: &[f64],
+        speed: &[f64],
+        teeth: f64,
+        diverged: bool,
+    ) -> Verdict {
+        let (t0, t1) = self.window;
+        let eps = 1e-9 * t1.abs().max(1.0);
+        let idx: Vec<usize> = (0..time.len())
+            .filter(|&k| time[k] >= t0 - eps && time[k] <= t1 + eps)
+            .collect();
+        let x: Vec<f64> = idx.iter().map(|&k| values[k]).collect();
+        let n = x.len() as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let measured = if self.stat == Stat::NoDivergence {
+            if !diverged && values.iter().all(|v| v.is_finite()) {
+                1.0
+            } else {
+                0.0
+            }
+        } else if x.is_empty() {
+            f64::NAN
+        } else {
+            match self.stat {
+                Stat::Max => x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                Stat::Min => x.iter().copied().fold(f64::INFINITY, f64::min),
+                Stat::Mean => mean,
+                Stat::Rms => (x.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+                Stat::AcRms => (x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt(),
+                Stat::P2p => {
+                    x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                        - x.iter().copied().fold(f64::INFINITY, f64::min)
+                }
+                Stat::ContactLossFraction => x.iter().filter(|v| **v != 1.0).count() as f64 / n,
+                Stat::SettlingTime => {
+                    let (lo, hi) = self.band.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                    match x.iter().rposition(|v| !(*v >= lo && *v <= hi)) {
+                        None => 0.0,
+                        Some(k) if k + 1 == x.len() => t1 - t0,
+                        Some(k) => time[idx[k + 1]] - t0,
+                    }
+                }
+                Stat::DominantOrder => {
+                    let dt = if idx.len() > 1 {
+                        time[idx[1]] - time[idx[0]]
+                    } else {
+                        f64::NAN
+                    };
+                    let w: f64 = idx.iter().map(|&k| speed[k]).sum::<f64>() / n;
+                    let fm = teeth * w / std::f64::consts::TAU;
+                    let s =
+                        crate::spectrum::amplitude_spectrum(&x, dt, crate::spectrum::Window::Hann);
+                    match s.dominant_frequency_hz() {
+                        Some(f) if fm > 0.0 => f / fm,
+                        _ => f64::NAN,
+                    }
+                }
+                Stat::NoDivergence => unreachable!("handled above"),
+            }
+        };
+        Verdict {
+            what: self.what(),
+            measured,
+            expected: self.check.describe(),
+            pass: measured.is_finite() && self.check.passes(measured),
+            line: self.line,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

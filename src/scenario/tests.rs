@@ -1,0 +1,184 @@
+use super::*;
+
+fn err(text: &str) -> ScenarioError {
+    Scenario::from_toml_str(text, "s.toml").unwrap_err()
+}
+
+const OK_CASE: &str = r#"
+[[case]]
+name = "rest"
+duration_s = 0.01
+record = ["dte"]
+assert = [{ signal = "dte", stat = "mean", expected = 0.0, tolerance = 1.0 }]
+"#;
+
+/// Every error names the file, the line and the field, before anything runs.
+#[test]
+fn errors_name_file_line_and_field() {
+    assert!(Scenario::from_toml_str(OK_CASE, "s.toml").is_ok());
+    let e = err(&OK_CASE.replace("record = [\"dte\"]", "record = [\"dtee\"]"));
+    assert_eq!((e.line, e.field.as_str()), (5, "case[1].record[1]"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("s.toml:5: case[1].record[1]: unknown signal \"dtee\""),
+        "{e}"
+    );
+    let e = err(&OK_CASE.replace("stat = \"mean\"", "stat = \"median\""));
+    assert_eq!(
+        (e.line, e.field.as_str()),
+        (6, "case[1].assert[1].stat"),
+        "{e}"
+    );
+    let e = err(&OK_CASE.replace("stat = \"mean\",", "stat = \"mean\", window = [0.0, 0.5],"));
+    assert_eq!(e.field, "case[1].assert[1].window", "{e}");
+    assert!(e.reason.contains("not inside the run"), "{e}");
+    let e = err(&OK_CASE.replace("tolerance = 1.0", "tolerance = -1.0"));
+    assert_eq!(e.field, "case[1].assert[1].tolerance", "{e}");
+    let e = err(&OK_CASE.replace("duration_s = 0.01", "duration_s = 0.01\nstep_s = 3e-6"));
+    assert_eq!(e.field, "case[1].step_s", "{e}");
+    let e = err(&OK_CASE.replace(
+        "name = \"rest\"",
+        "name = \"rest\"\nset = { \"mesh.contact_ratio\" = 9.0 }",
+    ));
+    assert_eq!(
+        (e.line, e.field.as_str()),
+        (4, "case[1].set.mesh.contact_ratio"),
+        "{e}"
+    );
+    let e = err(&format!(
+        "{OK_CASE}\n[[case]]\nname = \"rest\"\nduration_s = 1.0\n"
+    ));
+    assert!(e.reason.contains("another case"), "{e}");
+    let e = err("[[case]]\nname = \"x\"\nduration_s = 1.0\nbogus = 1\n");
+    assert_eq!(e.line, 4, "{e}");
+    let e = err("[[case]\n");
+    assert_eq!((e.line, e.field.as_str()), (1, "(syntax)"), "{e}");
+    let e = err(&OK_CASE.replace(
+        "record = [\"dte\"]",
+        "record = [\"dte\"]\ninput = [{ signal = \"input_speed\", kind = \"ramp\", t0_s = 1.0, t1_s = 0.5, from = 0.0, to = 1.0 }]",
+    ));
+    assert_eq!(e.field, "case[1].input[1].t1_s", "{e}");
+    assert!(err("").reason.contains("at least one"));
+}
+
+/// Closed forms of the timelines, and the run-up in rpm/s as a ramp in rad/s.
+#[test]
+fn timelines() {
+    assert_eq!(Timeline::Hold(3.0).at(1e9), 3.0);
+    let s = Timeline::Step {
+        t_s: 1.0,
+        before: 1.0,
+        after: 2.0,
+    };
+    assert_eq!((s.at(0.999), s.at(1.0)), (1.0, 2.0));
+    let r = Timeline::Ramp {
+        t0_s: 1.0,
+        t1_s: 3.0,
+        from: 0.0,
+        to: 10.0,
+    };
+    assert_eq!((r.at(0.0), r.at(2.0), r.at(9.0)), (0.0, 5.0, 10.0));
+    let t = Timeline::Table(vec![(0.0, 0.0), (1.0, 2.0), (2.0, 0.0)]);
+    assert_eq!(
+        (t.at(-1.0), t.at(0.5), t.at(1.5), t.at(5.0)),
+        (0.0, 1.0, 1.0, 0.0)
+    );
+    let sc = Scenario::from_toml_str(
+        r#"[[case]]
+name = "run-up"
+duration_s = 2.0
+input = [{ signal = "input_speed", kind = "runup", from_rpm = 1000.0, to = 2000.0, rate_rpm_s = 1000.0 }]
+"#,
+        "s.toml",
+    )
+    .unwrap();
+    let tl = &sc.cases[0].inputs[0].1;
+    let rpm = |x: f64| x * 30.0 / std::f64::consts::PI;
+    assert!((rpm(tl.at(0.0)) - 1000.0).abs() < 1e-9);
+    assert!((rpm(tl.at(0.5)) - 1500.0).abs() < 1e-9);
+    assert!((rpm(tl.at(1.5)) - 2000.0).abs() < 1e-9);
+}
+
+/// Reference: the static equilibrium of Eq. 3 at zero speed, x = b + F/k(0) with F = Ti/r1
+/// (docs/MODEL.md), to 1e-12 relative. The right expectation passes, a wrong one fails with
+/// the measured value in its verdict.
+#[test]
+fn core_run_judges_against_a_closed_form() {
+    let d = crate::params::Derived::of(&Config::default());
+    let want = d.half_backlash_m + d.static_force_n / d.k_max_n_m;
+    let text = format!(
+        r#"[[case]]
+name = "rest"
+duration_s = 0.002
+record = ["dte", "contact_state"]
+assert = [
+  {{ signal = "dte", stat = "mean", expected = {want:e}, rel_tolerance = 1e-12 }},
+  {{ signal = "dte", stat = "mean", expected = {wrong:e}, rel_tolerance = 1e-12 }},
+  {{ signal = "contact_state", stat = "contact_loss_fraction", max = 0.0 }},
+  {{ signal = "dte", stat = "no_divergence", min = 1.0 }},
+]
+"#,
+        wrong = want * 1.001
+    );
+    let sc = Scenario::from_toml_str(&text, "s.toml").unwrap();
+    let r = run(&sc.cases[0]);
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!(r.rows.len(), 201, "samples at 0, h, ..., 200 h");
+    let v = &r.verdicts;
+    assert!(v[0].pass && !v[1].pass && v[2].pass && v[3].pass, "{v:?}");
+    assert!((v[1].measured - want).abs() < 1e-12 * want);
+    assert!(!r.passed());
+}
+
+/// Reference: synthetic signals with known statistics (a sine of amplitude A over whole
+/// periods: AC RMS A/sqrt 2, p2p 2A; order 2 of a 50-tooth pinion at 2 pi rad/s is 100 Hz; a
+/// decay settles into its band at the closed-form time).
+#[test]
+fn statistics_of_known_signals() {
+    let n = 20_000;
+    let dt = 1e-5;
+    let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+    let speed = vec![std::f64::consts::TAU; n];
+    let f = 100.0;
+    let x: Vec<f64> = time
+        .iter()
+        .map(|t| 3.0 * (std::f64::consts::TAU * f * t).sin())
+        .collect();
+    let a = |stat, band| Assertion {
+        signal: "dte".into(),
+        stat,
+        window: (0.0, 0.2),
+        band,
+        check: Check::Within {
+            lo: f64::NEG_INFINITY,
+            hi: f64::INFINITY,
+        },
+        line: 1,
+    };
+    let m = |stat| a(stat, None).judge(&time, &x, &speed, 50.0, false).measured;
+    assert!(
+        (m(Stat::AcRms) - 3.0 / 2f64.sqrt()).abs() < 1e-9,
+        "{}",
+        m(Stat::AcRms)
+    );
+    assert!((m(Stat::P2p) - 6.0).abs() < 1e-6);
+    assert!(
+        (m(Stat::DominantOrder) - 2.0).abs() < 1e-3,
+        "{}",
+        m(Stat::DominantOrder)
+    );
+    let decay: Vec<f64> = time.iter().map(|t| (-t / 0.01).exp()).collect();
+    let s = a(Stat::SettlingTime, Some((-0.05, 0.05))).judge(&time, &decay, &speed, 50.0, false);
+    // exp(-t/0.01) = 0.05 at t = 0.01 ln 20 = 0.029957 s; the first sample inside after it.
+    assert!(
+        (s.measured - 0.01 * 20f64.ln()).abs() < 2e-5,
+        "{}",
+        s.measured
+    );
+    assert!(
+        a(Stat::NoDivergence, None)
+            .judge(&time, &x, &speed, 50.0, true)
+            .measured
+            == 0.0
+    );
+}
