@@ -246,6 +246,15 @@ struct Stats {
     reset_in_window: bool,
 }
 
+impl Stats {
+    /// Counts and logs a refused command (the previous one stays in force).
+    fn reject(&mut self, log: &Logger, e: &crate::plant::Rejected) {
+        self.rejected += 1;
+        self.last_reject = e.to_string();
+        log.warn(&e.to_string());
+    }
+}
+
 fn output_qos(q: QosChoice) -> QosProfile {
     match q {
         QosChoice::Reliable => QosProfile::publisher_default()
@@ -1572,9 +1581,7 @@ impl Loop<'_> {
                             }),
                         };
                         if let Err(e) = r {
-                            self.stats.rejected += 1;
-                            self.stats.last_reject = e.to_string();
-                            self.log.warn(&e.to_string());
+                            self.stats.reject(self.log, &e);
                         }
                     }
                     Ok(None) => break,
@@ -1596,9 +1603,7 @@ impl Loop<'_> {
                 match sub.take() {
                     Ok(Some((m, _))) => {
                         if let Err(e) = apply(self.plant, m.data) {
-                            self.stats.rejected += 1;
-                            self.stats.last_reject = e.to_string();
-                            self.log.warn(&e.to_string());
+                            self.stats.reject(self.log, &e);
                         }
                     }
                     Ok(None) => break,

@@ -777,3 +777,23 @@ def test_pair_in_the_flange_coupling(run_node):
     finally:
         peer.close()
     assert node.stop() == 0
+
+
+@pytest.mark.parametrize("path,shutdown", [([], 50), ([1, 3], 52)])
+def test_shutdown_from_unconfigured_and_active(run_node, path, shutdown):
+    """The two shutdown transitions not taken above: from unconfigured (50) and from active
+    (52), each followed by on_shutdown_success (53) into finalized."""
+    node = run_node("-p", "managed:=true")
+    peer = Peer().read(FQN + "/transition_event", T.TransitionEvent, qos=DEEP).start()
+    try:
+        lc = Lifecycle(peer)
+        for t in path:
+            assert lc.do(t)
+        assert lc.do(0, "shutdown")
+        assert lc.state().label == "finalized"
+        settle(peer, [FQN + "/transition_event"])
+        ev = [(e.msg.transition.id, e.msg.goal_state.label) for _, e in peer.get(FQN + "/transition_event")]
+        assert ev[-2:] == [(shutdown, "shuttingdown"), (53, "finalized")], ev
+    finally:
+        peer.close()
+    assert node.stop() == 0
