@@ -138,6 +138,10 @@ enum ScenarioAction {
         /// Directory for each case's CSV and plot (PNG and SVG).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Directory for each case's FMI cross-check files: CASE_ref.csv (the recorded
+        /// outputs), CASE_in.csv (the inputs) and CASE_ref.opt (start, stop, step, tolerance).
+        #[arg(long, value_name = "DIR")]
+        cross_check: Option<PathBuf>,
         /// Cases run in parallel (default: one per core).
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
         jobs: Option<u16>,
@@ -492,7 +496,9 @@ before, after), ramp (t0_s, t1_s, from, to), table (points = [[t, v], ...]), run
 coastdown for input_speed (from_rpm, to in rpm, rate_rpm_s, optional t0_s).
 Signals: dte, dte_velocity, mesh_force, mesh_stiffness, contact_state, mesh_phase and the
 inputs. Stats: max, min, mean, rms, ac_rms, p2p, dominant_order, contact_loss_fraction,
-settling_time (band = [low, high]), no_divergence.
+settling_time (band = [low, high]), no_divergence, and reference: inside the tube around a
+CSV's column (file = \"ref.csv\", column, tolerance and/or rel_tolerance, time_shift_s), as the
+FMI cross-check's comparison has it.
 
 Example: gearphase scenario run examples/scenarios/phasing-acceptance.toml --junit report.xml \\
                                 --out scenario-out")]
@@ -905,6 +911,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 target,
                 junit,
                 out,
+                cross_check,
                 jobs,
                 common: args::CommonArgs { quiet },
             } => scenario::run_command(
@@ -912,6 +919,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 &target,
                 junit.as_deref(),
                 out.as_deref(),
+                cross_check.as_deref(),
                 jobs.map(usize::from),
                 quiet,
             ),

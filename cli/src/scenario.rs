@@ -36,6 +36,7 @@ pub fn run_command(
     target: &str,
     junit: Option<&Path>,
     out: Option<&Path>,
+    cross_check: Option<&Path>,
     jobs: Option<usize>,
     quiet: bool,
 ) -> anyhow::Result<()> {
@@ -77,6 +78,12 @@ pub fn run_command(
             plot_case(&stem, c, &o.run)?;
         }
     }
+    if let Some(dir) = cross_check {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (c, o) in sc.cases.iter().zip(&outcomes) {
+            write_cross_check(dir, &file_stem(&c.name), c, &o.run)?;
+        }
+    }
     print_summary(&sc, &outcomes)?;
     if let Some(path) = junit {
         let xml = junit_xml(file, &sc, &outcomes, target, total_s)?;
@@ -93,16 +100,86 @@ pub fn run_command(
     Ok(())
 }
 
-/// Reads and validates a scenario file; config files it names are read relative to it.
+/// Reads and validates a scenario file; the config and reference files it names are read
+/// relative to it (at most [`scenario::MAX_REFERENCE_BYTES`] each).
 pub fn load(path: &Path) -> anyhow::Result<Scenario> {
     let origin = path.display().to_string();
     let text = crate::args::read_config(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let read = |name: &str| -> Result<String, String> {
+        use std::io::Read;
         let p = dir.join(name);
-        crate::args::read_config(&p).map_err(|e| format!("{e:#}"))
+        let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let mut s = String::new();
+        f.take(scenario::MAX_REFERENCE_BYTES as u64 + 1)
+            .read_to_string(&mut s)
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+        if s.len() > scenario::MAX_REFERENCE_BYTES {
+            return Err(format!(
+                "{}: more than {} bytes",
+                p.display(),
+                scenario::MAX_REFERENCE_BYTES
+            ));
+        }
+        Ok(s)
     };
     Ok(Scenario::parse(&text, &origin, &read)?)
+}
+
+/// The FMI cross-check files of a case: `STEM_ref.csv` (time and the recorded outputs),
+/// `STEM_in.csv` (time and the inputs at every sample, when the case drives any) and
+/// `STEM_ref.opt` (StartTime, StopTime, StepSize, RelTol), as the cross-check rules name them.
+fn write_cross_check(
+    dir: &Path,
+    stem: &str,
+    c: &scenario::Case,
+    r: &CaseRun,
+) -> anyhow::Result<()> {
+    let inputs: Vec<&str> = scenario::INPUTS.iter().map(|x| x.0).collect();
+    let write = |path: PathBuf, names: &[&str]| -> anyhow::Result<()> {
+        let idx: Vec<usize> = names
+            .iter()
+            .filter_map(|n| r.columns.iter().position(|c| c == n))
+            .collect();
+        let mut f = std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("writing {}", path.display()))?,
+        );
+        let header: Vec<String> = std::iter::once(0)
+            .chain(idx.iter().copied())
+            .map(|i| format!("\"{}\"", r.columns[i]))
+            .collect();
+        writeln!(f, "{}", header.join(","))?;
+        for row in &r.rows {
+            let cells: Vec<String> = std::iter::once(0)
+                .chain(idx.iter().copied())
+                .map(|i| format!("{:e}", row[i]))
+                .collect();
+            writeln!(f, "{}", cells.join(","))?;
+        }
+        f.flush()?;
+        Ok(())
+    };
+    let outputs: Vec<&str> = c
+        .record
+        .iter()
+        .map(String::as_str)
+        .filter(|n| !inputs.contains(n))
+        .collect();
+    write(dir.join(format!("{stem}_ref.csv")), &outputs)?;
+    let driven: Vec<&str> = c.inputs.iter().map(|(n, _)| n.as_str()).collect();
+    if !driven.is_empty() {
+        write(dir.join(format!("{stem}_in.csv")), &driven)?;
+    }
+    let stop = c.duration_s;
+    std::fs::write(
+        dir.join(format!("{stem}_ref.opt")),
+        format!(
+            "StartTime,0.0\nStopTime,{stop:e}\nStepSize,{:e}\nRelTol,1e-4\n",
+            c.step_s
+        ),
+    )
+    .with_context(|| format!("writing {stem}_ref.opt"))?;
+    Ok(())
 }
 
 /// A file name for a case: letters, digits, `-` and `_`.

@@ -168,6 +168,11 @@ pub enum Stat {
     SettlingTime,
     /// 1 if the run reached its end with every recorded value finite, else 0.
     NoDivergence,
+    /// How far the signal leaves the tube around a reference CSV (0 inside): at time t the
+    /// tube spans the reference's values over `[t - time_shift_s, t + time_shift_s]`, each
+    /// widened by `tolerance + rel_tolerance |value|`, as the FMI cross-check's comparison
+    /// does. Samples outside the reference's time range are not judged.
+    Reference,
 }
 
 impl Stat {
@@ -184,6 +189,7 @@ impl Stat {
             Stat::ContactLossFraction => "contact_loss_fraction",
             Stat::SettlingTime => "settling_time",
             Stat::NoDivergence => "no_divergence",
+            Stat::Reference => "reference",
         }
     }
 }
@@ -256,8 +262,115 @@ pub struct Assertion {
     pub band: Option<(f64, f64)>,
     /// The check.
     pub check: Check,
+    /// The reference of `reference`.
+    pub reference: Option<Reference>,
     /// Where it is written (line).
     pub line: usize,
+}
+
+/// A reference signal and its tube.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    /// Sample times, s (non-decreasing).
+    pub time: Vec<f64>,
+    /// Values.
+    pub value: Vec<f64>,
+    /// Absolute half-width.
+    pub abs: f64,
+    /// Relative half-width.
+    pub rel: f64,
+    /// Time shift allowed either way, s.
+    pub shift_s: f64,
+}
+
+impl Reference {
+    /// How far `x` at time `t` lies outside the tube (0 inside); `None` outside the
+    /// reference's time range.
+    pub fn excess(&self, t: f64, x: f64) -> Option<f64> {
+        let (t0, t1) = (*self.time.first()?, *self.time.last()?);
+        if t < t0 || t > t1 {
+            return None;
+        }
+        let at = |tq: f64| -> f64 {
+            let i = self.time.partition_point(|v| *v <= tq);
+            if i == 0 {
+                self.value[0]
+            } else if i == self.time.len() {
+                self.value[i - 1]
+            } else {
+                let (ta, tb) = (self.time[i - 1], self.time[i]);
+                let (va, vb) = (self.value[i - 1], self.value[i]);
+                if tb > ta {
+                    va + (vb - va) * (tq - ta) / (tb - ta)
+                } else {
+                    vb
+                }
+            }
+        };
+        let (a, b) = ((t - self.shift_s).max(t0), (t + self.shift_s).min(t1));
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut take = |v: f64| {
+            let w = self.abs + self.rel * v.abs();
+            lo = lo.min(v - w);
+            hi = hi.max(v + w);
+        };
+        take(at(a));
+        take(at(b));
+        let i = self.time.partition_point(|v| *v < a);
+        for k in i..self.time.len() {
+            if self.time[k] > b {
+                break;
+            }
+            take(self.value[k]);
+        }
+        Some((lo - x).max(x - hi).max(0.0))
+    }
+}
+
+/// Most bytes of a reference CSV.
+pub const MAX_REFERENCE_BYTES: usize = 256 << 20;
+
+/// The time column (the first) and column `name` of a CSV with a header line (names may be
+/// quoted), as the FMI cross-check's `_ref.csv` files are.
+pub fn parse_reference_csv(text: &str, name: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<String> = lines
+        .next()
+        .ok_or("the file is empty")?
+        .split(',')
+        .map(|h| h.trim().trim_matches('"').to_owned())
+        .collect();
+    let col = header
+        .iter()
+        .position(|h| h == name)
+        .filter(|&c| c > 0)
+        .ok_or_else(|| {
+            format!(
+                "no column {name:?} after the time column; columns: {}",
+                header.join(", ")
+            )
+        })?;
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for (k, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| -> Result<f64, String> {
+            cells
+                .get(i)
+                .and_then(|c| c.trim().parse::<f64>().ok())
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("row {}: column {} is not a finite number", k + 2, i + 1))
+        };
+        let (ti, vi) = (num(0)?, num(col)?);
+        if t.last().is_some_and(|p| ti < *p) {
+            return Err(format!("row {}: time {ti} goes back", k + 2));
+        }
+        t.push(ti);
+        v.push(vi);
+    }
+    if t.len() < 2 {
+        return Err("needs at least two rows".into());
+    }
+    Ok((t, v))
 }
 
 /// A verdict of one assertion.
@@ -343,6 +456,9 @@ struct FileAssert {
     rel_tolerance: Option<f64>,
     min: Option<f64>,
     max: Option<f64>,
+    file: Option<String>,
+    column: Option<String>,
+    time_shift_s: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -607,16 +723,17 @@ impl Scenario {
                 let sline = cx.line(a.stat.span());
                 let stat: Stat = Stat::deserialize(toml::Value::String(a.stat.get_ref().clone()))
                     .map_err(|_| {
-                        cx.err(
-                            sline,
-                            format!("{ap}.stat"),
-                            format!(
-                                "unknown stat {:?}; stats: max, min, mean, rms, ac_rms, p2p, \
-                                 dominant_order, contact_loss_fraction, settling_time, no_divergence",
-                                a.stat.get_ref()
-                            ),
-                        )
-                    })?;
+                    cx.err(
+                        sline,
+                        format!("{ap}.stat"),
+                        format!(
+                            "unknown stat {:?}; stats: max, min, mean, rms, ac_rms, p2p, \
+                                 dominant_order, contact_loss_fraction, settling_time, \
+                                 no_divergence, reference",
+                            a.stat.get_ref()
+                        ),
+                    )
+                })?;
                 let sig = a.signal.get_ref();
                 if !known(sig) || sig == "time" {
                     return Err(cx.err(
@@ -681,13 +798,31 @@ impl Scenario {
                     }
                     (_, None) => None,
                 };
-                let check = check_of(&cx, line, &ap, a)?;
+                let (check, reference) = if stat == Stat::Reference {
+                    (
+                        Check::Within {
+                            lo: f64::NEG_INFINITY,
+                            hi: 0.0,
+                        },
+                        Some(reference_of(&cx, line, &ap, a, sig, duration, read)?),
+                    )
+                } else {
+                    if a.file.is_some() || a.column.is_some() || a.time_shift_s.is_some() {
+                        return Err(cx.err(
+                            line,
+                            format!("{ap}.file"),
+                            "file, column and time_shift_s go with stat = \"reference\"",
+                        ));
+                    }
+                    (check_of(&cx, line, &ap, a)?, None)
+                };
                 asserts.push(Assertion {
                     signal: sig.clone(),
                     stat,
                     window,
                     band,
                     check,
+                    reference,
                     line,
                 });
             }
@@ -706,6 +841,68 @@ impl Scenario {
             cases,
         })
     }
+}
+
+fn reference_of(
+    cx: &Ctx,
+    line: usize,
+    ap: &str,
+    a: &FileAssert,
+    sig: &str,
+    duration: f64,
+    read: &dyn Fn(&str) -> Result<String, String>,
+) -> Result<Reference, ScenarioError> {
+    if a.expected.is_some() || a.min.is_some() || a.max.is_some() {
+        return Err(cx.err(line, format!("{ap}.expected"), "a reference assertion passes inside its tube: give tolerance and/or rel_tolerance, not expected, min or max"));
+    }
+    let file = a.file.as_ref().ok_or_else(|| {
+        cx.err(
+            line,
+            format!("{ap}.file"),
+            "stat = \"reference\" needs file = \"ref.csv\"",
+        )
+    })?;
+    let tol = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
+        match v {
+            None => Ok(0.0),
+            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            Some(x) => Err(cx.err(
+                line,
+                format!("{ap}.{name}"),
+                format!("{x}: must be finite and >= 0"),
+            )),
+        }
+    };
+    let (abs, rel) = (
+        tol("tolerance", a.tolerance)?,
+        tol("rel_tolerance", a.rel_tolerance)?,
+    );
+    let shift_s = tol("time_shift_s", a.time_shift_s)?;
+    if shift_s > duration {
+        return Err(cx.err(
+            line,
+            format!("{ap}.time_shift_s"),
+            format!("{shift_s} s is longer than the run"),
+        ));
+    }
+    let text = read(file).map_err(|e| cx.err(line, format!("{ap}.file"), e))?;
+    if text.len() > MAX_REFERENCE_BYTES {
+        return Err(cx.err(
+            line,
+            format!("{ap}.file"),
+            format!("more than {MAX_REFERENCE_BYTES} bytes"),
+        ));
+    }
+    let column = a.column.as_deref().unwrap_or(sig);
+    let (time, value) = parse_reference_csv(&text, column)
+        .map_err(|e| cx.err(line, format!("{ap}.file"), format!("{file}: {e}")))?;
+    Ok(Reference {
+        time,
+        value,
+        abs,
+        rel,
+        shift_s,
+    })
 }
 
 fn check_of(cx: &Ctx, line: usize, ap: &str, a: &FileAssert) -> Result<Check, ScenarioError> {
@@ -957,13 +1154,27 @@ impl Assertion {
                         _ => f64::NAN,
                     }
                 }
+                Stat::Reference => match &self.reference {
+                    Some(r) => idx
+                        .iter()
+                        .filter_map(|&k| r.excess(time[k], values[k]))
+                        .fold(0.0, f64::max),
+                    None => f64::NAN,
+                },
                 Stat::NoDivergence => unreachable!("handled above"),
             }
+        };
+        let expected = match &self.reference {
+            Some(r) => format!(
+                "0 (inside the reference's tube: +- {:e} + {:e} |ref|, +- {} s)",
+                r.abs, r.rel, r.shift_s
+            ),
+            None => self.check.describe(),
         };
         Verdict {
             what: self.what(),
             measured,
-            expected: self.check.describe(),
+            expected,
             pass: measured.is_finite() && self.check.passes(measured),
             line: self.line,
         }

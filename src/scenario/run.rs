@@ -7,7 +7,8 @@ use crate::Simulation;
 /// A case's run: the recorded signals and the verdicts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseRun {
-    /// Column names: `time`, then the recorded signals.
+    /// Column names: `time`, the recorded and asserted signals, the driven inputs, and
+    /// `input_speed`.
     pub columns: Vec<String>,
     /// One row per sample (time 0 included), in column order.
     pub rows: Vec<Vec<f64>>,
@@ -44,12 +45,14 @@ fn signal(sim: &Simulation, inputs: &[f64; 3], name: &str) -> f64 {
 /// Runs `case` on the core and judges its assertions. A run that diverges or meets a refused
 /// input stops there; its error is reported and the assertions judge what was recorded.
 pub fn run(case: &Case) -> CaseRun {
-    // The signals needed: recorded ones, asserted ones, the speed for dominant orders.
+    // The signals needed: recorded ones, asserted ones, the driven inputs, the speed for
+    // dominant orders.
     let mut columns = vec!["time".to_string()];
     for s in case
         .record
         .iter()
         .chain(case.asserts.iter().map(|a| &a.signal))
+        .chain(case.inputs.iter().map(|(n, _)| n))
         .chain(std::iter::once(&"input_speed".to_string()))
     {
         if !columns.contains(s) {

@@ -153,6 +153,7 @@ fn statistics_of_known_signals() {
             lo: f64::NEG_INFINITY,
             hi: f64::INFINITY,
         },
+        reference: None,
         line: 1,
     };
     let m = |stat| a(stat, None).judge(&time, &x, &speed, 50.0, false).measured;
@@ -181,4 +182,45 @@ fn statistics_of_known_signals() {
             .measured
             == 0.0
     );
+}
+
+/// Reference: the tube's closed form. A sine against itself shifted by 0.1 ms: outside a
+/// tube without time shift by about A w dt (the slope times the shift), inside once the shift
+/// is allowed; a constant offset leaves the tube by the offset less the tolerance.
+#[test]
+fn reference_tube() {
+    let dt = 1e-5;
+    let t: Vec<f64> = (0..20_000).map(|k| k as f64 * dt).collect();
+    let w = std::f64::consts::TAU * 100.0;
+    let ref_v: Vec<f64> = t.iter().map(|t| (w * t).sin()).collect();
+    let x: Vec<f64> = t.iter().map(|t| (w * (t - 1e-4)).sin()).collect();
+    let tube = |shift_s: f64, abs: f64| Reference {
+        time: t.clone(),
+        value: ref_v.clone(),
+        abs,
+        rel: 0.0,
+        shift_s,
+    };
+    // From 0.2 ms on: before, the shifted signal's past lies before the reference's start.
+    let worst = |r: &Reference, x: &[f64]| {
+        t.iter()
+            .zip(x)
+            .filter(|(t, _)| **t >= 2e-4)
+            .filter_map(|(t, x)| r.excess(*t, *x))
+            .fold(0.0, f64::max)
+    };
+    let e = worst(&tube(0.0, 1e-3), &x);
+    assert!((e - (w * 1e-4 - 1e-3)).abs() < 2e-3, "{e}");
+    assert_eq!(worst(&tube(1.2e-4, 1e-9), &x), 0.0);
+    let off: Vec<f64> = ref_v.iter().map(|v| v + 0.01).collect();
+    assert!((worst(&tube(0.0, 0.004), &off) - 0.006).abs() < 1e-12);
+    // Parsing: quoted header, the named column, errors with the row.
+    let (tt, vv) = parse_reference_csv("\"time\",\"dte\"\n0,1\n1,2\n", "dte").unwrap();
+    assert_eq!((tt, vv), (vec![0.0, 1.0], vec![1.0, 2.0]));
+    assert!(parse_reference_csv("time,dte\n0,1\n1,x\n", "dte")
+        .unwrap_err()
+        .contains("row 3"));
+    assert!(parse_reference_csv("time,dte\n0,1\n1,2\n", "force")
+        .unwrap_err()
+        .contains("no column"));
 }

@@ -92,3 +92,47 @@ def test_bad_scenarios_exit_2_naming_file_line_and_field(tmp_path, text, where):
     r = run(sc, "--junit", report)
     assert r.returncode == 2 and f"{sc}{where}" in r.stderr, r.stderr
     assert not report.exists(), "nothing runs before the scenario is valid"
+
+
+def test_cross_check_package_and_reference_tube(tmp_path):
+    """`--cross-check DIR` writes CASE_ref.csv, CASE_in.csv and CASE_ref.opt as the FMI
+    cross-check rules name them, and fmpy's cross-check readers take them. A scenario then
+    judges runs against that reference: the same case is inside a 1e-12 tube, one with more
+    damping leaves it. (fmpy's own comparison resamples the reference to 1000 points, too few
+    for vibration at the mesh frequency: the reference against itself fails there.)"""
+    from fmpy.util import read_csv, read_ref_opt_file
+
+    cc = tmp_path / "xc"
+    r = run(EXAMPLES / "normal-gear.toml", "--cross-check", cc)
+    assert r.returncode == 0, r.stdout + r.stderr
+    stem = cc / "torque_step_at_3000_rpm"
+    opt = read_ref_opt_file(str(stem) + "_ref.opt")
+    assert (opt["StartTime"], opt["StopTime"], opt["StepSize"]) == (0.0, 0.6, 1e-5)
+    ref = read_csv(str(stem) + "_ref.csv")
+    assert ref.dtype.names == ("time", "dte", "mesh_force")
+    inp = read_csv(str(stem) + "_in.csv")
+    assert inp.dtype.names == ("time", "input_speed", "input_torque", "load_torque")
+    assert inp["input_torque"][0] == 150.0 and inp["input_torque"][-1] == 300.0
+
+    body = '''
+[[case]]
+name = "{name}"
+duration_s = 0.6
+set = {{ "mesh.damping_ratio" = {zeta} }}
+input = [
+  {{ signal = "input_speed", kind = "hold", value = 314.159265 }},
+  {{ signal = "input_torque", kind = "step", t_s = 0.3, before = 150.0, after = 300.0 }},
+  {{ signal = "load_torque", kind = "step", t_s = 0.3, before = 150.0, after = 300.0 }},
+]
+assert = [{{ signal = "dte", stat = "reference", file = "{ref}", tolerance = 1e-18, rel_tolerance = 1e-12 }}]
+'''
+    sc = tmp_path / "against_ref.toml"
+    sc.write_text(body.format(name="same", zeta=0.07, ref=str(stem) + "_ref.csv")
+                  + body.format(name="more damping", zeta=0.1, ref=str(stem) + "_ref.csv"))
+    report = tmp_path / "r.xml"
+    r = run(sc, "--junit", report)
+    assert r.returncode == 1, r.stdout + r.stderr
+    by = {c.name: c for c in list(JUnitXml.fromfile(str(report)))[0]}
+    assert by["same"].is_passed
+    (f,) = by["more damping"].result
+    assert "dte reference" in f.message and "inside the reference's tube" in f.message
