@@ -76,6 +76,7 @@ pub fn run_command(
             let stem = dir.join(file_stem(&c.name));
             write_csv(&stem.with_extension("csv"), &o.run)?;
             plot_case(&stem, c, &o.run)?;
+            write_orders(dir, &file_stem(&c.name), c, &o.run)?;
         }
     }
     if let Some(dir) = cross_check {
@@ -124,6 +125,53 @@ pub fn load(path: &Path) -> anyhow::Result<Scenario> {
         Ok(s)
     };
     Ok(Scenario::parse(&text, &origin, &read)?)
+}
+
+/// A run-up or coast-down case's order track of the DTE (`CASE_orders.csv`: rpm, the AC RMS
+/// and orders 0.5, 1, 2 and 3 per block of 20 mesh cycles), when the DTE is recorded.
+fn write_orders(dir: &Path, stem: &str, c: &scenario::Case, r: &CaseRun) -> anyhow::Result<()> {
+    let ramped = c
+        .inputs
+        .iter()
+        .any(|(n, t)| n == "input_speed" && matches!(t, scenario::Timeline::Ramp { .. }));
+    let (Some(it), Some(ix), Some(iw)) = (
+        r.columns.iter().position(|x| x == "time"),
+        r.columns.iter().position(|x| x == "dte"),
+        r.columns.iter().position(|x| x == "input_speed"),
+    ) else {
+        return Ok(());
+    };
+    if !ramped || !c.record.iter().any(|x| x == "dte") {
+        return Ok(());
+    }
+    let col = |i: usize| r.rows.iter().map(|row| row[i]).collect::<Vec<f64>>();
+    let orders = [0.5, 1.0, 2.0, 3.0];
+    let tr = scenario::runup::order_track(
+        &col(it),
+        &col(ix),
+        &col(iw),
+        c.config.gear.teeth_pinion as f64,
+        &orders,
+        scenario::runup::BLOCK_CYCLES,
+    );
+    let path = dir.join(format!("{stem}_orders.csv"));
+    let mut w =
+        csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
+    w.write_record([
+        "rpm",
+        "dte_ac_rms_m",
+        "order_0.5_m",
+        "order_1_m",
+        "order_2_m",
+        "order_3_m",
+    ])?;
+    for (k, rpm) in tr.rpm.iter().enumerate() {
+        let mut rec = vec![format!("{rpm:.3}"), format!("{:e}", tr.ac_rms[k])];
+        rec.extend(tr.amplitude[k].iter().map(|a| format!("{a:e}")));
+        w.write_record(rec)?;
+    }
+    w.flush()?;
+    Ok(())
 }
 
 /// The FMI cross-check files of a case: `STEM_ref.csv` (time and the recorded outputs),

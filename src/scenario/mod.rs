@@ -29,6 +29,7 @@ use crate::schema::Value;
 use crate::{Config, ConfigError};
 
 pub mod run;
+pub mod runup;
 
 pub use run::{run, CaseRun};
 
@@ -173,6 +174,10 @@ pub enum Stat {
     /// widened by `tolerance + rel_tolerance |value|`, as the FMI cross-check's comparison
     /// does. Samples outside the reference's time range are not judged.
     Reference,
+    /// The input speed (rpm) at the largest jump of the signal's AC RMS between neighbouring
+    /// blocks of 20 mesh cycles (a jump is a change by at least 1.5 times; NaN without one):
+    /// where a run-up or coast-down jumps (see [`runup`]).
+    JumpRpm,
 }
 
 impl Stat {
@@ -190,6 +195,7 @@ impl Stat {
             Stat::SettlingTime => "settling_time",
             Stat::NoDivergence => "no_divergence",
             Stat::Reference => "reference",
+            Stat::JumpRpm => "jump_rpm",
         }
     }
 }
@@ -729,7 +735,7 @@ impl Scenario {
                         format!(
                             "unknown stat {:?}; stats: max, min, mean, rms, ac_rms, p2p, \
                                  dominant_order, contact_loss_fraction, settling_time, \
-                                 no_divergence, reference",
+                                 no_divergence, reference, jump_rpm",
                             a.stat.get_ref()
                         ),
                     )
@@ -1153,6 +1159,12 @@ impl Assertion {
                         Some(f) if fm > 0.0 => f / fm,
                         _ => f64::NAN,
                     }
+                }
+                Stat::JumpRpm => {
+                    let t: Vec<f64> = idx.iter().map(|&k| time[k]).collect();
+                    let w: Vec<f64> = idx.iter().map(|&k| speed[k]).collect();
+                    let tr = runup::order_track(&t, &x, &w, teeth, &[], runup::BLOCK_CYCLES);
+                    runup::jump(&tr, runup::JUMP_RATIO).map_or(f64::NAN, |j| j.0)
                 }
                 Stat::Reference => match &self.reference {
                     Some(r) => idx

@@ -136,3 +136,24 @@ assert = [{{ signal = "dte", stat = "reference", file = "{ref}", tolerance = 1e-
     assert by["same"].is_passed
     (f,) = by["more damping"].result
     assert "dte reference" in f.message and "inside the reference's tube" in f.message
+
+
+def test_run_up_rates_jump_where_the_sweep_does(tmp_path):
+    """examples/scenarios/runup-rates.toml: run-ups at 100 to 3000 rpm/s jump onto the primary
+    resonance within a block of where the 10-rpm up sweep does (2660-2670 rpm)."""
+    out = tmp_path / "runs"
+    r = run(EXAMPLES / "runup-rates.toml", "--out", out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "4 cases: 4 passed" in r.stdout
+    # The order track: speeds rising from 2400 to 3000 rpm, order 1 dominating the AC RMS.
+    rows = (out / "run-up_100_rpm_per_s_orders.csv").read_text().splitlines()
+    assert rows[0] == "rpm,dte_ac_rms_m,order_0.5_m,order_1_m,order_2_m,order_3_m"
+    vals = [[float(v) for v in line.split(",")] for line in rows[1:]]
+    assert 2400 <= vals[0][0] < vals[-1][0] <= 3000
+    assert all(v[3] > v[4] for v in vals if v[0] > 2700), "order 1 above order 2 on the resonance branch"
+
+
+def test_every_shipped_scenario_is_valid():
+    for f in sorted(EXAMPLES.glob("*.toml")):
+        out = subprocess.run([CLI, "scenario", "check", str(f)], capture_output=True, text=True)
+        assert out.returncode == 0 and "valid" in out.stdout, (f, out.stderr)
