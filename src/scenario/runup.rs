@@ -40,7 +40,7 @@ pub fn order_track(
         ac_rms: Vec::new(),
     };
     let n = time.len().min(x.len()).min(speed.len());
-    if n < 2 || !(cycles > 0.0) {
+    if n < 2 || cycles.is_nan() || cycles <= 0.0 {
         return out;
     }
     let mut phase = vec![0.0; n];
@@ -65,7 +65,7 @@ pub fn order_track(
         let mean = xs.iter().sum::<f64>() / m as f64;
         let ac = (xs.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / m as f64).sqrt();
         let w = speed[a..b].iter().sum::<f64>() / m as f64;
-        if !(w > 0.0) || !ac.is_finite() {
+        if w.is_nan() || w <= 0.0 || !ac.is_finite() {
             continue;
         }
         let amps = orders
@@ -94,7 +94,7 @@ pub fn jump(track: &OrderTrack, min_ratio: f64) -> Option<(f64, f64)> {
     let mut best: Option<(f64, f64)> = None;
     for i in 1..track.ac_rms.len() {
         let (a, b) = (track.ac_rms[i - 1], track.ac_rms[i]);
-        if !(a > 0.0 && b > 0.0) {
+        if a.is_nan() || b.is_nan() || a <= 0.0 || b <= 0.0 {
             continue;
         }
         let r = (a / b).max(b / a);
