@@ -496,7 +496,8 @@ before, after), ramp (t0_s, t1_s, from, to), table (points = [[t, v], ...]), run
 coastdown for input_speed (from_rpm, to in rpm, rate_rpm_s, optional t0_s).
 Signals: dte, dte_velocity, mesh_force, mesh_stiffness, contact_state, mesh_phase and the
 inputs. Stats: max, min, mean, rms, ac_rms, p2p, dominant_order, contact_loss_fraction,
-settling_time (band = [low, high]), no_divergence, and reference: inside the tube around a
+settling_time (band = [low, high]), no_divergence, jump_rpm (the speed where a run-up's
+response jumps; --out then also writes CASE_orders.csv), and reference: inside the tube around a
 CSV's column (file = \"ref.csv\", column, tolerance and/or rel_tolerance, time_shift_s), as the
 FMI cross-check's comparison has it.
 
