@@ -38,7 +38,10 @@ pub const MAX_CASES: usize = 1000;
 /// Most solver steps one case may take.
 pub const MAX_CASE_STEPS: f64 = 1e9;
 /// Most samples one case may record (per signal).
-pub const MAX_RECORDED: f64 = 2e7;
+pub const MAX_RECORDED: f64 = 2e6;
+/// Most reference points one reference assertion may visit (samples times the reference's
+/// points inside the time shift), so that judging is bounded work.
+pub const MAX_REFERENCE_WORK: f64 = 1e9;
 /// Most points of a table timeline.
 pub const MAX_TABLE_POINTS: usize = 100_000;
 
@@ -810,7 +813,9 @@ impl Scenario {
                             lo: f64::NEG_INFINITY,
                             hi: 0.0,
                         },
-                        Some(reference_of(&cx, line, &ap, a, sig, duration, read)?),
+                        Some(reference_of(
+                            &cx, line, &ap, a, sig, duration, step_s, read,
+                        )?),
                     )
                 } else {
                     if a.file.is_some() || a.column.is_some() || a.time_shift_s.is_some() {
@@ -849,6 +854,7 @@ impl Scenario {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn reference_of(
     cx: &Ctx,
     line: usize,
@@ -856,6 +862,7 @@ fn reference_of(
     a: &FileAssert,
     sig: &str,
     duration: f64,
+    step_s: f64,
     read: &dyn Fn(&str) -> Result<String, String>,
 ) -> Result<Reference, ScenarioError> {
     if a.expected.is_some() || a.min.is_some() || a.max.is_some() {
@@ -902,6 +909,20 @@ fn reference_of(
     let column = a.column.as_deref().unwrap_or(sig);
     let (time, value) = parse_reference_csv(&text, column)
         .map_err(|e| cx.err(line, format!("{ap}.file"), format!("{file}: {e}")))?;
+    let span = (time[time.len() - 1] - time[0]).max(f64::MIN_POSITIVE);
+    let per_window = 2.0 + 2.0 * shift_s * (time.len() as f64) / span;
+    let samples = duration / step_s + 1.0;
+    if per_window * samples > MAX_REFERENCE_WORK {
+        return Err(cx.err(
+            line,
+            format!("{ap}.time_shift_s"),
+            format!(
+                "{shift_s} s spans about {per_window:.0} reference points per sample over \
+                 {samples:.0} samples: more than {MAX_REFERENCE_WORK:e} comparisons; allow a \
+                 shorter shift"
+            ),
+        ));
+    }
     Ok(Reference {
         time,
         value,
