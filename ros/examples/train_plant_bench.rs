@@ -22,7 +22,7 @@ fn main() -> Result<(), String> {
         for batch in [true, false] {
             let mut p = TrainPlant::new(&cfg, false, limits)?;
             p.set_batch(batch);
-            p.command_speed(rpm * std::f64::consts::PI / 30.0)
+            p.command_speed(gearphase::params::rpm_to_rad_s(rpm))
                 .map_err(|e| e.to_string())?;
             let t0 = Instant::now();
             let sim_s = 2.0;

@@ -854,6 +854,25 @@ impl Scenario {
     }
 }
 
+/// `v` as a non-negative finite tolerance (0 when absent), or the error naming `ap.name`.
+fn tolerance(
+    cx: &Ctx,
+    line: usize,
+    ap: &str,
+    name: &str,
+    v: Option<f64>,
+) -> Result<f64, ScenarioError> {
+    match v {
+        None => Ok(0.0),
+        Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        Some(x) => Err(cx.err(
+            line,
+            format!("{ap}.{name}"),
+            format!("{x}: must be finite and >= 0"),
+        )),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn reference_of(
     cx: &Ctx,
@@ -875,17 +894,7 @@ fn reference_of(
             "stat = \"reference\" needs file = \"ref.csv\"",
         )
     })?;
-    let tol = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
-        match v {
-            None => Ok(0.0),
-            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
-            Some(x) => Err(cx.err(
-                line,
-                format!("{ap}.{name}"),
-                format!("{x}: must be finite and >= 0"),
-            )),
-        }
-    };
+    let tol = |name: &str, v: Option<f64>| tolerance(cx, line, ap, name, v);
     let (abs, rel) = (
         tol("tolerance", a.tolerance)?,
         tol("rel_tolerance", a.rel_tolerance)?,
@@ -933,17 +942,7 @@ fn reference_of(
 }
 
 fn check_of(cx: &Ctx, line: usize, ap: &str, a: &FileAssert) -> Result<Check, ScenarioError> {
-    let tol = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
-        match v {
-            None => Ok(0.0),
-            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
-            Some(x) => Err(cx.err(
-                line,
-                format!("{ap}.{name}"),
-                format!("{x}: a tolerance is finite and >= 0"),
-            )),
-        }
-    };
+    let tol = |name: &str, v: Option<f64>| tolerance(cx, line, ap, name, v);
     match (a.expected, a.min, a.max) {
         (Some(e), None, None) => {
             let e = finite(cx, line, &format!("{ap}.expected"), e)?;
@@ -1082,7 +1081,7 @@ fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, 
                     "the rate must move from from_rpm towards to",
                 ));
             }
-            let rpm = |x: f64| x * std::f64::consts::PI / 30.0;
+            let rpm = crate::params::rpm_to_rad_s;
             Timeline::Ramp {
                 t0_s: t0,
                 t1_s: t0 + (to_rpm - from) / rate,

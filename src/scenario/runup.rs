@@ -80,7 +80,7 @@ pub fn order_track(
                 2.0 * (re * re + im * im).sqrt() / m as f64
             })
             .collect();
-        out.rpm.push(w * 30.0 / std::f64::consts::PI);
+        out.rpm.push(crate::params::rad_s_to_rpm(w));
         out.amplitude.push(amps);
         out.ac_rms.push(ac);
     }
