@@ -129,8 +129,10 @@ enum ScenarioAction {
         /// Scenario file (TOML).
         #[arg(value_name = "FILE.toml")]
         file: PathBuf,
-        /// What runs the cases: core (the in-process model).
-        #[arg(long, default_value = "core")]
+        /// What runs the cases: core (the in-process model) or fmu:PATH.fmu (any FMI 2.0
+        /// Co-Simulation FMU for Linux x86-64: inputs, signals and `set` names are then its
+        /// variables' names, checked before anything runs).
+        #[arg(long, default_value = "core", value_name = "core|fmu:PATH.fmu")]
         target: String,
         /// JUnit XML report.
         #[arg(long, value_name = "FILE.xml")]
@@ -549,6 +551,7 @@ fn main() -> ExitCode {
                 c.downcast_ref::<ConfigError>().is_some()
                     || c.downcast_ref::<gearphase::scenario::ScenarioError>()
                         .is_some()
+                    || c.downcast_ref::<scenario::BadTarget>().is_some()
             }) || e
                 .downcast_ref::<gearphase::SimError>()
                 .is_some_and(|s| matches!(s, gearphase::SimError::Config(_)))

@@ -40,14 +40,34 @@ pub fn run_command(
     jobs: Option<usize>,
     quiet: bool,
 ) -> anyhow::Result<()> {
-    if target != "core" {
-        anyhow::bail!(gearphase::ConfigError::out_of_range(
-            "--target",
-            format!("{target:?}"),
-            "core (the FMU and ROS targets are not available yet)"
-        ));
+    let fmu = match target.split_once(':') {
+        _ if target == "core" => None,
+        Some(("fmu", path)) if !path.is_empty() => {
+            Some(gearphase_master::Fmu::open(Path::new(path)).map_err(BadTarget::Fmu)?)
+        }
+        _ => {
+            anyhow::bail!(gearphase::ConfigError::out_of_range(
+                "--target",
+                format!("{target:?}"),
+                "core or fmu:PATH.fmu (the ROS target is not available yet)"
+            ))
+        }
+    };
+    let vocab = fmu.as_ref().map(gearphase_master::scenario::vocabulary);
+    let sc = load_for(file, vocab.as_ref())?;
+    if let Some(f) = &fmu {
+        if !quiet && sc.cases.iter().any(|c| c.train.is_some()) {
+            eprintln!(
+                "note: {} is the model: the scenario's model.train applies to --target core",
+                f.path()
+            );
+        }
     }
-    let sc = load(file)?;
+    // An FMU that may be instantiated only once per process runs its cases one at a time.
+    let jobs = match &fmu {
+        Some(f) if f.model_description().once_per_process => Some(1),
+        _ => jobs,
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()
@@ -59,7 +79,10 @@ pub fn run_command(
             .par_iter()
             .map(|c| {
                 let t = Instant::now();
-                let run = scenario::run(c);
+                let run = match &fmu {
+                    None => scenario::run(c),
+                    Some(f) => gearphase_master::scenario::run(f, c),
+                };
                 pb.inc(1);
                 Outcome {
                     run,
@@ -101,9 +124,23 @@ pub fn run_command(
     Ok(())
 }
 
-/// Reads and validates a scenario file; the config and reference files it names are read
-/// relative to it (at most [`scenario::MAX_REFERENCE_BYTES`] each).
+/// An FMU target that cannot be used (a usage error: exit status 2).
+#[derive(Debug, thiserror::Error)]
+pub enum BadTarget {
+    /// The FMU could not be opened.
+    #[error("--target: {0}")]
+    Fmu(gearphase_master::Error),
+}
+
+/// Reads and validates a scenario file for the core.
 pub fn load(path: &Path) -> anyhow::Result<Scenario> {
+    load_for(path, None)
+}
+
+/// Reads and validates a scenario file for a target with `vocab` (the core's models when
+/// `None`); the config, train and reference files it names are read relative to it (at most
+/// [`scenario::MAX_REFERENCE_BYTES`] each).
+pub fn load_for(path: &Path, vocab: Option<&scenario::Vocabulary>) -> anyhow::Result<Scenario> {
     let origin = path.display().to_string();
     let text = crate::args::read_config(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -124,7 +161,7 @@ pub fn load(path: &Path) -> anyhow::Result<Scenario> {
         }
         Ok(s)
     };
-    Ok(Scenario::parse(&text, &origin, &read)?)
+    Ok(Scenario::parse_for(&text, &origin, &read, vocab)?)
 }
 
 /// A run-up or coast-down case's order track of the DTE (`CASE_orders.csv`: rpm, the AC RMS

@@ -39,17 +39,7 @@ pub static PAIR: LazyLock<Arc<Spec>> = LazyLock::new(|| {
     })
 });
 
-/// `name` as an FMI identifier (letters, digits, `_`; not starting with a digit).
-pub fn identifier(name: &str) -> String {
-    let mut s: String = name
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
-    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
-        s.insert(0, '_');
-    }
-    s
-}
+pub use gearphase::train::identifier;
 
 fn out(name: String, vr: u32, kind: Kind, role: Role, unit: &'static str, desc: String) -> Var {
     Var {

@@ -26,12 +26,13 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::schema::Value;
+use crate::train::TrainConfig;
 use crate::{Config, ConfigError};
 
 pub mod run;
 pub mod runup;
 
-pub use run::{run, CaseRun};
+pub use run::{run, run_on, CaseRun, Target};
 
 /// Most cases in one scenario.
 pub const MAX_CASES: usize = 1000;
@@ -61,6 +62,107 @@ pub const SIGNALS: &[(&str, &str)] = &[
     ("contact_state", "1 drive side, 0 separated, -1 back side"),
     ("mesh_phase", "mesh cycles"),
 ];
+
+/// What a target offers a scenario: the inputs a timeline may drive, the signals it records,
+/// and the parameters `set` may name. Scenarios are validated against it before anything runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vocabulary {
+    /// What it describes, for messages (`the core's pair model`, `GearPair.fmu`).
+    pub name: String,
+    /// Inputs a timeline may drive.
+    pub inputs: Vec<String>,
+    /// Signals that may be recorded and asserted on, besides the inputs.
+    pub outputs: Vec<String>,
+    /// The parameters `set` may name; `None` for the core's models (the schema's paths for a
+    /// pair; a train takes its parameters from its file).
+    pub parameters: Option<Vec<String>>,
+}
+
+impl Vocabulary {
+    /// The core's pair model: [`INPUTS`] and [`SIGNALS`], the schema's parameters.
+    pub fn pair() -> Vocabulary {
+        Vocabulary {
+            name: "the core's pair model".into(),
+            inputs: INPUTS.iter().map(|x| x.0.to_string()).collect(),
+            outputs: SIGNALS.iter().map(|x| x.0.to_string()).collect(),
+            parameters: None,
+        }
+    }
+
+    /// The core's model of train `t`, named as GearTrain.fmu names its variables: inputs
+    /// `input_speed` and `<body>.torque` per body with a constant-torque law; outputs
+    /// `<mesh>.dte`, `.dte_velocity`, `.mesh_force`, `.mesh_stiffness`, `.contact_state` per
+    /// mesh, `<shaft>.torque` per shaft, `<body>.angle` and `<body>.speed` per body (names made
+    /// identifiers by [`crate::train::identifier`]).
+    pub fn train(t: &TrainConfig) -> Vocabulary {
+        use crate::train::identifier as id;
+        let tr = &t.train;
+        let mut inputs = vec!["input_speed".to_string()];
+        for b in &tr.body {
+            if b.boundary.as_ref().map(|b| b.law) == Some(crate::train::Law::Torque) {
+                inputs.push(format!("{}.torque", id(&b.name)));
+            }
+        }
+        let mut outputs = Vec::new();
+        for g in 0..tr.mesh.len() {
+            for f in MESH_SIGNALS {
+                outputs.push(format!("{}.{f}", id(&tr.mesh_name(g))));
+            }
+        }
+        for s in 0..tr.shaft.len() {
+            outputs.push(format!("{}.torque", id(&tr.shaft_name(s))));
+        }
+        for b in &tr.body {
+            outputs.push(format!("{}.angle", id(&b.name)));
+            outputs.push(format!("{}.speed", id(&b.name)));
+        }
+        Vocabulary {
+            name: "the core's train model".into(),
+            inputs,
+            outputs,
+            parameters: None,
+        }
+    }
+
+    fn knows(&self, s: &str) -> bool {
+        self.outputs.iter().chain(&self.inputs).any(|x| x == s)
+    }
+
+    /// The names, at most 40 of them, for messages.
+    fn list(names: &[String]) -> String {
+        let mut s = names
+            .iter()
+            .take(40)
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+            .join(", ");
+        if names.len() > 40 {
+            s += &format!(" and {} more", names.len() - 40);
+        }
+        s
+    }
+}
+
+/// The per-mesh signals of a train, after `<mesh>.`.
+pub const MESH_SIGNALS: [&str; 5] = [
+    "dte",
+    "dte_velocity",
+    "mesh_force",
+    "mesh_stiffness",
+    "contact_state",
+];
+
+/// One `set` entry of a case (the model's, then the case's own): a parameter path or name and
+/// its value, for targets that take parameters by name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// The parameter's path (`mesh.gear`) or, for an FMU, its variable name.
+    pub path: String,
+    /// Its value.
+    pub value: Value,
+    /// The line it is on.
+    pub line: usize,
+}
 
 /// A scenario error: the file, the line (1-based, 0 when unknown), the field and what is wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -402,8 +504,15 @@ pub struct Verdict {
 pub struct Case {
     /// Its name.
     pub name: String,
-    /// The model with the scenario's and the case's overrides.
+    /// The pair model with the scenario's and the case's overrides (the defaults with an
+    /// FMU's vocabulary, used only for tooth counts there).
     pub config: Config,
+    /// The train model, when the scenario names a train file (the core runs it instead of the
+    /// pair).
+    pub train: Option<TrainConfig>,
+    /// The `set` entries in force: the model's, then the case's (a later one of the same path
+    /// replaces an earlier one).
+    pub sets: Vec<Setting>,
     /// Simulated duration, s.
     pub duration_s: f64,
     /// Interval at which inputs are applied and samples taken, s (a whole number of solver
@@ -431,6 +540,8 @@ pub struct Scenario {
 struct FileModel {
     /// A config file, relative to the scenario.
     config: Option<Spanned<String>>,
+    /// A train file, relative to the scenario.
+    train: Option<Spanned<String>>,
     #[serde(default)]
     set: BTreeMap<String, Spanned<toml::Value>>,
 }
@@ -529,34 +640,87 @@ fn to_value(v: &toml::Value) -> Option<Value> {
     }
 }
 
+/// The `set` table's entries as settings, in path order.
+fn settings(
+    cx: &Ctx,
+    set: &BTreeMap<String, Spanned<toml::Value>>,
+    prefix: &str,
+) -> Result<Vec<Setting>, ScenarioError> {
+    set.iter()
+        .map(|(path, v)| {
+            let line = cx.line(v.span());
+            let value = to_value(v.get_ref()).ok_or_else(|| {
+                cx.err(
+                    line,
+                    format!("{prefix}set.{path}"),
+                    "expected a number or a string",
+                )
+            })?;
+            Ok(Setting {
+                path: path.clone(),
+                value,
+                line,
+            })
+        })
+        .collect()
+}
+
+/// `base` with `sets` applied through the schema, validated as a whole.
 fn apply_set(
     cx: &Ctx,
     base: &Config,
-    set: &BTreeMap<String, Spanned<toml::Value>>,
+    sets: &[Setting],
     prefix: &str,
 ) -> Result<Config, ScenarioError> {
-    let mut changes = Vec::new();
-    for (path, v) in set {
-        let line = cx.line(v.span());
-        let value = to_value(v.get_ref()).ok_or_else(|| {
-            cx.err(
-                line,
-                format!("{prefix}set.{path}"),
-                "expected a number or a string",
-            )
-        })?;
-        changes.push((path.as_str(), value, line));
-    }
     let mut c = base.clone();
-    for (path, value, line) in &changes {
-        c.set(path, value)
-            .map_err(|e| cx.err(*line, format!("{prefix}set.{path}"), config_reason(&e)))?;
+    for x in sets {
+        c.set(&x.path, &x.value)
+            .map_err(|e| cx.err(x.line, format!("{prefix}set.{}", x.path), config_reason(&e)))?;
     }
     c.validate().map_err(|e| {
-        let line = changes.first().map_or(0, |c| c.2);
+        let line = sets.first().map_or(0, |c| c.line);
         cx.err(line, format!("{prefix}set"), config_reason(&e))
     })?;
     Ok(c)
+}
+
+/// Checks that every setting names one of the target's parameters (a train on the core has
+/// none to set: its parameters are in its file).
+fn check_sets(
+    cx: &Ctx,
+    vocab: &Vocabulary,
+    sets: &[Setting],
+    prefix: &str,
+) -> Result<(), ScenarioError> {
+    for x in sets {
+        let field = format!("{prefix}set.{}", x.path);
+        match &vocab.parameters {
+            None => {
+                return Err(cx.err(
+                    x.line,
+                    field,
+                    format!(
+                        "{} takes its parameters from its file; edit the train file instead",
+                        vocab.name
+                    ),
+                ))
+            }
+            Some(p) if !p.contains(&x.path) => {
+                return Err(cx.err(
+                    x.line,
+                    field,
+                    format!(
+                        "{} has no parameter {:?}; parameters: {}",
+                        vocab.name,
+                        x.path,
+                        Vocabulary::list(p)
+                    ),
+                ))
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
 }
 
 fn config_reason(e: &ConfigError) -> String {
@@ -581,12 +745,25 @@ impl Scenario {
         })
     }
 
-    /// Parses and validates a scenario's text (from `origin`, for messages); `read` gives the
-    /// text of a config file the scenario names, or why it cannot (the core does no I/O).
+    /// Parses and validates a scenario's text (from `origin`, for messages) for the core;
+    /// `read` gives the text of a config, train or reference file the scenario names, or why
+    /// it cannot (the core does no I/O).
     pub fn parse(
         text: &str,
         origin: &str,
         read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Scenario, ScenarioError> {
+        Self::parse_for(text, origin, read, None)
+    }
+
+    /// [`Scenario::parse`] for a target with its own `vocabulary` (an FMU's variables): inputs,
+    /// signals and `set` names are checked against it instead of the core model's. The core's
+    /// model (`model.config`, `model.train`) is still read and checked.
+    pub fn parse_for(
+        text: &str,
+        origin: &str,
+        read: &dyn Fn(&str) -> Result<String, String>,
+        vocabulary: Option<&Vocabulary>,
     ) -> Result<Scenario, ScenarioError> {
         let cx = Ctx { origin, text };
         let file: File = toml::from_str(text).map_err(|e| {
@@ -594,14 +771,48 @@ impl Scenario {
             cx.err(line, "(syntax)", e.message().to_string())
         })?;
         let mut base = Config::default();
+        let mut train = None;
+        let mut model_sets = Vec::new();
         if let Some(m) = &file.model {
+            if let (Some(_), Some(t)) = (&m.config, &m.train) {
+                return Err(cx.err(
+                    cx.line(t.span()),
+                    "model.train",
+                    "give a config file or a train file, not both",
+                ));
+            }
             if let Some(c) = &m.config {
                 let line = cx.line(c.span());
                 let t = read(c.get_ref()).map_err(|e| cx.err(line, "model.config", e))?;
                 base = Config::from_toml_str(&t, c.get_ref())
                     .map_err(|e| cx.err(line, "model.config", e.to_string()))?;
             }
-            base = apply_set(&cx, &base, &m.set, "model.")?;
+            if let Some(c) = &m.train {
+                let line = cx.line(c.span());
+                let t = read(c.get_ref()).map_err(|e| cx.err(line, "model.train", e))?;
+                train = Some(
+                    TrainConfig::from_toml_str(&t, c.get_ref())
+                        .map_err(|e| cx.err(line, "model.train", e.to_string()))?,
+                );
+            }
+            model_sets = settings(&cx, &m.set, "model.")?;
+        }
+        let own;
+        let vocab = match vocabulary {
+            Some(v) => v,
+            None => {
+                own = match &train {
+                    Some(t) => Vocabulary::train(t),
+                    None => Vocabulary::pair(),
+                };
+                &own
+            }
+        };
+        let schema_sets = vocab.parameters.is_none() && train.is_none();
+        if schema_sets {
+            base = apply_set(&cx, &base, &model_sets, "model.")?;
+        } else {
+            check_sets(&cx, vocab, &model_sets, "model.")?;
         }
         if file.case.is_empty() {
             return Err(cx.err(0, "case", "a scenario needs at least one [[case]]"));
@@ -631,8 +842,22 @@ impl Scenario {
                 ));
             }
             names.push(name.clone());
-            let config = apply_set(&cx, &base, &c.set, &format!("{p}."))?;
-            let h = config.solver.step_s;
+            let case_sets = settings(&cx, &c.set, &format!("{p}."))?;
+            let config = if schema_sets {
+                apply_set(&cx, &base, &case_sets, &format!("{p}."))?
+            } else {
+                check_sets(&cx, vocab, &case_sets, &format!("{p}."))?;
+                base.clone()
+            };
+            let mut sets = model_sets.clone();
+            for x in case_sets {
+                sets.retain(|y: &Setting| y.path != x.path);
+                sets.push(x);
+            }
+            let h = match &train {
+                Some(t) => t.solver.step_s,
+                None => config.solver.step_s,
+            };
             let dline = cx.line(c.duration_s.span());
             let duration = finite(
                 &cx,
@@ -673,25 +898,19 @@ impl Scenario {
                     ),
                 ));
             }
-            let known = |s: &str| {
-                s == "time" || SIGNALS.iter().any(|x| x.0 == s) || INPUTS.iter().any(|x| x.0 == s)
-            };
+            let known = |s: &str| vocab.knows(s);
             let list = || {
-                SIGNALS
-                    .iter()
-                    .chain(INPUTS)
-                    .map(|x| x.0)
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                let all: Vec<String> = vocab.outputs.iter().chain(&vocab.inputs).cloned().collect();
+                format!("{} has {}", vocab.name, Vocabulary::list(&all))
             };
             let mut record = Vec::new();
             for (ri, r) in c.record.iter().enumerate() {
                 let line = cx.line(r.span());
-                if !known(r.get_ref()) || r.get_ref() == "time" {
+                if !known(r.get_ref()) {
                     return Err(cx.err(
                         line,
                         format!("{p}.record[{}]", ri + 1),
-                        format!("unknown signal {:?}; signals: {}", r.get_ref(), list()),
+                        format!("unknown signal {:?}; {}", r.get_ref(), list()),
                     ));
                 }
                 if !record.contains(r.get_ref()) {
@@ -704,13 +923,14 @@ impl Scenario {
                 let line = cx.line(fi.span());
                 let i = fi.get_ref();
                 let sig = i.signal.get_ref();
-                if !INPUTS.iter().any(|x| x.0 == sig) {
+                if !vocab.inputs.iter().any(|x| x == sig) {
                     return Err(cx.err(
                         cx.line(i.signal.span()),
                         format!("{ip}.signal"),
                         format!(
-                            "{sig:?} is not an input; inputs: {}",
-                            INPUTS.iter().map(|x| x.0).collect::<Vec<_>>().join(", ")
+                            "{sig:?} is not an input; {} has inputs {}",
+                            vocab.name,
+                            Vocabulary::list(&vocab.inputs)
                         ),
                     ));
                 }
@@ -744,14 +964,14 @@ impl Scenario {
                     )
                 })?;
                 let sig = a.signal.get_ref();
-                if !known(sig) || sig == "time" {
+                if !known(sig) {
                     return Err(cx.err(
                         cx.line(a.signal.span()),
                         format!("{ap}.signal"),
-                        format!("unknown signal {sig:?}; signals: {}", list()),
+                        format!("unknown signal {sig:?}; {}", list()),
                     ));
                 }
-                if stat == Stat::ContactLossFraction && sig != "contact_state" {
+                if stat == Stat::ContactLossFraction && !sig.ends_with("contact_state") {
                     return Err(cx.err(
                         line,
                         format!("{ap}.signal"),
@@ -840,6 +1060,8 @@ impl Scenario {
             cases.push(Case {
                 name,
                 config,
+                train: train.clone(),
+                sets,
                 duration_s: duration,
                 step_s,
                 record,

@@ -1,20 +1,24 @@
-//! A case on the core: the pair's [`Simulation`] from static equilibrium, inputs applied at
-//! every `step_s` from their timelines (held in between), samples taken at the same instants.
+//! Running a case: a [`Target`] (the core's pair or train here; an FMU or the ROS node in the
+//! front ends) driven from static equilibrium, inputs applied at every `step_s` from their
+//! timelines (held in between), samples taken at the same instants, then the verdicts.
+//! Every target goes through [`run_on`], so the sampling, the timelines and the judging are
+//! one code for all of them.
 
 use crate::scenario::{Case, Verdict};
+use crate::train::{Law, TrainSim};
 use crate::Simulation;
 
 /// A case's run: the recorded signals and the verdicts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseRun {
     /// Column names: `time`, the recorded and asserted signals, the driven inputs, and
-    /// `input_speed`.
+    /// `input_speed` when the target has it.
     pub columns: Vec<String>,
     /// One row per sample (time 0 included), in column order.
     pub rows: Vec<Vec<f64>>,
     /// The verdicts, in the case's order.
     pub verdicts: Vec<Verdict>,
-    /// Why the run stopped early (divergence, a refused input), if it did.
+    /// Why the run stopped early (divergence, a refused input or call), if it did.
     pub error: Option<String>,
 }
 
@@ -25,99 +29,340 @@ impl CaseRun {
     }
 }
 
-/// The value of signal `name` now: an output of `sim` or an input in force.
-fn signal(sim: &Simulation, inputs: &[f64; 3], name: &str) -> f64 {
-    let o = sim.outputs();
-    match name {
-        "dte" => o.dte_m,
-        "dte_velocity" => o.dte_velocity_m_s,
-        "mesh_force" => o.mesh_force_n,
-        "mesh_stiffness" => o.mesh_stiffness_n_m,
-        "contact_state" => o.contact.code() as f64,
-        "mesh_phase" => o.mesh_phase,
-        "input_speed" => inputs[0],
-        "input_torque" => inputs[1],
-        "load_torque" => inputs[2],
-        _ => f64::NAN,
+/// A system a case drives. [`run_on`] calls [`Target::bind`] once, then at every sample
+/// instant `t = k step_s`: [`Target::set_inputs`] (at `t = 0`, and whenever a driven input
+/// changes), [`Target::read`], and [`Target::advance`] to the next instant. An error ends the
+/// run; its message is the case's error.
+pub trait Target {
+    /// Binds the driven inputs and the signals to read, by name (names the scenario was
+    /// validated against).
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String>;
+    /// Sets the driven inputs (in bind order) at time `t`.
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String>;
+    /// Reads the bound signals (in bind order) now.
+    fn read(&mut self, out: &mut [f64]) -> Result<(), String>;
+    /// Advances from `t` by `dt` (a whole number of the model's solver steps).
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), String>;
+    /// Whether the target has signal `name` (to record `input_speed` for orders).
+    fn has(&self, name: &str) -> bool;
+    /// The driving gear's tooth count, for orders (NaN when unknown).
+    fn teeth(&self) -> f64;
+}
+
+/// The core's pair, as GearPair.fmu names its variables.
+struct PairTarget {
+    sim: Simulation,
+    /// Inputs in force: speed, input torque, load torque.
+    inputs: [f64; 3],
+    driven: Vec<usize>,
+    signals: Vec<String>,
+    per: u64,
+    teeth: f64,
+}
+
+fn pair_input(name: &str) -> Option<usize> {
+    ["input_speed", "input_torque", "load_torque"]
+        .iter()
+        .position(|n| *n == name)
+}
+
+impl Target for PairTarget {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+        self.driven = inputs
+            .iter()
+            .map(|n| pair_input(n).ok_or_else(|| format!("{n} is not an input")))
+            .collect::<Result<_, _>>()?;
+        self.signals = signals.to_vec();
+        Ok(())
+    }
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+        let mut x = self.inputs;
+        for (&k, &v) in self.driven.iter().zip(values) {
+            x[k] = v;
+        }
+        self.sim
+            .set_speed_rad_s(x[0])
+            .and_then(|()| self.sim.set_torques(x[1], x[2]))
+            .map_err(|e| format!("t = {t} s: {e}"))?;
+        self.inputs = x;
+        Ok(())
+    }
+    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+        let o = self.sim.outputs();
+        for (v, name) in out.iter_mut().zip(&self.signals) {
+            *v = match name.as_str() {
+                "dte" => o.dte_m,
+                "dte_velocity" => o.dte_velocity_m_s,
+                "mesh_force" => o.mesh_force_n,
+                "mesh_stiffness" => o.mesh_stiffness_n_m,
+                "contact_state" => o.contact.code() as f64,
+                "mesh_phase" => o.mesh_phase,
+                n => pair_input(n).map_or(f64::NAN, |k| self.inputs[k]),
+            };
+        }
+        Ok(())
+    }
+    fn advance(&mut self, _t: f64, _dt: f64) -> Result<(), String> {
+        self.sim.advance_steps(self.per).map_err(|e| e.to_string())
+    }
+    fn has(&self, name: &str) -> bool {
+        name == "input_speed"
+    }
+    fn teeth(&self) -> f64 {
+        self.teeth
     }
 }
 
-/// Runs `case` on the core and judges its assertions. A run that diverges or meets a refused
-/// input stops there; its error is reported and the assertions judge what was recorded.
+/// What a train signal reads.
+#[derive(Debug, Clone, Copy)]
+enum TrainSignal {
+    Speed,
+    BodyTorque(usize),
+    Mesh(usize, usize),
+    Shaft(usize),
+    Angle(usize),
+    BodySpeed(usize),
+}
+
+/// The core's train, as GearTrain.fmu names its variables (and drives its model: every
+/// torque input set at each input change, the speed when it changed).
+struct TrainTarget {
+    sim: TrainSim,
+    /// Inputs in force: the input speed, then every body's constant torque (NaN for a body
+    /// without a torque law).
+    speed: f64,
+    torques: Vec<f64>,
+    driven: Vec<TrainSignal>,
+    signals: Vec<TrainSignal>,
+    teeth: f64,
+}
+
+impl TrainTarget {
+    fn resolve(&self, name: &str) -> Option<TrainSignal> {
+        use crate::train::identifier as id;
+        let t = &self.sim.model().config().train;
+        if name == "input_speed" {
+            return Some(TrainSignal::Speed);
+        }
+        let (head, field) = name.rsplit_once('.')?;
+        for (i, b) in t.body.iter().enumerate() {
+            if id(&b.name) == head {
+                match field {
+                    "torque" if !self.torques[i].is_nan() => {
+                        return Some(TrainSignal::BodyTorque(i))
+                    }
+                    "angle" => return Some(TrainSignal::Angle(i)),
+                    "speed" => return Some(TrainSignal::BodySpeed(i)),
+                    _ => {}
+                }
+            }
+        }
+        for g in 0..t.mesh.len() {
+            if id(&t.mesh_name(g)) == head {
+                if let Some(f) = super::MESH_SIGNALS.iter().position(|f| *f == field) {
+                    return Some(TrainSignal::Mesh(g, f));
+                }
+            }
+        }
+        (0..t.shaft.len())
+            .find(|&s| field == "torque" && id(&t.shaft_name(s)) == head)
+            .map(TrainSignal::Shaft)
+    }
+}
+
+impl Target for TrainTarget {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+        let r = |n: &String| self.resolve(n).ok_or_else(|| format!("unknown signal {n}"));
+        let driven = inputs.iter().map(r).collect::<Result<_, _>>()?;
+        let read = signals.iter().map(r).collect::<Result<_, _>>()?;
+        (self.driven, self.signals) = (driven, read);
+        Ok(())
+    }
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+        let (mut speed, mut torques) = (self.speed, self.torques.clone());
+        for (d, &v) in self.driven.iter().zip(values) {
+            match *d {
+                TrainSignal::Speed => speed = v,
+                TrainSignal::BodyTorque(i) => torques[i] = v,
+                _ => return Err("not an input".into()),
+            }
+        }
+        let r = (|| {
+            for (i, &x) in torques.iter().enumerate() {
+                if !x.is_nan() {
+                    self.sim.set_body_torque_n_m(i, x)?;
+                }
+            }
+            if speed != self.sim.speed_rad_s() {
+                self.sim.set_speed_rad_s(speed)?;
+            }
+            Ok::<(), crate::SimError>(())
+        })();
+        r.map_err(|e| format!("t = {t} s: {e}"))?;
+        (self.speed, self.torques) = (speed, torques);
+        Ok(())
+    }
+    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+        for (v, s) in out.iter_mut().zip(&self.signals) {
+            *v = match *s {
+                TrainSignal::Speed => self.speed,
+                TrainSignal::BodyTorque(i) => self.torques[i],
+                TrainSignal::Mesh(g, f) => {
+                    let m = self.sim.mesh(g);
+                    [
+                        m.dte_m,
+                        m.dte_velocity_m_s,
+                        m.force_n,
+                        m.stiffness_n_m,
+                        m.contact.code() as f64,
+                    ][f]
+                }
+                TrainSignal::Shaft(k) => self.sim.shaft_torque_n_m(k),
+                TrainSignal::Angle(i) => self.sim.body_angle_rad(i),
+                TrainSignal::BodySpeed(i) => self.sim.body_speed_rad_s(i),
+            };
+        }
+        Ok(())
+    }
+    fn advance(&mut self, _t: f64, dt: f64) -> Result<(), String> {
+        self.sim.advance(dt).map_err(|e| e.to_string())
+    }
+    fn has(&self, name: &str) -> bool {
+        name == "input_speed"
+    }
+    fn teeth(&self) -> f64 {
+        self.teeth
+    }
+}
+
+/// Runs `case` on the core (its train when it has one, the pair otherwise) and judges its
+/// assertions. A run that diverges or meets a refused input stops there; its error is
+/// reported and the assertions judge what was recorded.
 pub fn run(case: &Case) -> CaseRun {
+    let target: Result<Box<dyn Target>, String> = match &case.train {
+        Some(t) => TrainSim::new(t).map_err(|e| e.to_string()).map(|sim| {
+            let tr = &t.train;
+            let torques = tr
+                .body
+                .iter()
+                .map(|b| match &b.boundary {
+                    Some(bc) if bc.law == Law::Torque => bc.torque_n_m.unwrap_or(0.0),
+                    _ => f64::NAN,
+                })
+                .collect();
+            let teeth = tr
+                .mesh
+                .first()
+                .map_or(f64::NAN, |m| m.gear.teeth_pinion as f64);
+            Box::new(TrainTarget {
+                sim,
+                speed: 0.0,
+                torques,
+                driven: Vec::new(),
+                signals: Vec::new(),
+                teeth,
+            }) as Box<dyn Target>
+        }),
+        None => Simulation::new(&case.config)
+            .map_err(|e| e.to_string())
+            .map(|sim| {
+                let per = (case.step_s / sim.step_s()).round().max(1.0) as u64;
+                let cfg = &case.config;
+                Box::new(PairTarget {
+                    sim,
+                    inputs: [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()],
+                    driven: Vec::new(),
+                    signals: Vec::new(),
+                    per,
+                    teeth: cfg.gear.teeth_pinion as f64,
+                }) as Box<dyn Target>
+            }),
+    };
+    match target {
+        Ok(mut t) => run_on(case, t.as_mut()),
+        Err(e) => failed(case, e),
+    }
+}
+
+/// A case that could not start (its target refused to be built): no samples, the error, and
+/// the verdicts on nothing.
+pub fn failed(case: &Case, error: String) -> CaseRun {
+    let columns = vec!["time".to_string()];
+    let verdicts = case
+        .asserts
+        .iter()
+        .map(|a| a.judge(&[], &[], &[], f64::NAN, true))
+        .collect();
+    CaseRun {
+        columns,
+        rows: Vec::new(),
+        verdicts,
+        error: Some(error),
+    }
+}
+
+/// Runs `case` on `target` and judges its assertions (see [`Target`] for the calls made).
+pub fn run_on(case: &Case, target: &mut dyn Target) -> CaseRun {
     // The signals needed: recorded ones, asserted ones, the driven inputs, the speed for
     // dominant orders.
     let mut columns = vec!["time".to_string()];
+    let speed_name = "input_speed".to_string();
+    let speed_col = target.has(&speed_name).then_some(&speed_name);
     for s in case
         .record
         .iter()
         .chain(case.asserts.iter().map(|a| &a.signal))
         .chain(case.inputs.iter().map(|(n, _)| n))
-        .chain(std::iter::once(&"input_speed".to_string()))
+        .chain(speed_col)
     {
         if !columns.contains(s) {
             columns.push(s.clone());
         }
     }
+    let inputs: Vec<String> = case.inputs.iter().map(|(n, _)| n.clone()).collect();
     let mut rows = Vec::new();
-    let mut error = None;
-    let cfg = &case.config;
-    let model_inputs = [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()];
-    let input_at = |t: f64| {
-        let mut x = model_inputs;
-        for (name, tl) in &case.inputs {
-            let k = match name.as_str() {
-                "input_speed" => 0,
-                "input_torque" => 1,
-                _ => 2,
-            };
-            x[k] = tl.at(t);
+    let mut error = target.bind(&inputs, &columns[1..]).err();
+    let n = (case.duration_s / case.step_s).round() as u64;
+    let mut applied: Option<Vec<f64>> = None;
+    let mut x = vec![0.0; inputs.len()];
+    for k in 0..=n {
+        if error.is_some() {
+            break;
         }
-        x
-    };
-    match Simulation::new(cfg) {
-        Err(e) => error = Some(e.to_string()),
-        Ok(mut sim) => {
-            let h = sim.step_s();
-            let per = (case.step_s / h).round().max(1.0) as u64;
-            let n = (case.duration_s / case.step_s).round() as u64;
-            let mut applied = [f64::NAN; 3];
-            for k in 0..=n {
-                let t = k as f64 * case.step_s;
-                let x = input_at(t);
-                if x != applied {
-                    let r = sim
-                        .set_speed_rad_s(x[0])
-                        .and_then(|()| sim.set_torques(x[1], x[2]));
-                    if let Err(e) = r {
-                        error = Some(format!("t = {t} s: {e}"));
-                        break;
-                    }
-                    applied = x;
-                }
-                let mut row = Vec::with_capacity(columns.len());
-                row.push(t);
-                for c in &columns[1..] {
-                    row.push(signal(&sim, &x, c));
-                }
-                rows.push(row);
-                if k == n {
-                    break;
-                }
-                if let Err(e) = sim.advance_steps(per) {
-                    error = Some(e.to_string());
-                    break;
-                }
+        let t = k as f64 * case.step_s;
+        for (v, (_, tl)) in x.iter_mut().zip(&case.inputs) {
+            *v = tl.at(t);
+        }
+        if applied.as_ref() != Some(&x) {
+            if let Err(e) = target.set_inputs(t, &x) {
+                error = Some(e);
+                break;
             }
+            applied = Some(x.clone());
+        }
+        let mut row = vec![0.0; columns.len()];
+        row[0] = t;
+        if let Err(e) = target.read(&mut row[1..]) {
+            error = Some(format!("t = {t} s: {e}"));
+            break;
+        }
+        rows.push(row);
+        if k == n {
+            break;
+        }
+        if let Err(e) = target.advance(t, case.step_s) {
+            error = Some(e);
         }
     }
     let col = |name: &str| -> Vec<f64> {
-        let i = columns.iter().position(|c| c == name).unwrap_or(0);
-        rows.iter().map(|r| r[i]).collect()
+        match columns.iter().position(|c| c == name) {
+            Some(i) => rows.iter().map(|r| r[i]).collect(),
+            None => vec![f64::NAN; rows.len()],
+        }
     };
     let time = col("time");
     let speed = col("input_speed");
-    let teeth = cfg.gear.teeth_pinion as f64;
+    let teeth = target.teeth();
     let verdicts = case
         .asserts
         .iter()

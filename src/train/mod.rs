@@ -49,6 +49,19 @@ pub mod sweep;
 pub use crate::schema::train::MAX_SCHEDULE_POINTS;
 pub use sim::{TrainModel, TrainSim};
 
+/// `name` as an identifier in signal and FMI variable names (letters, digits and `_`; not
+/// starting with a digit): `stage 1` is `stage_1`.
+pub fn identifier(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    s
+}
+
 /// What acts on a body.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]

@@ -1,0 +1,782 @@
+//! A small FMI 2.0 Co-Simulation master: [`Fmu::open`] unpacks an FMU (any tool's), reads its
+//! modelDescription.xml and loads its Linux binary with `libloading`; [`Instance`] makes the
+//! calls of the FMI 2.0 CS life cycle, checking every status and collecting what the FMU logs.
+//! [`scenario`] drives gearphase scenarios on an FMU.
+//!
+//! Safety across the C ABI: buffers passed to the FMU are sized from the slices given, the
+//! callbacks live as long as the instance (the FMU may keep their address), the variadic
+//! logger is C (`src/logger.c`) and its Rust sink never unwinds. What an FMU's own code does
+//! with the process is beyond a master's control.
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+pub mod scenario;
+
+/// Most bytes an FMU archive may unpack to (all its files), so that a hostile archive cannot
+/// fill the disk.
+pub const MAX_UNPACKED_BYTES: u64 = 4 << 30;
+/// Most files an FMU archive may hold.
+pub const MAX_FILES: usize = 100_000;
+/// Most log lines an instance keeps (the latest; older ones are counted).
+pub const MAX_LOG_LINES: usize = 200;
+
+/// What went wrong with an FMU.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The archive could not be read or unpacked.
+    #[error("{path}: {reason}")]
+    Archive {
+        /// The FMU.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// modelDescription.xml is missing, malformed or not FMI 2.0 Co-Simulation.
+    #[error("{path}: modelDescription.xml: {reason}")]
+    ModelDescription {
+        /// The FMU.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// The binary could not be loaded or lacks a function.
+    #[error("{path}: {reason}")]
+    Binary {
+        /// The library.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// A call returned a status other than fmi2OK or fmi2Warning.
+    #[error("{call} returned {status}{}", log_suffix(.log))]
+    Call {
+        /// The call, with its arguments where they help (`fmi2DoStep(t = 0.1 s, h = 1e-4 s)`).
+        call: String,
+        /// `fmi2Discard`, `fmi2Error`, `fmi2Fatal`, `fmi2Pending` or the unknown number.
+        status: String,
+        /// What the FMU logged during the call.
+        log: Vec<String>,
+    },
+    /// A request the master refuses before calling the FMU.
+    #[error("{0}")]
+    Usage(String),
+}
+
+fn log_suffix(log: &[String]) -> String {
+    if log.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", log.join(" | "))
+    }
+}
+
+/// The type of a scalar variable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Kind {
+    /// `Real`.
+    Real,
+    /// `Integer`.
+    Integer,
+    /// `Boolean`.
+    Boolean,
+    /// `String`.
+    String,
+    /// `Enumeration` of a declared type: its items' names and values.
+    Enumeration(Vec<(String, i64)>),
+}
+
+/// A scalar variable of modelDescription.xml.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    /// Its name.
+    pub name: String,
+    /// Its value reference.
+    pub vr: u32,
+    /// `parameter`, `calculatedParameter`, `input`, `output`, `local` or `independent`.
+    pub causality: String,
+    /// `constant`, `fixed`, `tunable`, `discrete` or `continuous`.
+    pub variability: String,
+    /// Its type.
+    pub kind: Kind,
+    /// Its start value as written, if any.
+    pub start: Option<String>,
+}
+
+/// The first child element of `n` called `name`.
+fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, name: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    n.children()
+        .find(|c| c.is_element() && c.tag_name().name() == name)
+}
+
+/// What the master reads of modelDescription.xml.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDescription {
+    /// `modelName`.
+    pub model_name: String,
+    /// `guid`.
+    pub guid: String,
+    /// The CoSimulation element's `modelIdentifier`.
+    pub model_identifier: String,
+    /// `canHandleVariableCommunicationStepSize`.
+    pub variable_step: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
+    pub once_per_process: bool,
+    /// The generation tool, when named.
+    pub generation_tool: Option<String>,
+    /// The variables, in file order.
+    pub variables: Vec<Variable>,
+}
+
+impl ModelDescription {
+    /// Reads the text of an FMI 2.0 modelDescription.xml with a CoSimulation element.
+    pub fn parse(text: &str) -> Result<ModelDescription, String> {
+        let doc = roxmltree::Document::parse(text).map_err(|e| e.to_string())?;
+        let root = doc.root_element();
+        if root.tag_name().name() != "fmiModelDescription" {
+            return Err(format!(
+                "the root element is <{}>, not <fmiModelDescription>",
+                root.tag_name().name()
+            ));
+        }
+        let version = root.attribute("fmiVersion").unwrap_or("");
+        if version != "2.0" {
+            return Err(format!(
+                "fmiVersion {version:?}: this master runs FMI 2.0 FMUs"
+            ));
+        }
+        let attr = |n: roxmltree::Node, a: &str| n.attribute(a).map(str::to_owned);
+        let cs = child(root, "CoSimulation").ok_or(
+            "no <CoSimulation> element: this master runs Co-Simulation FMUs (Model Exchange \
+             needs an integrator)",
+        )?;
+        let flag = |n: roxmltree::Node, a: &str| n.attribute(a) == Some("true");
+        let mut types = std::collections::HashMap::new();
+        if let Some(td) = child(root, "TypeDefinitions") {
+            for st in td.children().filter(|c| c.is_element()) {
+                if let (Some(name), Some(e)) = (st.attribute("name"), child(st, "Enumeration")) {
+                    let items = e
+                        .children()
+                        .filter(|c| c.is_element() && c.tag_name().name() == "Item")
+                        .filter_map(|i| {
+                            Some((attr(i, "name")?, i.attribute("value")?.parse().ok()?))
+                        })
+                        .collect::<Vec<(String, i64)>>();
+                    types.insert(name.to_owned(), items);
+                }
+            }
+        }
+        let mut variables = Vec::new();
+        if let Some(mv) = child(root, "ModelVariables") {
+            for (i, sv) in mv
+                .children()
+                .filter(|c| c.is_element() && c.tag_name().name() == "ScalarVariable")
+                .enumerate()
+            {
+                let at = || format!("ScalarVariable {}", i + 1);
+                let name = attr(sv, "name").ok_or_else(|| format!("{}: no name", at()))?;
+                let vr = sv
+                    .attribute("valueReference")
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| format!("{name}: no valid valueReference"))?;
+                let t = sv
+                    .children()
+                    .find(|c| c.is_element())
+                    .ok_or_else(|| format!("{name}: no type element"))?;
+                let kind = match t.tag_name().name() {
+                    "Real" => Kind::Real,
+                    "Integer" => Kind::Integer,
+                    "Boolean" => Kind::Boolean,
+                    "String" => Kind::String,
+                    "Enumeration" => {
+                        let dt = t.attribute("declaredType").unwrap_or("");
+                        Kind::Enumeration(types.get(dt).cloned().ok_or_else(|| {
+                            format!("{name}: enumeration type {dt:?} is not declared")
+                        })?)
+                    }
+                    other => return Err(format!("{name}: unknown type element <{other}>")),
+                };
+                variables.push(Variable {
+                    name,
+                    vr,
+                    causality: attr(sv, "causality").unwrap_or_else(|| "local".into()),
+                    variability: attr(sv, "variability").unwrap_or_else(|| "continuous".into()),
+                    kind,
+                    start: attr(t, "start"),
+                });
+            }
+        }
+        Ok(ModelDescription {
+            model_name: attr(root, "modelName").unwrap_or_default(),
+            guid: attr(root, "guid").unwrap_or_default(),
+            model_identifier: attr(cs, "modelIdentifier")
+                .ok_or("<CoSimulation> has no modelIdentifier")?,
+            variable_step: flag(cs, "canHandleVariableCommunicationStepSize"),
+            once_per_process: flag(cs, "canBeInstantiatedOnlyOncePerProcess"),
+            generation_tool: attr(root, "generationTool"),
+            variables,
+        })
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<&Variable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+type Instantiate = unsafe extern "C" fn(
+    *const c_char,
+    c_int,
+    *const c_char,
+    *const c_char,
+    *const Callbacks,
+    c_int,
+    c_int,
+) -> *mut c_void;
+type Free = unsafe extern "C" fn(*mut c_void);
+type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
+type Setup = unsafe extern "C" fn(*mut c_void, c_int, f64, f64, c_int, f64) -> c_int;
+type GetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut f64) -> c_int;
+type SetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const f64) -> c_int;
+type GetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut c_int) -> c_int;
+type SetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const c_int) -> c_int;
+type SetString =
+    unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const *const c_char) -> c_int;
+type DoStep = unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int;
+
+/// The FMI 2.0 functions the master calls.
+struct Api {
+    instantiate: Instantiate,
+    free: Free,
+    setup: Setup,
+    enter_init: Simple,
+    exit_init: Simple,
+    terminate: Simple,
+    get_real: GetReal,
+    set_real: SetReal,
+    get_integer: GetInt,
+    set_integer: SetInt,
+    get_boolean: GetInt,
+    set_boolean: SetInt,
+    set_string: SetString,
+    do_step: DoStep,
+}
+
+/// fmi2CallbackFunctions.
+#[repr(C)]
+struct Callbacks {
+    logger:
+        unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
+    allocate: unsafe extern "C" fn(usize, usize) -> *mut c_void,
+    free: unsafe extern "C" fn(*mut c_void),
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    env: *mut c_void,
+}
+
+extern "C" {
+    fn gearphase_master_logger(
+        env: *mut c_void,
+        instance: *const c_char,
+        status: c_int,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+
+/// What an instance's FMU logged: the latest lines and how many were dropped.
+#[derive(Debug, Default)]
+struct Log {
+    lines: std::collections::VecDeque<String>,
+    since_call: usize,
+    dropped: u64,
+}
+
+/// The Rust side of the logger (called by `src/logger.c` with the formatted message).
+///
+/// # Safety
+/// `env` is the instance's `Mutex<Log>` (the only environment the master gives an FMU); the
+/// strings are NUL-terminated or null.
+#[no_mangle]
+pub unsafe extern "C" fn gearphase_master_log_sink(
+    env: *mut c_void,
+    _instance: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        if env.is_null() {
+            return;
+        }
+        let text = |p: *const c_char| {
+            if p.is_null() {
+                String::new()
+            } else {
+                // SAFETY: non-null and NUL-terminated (the C side's buffer, or the FMU's
+                // category string).
+                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+            }
+        };
+        // SAFETY: env points to the Mutex<Log> the instance owns for its whole life.
+        let log = unsafe { &*(env as *const Mutex<Log>) };
+        let line = format!(
+            "[{} {}] {}",
+            status_name(status),
+            text(category),
+            text(message)
+        );
+        if let Ok(mut l) = log.lock() {
+            if l.lines.len() == MAX_LOG_LINES {
+                l.lines.pop_front();
+                l.dropped += 1;
+            }
+            l.lines.push_back(line);
+            l.since_call += 1;
+        }
+    });
+}
+
+/// The name of an fmi2Status.
+pub fn status_name(s: c_int) -> String {
+    match s {
+        0 => "fmi2OK".into(),
+        1 => "fmi2Warning".into(),
+        2 => "fmi2Discard".into(),
+        3 => "fmi2Error".into(),
+        4 => "fmi2Fatal".into(),
+        5 => "fmi2Pending".into(),
+        n => format!("status {n}"),
+    }
+}
+
+/// An unpacked FMU with its library loaded.
+pub struct Fmu {
+    path: String,
+    dir: tempfile::TempDir,
+    md: ModelDescription,
+    api: Arc<Api>,
+    /// The loaded library (kept loaded: see [`Fmu`]'s drop).
+    lib: Option<libloading::Library>,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("path", &self.path)
+            .field("model_identifier", &self.md.model_identifier)
+            .finish()
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        // An FMU's library stays loaded until the process ends: unloading code whose
+        // thread-local destructors or interpreter threads may still run is not safe in
+        // general. The unpacked files go.
+        if let Some(lib) = self.lib.take() {
+            std::mem::forget(lib);
+        }
+    }
+}
+
+/// Unpacks `path` into `dir`, refusing entries that leave it and archives over the bounds.
+fn unpack(path: &Path, dir: &Path) -> Result<(), String> {
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut zip = zip::ZipArchive::new(f).map_err(|e| format!("not a zip archive: {e}"))?;
+    if zip.len() > MAX_FILES {
+        return Err(format!("{} files, at most {MAX_FILES}", zip.len()));
+    }
+    let mut total = 0u64;
+    for i in 0..zip.len() {
+        let mut e = zip.by_index(i).map_err(|e| e.to_string())?;
+        let Some(rel) = e.enclosed_name() else {
+            return Err(format!(
+                "entry {:?} leaves the archive's directory",
+                e.name()
+            ));
+        };
+        let out = dir.join(rel);
+        if e.is_dir() {
+            std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+            continue;
+        }
+        if let Some(p) = out.parent() {
+            std::fs::create_dir_all(p).map_err(|e| e.to_string())?;
+        }
+        let mut w = std::fs::File::create(&out).map_err(|e| e.to_string())?;
+        let left = MAX_UNPACKED_BYTES - total;
+        let n = std::io::copy(&mut (&mut e).take(left + 1), &mut w)
+            .map_err(|err| format!("{}: {err}", e.name()))?;
+        total += n;
+        if total > MAX_UNPACKED_BYTES {
+            return Err(format!("unpacks to more than {MAX_UNPACKED_BYTES} bytes"));
+        }
+    }
+    Ok(())
+}
+
+/// `p` as a `file:` URI (RFC 3986: unreserved characters and `/` as they are, every other
+/// byte percent-encoded).
+fn file_uri(p: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in p.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            s.push(b as char);
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    s
+}
+
+impl Fmu {
+    /// Unpacks the FMU at `path` into a temporary directory, reads its modelDescription.xml
+    /// and loads `binaries/linux64/<modelIdentifier>.so`.
+    pub fn open(path: &Path) -> Result<Fmu, Error> {
+        let shown = path.display().to_string();
+        let archive = |reason: String| Error::Archive {
+            path: shown.clone(),
+            reason,
+        };
+        let dir = tempfile::Builder::new()
+            .prefix("gearphase-fmu-")
+            .tempdir()
+            .map_err(|e| archive(format!("temporary directory: {e}")))?;
+        unpack(path, dir.path()).map_err(archive)?;
+        let md_err = |reason: String| Error::ModelDescription {
+            path: shown.clone(),
+            reason,
+        };
+        let text = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
+            .map_err(|e| md_err(e.to_string()))?;
+        let md = ModelDescription::parse(&text).map_err(md_err)?;
+        let id = &md.model_identifier;
+        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(md_err(format!(
+                "modelIdentifier {id:?} is not an identifier"
+            )));
+        }
+        let so: PathBuf = dir.path().join(format!("binaries/linux64/{id}.so"));
+        let bin = |reason: String| Error::Binary {
+            path: format!("{shown}: binaries/linux64/{id}.so"),
+            reason,
+        };
+        if !so.is_file() {
+            return Err(bin(
+                "not in the archive (this master runs Linux x86-64 binaries)".into(),
+            ));
+        }
+        // SAFETY: loading a library runs its initialisers; an FMU's binary is trusted to be
+        // what its archive says (as every FMI master trusts it).
+        let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| bin(e.to_string()))?;
+        macro_rules! sym {
+            ($name:literal) => {
+                // SAFETY: the FMI 2.0 standard fixes each function's signature; the type
+                // alias matches fmi2Functions.h.
+                *unsafe { lib.get(concat!($name, "\0").as_bytes()) }
+                    .map_err(|e| bin(format!("{}: {e}", $name)))?
+            };
+        }
+        let api = Api {
+            instantiate: sym!("fmi2Instantiate"),
+            free: sym!("fmi2FreeInstance"),
+            setup: sym!("fmi2SetupExperiment"),
+            enter_init: sym!("fmi2EnterInitializationMode"),
+            exit_init: sym!("fmi2ExitInitializationMode"),
+            terminate: sym!("fmi2Terminate"),
+            get_real: sym!("fmi2GetReal"),
+            set_real: sym!("fmi2SetReal"),
+            get_integer: sym!("fmi2GetInteger"),
+            set_integer: sym!("fmi2SetInteger"),
+            get_boolean: sym!("fmi2GetBoolean"),
+            set_boolean: sym!("fmi2SetBoolean"),
+            set_string: sym!("fmi2SetString"),
+            do_step: sym!("fmi2DoStep"),
+        };
+        Ok(Fmu {
+            path: shown,
+            dir,
+            md,
+            api: Arc::new(api),
+            lib: Some(lib),
+        })
+    }
+
+    /// Its model description.
+    pub fn model_description(&self) -> &ModelDescription {
+        &self.md
+    }
+
+    /// The archive's path, as given.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// A new Co-Simulation instance called `name`, with debug logging `logging`.
+    pub fn instantiate(&self, name: &str, logging: bool) -> Result<Instance, Error> {
+        let log = Box::new(Mutex::new(Log::default()));
+        let callbacks = Box::new(Callbacks {
+            logger: gearphase_master_logger,
+            allocate: calloc,
+            free,
+            step_finished: None,
+            env: &*log as *const Mutex<Log> as *mut c_void,
+        });
+        let cname = CString::new(name.replace('\0', " ")).unwrap_or_default();
+        let guid = CString::new(self.md.guid.replace('\0', " ")).unwrap_or_default();
+        let res = CString::new(file_uri(&self.dir.path().join("resources"))).unwrap_or_default();
+        // SAFETY: every pointer is valid for the call; the callbacks and the log they point at
+        // are boxed and owned by the Instance, so they outlive the FMU instance.
+        let c = unsafe {
+            (self.api.instantiate)(
+                cname.as_ptr(),
+                1,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &*callbacks,
+                0,
+                c_int::from(logging),
+            )
+        };
+        let mut inst = Instance {
+            api: self.api.clone(),
+            c,
+            log,
+            _callbacks: callbacks,
+            initialized: false,
+            _name: cname,
+        };
+        if c.is_null() {
+            return Err(Error::Call {
+                call: format!("fmi2Instantiate({name:?})"),
+                status: "a null instance".into(),
+                log: inst.take_log(),
+            });
+        }
+        Ok(inst)
+    }
+}
+
+/// An FMI 2.0 Co-Simulation instance. Dropping it terminates it (when initialised) and frees
+/// it.
+pub struct Instance {
+    api: Arc<Api>,
+    c: *mut c_void,
+    log: Box<Mutex<Log>>,
+    _callbacks: Box<Callbacks>,
+    _name: CString,
+    initialized: bool,
+}
+
+// SAFETY: an instance is used by one thread at a time (methods take &mut self); FMI 2.0 lets
+// different instances of an FMU be driven from different threads unless the FMU says it can be
+// instantiated only once per process (the scenario runner then runs cases one at a time).
+unsafe impl Send for Instance {}
+
+impl Instance {
+    /// What the FMU logged since the last call that reported it.
+    fn take_log(&mut self) -> Vec<String> {
+        let Ok(mut l) = self.log.lock() else {
+            return Vec::new();
+        };
+        let n = l.since_call.min(l.lines.len());
+        l.since_call = 0;
+        let k = l.lines.len() - n;
+        l.lines.iter().skip(k).cloned().collect()
+    }
+
+    /// Everything the FMU logged that is kept ([`MAX_LOG_LINES`] at most).
+    pub fn log(&self) -> Vec<String> {
+        self.log
+            .lock()
+            .map(|l| l.lines.iter().cloned().collect())
+            .unwrap_or_default()
+    }
+
+    fn check(&mut self, call: impl FnOnce() -> String, s: c_int) -> Result<(), Error> {
+        if s == 0 || s == 1 {
+            self.take_log();
+            return Ok(());
+        }
+        Err(Error::Call {
+            call: call(),
+            status: status_name(s),
+            log: self.take_log(),
+        })
+    }
+
+    /// fmi2SetupExperiment without a tolerance, from `start` to `stop` (when given).
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<(), Error> {
+        // SAFETY: a live instance; plain values.
+        let s = unsafe {
+            (self.api.setup)(
+                self.c,
+                0,
+                0.0,
+                start,
+                c_int::from(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check(|| "fmi2SetupExperiment".into(), s)
+    }
+
+    /// fmi2EnterInitializationMode then fmi2ExitInitializationMode.
+    pub fn initialize(&mut self) -> Result<(), Error> {
+        // SAFETY: a live instance.
+        let s = unsafe { (self.api.enter_init)(self.c) };
+        self.check(|| "fmi2EnterInitializationMode".into(), s)?;
+        // SAFETY: as above.
+        let s = unsafe { (self.api.exit_init)(self.c) };
+        self.check(|| "fmi2ExitInitializationMode".into(), s)?;
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn same_len(call: &str, a: usize, b: usize) -> Result<(), Error> {
+        if a == b {
+            Ok(())
+        } else {
+            Err(Error::Usage(format!(
+                "{call}: {a} value references but {b} values"
+            )))
+        }
+    }
+
+    /// fmi2SetReal.
+    pub fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Result<(), Error> {
+        Self::same_len("fmi2SetReal", vr.len(), values.len())?;
+        // SAFETY: both buffers hold vr.len() elements.
+        let s = unsafe { (self.api.set_real)(self.c, vr.as_ptr(), vr.len(), values.as_ptr()) };
+        self.check(|| format!("fmi2SetReal({vr:?} = {values:?})"), s)
+    }
+
+    /// fmi2GetReal into `out`.
+    pub fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        Self::same_len("fmi2GetReal", vr.len(), out.len())?;
+        // SAFETY: both buffers hold vr.len() elements.
+        let s = unsafe { (self.api.get_real)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        self.check(|| format!("fmi2GetReal({vr:?})"), s)
+    }
+
+    /// fmi2SetInteger.
+    pub fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> Result<(), Error> {
+        Self::same_len("fmi2SetInteger", vr.len(), values.len())?;
+        // SAFETY: both buffers hold vr.len() elements.
+        let s = unsafe { (self.api.set_integer)(self.c, vr.as_ptr(), vr.len(), values.as_ptr()) };
+        self.check(|| format!("fmi2SetInteger({vr:?} = {values:?})"), s)
+    }
+
+    /// fmi2GetInteger into `out`.
+    pub fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Result<(), Error> {
+        Self::same_len("fmi2GetInteger", vr.len(), out.len())?;
+        // SAFETY: both buffers hold vr.len() elements.
+        let s = unsafe { (self.api.get_integer)(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) };
+        self.check(|| format!("fmi2GetInteger({vr:?})"), s)
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vr: &[u32], values: &[bool]) -> Result<(), Error> {
+        Self::same_len("fmi2SetBoolean", vr.len(), values.len())?;
+        let v: Vec<c_int> = values.iter().map(|b| c_int::from(*b)).collect();
+        // SAFETY: both buffers hold vr.len() elements.
+        let s = unsafe { (self.api.set_boolean)(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) };
+        self.check(|| format!("fmi2SetBoolean({vr:?} = {values:?})"), s)
+    }
+
+    /// fmi2GetBoolean into `out`.
+    pub fn get_boolean(&mut self, vr: &[u32], out: &mut [bool]) -> Result<(), Error> {
+        Self::same_len("fmi2GetBoolean", vr.len(), out.len())?;
+        let mut v = vec![0 as c_int; vr.len()];
+        // SAFETY: both buffers hold vr.len() elements.
+        let s = unsafe { (self.api.get_boolean)(self.c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        for (o, x) in out.iter_mut().zip(&v) {
+            *o = *x != 0;
+        }
+        self.check(|| format!("fmi2GetBoolean({vr:?})"), s)
+    }
+
+    /// fmi2SetString.
+    pub fn set_string(&mut self, vr: &[u32], values: &[&str]) -> Result<(), Error> {
+        Self::same_len("fmi2SetString", vr.len(), values.len())?;
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|v| CString::new(v.replace('\0', " ")).unwrap_or_default())
+            .collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: both buffers hold vr.len() elements; the strings live through the call.
+        let s = unsafe { (self.api.set_string)(self.c, vr.as_ptr(), vr.len(), ptrs.as_ptr()) };
+        self.check(|| format!("fmi2SetString({vr:?} = {values:?})"), s)
+    }
+
+    /// fmi2DoStep from `t` by `h`, with no state set prior (no rollback).
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        // SAFETY: a live instance; plain values.
+        let s = unsafe { (self.api.do_step)(self.c, t, h, 1) };
+        self.check(|| format!("fmi2DoStep(t = {t} s, h = {h} s)"), s)
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        if self.c.is_null() {
+            return;
+        }
+        // SAFETY: a live instance, freed once; terminate only after initialisation.
+        unsafe {
+            if self.initialized {
+                (self.api.terminate)(self.c);
+            }
+            (self.api.free)(self.c);
+        }
+        self.c = std::ptr::null_mut();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The model description reader on a minimal FMI 2.0 CS description, and its refusals.
+    #[test]
+    fn model_description() {
+        let xml = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{g}" generationTool="t">
+  <CoSimulation modelIdentifier="M" canHandleVariableCommunicationStepSize="true"/>
+  <TypeDefinitions><SimpleType name="E"><Enumeration><Item name="a" value="1"/><Item name="b" value="2"/></Enumeration></SimpleType></TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="3" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="4" causality="parameter" variability="fixed"><Enumeration declaredType="E" start="2"/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+        let md = ModelDescription::parse(xml).unwrap();
+        assert_eq!(md.model_identifier, "M");
+        assert!(md.variable_step && !md.once_per_process);
+        assert_eq!(md.variables.len(), 2);
+        assert_eq!(md.variable("x").unwrap().vr, 3);
+        assert_eq!(
+            md.variable("k").unwrap().kind,
+            Kind::Enumeration(vec![("a".into(), 1), ("b".into(), 2)])
+        );
+        let e = ModelDescription::parse(&xml.replace("\"2.0\"", "\"3.0\"")).unwrap_err();
+        assert!(e.contains("fmiVersion \"3.0\""), "{e}");
+        let e = ModelDescription::parse(&xml.replace("CoSimulation", "ModelExchange")).unwrap_err();
+        assert!(e.contains("CoSimulation"), "{e}");
+        let e = ModelDescription::parse(&xml.replace("declaredType=\"E\"", "declaredType=\"F\""))
+            .unwrap_err();
+        assert!(e.contains("\"F\" is not declared"), "{e}");
+    }
+
+    #[test]
+    fn file_uris_are_encoded() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/ré")),
+            "file:///tmp/a%20b/r%C3%A9"
+        );
+    }
+}

@@ -1,0 +1,266 @@
+//! gearphase scenarios on an FMU: the FMU's variables as the scenario's [`Vocabulary`], and a
+//! [`Target`] that runs a case on a fresh instance. A case's `set` entries become start values
+//! of the FMU's parameters (in the instantiated state, before initialisation); its inputs are
+//! set at each sample instant where they change, after initialisation, and every sample is
+//! read after the step that reaches it.
+
+use gearphase::scenario::{self, Case, CaseRun, Target, Vocabulary};
+use gearphase::schema::Value;
+
+use crate::{Error, Fmu, Instance, Kind, Variable};
+
+/// The variables of `fmu` a scenario may use: inputs (Real, Integer and Boolean inputs), the
+/// signals (outputs, locals and calculated parameters) and the parameters.
+pub fn vocabulary(fmu: &Fmu) -> Vocabulary {
+    let md = fmu.model_description();
+    let numeric = |v: &&Variable| {
+        matches!(
+            v.kind,
+            Kind::Real | Kind::Integer | Kind::Boolean | Kind::Enumeration(_)
+        )
+    };
+    let names = |f: &dyn Fn(&Variable) -> bool| {
+        md.variables
+            .iter()
+            .filter(numeric)
+            .filter(|v| f(v))
+            .map(|v| v.name.clone())
+            .collect::<Vec<_>>()
+    };
+    Vocabulary {
+        name: format!("{} ({})", fmu.path(), md.model_identifier),
+        inputs: names(&|v| v.causality == "input" && !matches!(v.kind, Kind::Enumeration(_))),
+        outputs: names(&|v| {
+            matches!(
+                v.causality.as_str(),
+                "output" | "local" | "calculatedParameter"
+            )
+        }),
+        parameters: Some(
+            md.variables
+                .iter()
+                .filter(|v| v.causality == "parameter" && v.variability != "constant")
+                .map(|v| v.name.clone())
+                .collect(),
+        ),
+    }
+}
+
+/// A bound variable.
+#[derive(Debug, Clone)]
+struct Bound {
+    vr: u32,
+    kind: Kind,
+}
+
+/// One case on one instance of an FMU.
+pub struct FmuTarget {
+    inst: Instance,
+    time: f64,
+    inputs: Vec<Bound>,
+    signals: Vec<Bound>,
+    teeth: f64,
+    has_speed: bool,
+}
+
+/// The value of setting `value` for variable `v`, or why it does not fit.
+fn setting_for(v: &Variable, value: &Value) -> Result<SetValue, String> {
+    let int = |x: i64| i32::try_from(x).map_err(|_| format!("{x} is not a 32-bit Integer"));
+    match (&v.kind, value) {
+        (Kind::Real, Value::Real(x)) => Ok(SetValue::Real(*x)),
+        (Kind::Real, Value::Integer(i)) => Ok(SetValue::Real(*i as f64)),
+        (Kind::Integer, Value::Integer(i)) => Ok(SetValue::Integer(int(*i)?)),
+        (Kind::Boolean, Value::Integer(i)) if *i == 0 || *i == 1 => Ok(SetValue::Boolean(*i == 1)),
+        (Kind::Boolean, Value::Choice(s)) if s == "true" || s == "false" => {
+            Ok(SetValue::Boolean(s == "true"))
+        }
+        (Kind::String, Value::Choice(s)) => Ok(SetValue::String(s.clone())),
+        (Kind::Enumeration(items), Value::Choice(s)) => items
+            .iter()
+            .find(|(n, _)| n == s)
+            .map(|(_, x)| int(*x).map(SetValue::Integer))
+            .unwrap_or_else(|| {
+                Err(format!(
+                    "{s:?} is not an item of its enumeration ({})",
+                    items
+                        .iter()
+                        .map(|x| x.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }),
+        (Kind::Enumeration(_), Value::Integer(i)) => Ok(SetValue::Integer(int(*i)?)),
+        (k, v) => Err(format!("a {k:?} variable cannot take {v:?}")),
+    }
+}
+
+enum SetValue {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl FmuTarget {
+    /// A fresh instance of `fmu` for `case`: instantiated, its experiment set up from 0 to the
+    /// case's duration, the case's settings applied, initialised. The error names the call
+    /// the FMU refused, or the setting that does not fit its variable.
+    pub fn new(fmu: &Fmu, case: &Case) -> Result<FmuTarget, Error> {
+        let md = fmu.model_description();
+        let mut inst = fmu.instantiate(&case.name, false)?;
+        inst.setup_experiment(0.0, Some(case.duration_s))?;
+        for s in &case.sets {
+            let v = md
+                .variable(&s.path)
+                .ok_or_else(|| Error::Usage(format!("set.{}: no such variable", s.path)))?;
+            let value = setting_for(v, &s.value)
+                .map_err(|e| Error::Usage(format!("set.{} (line {}): {e}", s.path, s.line)))?;
+            let vr = [v.vr];
+            match value {
+                SetValue::Real(x) => inst.set_real(&vr, &[x])?,
+                SetValue::Integer(x) => inst.set_integer(&vr, &[x])?,
+                SetValue::Boolean(x) => inst.set_boolean(&vr, &[x])?,
+                SetValue::String(x) => inst.set_string(&vr, &[x.as_str()])?,
+            }
+        }
+        inst.initialize()?;
+        let teeth = match md.variable("gear.teeth_pinion") {
+            Some(v) if v.kind == Kind::Integer => {
+                let mut x = [0];
+                inst.get_integer(&[v.vr], &mut x)?;
+                f64::from(x[0])
+            }
+            _ => f64::NAN,
+        };
+        let has_speed = md
+            .variable("input_speed")
+            .is_some_and(|v| v.kind == Kind::Real);
+        Ok(FmuTarget {
+            inst,
+            time: 0.0,
+            inputs: Vec::new(),
+            signals: Vec::new(),
+            teeth,
+            has_speed,
+        })
+    }
+}
+
+impl FmuTarget {
+    fn bind_all(md: &crate::ModelDescription, names: &[String]) -> Result<Vec<Bound>, String> {
+        names
+            .iter()
+            .map(|n| {
+                md.variable(n)
+                    .map(|v| Bound {
+                        vr: v.vr,
+                        kind: v.kind.clone(),
+                    })
+                    .ok_or_else(|| format!("the FMU has no variable {n}"))
+            })
+            .collect()
+    }
+}
+
+/// Targets built for one FMU (the model description is needed at bind time).
+pub struct Bindable<'a> {
+    fmu: &'a Fmu,
+    target: FmuTarget,
+}
+
+impl Target for Bindable<'_> {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+        let md = self.fmu.model_description();
+        self.target.inputs = FmuTarget::bind_all(md, inputs)?;
+        self.target.signals = FmuTarget::bind_all(md, signals)?;
+        Ok(())
+    }
+
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+        let tg = &mut self.target;
+        for (b, &x) in tg.inputs.iter().zip(values) {
+            let r = match b.kind {
+                Kind::Real => tg.inst.set_real(&[b.vr], &[x]),
+                Kind::Integer if x.fract() == 0.0 && x.abs() <= f64::from(i32::MAX) => {
+                    tg.inst.set_integer(&[b.vr], &[x as i32])
+                }
+                Kind::Boolean if x == 0.0 || x == 1.0 => tg.inst.set_boolean(&[b.vr], &[x == 1.0]),
+                _ => Err(Error::Usage(format!(
+                    "{x} does not fit the input's type {:?}",
+                    b.kind
+                ))),
+            };
+            r.map_err(|e| format!("t = {t} s: {e}"))?;
+        }
+        Ok(())
+    }
+
+    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+        let tg = &mut self.target;
+        // One call per type, in the order of the bound signals.
+        let reals: Vec<(usize, u32)> = tg
+            .signals
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.kind == Kind::Real)
+            .map(|(i, b)| (i, b.vr))
+            .collect();
+        if !reals.is_empty() {
+            let vr: Vec<u32> = reals.iter().map(|x| x.1).collect();
+            let mut v = vec![0.0; vr.len()];
+            tg.inst.get_real(&vr, &mut v).map_err(|e| e.to_string())?;
+            for ((i, _), x) in reals.iter().zip(v) {
+                out[*i] = x;
+            }
+        }
+        for (i, b) in tg.signals.iter().enumerate() {
+            match b.kind {
+                Kind::Integer | Kind::Enumeration(_) => {
+                    let mut x = [0];
+                    tg.inst
+                        .get_integer(&[b.vr], &mut x)
+                        .map_err(|e| e.to_string())?;
+                    out[i] = f64::from(x[0]);
+                }
+                Kind::Boolean => {
+                    let mut x = [false];
+                    tg.inst
+                        .get_boolean(&[b.vr], &mut x)
+                        .map_err(|e| e.to_string())?;
+                    out[i] = f64::from(u8::from(x[0]));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self, _t: f64, dt: f64) -> Result<(), String> {
+        let tg = &mut self.target;
+        // The communication point is the FMU's own time (the sum of the steps taken), as an
+        // FMU that checks it against its time expects.
+        tg.inst.do_step(tg.time, dt).map_err(|e| e.to_string())?;
+        tg.time += dt;
+        Ok(())
+    }
+
+    fn has(&self, name: &str) -> bool {
+        name == "input_speed" && self.target.has_speed
+    }
+
+    fn teeth(&self) -> f64 {
+        self.target.teeth
+    }
+}
+
+/// Runs `case` on a fresh instance of `fmu` and judges it; an instance the FMU refuses to
+/// make or initialise is the case's error (the run of the other cases goes on).
+pub fn run(fmu: &Fmu, case: &Case) -> CaseRun {
+    match FmuTarget::new(fmu, case) {
+        Ok(target) => {
+            let mut b = Bindable { fmu, target };
+            scenario::run_on(case, &mut b)
+        }
+        Err(e) => scenario::run::failed(case, e.to_string()),
+    }
+}
