@@ -37,7 +37,7 @@ export FMI_SIM=$tools/bin/fmi-sim
 
 echo "== Python test peers"
 venv=.venv
-if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c "import fmpy, numpy, pytest, dask.distributed, cyclonedds, rosbags, libcosimpy, junitparser" 2>/dev/null; then
+if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c "import fmpy, numpy, pytest, dask.distributed, cyclonedds, rosbags, libcosimpy, junitparser, pythonfmu" 2>/dev/null; then
   python3 -m venv "$venv"
   "$venv/bin/pip" install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi

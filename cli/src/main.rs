@@ -155,6 +155,9 @@ enum ScenarioAction {
         /// Scenario file (TOML).
         #[arg(value_name = "FILE.toml")]
         file: PathBuf,
+        /// The target to validate it for: core, or fmu:PATH.fmu (its variables' names).
+        #[arg(long, default_value = "core", value_name = "core|fmu:PATH.fmu")]
+        target: String,
     },
 }
 
@@ -927,9 +930,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs.map(usize::from),
                 quiet,
             ),
-            ScenarioAction::Check { file } => {
-                let sc = scenario::load(&file)?;
-                println!("{}: {} cases, valid", sc.origin, sc.cases.len());
+            ScenarioAction::Check { file, target } => {
+                let fmu = scenario::open_target(&target)?;
+                let sc = scenario::load_for_target(&file, fmu.as_ref())?;
+                let on = fmu
+                    .as_ref()
+                    .map_or("the core".to_string(), |f| f.path().to_string());
+                println!("{}: {} cases, valid for {on}", sc.origin, sc.cases.len());
                 Ok(())
             }
         },

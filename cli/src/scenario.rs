@@ -40,21 +40,8 @@ pub fn run_command(
     jobs: Option<usize>,
     quiet: bool,
 ) -> anyhow::Result<()> {
-    let fmu = match target.split_once(':') {
-        _ if target == "core" => None,
-        Some(("fmu", path)) if !path.is_empty() => {
-            Some(gearphase_master::Fmu::open(Path::new(path)).map_err(BadTarget::Fmu)?)
-        }
-        _ => {
-            anyhow::bail!(gearphase::ConfigError::out_of_range(
-                "--target",
-                format!("{target:?}"),
-                "core or fmu:PATH.fmu (the ROS target is not available yet)"
-            ))
-        }
-    };
-    let vocab = fmu.as_ref().map(gearphase_master::scenario::vocabulary);
-    let sc = load_for(file, vocab.as_ref())?;
+    let fmu = open_target(target)?;
+    let sc = load_for_target(file, fmu.as_ref())?;
     if let Some(f) = &fmu {
         if !quiet && sc.cases.iter().any(|c| c.train.is_some()) {
             eprintln!(
@@ -132,9 +119,34 @@ pub enum BadTarget {
     Fmu(gearphase_master::Error),
 }
 
-/// Reads and validates a scenario file for the core.
-pub fn load(path: &Path) -> anyhow::Result<Scenario> {
-    load_for(path, None)
+/// The FMU of `--target fmu:PATH`, none for `core`; anything else is a usage error.
+pub fn open_target(target: &str) -> anyhow::Result<Option<gearphase_master::Fmu>> {
+    match target.split_once(':') {
+        _ if target == "core" => Ok(None),
+        Some(("fmu", path)) if !path.is_empty() => Ok(Some(
+            gearphase_master::Fmu::open(Path::new(path)).map_err(BadTarget::Fmu)?,
+        )),
+        _ => Err(gearphase::ConfigError::out_of_range(
+            "--target",
+            format!("{target:?}"),
+            "core or fmu:PATH.fmu (the ROS target is not available yet)",
+        )
+        .into()),
+    }
+}
+
+/// Reads and validates a scenario file for the core or for `fmu`: its inputs, signals and
+/// settings by the FMU's variables, and every setting's value against its variable's type.
+pub fn load_for_target(
+    path: &Path,
+    fmu: Option<&gearphase_master::Fmu>,
+) -> anyhow::Result<Scenario> {
+    let vocab = fmu.map(gearphase_master::scenario::vocabulary);
+    let sc = load_for(path, vocab.as_ref())?;
+    if let Some(f) = fmu {
+        gearphase_master::scenario::check_settings(f, &sc)?;
+    }
+    Ok(sc)
 }
 
 /// Reads and validates a scenario file for a target with `vocab` (the core's models when

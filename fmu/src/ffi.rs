@@ -292,6 +292,19 @@ pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> c_int {
 }
 
 /// Shared body of the typed getters.
+/// Values a get or set call converts on the stack (more go to the heap).
+const SMALL: usize = 32;
+
+/// `n` zeroed values: in `small` when they fit, in `heap` otherwise.
+fn scratch<'a>(small: &'a mut [f64; SMALL], heap: &'a mut Vec<f64>, n: usize) -> &'a mut [f64] {
+    if n <= SMALL {
+        &mut small[..n]
+    } else {
+        heap.resize(n, 0.0);
+        heap
+    }
+}
+
 unsafe fn get_values<T>(
     c: Fmi2Component,
     vr: *const c_uint,
@@ -311,11 +324,14 @@ unsafe fn get_values<T>(
                 );
                 return Status::Error;
             };
-            let mut tmp = vec![0.0; n];
-            let s = i.get(vrs, kind, &mut tmp);
+            // A master's usual few values need no allocation.
+            let mut small = [0.0; SMALL];
+            let mut heap = Vec::new();
+            let tmp = scratch(&mut small, &mut heap, n);
+            let s = i.get(vrs, kind, tmp);
             if s == Status::Ok {
-                for (o, x) in out.iter_mut().zip(tmp) {
-                    *o = conv(x);
+                for (o, x) in out.iter_mut().zip(tmp.iter()) {
+                    *o = conv(*x);
                 }
             }
             s
@@ -343,8 +359,13 @@ unsafe fn set_values<T: Copy>(
                 );
                 return Status::Error;
             };
-            let xs: Vec<f64> = vals.iter().map(|&v| conv(v)).collect();
-            i.set(vrs, kind, &xs)
+            let mut small = [0.0; SMALL];
+            let mut heap = Vec::new();
+            let xs = scratch(&mut small, &mut heap, n);
+            for (x, &v) in xs.iter_mut().zip(vals) {
+                *x = conv(v);
+            }
+            i.set(vrs, kind, xs)
         })
     }
 }

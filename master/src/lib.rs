@@ -600,7 +600,9 @@ impl Instance {
 
     fn check(&mut self, call: impl FnOnce() -> String, s: c_int) -> Result<(), Error> {
         if s == 0 || s == 1 {
-            self.take_log();
+            if let Ok(mut l) = self.log.lock() {
+                l.since_call = 0;
+            }
             return Ok(());
         }
         Err(Error::Call {

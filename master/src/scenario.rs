@@ -46,6 +46,27 @@ pub fn vocabulary(fmu: &Fmu) -> Vocabulary {
     }
 }
 
+/// Checks every case's settings against the types (and declared bounds) of the FMU's
+/// variables, before anything runs; the error names the file, the line and the setting.
+pub fn check_settings(fmu: &Fmu, sc: &scenario::Scenario) -> Result<(), scenario::ScenarioError> {
+    let md = fmu.model_description();
+    for c in &sc.cases {
+        for s in &c.sets {
+            let err = |reason: String| scenario::ScenarioError {
+                origin: sc.origin.clone(),
+                line: s.line,
+                field: s.field.clone(),
+                reason,
+            };
+            let v = md
+                .variable(&s.path)
+                .ok_or_else(|| err(format!("{} has no such variable", fmu.path())))?;
+            setting_for(v, &s.value).map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
 /// A bound variable.
 #[derive(Debug, Clone)]
 struct Bound {
@@ -59,6 +80,11 @@ pub struct FmuTarget {
     time: f64,
     inputs: Vec<Bound>,
     signals: Vec<Bound>,
+    /// The Real signals' positions and value references (read in one fmi2GetReal), and room
+    /// for their values.
+    real_at: Vec<usize>,
+    real_vr: Vec<u32>,
+    real_buf: Vec<f64>,
     teeth: f64,
     has_speed: bool,
 }
@@ -90,7 +116,22 @@ fn setting_for(v: &Variable, value: &Value) -> Result<SetValue, String> {
                 ))
             }),
         (Kind::Enumeration(_), Value::Integer(i)) => Ok(SetValue::Integer(int(*i)?)),
-        (k, v) => Err(format!("a {k:?} variable cannot take {v:?}")),
+        (k, v) => {
+            let want = match k {
+                Kind::Real => "a number (Real)",
+                Kind::Integer => "a whole number (Integer)",
+                Kind::Boolean => "true, false, 0 or 1 (Boolean)",
+                Kind::String => "a string (String)",
+                Kind::Enumeration(_) => "an item's name or value (Enumeration)",
+            };
+            let got = match v {
+                Value::Real(x) => format!("{x}"),
+                Value::Integer(i) => format!("{i}"),
+                Value::Choice(s) => format!("the string {s:?}"),
+                Value::Unset => "no value".to_string(),
+            };
+            Err(format!("expects {want}, not {got}"))
+        }
     }
 }
 
@@ -140,6 +181,9 @@ impl FmuTarget {
             time: 0.0,
             inputs: Vec::new(),
             signals: Vec::new(),
+            real_at: Vec::new(),
+            real_vr: Vec::new(),
+            real_buf: Vec::new(),
             teeth,
             has_speed,
         })
@@ -171,8 +215,17 @@ pub struct Bindable<'a> {
 impl Target for Bindable<'_> {
     fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
         let md = self.fmu.model_description();
-        self.target.inputs = FmuTarget::bind_all(md, inputs)?;
-        self.target.signals = FmuTarget::bind_all(md, signals)?;
+        let tg = &mut self.target;
+        tg.inputs = FmuTarget::bind_all(md, inputs)?;
+        tg.signals = FmuTarget::bind_all(md, signals)?;
+        (tg.real_at, tg.real_vr) = tg
+            .signals
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.kind == Kind::Real)
+            .map(|(i, b)| (i, b.vr))
+            .unzip();
+        tg.real_buf = vec![0.0; tg.real_vr.len()];
         Ok(())
     }
 
@@ -197,20 +250,13 @@ impl Target for Bindable<'_> {
 
     fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
         let tg = &mut self.target;
-        // One call per type, in the order of the bound signals.
-        let reals: Vec<(usize, u32)> = tg
-            .signals
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| b.kind == Kind::Real)
-            .map(|(i, b)| (i, b.vr))
-            .collect();
-        if !reals.is_empty() {
-            let vr: Vec<u32> = reals.iter().map(|x| x.1).collect();
-            let mut v = vec![0.0; vr.len()];
-            tg.inst.get_real(&vr, &mut v).map_err(|e| e.to_string())?;
-            for ((i, _), x) in reals.iter().zip(v) {
-                out[*i] = x;
+        // The Real signals in one call.
+        if !tg.real_vr.is_empty() {
+            tg.inst
+                .get_real(&tg.real_vr, &mut tg.real_buf)
+                .map_err(|e| e.to_string())?;
+            for (&i, &x) in tg.real_at.iter().zip(&tg.real_buf) {
+                out[i] = x;
             }
         }
         for (i, b) in tg.signals.iter().enumerate() {

@@ -162,6 +162,8 @@ pub struct Setting {
     pub value: Value,
     /// The line it is on.
     pub line: usize,
+    /// Where it is, for messages (`model.set.k`, `case[2].set.k`).
+    pub field: String,
 }
 
 /// A scenario error: the file, the line (1-based, 0 when unknown), the field and what is wrong.
@@ -660,6 +662,7 @@ fn settings(
                 path: path.clone(),
                 value,
                 line,
+                field: format!("{prefix}set.{path}"),
             })
         })
         .collect()

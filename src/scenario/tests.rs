@@ -224,3 +224,73 @@ fn reference_tube() {
         .unwrap_err()
         .contains("no column"));
 }
+
+/// A train of one pair is the pair: `examples/trains/paper-pair.toml` as a scenario's model
+/// (signals named as GearTrain.fmu names them) gives the pair scenario's DTE and mesh force at
+/// 3000 rpm to 1e-12 of their largest magnitude, and the train's vocabulary is checked.
+#[test]
+fn a_train_of_one_pair_is_the_pair() {
+    let train = include_str!("../../examples/trains/paper-pair.toml");
+    let read = |name: &str| -> Result<String, String> {
+        if name == "paper-pair.toml" {
+            Ok(train.to_string())
+        } else {
+            Err(format!("{name}: not here"))
+        }
+    };
+    let case = |model: &str, prefix: &str| {
+        format!(
+            r#"{model}
+[[case]]
+name = "3000 rpm"
+duration_s = 0.05
+record = ["{prefix}dte", "{prefix}mesh_force"]
+input = [{{ signal = "input_speed", kind = "hold", value = 314.159265 }}]
+"#
+        )
+    };
+    let pair = Scenario::from_toml_str(&case("", ""), "pair.toml").unwrap();
+    let as_train = Scenario::parse(
+        &case("[model]\ntrain = \"paper-pair.toml\"", "mesh."),
+        "t.toml",
+        &read,
+    )
+    .unwrap();
+    let (a, b) = (run(&pair.cases[0]), run(&as_train.cases[0]));
+    assert!(
+        a.error.is_none() && b.error.is_none(),
+        "{:?} {:?}",
+        a.error,
+        b.error
+    );
+    assert_eq!(a.rows.len(), b.rows.len());
+    for (ca, cb) in [(1, 1), (2, 2)] {
+        let scale = a.rows.iter().map(|r| r[ca].abs()).fold(0.0, f64::max);
+        let worst = a
+            .rows
+            .iter()
+            .zip(&b.rows)
+            .map(|(x, y)| (x[ca] - y[cb]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= 1e-12 * scale,
+            "column {ca}: {worst:e} of {scale:e}"
+        );
+    }
+    // The train's names: a pair signal is unknown there, and a train has no `set`.
+    let e = Scenario::parse(
+        &case("[model]\ntrain = \"paper-pair.toml\"", ""),
+        "t.toml",
+        &read,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("unknown signal \"dte\""), "{e}");
+    assert!(e.to_string().contains("mesh.dte"), "{e}");
+    let e = Scenario::parse(
+        "[model]\ntrain = \"paper-pair.toml\"\nset = { \"mesh.gear\" = \"phasing\" }\n[[case]]\nname = \"a\"\nduration_s = 0.01\n",
+        "t.toml",
+        &read,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("t.toml:3: model.set.mesh.gear: the core's train model takes its parameters from its file"), "{e}");
+}

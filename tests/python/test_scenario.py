@@ -1,6 +1,7 @@
 """`gearphase scenario run` as CI systems see it: exit status, summary, per-case files, and the
 JUnit XML report read by an independent JUnit parser (PyPI junitparser)."""
 import os
+import sys
 import subprocess
 from pathlib import Path
 
@@ -157,3 +158,216 @@ def test_every_shipped_scenario_is_valid():
     for f in sorted(EXAMPLES.glob("*.toml")):
         out = subprocess.run([CLI, "scenario", "check", str(f)], capture_output=True, text=True)
         assert out.returncode == 0 and "valid" in out.stdout, (f, out.stderr)
+
+
+# --- The FMU target (`--target fmu:PATH.fmu`, gearphase-master) -------------------------------
+
+GEARPAIR = Path(os.environ.get("GEARPAIR_FMU", "target/fmu/GearPair.fmu"))
+GEARTRAIN = GEARPAIR.with_name("GearTrain.fmu")
+
+
+def columns(path):
+    """A per-case CSV as {column: list of floats}."""
+    lines = path.read_text().splitlines()
+    names = lines[0].split(",")
+    rows = [[float(v) for v in line.split(",")] for line in lines[1:]]
+    return {n: [r[i] for r in rows] for i, n in enumerate(names)}
+
+
+def outcomes(report):
+    """{case name: (passed, [(kind, message)])} from a JUnit report."""
+    s = list(JUnitXml.fromfile(str(report)))[0]
+    return {c.name: (c.is_passed, [(type(x).__name__, x.message) for x in c.result]) for c in s}
+
+
+@pytest.mark.parametrize("name,fmu", [
+    ("phasing-acceptance", GEARPAIR),
+    ("normal-gear", GEARPAIR),
+    ("runup-rates", GEARPAIR),
+    ("two-stage-train", GEARTRAIN),
+])
+def test_fmu_target_gives_the_cores_verdicts_and_numbers(tmp_path, name, fmu):
+    """Reference: the core target, the same model and steps in process. On GearPair.fmu (and
+    GearTrain.fmu for the train scenario, packaged from the same train file) every case has the
+    core's verdict and every recorded sample agrees within 1e-12 of its column's largest
+    magnitude (the FMU runs the same core: they are equal in practice)."""
+    runs = {}
+    for target in ("core", f"fmu:{fmu}"):
+        out, report = tmp_path / target.split(":")[0], tmp_path / (target.split(":")[0] + ".xml")
+        r = run(EXAMPLES / f"{name}.toml", "--target", target, "--out", out, "--junit", report)
+        assert r.returncode == 0, r.stdout + r.stderr
+        props = {p.name: p.value for p in list(JUnitXml.fromfile(str(report)))[0].properties()}
+        assert props["target"] == target
+        runs[target] = (out, outcomes(report))
+    (core_out, core_v), (fmu_out, fmu_v) = runs.values()
+    assert core_v == fmu_v and core_v
+    csvs = sorted(p.name for p in core_out.glob("*.csv") if not p.name.endswith("_orders.csv"))
+    assert csvs and csvs == sorted(p.name for p in fmu_out.glob("*.csv") if not p.name.endswith("_orders.csv"))
+    for f in csvs:
+        a, b = columns(core_out / f), columns(fmu_out / f)
+        assert a.keys() == b.keys() and len(a["time"]) == len(b["time"]) > 1
+        for col in a:
+            scale = max(max(abs(v) for v in a[col]), 1e-300)
+            worst = max(abs(x - y) for x, y in zip(a[col], b[col]))
+            assert worst <= 1e-12 * scale, (f, col, worst, scale)
+
+
+SPRING = '''
+from pythonfmu import Fmi2Causality, Fmi2Variability, Fmi2Slave, Real
+
+
+class Spring(Fmi2Slave):
+    """A torsional spring-damper J x'' = T - k x - c x' by semi-implicit Euler. It refuses
+    (do_step returns False) a step that ends after fail_after_s."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.k, self.c, self.j, self.fail_after_s = 100.0, 1.0, 0.01, 1e9
+        self.torque, self.angle, self.speed = 0.0, 0.0, 0.0
+        for n in ("k", "c", "j", "fail_after_s"):
+            self.register_variable(Real(n, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed))
+        self.register_variable(Real("torque", causality=Fmi2Causality.input))
+        self.register_variable(Real("angle", causality=Fmi2Causality.output))
+        self.register_variable(Real("speed", causality=Fmi2Causality.output))
+
+    def do_step(self, current_time, step_size):
+        if current_time + step_size > self.fail_after_s:
+            return False
+        self.speed += (self.torque - self.k * self.angle - self.c * self.speed) / self.j * step_size
+        self.angle += self.speed * step_size
+        return True
+'''
+
+SPRING_SCENARIO = '''
+[[case]]
+name = "torque step"
+duration_s = 2.0
+step_s = 1e-3
+record = ["angle", "speed"]
+input = [{ signal = "torque", kind = "step", t_s = 0.1, before = 0.0, after = 5.0 }]
+assert = [
+  { signal = "angle", stat = "mean", window = [1.5, 2.0], expected = 0.05, rel_tolerance = 1e-6 },
+  { signal = "angle", stat = "settling_time", band = [0.049, 0.051], max = 1.5 },
+]
+
+[[case]]
+name = "refused step"
+duration_s = 1.0
+step_s = 1e-3
+set = { fail_after_s = 0.5 }
+input = [{ signal = "torque", kind = "hold", value = 1.0 }]
+assert = [{ signal = "angle", stat = "no_divergence", min = 1.0 }]
+
+[[case]]
+name = "stiffer"
+duration_s = 1.0
+step_s = 1e-3
+set = { k = 1000 }
+input = [{ signal = "torque", kind = "hold", value = 5.0 }]
+assert = [{ signal = "angle", stat = "mean", window = [0.8, 1.0], expected = 0.005, rel_tolerance = 1e-6 }]
+'''
+
+
+@pytest.fixture(scope="module")
+def spring_fmu(tmp_path_factory):
+    """Spring.fmu built by PyPI's pythonfmu (another tool's FMU: a C++ wrapper around an
+    embedded Python interpreter), and the environment its binary needs in a process that is
+    not Python: libpython preloaded (the binary leaves the Python C API to the host), and the
+    interpreter's home."""
+    import sysconfig
+    d = tmp_path_factory.mktemp("pythonfmu")
+    (d / "Spring.py").write_text(SPRING)
+    build = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(d / "Spring.py"), "-d", str(d)],
+                           capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, build.stdout + build.stderr
+    lib = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("LDLIBRARY")
+    assert lib.exists(), f"{lib}: the test interpreter needs a shared libpython"
+    env = dict(os.environ, LD_PRELOAD=str(lib), PYTHONHOME=sys.base_prefix)
+    return d / "Spring.fmu", env
+
+
+def test_fmu_target_runs_another_tools_fmu_and_reports_its_refusal(tmp_path, spring_fmu):
+    """A pythonfmu FMU: closed forms (static angle T/k: 0.05 rad, then 0.005 rad with k =
+    1000, to 1e-6) pass; the case whose FMU refuses fmi2DoStep at 0.5 s is an error naming
+    the call and its status, and the other cases still run (exit 1)."""
+    fmu, env = spring_fmu
+    sc = tmp_path / "spring.toml"
+    sc.write_text(SPRING_SCENARIO)
+    report = tmp_path / "r.xml"
+    r = subprocess.run([CLI, "scenario", "run", str(sc), "--target", f"fmu:{fmu}", "--junit", str(report),
+                        "--out", str(tmp_path / "out"), "--quiet"], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert r.returncode == 1, r.stdout + r.stderr
+    v = outcomes(report)
+    assert v["torque step"][0] and v["stiffer"][0], v
+    passed, results = v["refused step"]
+    assert not passed
+    kinds = dict(results)
+    assert "fmi2DoStep" in kinds["Error"] and "fmi2Discard" in kinds["Error"], results
+    angle = columns(tmp_path / "out" / "stiffer.csv")["angle"]
+    assert abs(angle[-1] - 0.005) < 1e-6
+
+
+def zip_with(path, members):
+    import zipfile
+    with zipfile.ZipFile(path, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+
+
+def test_bad_fmu_targets_exit_2_before_anything_runs(tmp_path, spring_fmu):
+    """Every unusable target or mismatch is a usage error (exit 2) naming what is wrong: a
+    missing file, a file that is not a zip, FMI 3.0, Model Exchange only, an entry leaving the
+    archive, no Linux binary; then, on a good FMU, a signal, an input or a parameter it does not
+    have, and a setting of the wrong type (file:line: field)."""
+    import zipfile
+    fmu, env = spring_fmu
+    md = zipfile.ZipFile(fmu).read("modelDescription.xml").decode()
+    sc = tmp_path / "spring.toml"
+    sc.write_text(SPRING_SCENARIO)
+    (tmp_path / "junk.fmu").write_text("not a zip")
+    zip_with(tmp_path / "fmi3.fmu", {"modelDescription.xml": md.replace('fmiVersion="2.0"', 'fmiVersion="3.0"')})
+    zip_with(tmp_path / "me.fmu", {"modelDescription.xml": md.replace("CoSimulation", "ModelExchange")})
+    zip_with(tmp_path / "slip.fmu", {"modelDescription.xml": md, "../../evil.txt": "x"})
+    zip_with(tmp_path / "nobin.fmu", {"modelDescription.xml": md})
+    cases = [
+        (tmp_path / "missing.fmu", "No such file"),
+        (tmp_path / "junk.fmu", "not a zip archive"),
+        (tmp_path / "fmi3.fmu", 'fmiVersion "3.0"'),
+        (tmp_path / "me.fmu", "no <CoSimulation> element"),
+        (tmp_path / "slip.fmu", "leaves the archive's directory"),
+        (tmp_path / "nobin.fmu", "binaries/linux64/Spring.so: not in the archive"),
+    ]
+    for path, why in cases:
+        r = subprocess.run([CLI, "scenario", "run", str(sc), "--target", f"fmu:{path}", "--quiet"],
+                           capture_output=True, text=True, env=env, timeout=120)
+        assert r.returncode == 2 and why in r.stderr and "--target" in r.stderr, (path, r.stderr)
+    assert not (tmp_path.parent / "evil.txt").exists() and not Path("/tmp/evil.txt").exists()
+    for old, new, where in [
+        ('record = ["angle", "speed"]', 'record = ["angle", "dte"]', ':6: case[1].record[2]: unknown signal "dte"'),
+        ('signal = "torque", kind = "step"', 'signal = "angle", kind = "step"', ':7: case[1].input[1].signal: "angle" is not an input'),
+        ("set = { k = 1000 }", "set = { spring_rate = 1000 }", ':25: case[3].set.spring_rate: '),
+        ("set = { k = 1000 }", 'set = { k = "stiff" }', ':25: case[3].set.k: expects a number (Real), not the string "stiff"'),
+    ]:
+        bad = tmp_path / "bad.toml"
+        bad.write_text(SPRING_SCENARIO.replace(old, new))
+        report = tmp_path / "bad.xml"
+        r = subprocess.run([CLI, "scenario", "run", str(bad), "--target", f"fmu:{fmu}", "--junit", str(report),
+                            "--quiet"], capture_output=True, text=True, env=env, timeout=120)
+        assert r.returncode == 2 and f"{bad}{where}" in r.stderr, (where, r.stderr)
+        assert "spring_rate" not in new or 'has no parameter "spring_rate"; parameters: k, c, j' in r.stderr
+        assert not report.exists()
+    for target in ("ros", "fmu:", "gazebo"):
+        r = run(sc, "--target", target)
+        assert r.returncode == 2 and "--target" in r.stderr, r.stderr
+
+
+def test_shipped_scenarios_check_against_the_fmus():
+    """`scenario check --target fmu:...` validates a file against an FMU's variables."""
+    for f, fmu in [("phasing-acceptance", GEARPAIR), ("two-stage-train", GEARTRAIN)]:
+        out = subprocess.run([CLI, "scenario", "check", str(EXAMPLES / f"{f}.toml"), "--target", f"fmu:{fmu}"],
+                             capture_output=True, text=True)
+        assert out.returncode == 0 and f"valid for {fmu}" in out.stdout, out.stderr
+    out = subprocess.run([CLI, "scenario", "check", str(EXAMPLES / "two-stage-train.toml"), "--target",
+                          f"fmu:{GEARPAIR}"], capture_output=True, text=True)
+    assert out.returncode == 2 and "unknown signal" in out.stderr
