@@ -429,6 +429,97 @@ pub fn trace_figure<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A run-up's (or coast-down's) order map: the amplitude of each order (evenly spaced from 0
+/// to `max_order`, one row each) per block of the track against the block's mean speed, in dB
+/// below the map's peak, with the mesh orders as faint lines; NaN amplitudes (orders not
+/// resolved) are grey.
+pub fn runup_waterfall<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    track: &gearphase::scenario::runup::OrderTrack,
+    max_order: f64,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, (FONT, 20)).map_err(err)?;
+    let (map_area, bar_area) = root.split_horizontally(root.dim_in_pixel().0 - 110);
+    let rpm = &track.rpm;
+    let n = rpm.len();
+    // Each block spans half-way to its neighbours (speeds rise in a run-up, fall in a
+    // coast-down).
+    let edge = |k: usize| -> f64 {
+        if k == 0 {
+            rpm[0] - (rpm[1] - rpm[0]) / 2.0
+        } else if k == n {
+            rpm[n - 1] + (rpm[n - 1] - rpm[n - 2]) / 2.0
+        } else {
+            (rpm[k - 1] + rpm[k]) / 2.0
+        }
+    };
+    let (lo, hi) = (edge(0).min(edge(n)), edge(0).max(edge(n)));
+    let peak = track
+        .amplitude
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|a| a.is_finite())
+        .fold(0.0, f64::max)
+        .max(1e-30);
+    let floor = peak * 1e-4;
+    let mut chart = frame(
+        &map_area,
+        &Frame {
+            margin: 10,
+            x_area: 40,
+            x_desc: "input speed (rpm)",
+            y_desc: "mesh order (f / f_m)",
+            text: 13,
+            whole_x: true,
+            grid: Grid::None,
+            ..Frame::default()
+        },
+        lo..hi,
+        0.0..max_order,
+    )?;
+    let db = |a: f64| (a.max(floor) / peak).log10() * 20.0;
+    let rows = track.orders.len().max(1);
+    let dh = max_order / rows as f64;
+    chart
+        .draw_series((0..n).flat_map(|k| {
+            let (x0, x1) = (edge(k), edge(k + 1));
+            track.amplitude[k].iter().enumerate().map(move |(i, a)| {
+                // An order the track could not resolve (NaN) is grey.
+                let col = if a.is_nan() {
+                    RGBColor(215, 215, 215)
+                } else {
+                    ViridisRGB::get_color_normalized(db(*a), -80.0, 0.0)
+                };
+                Rectangle::new(
+                    [(x0, i as f64 * dh), (x1, (i + 1) as f64 * dh)],
+                    col.filled(),
+                )
+            })
+        }))
+        .map_err(err)?;
+    for q in 1..max_order.ceil() as usize {
+        chart
+            .draw_series(LineSeries::new(
+                vec![(lo, q as f64), (hi, q as f64)],
+                WHITE.mix(0.35),
+            ))
+            .map_err(err)?;
+    }
+    let mut bar = colour_bar(&bar_area, "dB re peak", 45, -80.0..0.0)?;
+    bar.draw_series((0..80).map(|i| {
+        let v = -80.0 + i as f64;
+        Rectangle::new(
+            [(0.0, v), (1.0, v + 1.0)],
+            ViridisRGB::get_color_normalized(v, -80.0, 0.0).filled(),
+        )
+    }))
+    .map_err(err)?;
+    Ok(())
+}
+
 /// DTE spectrum vs speed of the up sweep: log amplitude colour map, mesh orders on the y
 /// axis, and the natural frequency line f = f_n (order f_n / f_m) dashed.
 pub fn waterfall_figure<DB: DrawingBackend>(

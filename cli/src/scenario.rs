@@ -176,30 +176,66 @@ pub fn load_for(path: &Path, vocab: Option<&scenario::Vocabulary>) -> anyhow::Re
     Ok(Scenario::parse_for(&text, &origin, &read, vocab)?)
 }
 
-/// A run-up or coast-down case's order track of the DTE (`CASE_orders.csv`: rpm, the AC RMS
-/// and orders 0.5, 1, 2 and 3 per block of 20 mesh cycles), when the DTE is recorded.
+/// The DTE a run-up's order track follows, and its mesh's teeth per input revolution: the
+/// pair's `dte` (the pinion's teeth), or the first recorded `<mesh>.dte` of a train (its
+/// driver's teeth times the driver's speed ratio to the input).
+fn runup_dte(c: &scenario::Case) -> Option<(String, f64)> {
+    match &c.train {
+        None => c
+            .record
+            .iter()
+            .any(|x| x == "dte")
+            .then(|| ("dte".to_string(), c.config.gear.teeth_pinion as f64)),
+        Some(t) => {
+            let ratios = t.train.ratios().ok()?;
+            (0..t.train.mesh.len()).find_map(|g| {
+                let name = format!(
+                    "{}.dte",
+                    gearphase::train::identifier(&t.train.mesh_name(g))
+                );
+                let m = &t.train.mesh[g];
+                let driver = t.train.body_index(&m.driver)?;
+                c.record
+                    .contains(&name)
+                    .then(|| (name, m.gear.teeth_pinion as f64 * ratios[driver]))
+            })
+        }
+    }
+}
+
+/// Orders of a run-up's waterfall map: 0 to 4 in steps of one block's resolution.
+const WATERFALL_ORDERS: usize = 80;
+
+/// A run-up or coast-down case's order track of its DTE (`CASE_orders.csv`: rpm, the AC RMS
+/// and orders 0.5, 1, 2 and 3 per block of 20 mesh cycles) and its waterfall map
+/// (`CASE_waterfall.png`/`.svg`: orders 0 to 4 against speed, those above the sampling's
+/// Nyquist frequency left grey), when a DTE is recorded and the input speed ramps.
 fn write_orders(dir: &Path, stem: &str, c: &scenario::Case, r: &CaseRun) -> anyhow::Result<()> {
     let ramped = c
         .inputs
         .iter()
         .any(|(n, t)| n == "input_speed" && matches!(t, scenario::Timeline::Ramp { .. }));
+    let Some((dte, teeth)) = runup_dte(c) else {
+        return Ok(());
+    };
     let (Some(it), Some(ix), Some(iw)) = (
         r.columns.iter().position(|x| x == "time"),
-        r.columns.iter().position(|x| x == "dte"),
+        r.columns.iter().position(|x| *x == dte),
         r.columns.iter().position(|x| x == "input_speed"),
     ) else {
         return Ok(());
     };
-    if !ramped || !c.record.iter().any(|x| x == "dte") {
+    if !ramped {
         return Ok(());
     }
     let col = |i: usize| r.rows.iter().map(|row| row[i]).collect::<Vec<f64>>();
+    let (time, x, speed) = (col(it), col(ix), col(iw));
     let orders = [0.5, 1.0, 2.0, 3.0];
     let tr = scenario::runup::order_track(
-        &col(it),
-        &col(ix),
-        &col(iw),
-        c.config.gear.teeth_pinion as f64,
+        &time,
+        &x,
+        &speed,
+        teeth,
         &orders,
         scenario::runup::BLOCK_CYCLES,
     );
@@ -220,6 +256,35 @@ fn write_orders(dir: &Path, stem: &str, c: &scenario::Case, r: &CaseRun) -> anyh
         w.write_record(rec)?;
     }
     w.flush()?;
+    let fine: Vec<f64> = (0..WATERFALL_ORDERS)
+        .map(|i| (i as f64 + 0.5) * 4.0 / WATERFALL_ORDERS as f64)
+        .collect();
+    let mut map = scenario::runup::order_track(
+        &time,
+        &x,
+        &speed,
+        teeth,
+        &fine,
+        scenario::runup::BLOCK_CYCLES,
+    );
+    // Orders above the sampling's Nyquist frequency are aliases: left out of the map.
+    let dt = c.step_s;
+    for (rpm, amps) in map.rpm.iter().zip(map.amplitude.iter_mut()) {
+        let fm = teeth * rpm / 60.0;
+        for (q, a) in fine.iter().zip(amps.iter_mut()) {
+            if q * fm > 0.5 / dt {
+                *a = f64::NAN;
+            }
+        }
+    }
+    if map.rpm.len() >= 2 {
+        let title = format!("{}: {dte} orders over the run", c.name);
+        crate::render!(
+            &dir.join(format!("{stem}_waterfall")),
+            (1100, 600),
+            |root| plot::runup_waterfall(&root, &title, &map, 4.0)
+        )?;
+    }
     Ok(())
 }
 

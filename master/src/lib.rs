@@ -11,6 +11,7 @@
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 pub mod scenario;
@@ -288,18 +289,24 @@ extern "C" {
     fn free(p: *mut c_void);
 }
 
-/// What an instance's FMU logged: the latest lines and how many were dropped.
+/// What an instance's FMU logged: the latest lines, how many were dropped, and how many came
+/// since the last call that reported them (read without the lock on the fast path).
 #[derive(Debug, Default)]
 struct Log {
+    lines: Mutex<Lines>,
+    since_call: AtomicUsize,
+}
+
+#[derive(Debug, Default)]
+struct Lines {
     lines: std::collections::VecDeque<String>,
-    since_call: usize,
     dropped: u64,
 }
 
 /// The Rust side of the logger (called by `src/logger.c` with the formatted message).
 ///
 /// # Safety
-/// `env` is the instance's `Mutex<Log>` (the only environment the master gives an FMU); the
+/// `env` is the instance's `Log` (the only environment the master gives an FMU); the
 /// strings are NUL-terminated or null.
 #[no_mangle]
 pub unsafe extern "C" fn gearphase_master_log_sink(
@@ -322,21 +329,21 @@ pub unsafe extern "C" fn gearphase_master_log_sink(
                 unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
             }
         };
-        // SAFETY: env points to the Mutex<Log> the instance owns for its whole life.
-        let log = unsafe { &*(env as *const Mutex<Log>) };
+        // SAFETY: env points to the Log the instance owns for its whole life.
+        let log = unsafe { &*(env as *const Log) };
         let line = format!(
             "[{} {}] {}",
             status_name(status),
             text(category),
             text(message)
         );
-        if let Ok(mut l) = log.lock() {
+        if let Ok(mut l) = log.lines.lock() {
             if l.lines.len() == MAX_LOG_LINES {
                 l.lines.pop_front();
                 l.dropped += 1;
             }
             l.lines.push_back(line);
-            l.since_call += 1;
+            log.since_call.fetch_add(1, Ordering::Relaxed);
         }
     });
 }
@@ -519,13 +526,13 @@ impl Fmu {
 
     /// A new Co-Simulation instance called `name`, with debug logging `logging`.
     pub fn instantiate(&self, name: &str, logging: bool) -> Result<Instance, Error> {
-        let log = Box::new(Mutex::new(Log::default()));
+        let log = Box::new(Log::default());
         let callbacks = Box::new(Callbacks {
             logger: gearphase_master_logger,
             allocate: calloc,
             free,
             step_finished: None,
-            env: &*log as *const Mutex<Log> as *mut c_void,
+            env: &*log as *const Log as *mut c_void,
         });
         let cname = CString::new(name.replace('\0', " ")).unwrap_or_default();
         let guid = CString::new(self.md.guid.replace('\0', " ")).unwrap_or_default();
@@ -567,7 +574,7 @@ impl Fmu {
 pub struct Instance {
     api: Arc<Api>,
     c: *mut c_void,
-    log: Box<Mutex<Log>>,
+    log: Box<Log>,
     _callbacks: Box<Callbacks>,
     _name: CString,
     initialized: bool,
@@ -581,18 +588,21 @@ unsafe impl Send for Instance {}
 impl Instance {
     /// What the FMU logged since the last call that reported it.
     fn take_log(&mut self) -> Vec<String> {
-        let Ok(mut l) = self.log.lock() else {
+        let n = self.log.since_call.swap(0, Ordering::Relaxed);
+        if n == 0 {
+            return Vec::new();
+        }
+        let Ok(l) = self.log.lines.lock() else {
             return Vec::new();
         };
-        let n = l.since_call.min(l.lines.len());
-        l.since_call = 0;
-        let k = l.lines.len() - n;
+        let k = l.lines.len() - n.min(l.lines.len());
         l.lines.iter().skip(k).cloned().collect()
     }
 
     /// Everything the FMU logged that is kept ([`MAX_LOG_LINES`] at most).
     pub fn log(&self) -> Vec<String> {
         self.log
+            .lines
             .lock()
             .map(|l| l.lines.iter().cloned().collect())
             .unwrap_or_default()
@@ -600,9 +610,7 @@ impl Instance {
 
     fn check(&mut self, call: impl FnOnce() -> String, s: c_int) -> Result<(), Error> {
         if s == 0 || s == 1 {
-            if let Ok(mut l) = self.log.lock() {
-                l.since_call = 0;
-            }
+            self.log.since_call.store(0, Ordering::Relaxed);
             return Ok(());
         }
         Err(Error::Call {
