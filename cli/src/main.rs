@@ -490,9 +490,9 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
     /// and a JUnit XML report. Exit status 0 when every case passes, 1 when any fails, 2 for a
     /// bad scenario (named by file, line and field before anything runs).
     #[command(after_help = "\
-A scenario file is TOML: an optional [model] (config = \"pair.toml\", relative to the file, and
-set = { \"mesh.gear\" = \"phasing\" }: schema paths as `gearphase params` lists them), then
-[[case]] tables: name, duration_s, optional step_s (inputs applied and samples taken every
+A scenario file is TOML: an optional [model] (config = \"pair.toml\" or train = \"gearbox.toml\",
+relative to the file, and set = { \"mesh.gear\" = \"phasing\" }: schema paths as `gearphase
+params` lists them), then [[case]] tables: name, duration_s, optional step_s (inputs applied and samples taken every
 step_s, a whole number of solver steps), record = [signals], set = { overrides }, input = [
 { signal, kind, ... } ] and assert = [ { signal, stat, window = [t0, t1], then expected with
 tolerance and/or rel_tolerance, or min and/or max } ].
@@ -502,12 +502,20 @@ coastdown for input_speed (from_rpm, to in rpm, rate_rpm_s, optional t0_s).
 Signals: dte, dte_velocity, mesh_force, mesh_stiffness, contact_state, mesh_phase and the
 inputs. Stats: max, min, mean, rms, ac_rms, p2p, dominant_order, contact_loss_fraction,
 settling_time (band = [low, high]), no_divergence, jump_rpm (the speed where a run-up's
-response jumps; --out then also writes CASE_orders.csv), and reference: inside the tube around a
-CSV's column (file = \"ref.csv\", column, tolerance and/or rel_tolerance, time_shift_s), as the
-FMI cross-check's comparison has it.
+response jumps; --out then also writes CASE_orders.csv and a CASE_waterfall.png order map), and
+reference: inside the tube around a CSV's column (file = \"ref.csv\", column, tolerance and/or
+rel_tolerance, time_shift_s), as the FMI cross-check's comparison has it.
+A train model's signals are named as GearTrain.fmu names them: input_speed and <body>.torque in;
+<mesh>.dte (.dte_velocity, .mesh_force, .mesh_stiffness, .contact_state), <shaft>.torque,
+<body>.angle and <body>.speed out (names with spaces as identifiers: stage_1.dte).
+Targets: core (the in-process model), or fmu:PATH.fmu: any FMI 2.0 Co-Simulation FMU for Linux
+x86-64, whose variables are then the inputs, signals and set names (each setting checked
+against its variable's type before anything runs); a call the FMU refuses is its case's error.
 
-Example: gearphase scenario run examples/scenarios/phasing-acceptance.toml --junit report.xml \\
-                                --out scenario-out")]
+Examples: gearphase scenario run examples/scenarios/phasing-acceptance.toml --junit report.xml \\
+                                 --out scenario-out
+          gearphase scenario run examples/scenarios/two-stage-train.toml \\
+                                 --target fmu:target/fmu/GearTrain.fmu")]
     Scenario {
         #[command(subcommand)]
         action: ScenarioAction,
