@@ -490,12 +490,13 @@ Example: gearphase design --cr-sum 3.0 --cr1 1.0:1.5:0.05 --offset 0:0.95:0.05 \
     /// and a JUnit XML report. Exit status 0 when every case passes, 1 when any fails, 2 for a
     /// bad scenario (named by file, line and field before anything runs).
     #[command(after_help = "\
-A scenario file is TOML: an optional [model] (config = \"pair.toml\" or train = \"gearbox.toml\",
-relative to the file, and set = { \"mesh.gear\" = \"phasing\" }: schema paths as `gearphase
-params` lists them), then [[case]] tables: name, duration_s, optional step_s (inputs applied and samples taken every
-step_s, a whole number of solver steps), record = [signals], set = { overrides }, input = [
-{ signal, kind, ... } ] and assert = [ { signal, stat, window = [t0, t1], then expected with
-tolerance and/or rel_tolerance, or min and/or max } ].
+A scenario file is TOML: an optional [model] (config = \"pair.toml\" or train =
+\"gearbox.toml\", relative to the file, and set = { \"mesh.gear\" = \"phasing\" }: schema paths
+as `gearphase params` lists them), then [[case]] tables: name, duration_s, optional step_s
+(inputs applied and samples taken every step_s, a whole number of solver steps), record =
+[signals], set = { overrides }, input = [ { signal, kind, ... } ] and assert = [ { signal,
+stat, window = [t0, t1], then expected with tolerance and/or rel_tolerance, or min and/or
+max } ].
 Inputs: input_speed (rad/s), input_torque, load_torque (N m). Kinds: hold (value), step (t_s,
 before, after), ramp (t0_s, t1_s, from, to), table (points = [[t, v], ...]), runup and
 coastdown for input_speed (from_rpm, to in rpm, rate_rpm_s, optional t0_s).
