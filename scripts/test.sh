@@ -42,11 +42,11 @@ if [[ ! -x $venv/bin/python ]] || ! $venv/bin/python -c "import fmpy, numpy, pyt
   "$venv/bin/pip" install --quiet --disable-pip-version-check -r tests/python/requirements.txt
 fi
 GEARPAIR_FMU=target/fmu/GearPair.fmu GEARPHASE_BIN=target/debug/gearphase \
-  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python --ignore tests/python/test_ros.py --ignore tests/python/test_ros_sim.py 2>&1 | tee -a "$log"
+  "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python --ignore tests/python/test_ros.py --ignore tests/python/test_ros_sim.py --ignore tests/python/test_scenario_ros.py 2>&1 | tee -a "$log"
 
 echo "== ROS 2 node against cyclonedds and rosbags (private network namespace)"
 GEARPHASE_ROS_NODE=target/debug/gear_pair_node GEARPHASE_BIN=target/debug/gearphase \
-  scripts/netns-run "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python/test_ros.py tests/python/test_ros_sim.py 2>&1 | tee -a "$log"
+  scripts/netns-run "$venv/bin/python" -m pytest -q -p no:cacheprovider tests/python/test_ros.py tests/python/test_ros_sim.py tests/python/test_scenario_ros.py 2>&1 | tee -a "$log"
 
 # One closing line for the whole run (cargo prints one per test binary, pytest one).
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }

@@ -940,12 +940,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 quiet,
             ),
             ScenarioAction::Check { file, target } => {
-                let fmu = scenario::open_target(&target)?;
-                let sc = scenario::load_for_target(&file, fmu.as_ref())?;
-                let on = fmu
-                    .as_ref()
-                    .map_or("the core".to_string(), |f| f.path().to_string());
-                println!("{}: {} cases, valid for {on}", sc.origin, sc.cases.len());
+                let tg = scenario::open_target(&target)?;
+                let sc = scenario::load_for_target(&file, &tg)?;
+                println!(
+                    "{}: {} cases, valid for {}",
+                    sc.origin,
+                    sc.cases.len(),
+                    tg.describe()
+                );
                 Ok(())
             }
         },

@@ -40,9 +40,9 @@ pub fn run_command(
     jobs: Option<usize>,
     quiet: bool,
 ) -> anyhow::Result<()> {
-    let fmu = open_target(target)?;
-    let sc = load_for_target(file, fmu.as_ref())?;
-    if let Some(f) = &fmu {
+    let tg = open_target(target)?;
+    let sc = load_for_target(file, &tg)?;
+    if let RunTarget::Fmu(f) = &tg {
         if !quiet && sc.cases.iter().any(|c| c.train.is_some()) {
             eprintln!(
                 "note: {} is the model: the scenario's model.train applies to --target core",
@@ -50,9 +50,11 @@ pub fn run_command(
             );
         }
     }
-    // An FMU that may be instantiated only once per process runs its cases one at a time.
-    let jobs = match &fmu {
-        Some(f) if f.model_description().once_per_process => Some(1),
+    // An FMU that may be instantiated only once per process runs its cases one at a time, and
+    // so do the node's (one node process and DDS participant each).
+    let jobs = match &tg {
+        RunTarget::Fmu(f) if f.model_description().once_per_process => Some(1),
+        RunTarget::Ros(_) => Some(jobs.unwrap_or(1)),
         _ => jobs,
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -64,11 +66,13 @@ pub fn run_command(
     let outcomes: Vec<Outcome> = pool.install(|| {
         sc.cases
             .par_iter()
-            .map(|c| {
+            .enumerate()
+            .map(|(i, c)| {
                 let t = Instant::now();
-                let run = match &fmu {
-                    None => scenario::run(c),
-                    Some(f) => gearphase_master::scenario::run(f, c),
+                let run = match &tg {
+                    RunTarget::Core => scenario::run(c),
+                    RunTarget::Fmu(f) => gearphase_master::scenario::run(f, c),
+                    RunTarget::Ros(o) => gearphase_ros::scenario::run(o, c, i),
                 };
                 pb.inc(1);
                 Outcome {
@@ -119,31 +123,87 @@ pub enum BadTarget {
     Fmu(gearphase_master::Error),
 }
 
-/// The FMU of `--target fmu:PATH`, none for `core`; anything else is a usage error.
-pub fn open_target(target: &str) -> anyhow::Result<Option<gearphase_master::Fmu>> {
-    match target.split_once(':') {
-        _ if target == "core" => Ok(None),
-        Some(("fmu", path)) if !path.is_empty() => Ok(Some(
-            gearphase_master::Fmu::open(Path::new(path)).map_err(BadTarget::Fmu)?,
-        )),
-        _ => Err(gearphase::ConfigError::out_of_range(
-            "--target",
-            format!("{target:?}"),
-            "core or fmu:PATH.fmu (the ROS target is not available yet)",
-        )
-        .into()),
+/// A scenario target.
+pub enum RunTarget {
+    /// The in-process core.
+    Core,
+    /// An FMU.
+    Fmu(gearphase_master::Fmu),
+    /// gear_pair_node over DDS.
+    Ros(gearphase_ros::scenario::RosOptions),
+}
+
+impl RunTarget {
+    fn vocabulary(&self) -> Option<scenario::Vocabulary> {
+        match self {
+            RunTarget::Core => None,
+            RunTarget::Fmu(f) => Some(gearphase_master::scenario::vocabulary(f)),
+            RunTarget::Ros(_) => Some(gearphase_ros::scenario::vocabulary()),
+        }
+    }
+
+    /// What it is, for messages.
+    pub fn describe(&self) -> String {
+        match self {
+            RunTarget::Core => "the core".into(),
+            RunTarget::Fmu(f) => f.path().to_string(),
+            RunTarget::Ros(o) => format!("gear_pair_node ({})", o.node_exe.display()),
+        }
     }
 }
 
-/// Reads and validates a scenario file for the core or for `fmu`: its inputs, signals and
-/// settings by the FMU's variables, and every setting's value against its variable's type.
-pub fn load_for_target(
-    path: &Path,
-    fmu: Option<&gearphase_master::Fmu>,
-) -> anyhow::Result<Scenario> {
-    let vocab = fmu.map(gearphase_master::scenario::vocabulary);
+/// The target of `--target`: `core`, `fmu:PATH.fmu`, `ros` (gear_pair_node beside this
+/// program or in `GEARPHASE_ROS_NODE`) or `ros:PATH` (that node executable); anything else is a
+/// usage error.
+pub fn open_target(target: &str) -> anyhow::Result<RunTarget> {
+    let bad = |why: &str| -> anyhow::Error {
+        gearphase::ConfigError::out_of_range("--target", format!("{target:?}"), why).into()
+    };
+    let ros = |exe: PathBuf| -> anyhow::Result<RunTarget> {
+        if !exe.is_file() {
+            return Err(bad(&format!("{} is not a file", exe.display())));
+        }
+        let domain = match std::env::var("ROS_DOMAIN_ID") {
+            Err(_) => 0,
+            Ok(v) => v
+                .trim()
+                .parse::<u16>()
+                .ok()
+                .filter(|d| *d <= 232)
+                .ok_or_else(|| bad(&format!("ROS_DOMAIN_ID = {v:?} is not a domain (0 to 232)")))?,
+        };
+        Ok(RunTarget::Ros(gearphase_ros::scenario::RosOptions {
+            node_exe: exe,
+            domain,
+        }))
+    };
+    match target.split_once(':') {
+        _ if target == "core" => Ok(RunTarget::Core),
+        _ if target == "ros" => {
+            let me = std::env::current_exe().context("locating this program")?;
+            match gearphase_ros::scenario::find_node(&me) {
+                Some(p) => ros(p),
+                None => Err(bad(
+                    "ros needs gear_pair_node beside gearphase (cargo build -p gearphase-ros) \
+                     or its path in GEARPHASE_ROS_NODE, or ros:PATH",
+                )),
+            }
+        }
+        Some(("ros", path)) if !path.is_empty() => ros(PathBuf::from(path)),
+        Some(("fmu", path)) if !path.is_empty() => Ok(RunTarget::Fmu(
+            gearphase_master::Fmu::open(Path::new(path)).map_err(BadTarget::Fmu)?,
+        )),
+        _ => Err(bad("core, fmu:PATH.fmu, ros or ros:PATH_TO_NODE")),
+    }
+}
+
+/// Reads and validates a scenario file for `target`: an FMU's inputs, signals and settings by
+/// its variables (every setting's value against its variable's type), the node's by what it
+/// subscribes and publishes.
+pub fn load_for_target(path: &Path, target: &RunTarget) -> anyhow::Result<Scenario> {
+    let vocab = target.vocabulary();
     let sc = load_for(path, vocab.as_ref())?;
-    if let Some(f) = fmu {
+    if let RunTarget::Fmu(f) = target {
         gearphase_master::scenario::check_settings(f, &sc)?;
     }
     Ok(sc)

@@ -25,6 +25,23 @@ impl NodeProcess {
         Ok(NodeProcess { child })
     }
 
+    /// Starts `exe --ros-args ARGS...` with its standard output discarded (its log lines) and
+    /// its standard error passed through (why it refused to start).
+    pub fn spawn_quiet(exe: &str, ros_args: &[&str]) -> std::io::Result<NodeProcess> {
+        let child = Command::new(exe)
+            .arg("--ros-args")
+            .args(ros_args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()?;
+        Ok(NodeProcess { child })
+    }
+
+    /// Whether the process has exited.
+    pub fn exited(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(Some(_)))
+    }
+
     /// Starts `program ARGS...` (e.g. the node under `taskset`), output passed through.
     pub fn spawn_command(program: &str, args: &[&str]) -> std::io::Result<NodeProcess> {
         let child = Command::new(program)
@@ -195,11 +212,15 @@ pub struct SimClient {
 impl SimClient {
     /// Clients of the services of the node `fqn` (e.g. `/gear_pair`), on the peer's node.
     pub fn new(peer: &mut Peer, fqn: &str) -> Result<SimClient, String> {
+        Self::on_node(&mut peer.node, fqn)
+    }
+
+    /// Clients of the services of the node `fqn`, on `node`.
+    pub fn on_node(n: &mut Node, fqn: &str) -> Result<SimClient, String> {
         let qos = crate::node::command_qos();
         let ty = |t: &str| ros2_client::ServiceTypeName::new("simulation_interfaces", t);
         let name = |s: &str| Name::new(fqn, s).map_err(|e| format!("{fqn}/{s}: {e:?}"));
         let m = ros2_client::ServiceMapping::Enhanced;
-        let n = &mut peer.node;
         let e = |e| format!("{e:?}");
         Ok(SimClient {
             get_state: n

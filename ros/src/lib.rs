@@ -25,6 +25,7 @@ pub mod msg;
 pub mod node;
 pub mod params;
 pub mod plant;
+pub mod scenario;
 pub mod simctl;
 pub mod train_plant;
 
