@@ -129,10 +129,15 @@ enum ScenarioAction {
         /// Scenario file (TOML).
         #[arg(value_name = "FILE.toml")]
         file: PathBuf,
-        /// What runs the cases: core (the in-process model) or fmu:PATH.fmu (any FMI 2.0
+        /// What runs the cases: core (the in-process model), fmu:PATH.fmu (any FMI 2.0
         /// Co-Simulation FMU for Linux x86-64: inputs, signals and `set` names are then its
-        /// variables' names, checked before anything runs).
-        #[arg(long, default_value = "core", value_name = "core|fmu:PATH.fmu")]
+        /// variables' names, checked before anything runs) or ros[:PATH] (gear_pair_node over
+        /// DDS, one paused node per case).
+        #[arg(
+            long,
+            default_value = "core",
+            value_name = "core|fmu:PATH.fmu|ros[:PATH]"
+        )]
         target: String,
         /// JUnit XML report.
         #[arg(long, value_name = "FILE.xml")]
@@ -155,8 +160,13 @@ enum ScenarioAction {
         /// Scenario file (TOML).
         #[arg(value_name = "FILE.toml")]
         file: PathBuf,
-        /// The target to validate it for: core, or fmu:PATH.fmu (its variables' names).
-        #[arg(long, default_value = "core", value_name = "core|fmu:PATH.fmu")]
+        /// The target to validate it for: core, fmu:PATH.fmu (its variables' names) or
+        /// ros[:PATH] (what gear_pair_node subscribes and publishes).
+        #[arg(
+            long,
+            default_value = "core",
+            value_name = "core|fmu:PATH.fmu|ros[:PATH]"
+        )]
         target: String,
     },
 }
@@ -509,9 +519,13 @@ rel_tolerance, time_shift_s), as the FMI cross-check's comparison has it.
 A train model's signals are named as GearTrain.fmu names them: input_speed and <body>.torque in;
 <mesh>.dte (.dte_velocity, .mesh_force, .mesh_stiffness, .contact_state), <shaft>.torque,
 <body>.angle and <body>.speed out (names with spaces as identifiers: stage_1.dte).
-Targets: core (the in-process model), or fmu:PATH.fmu: any FMI 2.0 Co-Simulation FMU for Linux
+Targets: core (the in-process model); fmu:PATH.fmu: any FMI 2.0 Co-Simulation FMU for Linux
 x86-64, whose variables are then the inputs, signals and set names (each setting checked
-against its variable's type before anything runs); a call the FMU refuses is its case's error.
+against its variable's type before anything runs), a call the FMU refuses is its case's error;
+ros (gear_pair_node beside gearphase, or GEARPHASE_ROS_NODE) or ros:PATH: a paused node process
+per case, commanded on its topics and stepped through ~/step_simulation over DDS in domain
+ROS_DOMAIN_ID (run it inside the network namespace the DDS traffic belongs in); signals dte,
+mesh_force and contact_state.
 
 Examples: gearphase scenario run examples/scenarios/phasing-acceptance.toml --junit report.xml \\
                                  --out scenario-out

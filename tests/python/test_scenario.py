@@ -141,17 +141,22 @@ assert = [{{ signal = "dte", stat = "reference", file = "{ref}", tolerance = 1e-
 
 def test_run_up_rates_jump_where_the_sweep_does(tmp_path):
     """examples/scenarios/runup-rates.toml: run-ups at 100 to 3000 rpm/s jump onto the primary
-    resonance within a block of where the 10-rpm up sweep does (2660-2670 rpm)."""
+    resonance within a block of where the 10-rpm up sweep does (2660-2670 rpm), and coast-downs
+    at 100 to 1000 rpm/s drop off it within a block of where the down sweep does (1480-1490
+    rpm); a coast-down's order track has falling speeds."""
     out = tmp_path / "runs"
     r = run(EXAMPLES / "runup-rates.toml", "--out", out)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "4 cases: 4 passed" in r.stdout
+    assert "7 cases: 7 passed" in r.stdout
     # The order track: speeds rising from 2400 to 3000 rpm, order 1 dominating the AC RMS.
     rows = (out / "run-up_100_rpm_per_s_orders.csv").read_text().splitlines()
     assert rows[0] == "rpm,dte_ac_rms_m,order_0.5_m,order_1_m,order_2_m,order_3_m"
     vals = [[float(v) for v in line.split(",")] for line in rows[1:]]
     assert 2400 <= vals[0][0] < vals[-1][0] <= 3000
     assert all(v[3] > v[4] for v in vals if v[0] > 2700), "order 1 above order 2 on the resonance branch"
+    down = [float(line.split(",")[0]) for line in (out / "coast-down_300_rpm_per_s_orders.csv").read_text().splitlines()[1:]]
+    assert down[0] > 2900 and down[-1] < 1300 and all(b <= a + 1e-9 for a, b in zip(down, down[1:]))
+    assert (out / "coast-down_300_rpm_per_s_waterfall.png").stat().st_size > 1000
 
 
 def test_every_shipped_scenario_is_valid():
@@ -167,11 +172,11 @@ GEARTRAIN = GEARPAIR.with_name("GearTrain.fmu")
 
 
 def columns(path):
-    """A per-case CSV as {column: list of floats}."""
-    lines = path.read_text().splitlines()
-    names = lines[0].split(",")
-    rows = [[float(v) for v in line.split(",")] for line in lines[1:]]
-    return {n: [r[i] for r in rows] for i, n in enumerate(names)}
+    """A per-case CSV as {column: numpy array}."""
+    import numpy as np
+    names = path.read_text().split("\n", 1)[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {n: data[:, i] for i, n in enumerate(names)}
 
 
 def outcomes(report):
@@ -207,8 +212,8 @@ def test_fmu_target_gives_the_cores_verdicts_and_numbers(tmp_path, name, fmu):
         a, b = columns(core_out / f), columns(fmu_out / f)
         assert a.keys() == b.keys() and len(a["time"]) == len(b["time"]) > 1
         for col in a:
-            scale = max(max(abs(v) for v in a[col]), 1e-300)
-            worst = max(abs(x - y) for x, y in zip(a[col], b[col]))
+            scale = max(float(abs(a[col]).max()), 1e-300)
+            worst = float(abs(a[col] - b[col]).max())
             assert worst <= 1e-12 * scale, (f, col, worst, scale)
 
 
@@ -357,7 +362,7 @@ def test_bad_fmu_targets_exit_2_before_anything_runs(tmp_path, spring_fmu):
         assert r.returncode == 2 and f"{bad}{where}" in r.stderr, (where, r.stderr)
         assert "spring_rate" not in new or 'has no parameter "spring_rate"; parameters: k, c, j' in r.stderr
         assert not report.exists()
-    for target in ("ros", "fmu:", "gazebo"):
+    for target in ("fmu:", "gazebo", "ros:", "core:x"):
         r = run(sc, "--target", target)
         assert r.returncode == 2 and "--target" in r.stderr, r.stderr
 

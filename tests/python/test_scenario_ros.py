@@ -18,10 +18,11 @@ def run(*args, timeout=900):
 
 
 def columns(path):
-    lines = path.read_text().splitlines()
-    names = lines[0].split(",")
-    rows = [[float(v) for v in line.split(",")] for line in lines[1:]]
-    return {n: [r[i] for r in rows] for i, n in enumerate(names)}
+    """A per-case CSV as {column: numpy array}."""
+    import numpy as np
+    names = path.read_text().split("\n", 1)[0].split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {n: data[:, i] for i, n in enumerate(names)}
 
 
 def outcomes(report):
@@ -48,8 +49,8 @@ def compare_targets(tmp_path, scenario, *extra):
         a, b = columns(core_out / f), columns(ros_out / f)
         assert a.keys() == b.keys() and len(a["time"]) == len(b["time"]) > 1, f
         for col in a:
-            scale = max(max(abs(v) for v in a[col]), 1e-300)
-            worst = max(abs(x - y) for x, y in zip(a[col], b[col]))
+            scale = max(float(abs(a[col]).max()), 1e-300)
+            worst = float(abs(a[col] - b[col]).max())
             assert worst <= 1e-12 * scale, (f, col, worst, scale)
     return core_v
 
