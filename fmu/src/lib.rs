@@ -9,6 +9,7 @@
 //! - `ffi`: the C ABI, every body inside a panic boundary.
 
 pub mod chain;
+#[cfg(feature = "fmi2-abi")]
 pub mod ffi;
 pub mod instance;
 pub mod plant;

@@ -94,6 +94,11 @@ impl Spec {
         let Some(dir) = uri_path(uri) else {
             return Err(String::new());
         };
+        Self::from_resource_dir(&dir)
+    }
+
+    /// [`Spec::from_resources`] of the resources directory `dir` (FMI 3.0 passes a path).
+    pub fn from_resource_dir(dir: &std::path::Path) -> Result<Spec, String> {
         let file = dir.join("train.toml");
         let Ok(meta) = std::fs::metadata(&file) else {
             return Err(String::new());
