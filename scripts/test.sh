@@ -18,7 +18,7 @@ echo "== docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked --quiet
 echo "== Rust tests"
 # The ABI tests load the shared library itself: build it with the tests' profile first.
-cargo build --locked --profile test --package gearphase-fmu --lib
+cargo build --locked --profile test --package gearphase-fmu --package gearphase-fmu3 --lib
 cargo test --workspace --locked 2>&1 | tee "$log"
 
 echo "== packaging GearPair.fmu"

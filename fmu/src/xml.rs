@@ -10,14 +10,16 @@ use gearphase::schema::{self, Kind as SchemaKind};
 /// The FMU's model identifier (the name of the shared library).
 pub const MODEL_IDENTIFIER: &str = "GearPair";
 
-fn esc(s: &str) -> String {
+/// `s` escaped for an XML attribute.
+pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
+/// 64-bit FNV-1a of `bytes` from `seed`.
+pub fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
     let mut h = seed;
     for &b in bytes {
         h ^= u64::from(b);
@@ -31,7 +33,6 @@ fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
 fn body(spec: &Spec) -> String {
     let params = Params::default();
     let vars = &spec.variables;
-    let used = |t: &str| vars.iter().any(|v| v.enumeration.as_deref() == Some(t));
     let mut s = String::new();
     let _ = write!(
         s,
@@ -62,39 +63,16 @@ fn body(spec: &Spec) -> String {
     }
     s.push_str("  </UnitDefinitions>\n");
     s.push_str("  <TypeDefinitions>\n");
-    for f in schema::FIELDS {
-        if let SchemaKind::Choice(names) = f.kind {
-            if !used(&enumeration_name(f)) {
-                continue;
-            }
-            let _ = writeln!(
-                s,
-                "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>",
-                enumeration_name(f),
-                esc(f.name)
-            );
-            for (i, n) in names.iter().enumerate() {
-                let _ = writeln!(s, "        <Item name=\"{}\" value=\"{}\"/>", esc(n), i + 1);
-            }
-            s.push_str("      </Enumeration>\n    </SimpleType>\n");
+    for (name, description, items) in enumeration_types(spec) {
+        let _ = writeln!(
+            s,
+            "    <SimpleType name=\"{name}\" description=\"{}\">\n      <Enumeration>",
+            esc(&description)
+        );
+        for (i, n) in items.iter().enumerate() {
+            let _ = writeln!(s, "        <Item name=\"{}\" value=\"{}\"/>", esc(n), i + 1);
         }
-    }
-    for f in schema::train::COUPLING {
-        if let SchemaKind::Choice(names) = f.kind {
-            if !used(&crate::vars::coupling_enumeration(f)) {
-                continue;
-            }
-            let _ = writeln!(
-                s,
-                "    <SimpleType name=\"{}\" description=\"coupling.{}\">\n      <Enumeration>",
-                crate::vars::coupling_enumeration(f),
-                esc(f.name)
-            );
-            for (i, n) in names.iter().enumerate() {
-                let _ = writeln!(s, "        <Item name=\"{}\" value=\"{}\"/>", esc(n), i + 1);
-            }
-            s.push_str("      </Enumeration>\n    </SimpleType>\n");
-        }
+        s.push_str("      </Enumeration>\n    </SimpleType>\n");
     }
     s.push_str("  </TypeDefinitions>\n");
     s.push_str("  <LogCategories>\n");
@@ -205,8 +183,13 @@ pub fn guid_of(spec: &Spec) -> String {
     if let Some((_, text)) = &spec.train {
         b.push_str(text);
     }
-    let h1 = fnv1a(0xcbf2_9ce4_8422_2325, b.as_bytes());
-    let h2 = fnv1a(0x8422_2325_cbf2_9ce4, b.as_bytes());
+    uuid_of(&b)
+}
+
+/// A 128-bit hash of `text` formatted as a UUID in braces (GUIDs and instantiation tokens).
+pub fn uuid_of(text: &str) -> String {
+    let h1 = fnv1a(0xcbf2_9ce4_8422_2325, text.as_bytes());
+    let h2 = fnv1a(0x8422_2325_cbf2_9ce4, text.as_bytes());
     format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
         h1 >> 32,
@@ -217,14 +200,9 @@ pub fn guid_of(spec: &Spec) -> String {
     )
 }
 
-/// The complete modelDescription.xml of GearPair.fmu.
-pub fn model_description() -> String {
-    model_description_of(&crate::spec::PAIR)
-}
-
-/// The complete modelDescription.xml of `spec`.
-pub fn model_description_of(spec: &Spec) -> String {
-    let (name, description) = match &spec.train {
+/// The model name and description of `spec`'s FMU.
+pub fn name_and_description(spec: &Spec) -> (String, String) {
+    match &spec.train {
         None => (
             "GearPair".to_string(),
             format!(
@@ -244,7 +222,47 @@ pub fn model_description_of(spec: &Spec) -> String {
                 env!("CARGO_PKG_VERSION")
             ),
         ),
-    };
+    }
+}
+
+/// Every enumeration type the variables of `spec` use: its name, description and items.
+pub fn enumeration_types(spec: &Spec) -> Vec<(String, String, Vec<String>)> {
+    let vars = &spec.variables;
+    let used = |t: &str| vars.iter().any(|v| v.enumeration.as_deref() == Some(t));
+    let mut out = Vec::new();
+    for f in schema::FIELDS {
+        if let SchemaKind::Choice(names) = f.kind {
+            if used(&enumeration_name(f)) {
+                out.push((
+                    enumeration_name(f),
+                    f.name.to_string(),
+                    names.iter().map(|n| n.to_string()).collect(),
+                ));
+            }
+        }
+    }
+    for f in schema::train::COUPLING {
+        if let SchemaKind::Choice(names) = f.kind {
+            if used(&crate::vars::coupling_enumeration(f)) {
+                out.push((
+                    crate::vars::coupling_enumeration(f),
+                    format!("coupling.{}", f.name),
+                    names.iter().map(|n| n.to_string()).collect(),
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// The complete modelDescription.xml of GearPair.fmu.
+pub fn model_description() -> String {
+    model_description_of(&crate::spec::PAIR)
+}
+
+/// The complete modelDescription.xml of `spec`.
+pub fn model_description_of(spec: &Spec) -> String {
+    let (name, description) = name_and_description(spec);
     format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{}\" guid=\"{}\" description=\"{}\" generationTool=\"gearphase\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">\n{}</fmiModelDescription>\n",
         esc(&name),

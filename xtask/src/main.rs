@@ -12,7 +12,7 @@ use std::process::Command;
 use gearphase_fmu::instance::{Instance, Status};
 use gearphase_fmu::vars::{Causality, Kind, VARIABLES};
 
-const USAGE: &str = "usage: cargo xtask fmu [--out PATH] [--train FILE.toml [--name ID]]\n\n  fmu   build the release cdylib and package target/fmu/GearPair.fmu\n        (modelDescription.xml, binaries/linux64/GearPair.so, documentation/,\n        sources/GearPair.h, extra/reference/ with a reference result), then\n        target/fmu/TwoStage.ssp (examples/trains/gearbox.toml as two chained\n        GearPair.fmu stages) and target/fmu/GearTrain.fmu (the same train as one FMU)\n\n  --train FILE.toml   package only the gear train FILE as target/fmu/ID.fmu\n  --name ID           its model identifier (default GearTrain)\n  --out PATH          where the one FMU goes";
+const USAGE: &str = "usage: cargo xtask fmu [--out PATH] [--train FILE.toml [--name ID]]\n\n  fmu   build the release cdylib and package target/fmu/GearPair.fmu\n        (modelDescription.xml, binaries/linux64/GearPair.so, documentation/,\n        sources/GearPair.h, extra/reference/ with a reference result), then\n        target/fmu/TwoStage.ssp (examples/trains/gearbox.toml as two chained\n        GearPair.fmu stages) and target/fmu/GearTrain.fmu (the same train as one FMU);\n        their FMI 3.0 versions go to target/fmu/fmi3/ under the same names\n\n  --train FILE.toml   package only the gear train FILE as target/fmu/ID.fmu (and fmi3/ID.fmu)\n  --name ID           its model identifier (default GearTrain)\n  --out PATH          where the one FMU goes";
 
 fn main() {
     if let Err(e) = run() {
@@ -54,12 +54,19 @@ fn run() -> Result<()> {
     {
         bail!("--name {name:?}: a model identifier is letters, digits and '_', not starting with a digit");
     }
-    let binary = build()?;
+    let binary = build("gearphase-fmu", "libgearphase_fmu.so")?;
+    let binary3 = build("gearphase-fmu3", "libgearphase_fmu3.so")?;
     let dir = target_dir().join("fmu");
     match train {
         Some(file) => {
             let out = out.unwrap_or_else(|| dir.join(format!("{name}.fmu")));
-            train_fmu(&out, &file, &name, &binary)
+            train_fmu(&out, &file, &name, &binary)?;
+            let out3 = out
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join("fmi3")
+                .join(out.file_name().unwrap_or_default());
+            train_fmu3(&out3, &file, &name, &binary3)
         }
         None => {
             let out = out.unwrap_or_else(|| dir.join("GearPair.fmu"));
@@ -72,24 +79,87 @@ fn run() -> Result<()> {
                 &gearbox,
                 "GearTrain",
                 &binary,
-            )
+            )?;
+            let dir3 = out.parent().unwrap_or(Path::new(".")).join("fmi3");
+            fmu3(&dir3.join("GearPair.fmu"), &binary3)?;
+            train_fmu3(&dir3.join("GearTrain.fmu"), &gearbox, "GearTrain", &binary3)
         }
     }
 }
 
-/// Builds the release library and returns its bytes.
-fn build() -> Result<Vec<u8>> {
+/// Builds `package`'s library with the `fmu` profile (alone, so that the FMI 3.0 library gets
+/// none of the FMI 2.0 crate's ABI) and returns the bytes of `file`.
+fn build(package: &str, file: &str) -> Result<Vec<u8>> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(root())
-        .args(["build", "--profile", "fmu", "--package", "gearphase-fmu"])
+        .args(["build", "--profile", "fmu", "--package", package])
         .status()
         .context("running cargo build")?;
     if !status.success() {
-        bail!("cargo build of gearphase-fmu failed");
+        bail!("cargo build of {package} failed");
     }
-    let so = target_dir().join("fmu/libgearphase_fmu.so");
+    let so = target_dir().join("fmu").join(file);
     std::fs::read(&so).with_context(|| format!("reading {}", so.display()))
+}
+
+/// FMI 3.0 documentation: what differs from the FMI 2.0 FMU, then the variables.
+fn documentation3(id: &str, vars: &[gearphase_fmu::vars::Var], what: &str) -> String {
+    documentation_of(
+        id,
+        vars,
+        &format!(
+            "<p>FMI 3.0 Co-Simulation unit of {what}, from gearphase: the same model, variables, \
+             value references, ranges and checks as the FMI 2.0 FMU of the same name, with \
+             results equal to it at the same communication steps. Float64, Int32 and Boolean \
+             variables; the enumeration parameters are Enumerations of declared types, read and \
+             written with fmi3GetInt64 and fmi3SetInt64. No event mode (eventModeUsed must be \
+             false), no clocks, no Model Exchange; the FMU state can be saved, restored and \
+             serialized.</p>"
+        ),
+    )
+}
+
+/// The FMI 3.0 GearPair.fmu.
+fn fmu3(out: &Path, binary: &[u8]) -> Result<()> {
+    let md = gearphase_fmu3::xml::model_description();
+    let doc = documentation3(
+        "GearPair",
+        &VARIABLES,
+        "a torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping",
+    );
+    let header = std::fs::read_to_string(root().join("fmu3/include/GearPair3.h"))
+        .context("reading fmu3/include/GearPair3.h")?;
+    write_zip(
+        out,
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            ("binaries/x86_64-linux/GearPair.so", binary),
+            ("documentation/index.html", doc.as_bytes()),
+            ("sources/GearPair3.h", header.as_bytes()),
+        ],
+    )
+}
+
+/// The FMI 3.0 GearTrain.fmu of the train in `file`.
+fn train_fmu3(out: &Path, file: &Path, id: &str, binary: &[u8]) -> Result<()> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let spec = gearphase_fmu::spec::Spec::train(&text, id)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let md = gearphase_fmu3::xml::model_description_of(&spec);
+    let doc = documentation3(id, &spec.variables, "a gear train (resources/train.toml)");
+    let so = format!("binaries/x86_64-linux/{id}.so");
+    write_zip(
+        out,
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            (&so, binary),
+            ("resources/train.toml", text.as_bytes()),
+            ("resources/model_identifier.txt", id.as_bytes()),
+            ("documentation/index.html", doc.as_bytes()),
+        ],
+    )
 }
 
 /// Writes a zip archive of `files` (name, bytes) at `out`, atomically.

@@ -1,0 +1,1462 @@
+//! The FMI 3.0 Co-Simulation C ABI over the safe instance of `gearphase-fmu` (the same state
+//! machine, variable table, checks and owned states as the FMI 2.0 FMU). Every function body
+//! runs inside a panic boundary, checks its pointers before touching them, reads fmi3Boolean
+//! arguments as bytes (any non-zero byte is true), and requires `nValues == nValueReferences`
+//! (every variable is a scalar). Functions of interfaces GearPair does not offer (Model
+//! Exchange, Scheduled Execution, event mode, clocks, configuration mode, derivatives) are
+//! exported and return fmi3Error with a logged reason.
+
+// The exported functions are the standard's (fmi3Functions.h documents each).
+#![allow(
+    missing_docs,
+    non_snake_case,
+    clippy::missing_safety_doc,
+    clippy::too_many_arguments
+)]
+
+use std::ffi::{c_char, c_int, c_void, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
+
+use gearphase_fmu::instance::{Instance, Phase, Saved, Status};
+use gearphase_fmu::spec::Spec;
+use gearphase_fmu::vars::Kind;
+
+/// fmi3Instance.
+pub type Fmi3Instance = *mut c_void;
+/// fmi3FMUState.
+pub type Fmi3FmuState = *mut c_void;
+/// fmi3Boolean, read as a byte (C `bool`).
+pub type Fmi3Boolean = u8;
+/// fmi3ValueReference.
+pub type Fmi3ValueReference = u32;
+/// fmi3Status.
+pub type Fmi3Status = c_int;
+
+/// fmi3LogMessageCallback.
+pub type Fmi3LogMessageCallback =
+    Option<unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char)>;
+
+/// fmi3IntermediateUpdateCallback.
+pub type Fmi3IntermediateUpdateCallback = Option<
+    unsafe extern "C" fn(
+        *mut c_void,
+        f64,
+        Fmi3Boolean,
+        Fmi3Boolean,
+        Fmi3Boolean,
+        Fmi3Boolean,
+        *mut Fmi3Boolean,
+        *mut f64,
+    ),
+>;
+
+const ERROR: c_int = Status::Error as c_int;
+const FATAL: c_int = Status::Fatal as c_int;
+
+/// An FMI 3.0 instance: the shared instance and what FMI 3.0 adds.
+pub struct Instance3 {
+    inner: Instance,
+    /// Whether the master allows early return from fmi3DoStep.
+    pub early_return_allowed: bool,
+}
+
+fn guard<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
+}
+
+/// # Safety
+/// `c` must be null or a pointer returned by `fmi3InstantiateCoSimulation`, not yet freed.
+unsafe fn inst<'a>(c: Fmi3Instance) -> Option<&'a mut Instance3> {
+    // SAFETY: by the contract above, a non-null `c` is a live Instance3 used by one thread at
+    // a time (FMI forbids concurrent calls on one instance).
+    unsafe { (c as *mut Instance3).as_mut() }
+}
+
+/// Runs `f` on the instance, or returns fmi3Error for a null instance.
+unsafe fn with(c: Fmi3Instance, f: impl FnOnce(&mut Instance3) -> Status) -> c_int {
+    guard(FATAL, || {
+        // SAFETY: forwarded contract of `inst`.
+        match unsafe { inst(c) } {
+            Some(i) => f(i) as c_int,
+            None => ERROR,
+        }
+    })
+}
+
+/// # Safety
+/// A non-null `p` must point to `n` readable elements.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-null and, by the caller's contract, valid for n elements.
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+/// # Safety
+/// A non-null `p` must point to `n` writable elements.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-null and, by the caller's contract, valid for n elements.
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+/// # Safety
+/// `p` must be null or NUL-terminated.
+unsafe fn string(p: *const c_char) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: non-null and NUL-terminated by the caller's contract.
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+}
+
+impl Instance3 {
+    fn error(&mut self, msg: &str) -> Status {
+        self.inner.log(Status::Error, "logStatusError", msg);
+        Status::Error
+    }
+
+    /// The FMI 3.0 type of value reference `vr`: which getter and setter it belongs to.
+    fn type_of(&self, vr: u32) -> Option<&'static str> {
+        let spec = self.inner.spec();
+        let v = spec.by_vr(vr)?;
+        Some(match (v.kind, v.enumeration.is_some()) {
+            (Kind::Real, _) => "Float64",
+            (Kind::Integer, true) => "Int64",
+            (Kind::Integer, false) => "Int32",
+            (Kind::Boolean, _) => "Boolean",
+        })
+    }
+
+    /// Checks that every value reference is of `ty` (unknown ones are left to the instance,
+    /// which names them) and that there is one value per reference.
+    fn check_call(&mut self, call: &str, ty: &str, vrs: &[u32], n_values: usize) -> bool {
+        if n_values != vrs.len() {
+            let m = format!(
+                "{call}: {n_values} values for {} value references (every variable is a scalar)",
+                vrs.len()
+            );
+            self.error(&m);
+            return false;
+        }
+        for &vr in vrs {
+            if let Some(t) = self.type_of(vr) {
+                if t != ty {
+                    let m = format!("{call}: value reference {vr} is a {t} variable, not {ty}");
+                    self.error(&m);
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Shared body of the getters: `conv` turns the instance's f64 into the C type.
+unsafe fn get_values<T>(
+    c: Fmi3Instance,
+    call: &str,
+    ty: &str,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    out: *mut T,
+    n_values: usize,
+    kind: Kind,
+    conv: impl Fn(f64) -> T,
+) -> c_int {
+    // SAFETY: `vr` and `out` point to nvr and n_values elements when non-null (FMI contract).
+    unsafe {
+        with(c, |i| {
+            let (Some(vrs), Some(out)) = (slice(vr, nvr), slice_mut(out, n_values)) else {
+                return i.error(&format!("{call}: null value-reference or value array"));
+            };
+            if !i.check_call(call, ty, vrs, n_values) {
+                return Status::Error;
+            }
+            let mut tmp = vec![0.0; nvr];
+            let s = i.inner.get(vrs, kind, &mut tmp);
+            if s == Status::Ok {
+                for (o, x) in out.iter_mut().zip(tmp) {
+                    *o = conv(x);
+                }
+            }
+            s
+        })
+    }
+}
+
+/// Shared body of the setters: `conv` turns the C value into the instance's f64, or refuses it.
+unsafe fn set_values<T: Copy>(
+    c: Fmi3Instance,
+    call: &str,
+    ty: &str,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *const T,
+    n_values: usize,
+    kind: Kind,
+    conv: impl Fn(T) -> f64,
+) -> c_int {
+    // SAFETY: `vr` and `values` point to nvr and n_values elements when non-null.
+    unsafe {
+        with(c, |i| {
+            let (Some(vrs), Some(vals)) = (slice(vr, nvr), slice(values, n_values)) else {
+                return i.error(&format!("{call}: null value-reference or value array"));
+            };
+            if !i.check_call(call, ty, vrs, n_values) {
+                return Status::Error;
+            }
+            let xs: Vec<f64> = vals.iter().map(|&v| conv(v)).collect();
+            i.inner.set(vrs, kind, &xs)
+        })
+    }
+}
+
+#[no_mangle]
+pub extern "C" fn fmi3GetVersion() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetDebugLogging(
+    c: Fmi3Instance,
+    logging_on: Fmi3Boolean,
+    n: usize,
+    categories: *const *const c_char,
+) -> c_int {
+    // SAFETY: `categories` points to n C strings when n > 0 (FMI contract), checked for null.
+    unsafe {
+        with(c, |i| {
+            let Some(list) = slice(categories, n) else {
+                return i.error("fmi3SetDebugLogging: categories is null");
+            };
+            let names: Vec<String> = list
+                .iter()
+                .map(|&p| string(p).unwrap_or_default())
+                .collect();
+            i.inner.set_debug_logging(logging_on != 0, &names)
+        })
+    }
+}
+
+/// The log sink of an instance: FMI 3.0's logger takes the message as it is.
+fn logger(cb: Fmi3LogMessageCallback, env: *mut c_void) -> gearphase_fmu::instance::LogFn {
+    Box::new(move |status: Status, category: &str, msg: &str| {
+        if let Some(cb) = cb {
+            // The shared instance names its calls as FMI 2.0 does; this FMU's are fmi3's.
+            let text = msg
+                .replace("fmi2Set*", "fmi3Set*")
+                .replace("fmi2Get*", "fmi3Get*")
+                .replace("fmi2", "fmi3")
+                .replace('\0', "");
+            let text = std::ffi::CString::new(text).unwrap_or_default();
+            let cat = std::ffi::CString::new(category.replace('\0', "")).unwrap_or_default();
+            // SAFETY: the callback is the master's; the strings are NUL-terminated and live
+            // for the call.
+            unsafe { cb(env, status as c_int, cat.as_ptr(), text.as_ptr()) };
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+    instance_name: *const c_char,
+    instantiation_token: *const c_char,
+    resource_path: *const c_char,
+    _visible: Fmi3Boolean,
+    logging_on: Fmi3Boolean,
+    event_mode_used: Fmi3Boolean,
+    early_return_allowed: Fmi3Boolean,
+    _required_intermediate: *const Fmi3ValueReference,
+    _n_required_intermediate: usize,
+    instance_environment: *mut c_void,
+    log_message: Fmi3LogMessageCallback,
+    _intermediate_update: Fmi3IntermediateUpdateCallback,
+) -> Fmi3Instance {
+    guard(std::ptr::null_mut(), || {
+        // SAFETY: null or NUL-terminated, per the FMI contract.
+        let name = unsafe { string(instance_name) }.unwrap_or_default();
+        let mut inner = Instance::new(
+            &name,
+            logger(log_message, instance_environment),
+            logging_on != 0,
+        );
+        let refuse = |inner: &mut Instance, m: &str| {
+            inner.log(Status::Error, "logStatusError", m);
+            std::ptr::null_mut()
+        };
+        if name.is_empty() {
+            return refuse(
+                &mut inner,
+                "fmi3InstantiateCoSimulation: missing instance name",
+            );
+        }
+        if event_mode_used != 0 {
+            return refuse(
+                &mut inner,
+                "fmi3InstantiateCoSimulation: eventModeUsed = true, but GearPair has no event \
+                 mode (hasEventMode = false: it has no events for a master to handle)",
+            );
+        }
+        // SAFETY: null or NUL-terminated, per the FMI contract.
+        let given = unsafe { string(instantiation_token) }.unwrap_or_default();
+        let pair = crate::xml::instantiation_token_of(&gearphase_fmu::spec::PAIR);
+        let spec: Arc<Spec> = if given == pair {
+            gearphase_fmu::spec::PAIR.clone()
+        } else {
+            // Not GearPair: a GearTrain.fmu carries its train in resources/train.toml.
+            // SAFETY: null or NUL-terminated, per the FMI contract.
+            let dir = unsafe { string(resource_path) };
+            match dir.map(|d| Spec::from_resource_dir(std::path::Path::new(&d))) {
+                Some(Ok(spec)) => {
+                    let expected = crate::xml::instantiation_token_of(&spec);
+                    if given != expected {
+                        let m = format!(
+                            "fmi3InstantiateCoSimulation: instantiation token {given:?} does \
+                             not match this FMU's {expected:?} (from resources/train.toml)"
+                        );
+                        return refuse(&mut inner, &m);
+                    }
+                    Arc::new(spec)
+                }
+                Some(Err(e)) if !e.is_empty() => {
+                    let m = format!("fmi3InstantiateCoSimulation: {e}");
+                    return refuse(&mut inner, &m);
+                }
+                _ => {
+                    let m = format!(
+                        "fmi3InstantiateCoSimulation: instantiation token {given:?} does not \
+                         match this FMU's {pair:?}"
+                    );
+                    return refuse(&mut inner, &m);
+                }
+            }
+        };
+        let inner = if Arc::ptr_eq(&spec, &gearphase_fmu::spec::PAIR) {
+            inner
+        } else {
+            inner.into_spec(spec)
+        };
+        let i = Instance3 {
+            inner,
+            early_return_allowed: early_return_allowed != 0,
+        };
+        Box::into_raw(Box::new(i)) as Fmi3Instance
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3FreeInstance(c: Fmi3Instance) {
+    guard((), || {
+        if !c.is_null() {
+            // SAFETY: `c` came from Box::into_raw at instantiation and is freed once.
+            drop(unsafe { Box::from_raw(c as *mut Instance3) });
+        }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterInitializationMode(
+    c: Fmi3Instance,
+    _tolerance_defined: Fmi3Boolean,
+    _tolerance: f64,
+    start_time: f64,
+    stop_time_defined: Fmi3Boolean,
+    stop_time: f64,
+) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            let stop = (stop_time_defined != 0).then_some(stop_time);
+            match i.inner.setup_experiment(start_time, stop) {
+                Status::Ok | Status::Warning => i.inner.enter_initialization(),
+                s => s,
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3ExitInitializationMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, |i| i.inner.exit_initialization()) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3Terminate(c: Fmi3Instance) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, |i| i.inner.terminate()) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe { with(c, |i| i.inner.reset()) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetFloat64(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *mut f64,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        get_values(
+            c,
+            "fmi3GetFloat64",
+            "Float64",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Real,
+            |x| x,
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFloat64(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *const f64,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        set_values(
+            c,
+            "fmi3SetFloat64",
+            "Float64",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Real,
+            |x| x,
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetInt32(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *mut i32,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        get_values(
+            c,
+            "fmi3GetInt32",
+            "Int32",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Integer,
+            |x| x as i32,
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetInt32(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *const i32,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        set_values(
+            c,
+            "fmi3SetInt32",
+            "Int32",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Integer,
+            f64::from,
+        )
+    }
+}
+
+/// Enumerations are read and written as Int64 in FMI 3.0.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetInt64(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *mut i64,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        get_values(
+            c,
+            "fmi3GetInt64",
+            "Int64",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Integer,
+            |x| x as i64,
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetInt64(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *const i64,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract. An item value beyond 2^53 is not exact as f64, and no
+    // enumeration has one: the instance's range check refuses it.
+    unsafe {
+        set_values(
+            c,
+            "fmi3SetInt64",
+            "Int64",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Integer,
+            |x| x as f64,
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetBoolean(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *mut Fmi3Boolean,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        get_values(
+            c,
+            "fmi3GetBoolean",
+            "Boolean",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Boolean,
+            |x| u8::from(x != 0.0),
+        )
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetBoolean(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    values: *const Fmi3Boolean,
+    n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        set_values(
+            c,
+            "fmi3SetBoolean",
+            "Boolean",
+            vr,
+            nvr,
+            values,
+            n_values,
+            Kind::Boolean,
+            |b| f64::from(u8::from(b != 0)),
+        )
+    }
+}
+
+/// A getter or setter of a type GearPair has no variables of: fine for no value references,
+/// an error naming the first one otherwise.
+unsafe fn no_variables_of(
+    c: Fmi3Instance,
+    call: &str,
+    ty: &str,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+) -> c_int {
+    // SAFETY: `vr` points to nvr elements when non-null.
+    unsafe {
+        with(c, |i| match slice(vr, nvr) {
+            Some([]) => Status::Ok,
+            Some([first, ..]) => {
+                let what = i
+                    .type_of(*first)
+                    .map_or("unknown".to_string(), |t| format!("a {t} variable"));
+                i.error(&format!(
+                    "{call}: GearPair has no {ty} variables (value reference {first} is {what})"
+                ))
+            }
+            None => i.error(&format!("{call}: null value-reference array")),
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetFloat32(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut f32,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetFloat32", "Float32", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFloat32(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const f32,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetFloat32", "Float32", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetInt8(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut i8,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetInt8", "Int8", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetInt8(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const i8,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetInt8", "Int8", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetUInt8(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut u8,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetUInt8", "UInt8", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetUInt8(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const u8,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetUInt8", "UInt8", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetInt16(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut i16,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetInt16", "Int16", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetInt16(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const i16,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetInt16", "Int16", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetUInt16(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut u16,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetUInt16", "UInt16", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetUInt16(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const u16,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetUInt16", "UInt16", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetUInt32(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut u32,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetUInt32", "UInt32", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetUInt32(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const u32,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetUInt32", "UInt32", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetUInt64(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut u64,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetUInt64", "UInt64", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetUInt64(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const u64,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetUInt64", "UInt64", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetString(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut *const c_char,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetString", "String", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetString(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const *const c_char,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetString", "String", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetBinary(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _sizes: *mut usize,
+    _values: *mut *const u8,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetBinary", "Binary", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetBinary(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _sizes: *const usize,
+    _values: *const *const u8,
+    _n_values: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetBinary", "Binary", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetClock(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *mut Fmi3Boolean,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3GetClock", "Clock", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetClock(
+    c: Fmi3Instance,
+    vr: *const Fmi3ValueReference,
+    nvr: usize,
+    _values: *const Fmi3Boolean,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { no_variables_of(c, "fmi3SetClock", "Clock", vr, nvr) }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3DoStep(
+    c: Fmi3Instance,
+    current_communication_point: f64,
+    communication_step_size: f64,
+    _no_set_fmu_state_prior: Fmi3Boolean,
+    event_handling_needed: *mut Fmi3Boolean,
+    terminate_simulation: *mut Fmi3Boolean,
+    early_return: *mut Fmi3Boolean,
+    last_successful_time: *mut f64,
+) -> c_int {
+    // SAFETY: the four out-pointers are checked before they are written.
+    unsafe {
+        with(c, |i| {
+            if event_handling_needed.is_null()
+                || terminate_simulation.is_null()
+                || early_return.is_null()
+                || last_successful_time.is_null()
+            {
+                return i.error(
+                    "fmi3DoStep: null eventHandlingNeeded, terminateSimulation, earlyReturn or \
+                     lastSuccessfulTime",
+                );
+            }
+            let s = i
+                .inner
+                .do_step(current_communication_point, communication_step_size);
+            *event_handling_needed = 0;
+            *terminate_simulation = u8::from(i.inner.phase() == Phase::Error);
+            *early_return = 0;
+            *last_successful_time = i.inner.time();
+            s
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> c_int {
+    // SAFETY: `state` is null or writable, checked; a non-null *state was made by this FMU.
+    unsafe {
+        with(c, |i| {
+            if state.is_null() {
+                return i.error("fmi3GetFMUState: null state pointer");
+            }
+            let saved = i.inner.save();
+            match (*state as *mut Saved).as_mut() {
+                Some(s) => *s = saved,
+                None => *state = Box::into_raw(Box::new(saved)) as Fmi3FmuState,
+            }
+            Status::Ok
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, state: Fmi3FmuState) -> c_int {
+    // SAFETY: a non-null `state` was made by fmi3GetFMUState or fmi3DeserializeFMUState.
+    unsafe {
+        with(c, |i| match (state as *const Saved).as_ref() {
+            Some(s) => i.inner.restore(s),
+            None => i.error("fmi3SetFMUState: null state"),
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> c_int {
+    // SAFETY: `state` is null or points to a state pointer made by this FMU (or null).
+    unsafe {
+        with(c, |_| {
+            if !state.is_null() && !(*state).is_null() {
+                drop(Box::from_raw(*state as *mut Saved));
+                *state = std::ptr::null_mut();
+            }
+            Status::Ok
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+    c: Fmi3Instance,
+    state: Fmi3FmuState,
+    size: *mut usize,
+) -> c_int {
+    // SAFETY: `state` made by this FMU or null; `size` null or writable.
+    unsafe {
+        with(c, |i| {
+            match ((state as *const Saved).as_ref(), size.as_mut()) {
+                (Some(s), Some(out)) => {
+                    *out = s.to_bytes().len();
+                    Status::Ok
+                }
+                _ => i.error("fmi3SerializedFMUStateSize: null state or size"),
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SerializeFMUState(
+    c: Fmi3Instance,
+    state: Fmi3FmuState,
+    bytes: *mut u8,
+    size: usize,
+) -> c_int {
+    // SAFETY: `state` made by this FMU or null; `bytes` null or writable for `size` bytes.
+    unsafe {
+        with(c, |i| {
+            let Some(s) = (state as *const Saved).as_ref() else {
+                return i.error("fmi3SerializeFMUState: null state");
+            };
+            let data = s.to_bytes();
+            match slice_mut(bytes, size) {
+                Some(out) if out.len() == data.len() => {
+                    out.copy_from_slice(&data);
+                    Status::Ok
+                }
+                _ => i.error(&format!(
+                    "fmi3SerializeFMUState: buffer of {size} bytes, the state needs {} \
+                     (fmi3SerializedFMUStateSize)",
+                    data.len()
+                )),
+            }
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3DeserializeFMUState(
+    c: Fmi3Instance,
+    bytes: *const u8,
+    size: usize,
+    state: *mut Fmi3FmuState,
+) -> c_int {
+    // SAFETY: `bytes` null or readable for `size` bytes; `state` null or writable.
+    unsafe {
+        with(c, |i| {
+            let (Some(data), false) = (slice(bytes, size), state.is_null()) else {
+                return i.error("fmi3DeserializeFMUState: null bytes or state");
+            };
+            match Saved::from_bytes_for(data, &i.inner.spec()) {
+                Ok(saved) => {
+                    match (*state as *mut Saved).as_mut() {
+                        Some(s) => *s = saved,
+                        None => *state = Box::into_raw(Box::new(saved)) as Fmi3FmuState,
+                    }
+                    Status::Ok
+                }
+                Err(e) => i.error(&format!("fmi3DeserializeFMUState: {e}")),
+            }
+        })
+    }
+}
+
+/// A function of an interface or capability GearPair does not offer.
+unsafe fn unsupported(c: Fmi3Instance, what: &str, why: &str) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            i.error(&format!("{what} is not supported by GearPair: {why}"))
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterEventMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3EnterEventMode",
+            "it has no event mode (hasEventMode = false)",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterStepMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3EnterStepMode",
+            "it has no event mode: after fmi3ExitInitializationMode the instance is in Step Mode",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(c: Fmi3Instance) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3EvaluateDiscreteStates",
+            "it has no event mode (hasEventMode = false)",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
+    c: Fmi3Instance,
+    _a: *mut Fmi3Boolean,
+    _b: *mut Fmi3Boolean,
+    _d: *mut Fmi3Boolean,
+    _e: *mut Fmi3Boolean,
+    _f: *mut Fmi3Boolean,
+    _g: *mut f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3UpdateDiscreteStates",
+            "it has no event mode (hasEventMode = false)",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3EnterConfigurationMode",
+            "it has no structural parameters to configure",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3ExitConfigurationMode",
+            "it has no structural parameters to configure",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
+    c: Fmi3Instance,
+    _vr: Fmi3ValueReference,
+    _n: *mut usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(c, "fmi3GetNumberOfVariableDependencies", "providesPerElementDependencies = false (modelDescription.xml's ModelStructure lists them)")
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetVariableDependencies(
+    c: Fmi3Instance,
+    _vr: Fmi3ValueReference,
+    _a: *mut usize,
+    _b: *mut Fmi3ValueReference,
+    _d: *mut usize,
+    _e: *mut c_int,
+    _n: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(c, "fmi3GetVariableDependencies", "providesPerElementDependencies = false (modelDescription.xml's ModelStructure lists them)")
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const Fmi3ValueReference,
+    _e: usize,
+    _f: *const f64,
+    _g: usize,
+    _h: *mut f64,
+    _k: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetDirectionalDerivative",
+            "providesDirectionalDerivatives and providesAdjointDerivatives are false",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetAdjointDerivative(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const Fmi3ValueReference,
+    _e: usize,
+    _f: *const f64,
+    _g: usize,
+    _h: *mut f64,
+    _k: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetAdjointDerivative",
+            "providesDirectionalDerivatives and providesAdjointDerivatives are false",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetOutputDerivatives(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const i32,
+    _e: *mut f64,
+    _f: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetOutputDerivatives",
+            "maxOutputDerivativeOrder = 0",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetIntervalDecimal(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *mut f64,
+    _e: *mut c_int,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3GetIntervalDecimal", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetIntervalFraction(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *mut u64,
+    _e: *mut u64,
+    _f: *mut c_int,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3GetIntervalFraction", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetShiftDecimal(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *mut f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3GetShiftDecimal", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetShiftFraction(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *mut u64,
+    _e: *mut u64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3GetShiftFraction", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetIntervalDecimal(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3SetIntervalDecimal", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetIntervalFraction(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const u64,
+    _e: *const u64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3SetIntervalFraction", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetShiftDecimal(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3SetShiftDecimal", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetShiftFraction(
+    c: Fmi3Instance,
+    _a: *const Fmi3ValueReference,
+    _b: usize,
+    _d: *const u64,
+    _e: *const u64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3SetShiftFraction", "it has no clocks") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3ActivateModelPartition(
+    c: Fmi3Instance,
+    _clock: Fmi3ValueReference,
+    _t: f64,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3ActivateModelPartition",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3EnterContinuousTimeMode",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
+    c: Fmi3Instance,
+    _a: Fmi3Boolean,
+    _b: *mut Fmi3Boolean,
+    _d: *mut Fmi3Boolean,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3CompletedIntegratorStep",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetTime(c: Fmi3Instance, _t: f64) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe { unsupported(c, "fmi3SetTime", "it is a Co-Simulation FMU only") }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetContinuousStates(
+    c: Fmi3Instance,
+    _x: *const f64,
+    _n: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3SetContinuousStates",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+    c: Fmi3Instance,
+    _x: *mut f64,
+    _n: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetContinuousStateDerivatives",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetEventIndicators(c: Fmi3Instance, _x: *mut f64, _n: usize) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetEventIndicators",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetContinuousStates(
+    c: Fmi3Instance,
+    _x: *mut f64,
+    _n: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetContinuousStates",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+    c: Fmi3Instance,
+    _x: *mut f64,
+    _n: usize,
+) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetNominalsOfContinuousStates",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(c: Fmi3Instance, _n: *mut usize) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetNumberOfEventIndicators",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: Fmi3Instance, _n: *mut usize) -> c_int {
+    // SAFETY: forwarded FMI contract.
+    unsafe {
+        unsupported(
+            c,
+            "fmi3GetNumberOfContinuousStates",
+            "it is a Co-Simulation FMU only",
+        )
+    }
+}
+
+/// Model Exchange and Scheduled Execution: refused (a null instance), with the reason logged.
+unsafe fn refuse_instance(
+    env: *mut c_void,
+    log: Fmi3LogMessageCallback,
+    what: &str,
+) -> Fmi3Instance {
+    guard(std::ptr::null_mut(), || {
+        let m = format!("{what}: GearPair is a Co-Simulation FMU only");
+        logger(log, env)(Status::Error, "logStatusError", &m);
+        std::ptr::null_mut()
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+    _name: *const c_char,
+    _token: *const c_char,
+    _resources: *const c_char,
+    _visible: Fmi3Boolean,
+    _logging_on: Fmi3Boolean,
+    env: *mut c_void,
+    log: Fmi3LogMessageCallback,
+) -> Fmi3Instance {
+    // SAFETY: the callback is the master's.
+    unsafe { refuse_instance(env, log, "fmi3InstantiateModelExchange") }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+    _name: *const c_char,
+    _token: *const c_char,
+    _resources: *const c_char,
+    _visible: Fmi3Boolean,
+    _logging_on: Fmi3Boolean,
+    env: *mut c_void,
+    log: Fmi3LogMessageCallback,
+    _clock_update: Option<unsafe extern "C" fn(*mut c_void)>,
+    _lock: Option<unsafe extern "C" fn()>,
+    _unlock: Option<unsafe extern "C" fn()>,
+) -> Fmi3Instance {
+    // SAFETY: the callback is the master's.
+    unsafe { refuse_instance(env, log, "fmi3InstantiateScheduledExecution") }
+}

@@ -1,0 +1,225 @@
+//! modelDescription.xml for FMI 3.0, generated from the same variable table as the FMI 2.0
+//! description: Float64 variables whose units and display units are those of a declared
+//! Float64Type (one per unit and display unit), Int32, Boolean, and Enumeration variables of
+//! declared EnumerationTypes (read and written as Int64); the same value references, ranges and
+//! start values; ModelStructure with each output's direct input dependencies by value
+//! reference.
+
+use std::fmt::Write;
+
+use gearphase_fmu::spec::Spec;
+use gearphase_fmu::vars::{start_text, Causality, Kind, Params, UNITS};
+use gearphase_fmu::xml::{enumeration_types, esc, name_and_description, uuid_of};
+
+/// The description's body, without the root element (the instantiation token hashes it).
+fn body(spec: &Spec) -> String {
+    let params = Params::default();
+    let vars = &spec.variables;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool=\"false\" \
+         canBeInstantiatedOnlyOncePerProcess=\"false\" canGetAndSetFMUState=\"true\" \
+         canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" \
+         providesAdjointDerivatives=\"false\" providesPerElementDependencies=\"false\" \
+         canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" \
+         providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" \
+         canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" \
+         providesEvaluateDiscreteStates=\"false\"/>",
+        esc(&spec.model_identifier)
+    );
+    s.push_str("  <UnitDefinitions>\n");
+    for (name, [kg, m, sec, rad], factor, displays) in UNITS {
+        let mut base = String::new();
+        for (k, e) in [("kg", kg), ("m", m), ("s", sec), ("rad", rad)] {
+            if *e != 0 {
+                let _ = write!(base, " {k}=\"{e}\"");
+            }
+        }
+        if *factor != 1.0 {
+            let _ = write!(base, " factor=\"{factor:?}\"");
+        }
+        let _ = write!(
+            s,
+            "    <Unit name=\"{}\">\n      <BaseUnit{base}/>\n",
+            esc(name)
+        );
+        for (d, f) in displays.iter() {
+            let _ = writeln!(s, "      <DisplayUnit name=\"{d}\" factor=\"{f:?}\"/>");
+        }
+        s.push_str("    </Unit>\n");
+    }
+    s.push_str("  </UnitDefinitions>\n  <TypeDefinitions>\n");
+    for (name, unit, display) in float_types(spec) {
+        let _ = write!(
+            s,
+            "    <Float64Type name=\"{}\" unit=\"{}\"",
+            esc(&name),
+            esc(unit)
+        );
+        if let Some(d) = display {
+            let _ = write!(s, " displayUnit=\"{d}\"");
+        }
+        s.push_str("/>\n");
+    }
+    for (name, description, items) in enumeration_types(spec) {
+        let _ = writeln!(
+            s,
+            "    <EnumerationType name=\"{name}\" description=\"{}\">",
+            esc(&description)
+        );
+        for (i, n) in items.iter().enumerate() {
+            let _ = writeln!(s, "      <Item name=\"{}\" value=\"{}\"/>", esc(n), i + 1);
+        }
+        s.push_str("    </EnumerationType>\n");
+    }
+    s.push_str("  </TypeDefinitions>\n  <LogCategories>\n");
+    for (c, d) in gearphase_fmu::instance::LOG_CATEGORIES {
+        let _ = writeln!(s, "    <Category name=\"{c}\" description=\"{}\"/>", esc(d));
+    }
+    s.push_str("  </LogCategories>\n");
+    s.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"0.1\" stepSize=\"1e-4\"/>\n");
+    s.push_str("  <ModelVariables>\n");
+    for v in vars.iter() {
+        let (causality, variability, initial) = match v.causality {
+            Causality::Independent => ("independent", "continuous", None),
+            Causality::Input => ("input", "continuous", None),
+            Causality::Output => (
+                "output",
+                if v.kind == Kind::Real {
+                    "continuous"
+                } else {
+                    "discrete"
+                },
+                Some("calculated"),
+            ),
+            Causality::Parameter => ("parameter", "fixed", Some("exact")),
+        };
+        let unit_type = v.unit.map(|u| float_type_name(u, v.display_unit));
+        let (element, declared) = match (v.kind, v.enumeration.as_deref()) {
+            (Kind::Integer, Some(t)) => ("Enumeration", Some(t.to_string())),
+            (Kind::Real, _) => ("Float64", unit_type),
+            (Kind::Integer, None) => ("Int32", None),
+            (Kind::Boolean, _) => ("Boolean", None),
+        };
+        let variability = match (element, variability) {
+            ("Float64", v) => v,
+            (_, "continuous") => "discrete",
+            (_, v) => v,
+        };
+        let _ = write!(
+            s,
+            "    <{element} name=\"{}\" valueReference=\"{}\" causality=\"{causality}\" variability=\"{variability}\"",
+            esc(&v.name),
+            v.vr
+        );
+        if let Some(init) = initial {
+            let _ = write!(s, " initial=\"{init}\"");
+        }
+        if let Some(t) = declared {
+            let _ = write!(s, " declaredType=\"{}\"", esc(&t));
+        }
+        let _ = write!(s, " description=\"{}\"", esc(&v.description));
+        let num = |x: f64| {
+            if v.kind == Kind::Integer {
+                format!("{}", x as i64)
+            } else {
+                format!("{x:?}")
+            }
+        };
+        if let Some(x) = v.min {
+            let _ = write!(s, " min=\"{}\"", num(x));
+        }
+        if let Some(x) = v.max {
+            let _ = write!(s, " max=\"{}\"", num(x));
+        }
+        if let Some(st) = start_text(v, &params, spec) {
+            // FMI 3.0 writes Booleans as true/false.
+            let st = match (v.kind, st.as_str()) {
+                (Kind::Boolean, "1") => "true".to_string(),
+                (Kind::Boolean, "0") => "false".to_string(),
+                _ => st,
+            };
+            let _ = write!(s, " start=\"{st}\"");
+        }
+        s.push_str("/>\n");
+    }
+    s.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    let outputs: Vec<_> = vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .collect();
+    for v in &outputs {
+        // Direct dependencies within a communication point: the inputs an output passes
+        // through (none for the outputs of the state), by value reference.
+        let deps: Vec<String> = v
+            .depends
+            .iter()
+            .filter_map(|r| vars.iter().find(|x| x.role == *r))
+            .map(|x| x.vr.to_string())
+            .collect();
+        let kinds = vec!["dependent"; deps.len()].join(" ");
+        let _ = writeln!(
+            s,
+            "    <Output valueReference=\"{}\" dependencies=\"{}\" dependenciesKind=\"{kinds}\"/>",
+            v.vr,
+            deps.join(" ")
+        );
+    }
+    for v in &outputs {
+        let _ = writeln!(s, "    <InitialUnknown valueReference=\"{}\"/>", v.vr);
+    }
+    s.push_str("  </ModelStructure>\n");
+    s
+}
+
+/// The name of the Float64 type of unit `unit` shown in `display`: `rad/s`, `rad/s in rpm`.
+fn float_type_name(unit: &str, display: Option<&str>) -> String {
+    match display {
+        Some(d) => format!("{unit} in {d}"),
+        None => unit.to_string(),
+    }
+}
+
+/// The Float64 types the variables of `spec` use (their units and display units ride on
+/// declared types, which every FMI 3.0 importer reads): name, unit, display unit, in order of
+/// first use.
+fn float_types(spec: &Spec) -> Vec<(String, &'static str, Option<&'static str>)> {
+    let mut out: Vec<(String, &'static str, Option<&'static str>)> = Vec::new();
+    for v in spec.variables.iter().filter(|v| v.kind == Kind::Real) {
+        if let Some(u) = v.unit {
+            let name = float_type_name(u, v.display_unit);
+            if !out.iter().any(|x| x.0 == name) {
+                out.push((name, u, v.display_unit));
+            }
+        }
+    }
+    out
+}
+
+/// The instantiation token of `spec`'s FMI 3.0 FMU: a 128-bit hash of its description's body
+/// (and of a train FMU's train file).
+pub fn instantiation_token_of(spec: &Spec) -> String {
+    let mut b = body(spec);
+    if let Some((_, text)) = &spec.train {
+        b.push_str(text);
+    }
+    uuid_of(&b)
+}
+
+/// The complete FMI 3.0 modelDescription.xml of `spec`'s FMU.
+pub fn model_description_of(spec: &Spec) -> String {
+    let (name, description) = name_and_description(spec);
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" instantiationToken=\"{}\" description=\"{}\" generationTool=\"gearphase\" variableNamingConvention=\"structured\">\n{}</fmiModelDescription>\n",
+        esc(&name),
+        instantiation_token_of(spec),
+        esc(&description),
+        body(spec)
+    )
+}
+
+/// The FMI 3.0 modelDescription.xml of GearPair.fmu.
+pub fn model_description() -> String {
+    model_description_of(&gearphase_fmu::spec::PAIR)
+}
