@@ -314,3 +314,59 @@ fn mesh_phase_does_not_drift() {
         assert!(off.abs() < 1e-12, "skip {skip}: {off:e} cycles");
     }
 }
+
+/// `advance_to_event` stops at every contact loss and impact of the normal gear at 3000 rpm
+/// (backlash-limited contact, separated a quarter of the time or so). Closed forms: at each stop
+/// the DTE is on the backlash boundary, |x| = b, to 1e-12 of b; between stops the contact
+/// state does not change: every change seen in a run sampled every 1e-6 s by the same solver
+/// lies within 1e-6 s after a stop. Without events, it is `advance`: the two runs agree to
+/// 1e-9 of b at every 1e-4 s mark (pieces split at the marks differ by round-off only).
+#[test]
+fn advance_to_event_stops_at_every_contact_change() {
+    let cfg = exact(Config::default());
+    let b = cfg.derived().half_backlash_m;
+    let speed = gearphase::params::rpm_to_rad_s(3000.0);
+    let mut a = Simulation::new(&cfg).unwrap();
+    a.set_speed_rad_s(speed).unwrap();
+    let mut fine = a.clone();
+    let mut plain = a.clone();
+    let (h, mut t, mut events) = (1e-4, 0.0, Vec::new());
+    while t < 0.05 - 1e-12 {
+        let target = t + h;
+        let mut now = t;
+        while now < target - 1e-15 {
+            let done = a.advance_to_event(target - now).unwrap();
+            now += done;
+            if now < target - 1e-15 {
+                let x = a.state().dte_m;
+                assert!(
+                    (x.abs() - b).abs() < 1e-12 * b,
+                    "at {now}: x {x:e}, b {b:e}"
+                );
+                events.push(now);
+            }
+        }
+        t = target;
+        plain.advance(h).unwrap();
+        assert!(
+            (plain.state().dte_m - a.state().dte_m).abs() < 1e-9 * b,
+            "t {t}"
+        );
+    }
+    assert!(events.len() > 20, "{} events", events.len());
+    let mut last = fine.outputs().contact;
+    for k in 1..=50_000 {
+        fine.advance(1e-6).unwrap();
+        let c = fine.outputs().contact;
+        if c != last {
+            let tc = k as f64 * 1e-6;
+            assert!(
+                events
+                    .iter()
+                    .any(|&e| e <= tc + 1e-12 && tc - e < 1e-6 + 1e-12),
+                "contact change at {tc} s without an event before it"
+            );
+            last = c;
+        }
+    }
+}

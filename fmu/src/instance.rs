@@ -477,49 +477,80 @@ impl Instance {
 
     /// fmi2DoStep.
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
-        if let Err(s) = self.require("fmi2DoStep", &[Phase::StepComplete]) {
-            return s;
+        self.step_impl(t, h, false).0
+    }
+
+    /// fmi3DoStep with early return allowed: as [`Instance::do_step`], but a pair simulated by
+    /// the exact solver returns at the first contact loss or impact within the step (the FMU's
+    /// time is then that instant). Returns the status and whether it returned early.
+    pub fn do_step_early(&mut self, t: f64, h: f64) -> (Status, bool) {
+        self.step_impl(t, h, true)
+    }
+
+    fn step_impl(&mut self, t: f64, h: f64, early: bool) -> (Status, bool) {
+        let call = "fmi2DoStep";
+        if let Err(s) = self.require(call, &[Phase::StepComplete]) {
+            return (s, false);
         }
         if !(h.is_finite() && h > 0.0) {
-            return self.error(&format!(
-                "fmi2DoStep: communication step {h} must be finite and > 0"
-            ));
+            return (
+                self.error(&format!(
+                    "{call}: communication step {h} must be finite and > 0"
+                )),
+                false,
+            );
         }
         let tol = 1e-9 * self.time.abs().max(1.0);
         if !t.is_finite() || (t - self.time).abs() > tol {
             let m = format!(
-                "fmi2DoStep: communication point {t} does not match the FMU time {}",
+                "{call}: communication point {t} does not match the FMU time {}",
                 self.time
             );
-            return self.error(&m);
+            return (self.error(&m), false);
         }
         let Some(sim) = self.sim.as_mut() else {
-            return self.error("fmi2DoStep: no simulation (internal)");
+            return (
+                self.error(&format!("{call}: no simulation (internal)")),
+                false,
+            );
         };
-        match sim.advance(
-            &self.params,
-            h,
-            self.inputs,
-            &self.torques,
-            self.angle_fresh,
-        ) {
-            Ok(()) => {
-                self.time = t + h;
+        let res = if early {
+            sim.advance_to_event(
+                &self.params,
+                h,
+                self.inputs,
+                &self.torques,
+                self.angle_fresh,
+            )
+        } else {
+            sim.advance(
+                &self.params,
+                h,
+                self.inputs,
+                &self.torques,
+                self.angle_fresh,
+            )
+            .map(|()| h)
+        };
+        match res {
+            Ok(done) => {
+                let returned_early = done < h;
+                self.time = if returned_early { t + done } else { t + h };
                 self.angle_fresh = false;
-                Status::Ok
+                (Status::Ok, returned_early)
             }
             // A step refused before any work (more solver steps than one call may take):
             // nothing changed, the instance stays usable.
             Err(e @ gearphase::SimError::BadInput { .. }) => {
                 let m = format!(
-                    "fmi2DoStep: communication step {h} refused: {e}; the instance is unchanged"
+                    "{call}: communication step {h} refused: {e}; the instance is unchanged"
                 );
-                self.error(&m)
+                (self.error(&m), false)
             }
             Err(e) => {
                 self.phase = Phase::Error;
-                let m = format!("fmi2DoStep: {e}");
-                self.error(&m)
+                let m = format!("{call}: {e}");
+                (self.error(&m), false)
             }
         }
     }

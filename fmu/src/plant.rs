@@ -258,6 +258,29 @@ impl Plant {
         .map_err(|e| e.to_string())
     }
 
+    /// As [`Plant::advance`], but a pair stops at the first contact loss or impact when its
+    /// solver is the exact one (see `Simulation::advance_to_event`); returns the time
+    /// advanced. The other plants advance the whole `h`.
+    pub fn advance_to_event(
+        &mut self,
+        params: &Params,
+        h: f64,
+        inputs: Inputs,
+        torques: &[f64],
+        angle_fresh: bool,
+    ) -> Result<f64, gearphase::SimError> {
+        match self {
+            Plant::Pair { sim, rigid_angle } => {
+                let done = sim.advance_to_event(h)?;
+                *rigid_angle += inputs[0] * done;
+                Ok(done)
+            }
+            _ => self
+                .advance(params, h, inputs, torques, angle_fresh)
+                .map(|()| h),
+        }
+    }
+
     /// Advances by `h` with the inputs held: a flange stage's input turns at `inputs[0]` from
     /// `inputs[3]` when that is `angle_fresh` (set since the last step), from where the last
     /// step left it otherwise (the FMU integrates the speed); a torque-driven stage re-centres

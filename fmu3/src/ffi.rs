@@ -59,7 +59,14 @@ pub struct Instance3 {
     inner: Instance,
     /// Whether the master allows early return from fmi3DoStep.
     pub early_return_allowed: bool,
+    /// The master's intermediate update callback and environment, if it gave one.
+    intermediate: Fmi3IntermediateUpdateCallback,
+    env: *mut c_void,
 }
+
+/// Most contact events one fmi3DoStep visits when it stops at each (early return or
+/// intermediate updates), so that one call does bounded work.
+pub const MAX_EVENTS_PER_STEP: u32 = 1_000_000;
 
 fn guard<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
@@ -122,6 +129,60 @@ unsafe fn string(p: *const c_char) -> Option<String> {
 }
 
 impl Instance3 {
+    /// One fmi3DoStep from `t` by `h`. Without early return and without an intermediate
+    /// update callback it is the FMI 2.0 instance's doStep (bit for bit). Otherwise the step
+    /// goes from contact event to contact event (a pair with the exact solver has them: every
+    /// contact loss and impact, located to round-off); at each the master's callback, if any,
+    /// hears of it (intermediateStepFinished, no variable access), and with early return
+    /// allowed the step ends there unless the callback declines the early return. Returns the
+    /// status and whether it returned early.
+    fn step(&mut self, t: f64, h: f64) -> (Status, bool) {
+        if !self.early_return_allowed && self.intermediate.is_none() {
+            return (self.inner.do_step(t, h), false);
+        }
+        let end = t + h;
+        let mut now = t;
+        for _ in 0..MAX_EVENTS_PER_STEP {
+            let (s, at_event) = self.inner.do_step_early(now, end - now);
+            if !matches!(s, Status::Ok | Status::Warning) {
+                return (s, false);
+            }
+            now = self.inner.time();
+            if !at_event {
+                return (s, false);
+            }
+            let stop = match self.intermediate {
+                Some(cb) => {
+                    let (mut requested, mut at) = (0u8, now);
+                    // SAFETY: the master's callback with its environment; the two
+                    // out-values are ours and live for the call.
+                    unsafe {
+                        cb(
+                            self.env,
+                            now,
+                            0,
+                            0,
+                            1,
+                            u8::from(self.early_return_allowed),
+                            &mut requested,
+                            &mut at,
+                        )
+                    };
+                    self.early_return_allowed && requested != 0
+                }
+                None => true,
+            };
+            if stop {
+                return (s, true);
+            }
+        }
+        let m = format!(
+            "fmi3DoStep: more than {MAX_EVENTS_PER_STEP} contact events in one step of {h} s; \
+             the instance stopped at {now} s"
+        );
+        (self.error(&m), false)
+    }
+
     fn error(&mut self, msg: &str) -> Status {
         self.inner.log(Status::Error, "logStatusError", msg);
         Status::Error
@@ -282,7 +343,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _n_required_intermediate: usize,
     instance_environment: *mut c_void,
     log_message: Fmi3LogMessageCallback,
-    _intermediate_update: Fmi3IntermediateUpdateCallback,
+    intermediate_update: Fmi3IntermediateUpdateCallback,
 ) -> Fmi3Instance {
     guard(std::ptr::null_mut(), || {
         // SAFETY: null or NUL-terminated, per the FMI contract.
@@ -351,6 +412,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         let i = Instance3 {
             inner,
             early_return_allowed: early_return_allowed != 0,
+            intermediate: intermediate_update,
+            env: instance_environment,
         };
         Box::into_raw(Box::new(i)) as Fmi3Instance
     })
@@ -889,12 +952,10 @@ pub unsafe extern "C" fn fmi3DoStep(
                      lastSuccessfulTime",
                 );
             }
-            let s = i
-                .inner
-                .do_step(current_communication_point, communication_step_size);
+            let (s, early) = i.step(current_communication_point, communication_step_size);
             *event_handling_needed = 0;
             *terminate_simulation = u8::from(i.inner.phase() == Phase::Error);
-            *early_return = 0;
+            *early_return = u8::from(early);
             *last_successful_time = i.inner.time();
             s
         })

@@ -23,7 +23,7 @@ fn body(spec: &Spec) -> String {
          canSerializeFMUState=\"true\" providesDirectionalDerivatives=\"false\" \
          providesAdjointDerivatives=\"false\" providesPerElementDependencies=\"false\" \
          canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" \
-         providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" \
+         providesIntermediateUpdate=\"true\" mightReturnEarlyFromDoStep=\"true\" \
          canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" \
          providesEvaluateDiscreteStates=\"false\"/>",
         esc(&spec.model_identifier)

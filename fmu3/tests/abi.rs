@@ -63,8 +63,9 @@ type Instantiate = unsafe extern "C" fn(
     usize,
     *mut c_void,
     Option<Logger>,
-    *const c_void,
+    Option<Update>,
 ) -> *mut c_void;
+type Update = extern "C" fn(*mut c_void, f64, u8, u8, u8, u8, *mut u8, *mut f64);
 type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
 type Free = unsafe extern "C" fn(*mut c_void);
 type EnterInit = unsafe extern "C" fn(*mut c_void, u8, f64, f64, u8, f64) -> c_int;
@@ -109,10 +110,20 @@ impl Fmu {
     }
 
     fn instantiate_with(&self, token: &str, event_mode: u8) -> *mut c_void {
+        self.instantiate_full(token, event_mode, 0, None)
+    }
+
+    fn instantiate_full(
+        &self,
+        token: &str,
+        event_mode: u8,
+        early: u8,
+        update: Option<Update>,
+    ) -> *mut c_void {
         let name = CString::new("abi").unwrap();
         let token = CString::new(token).unwrap();
         let f: Symbol<Instantiate> = self.sym("fmi3InstantiateCoSimulation");
-        // SAFETY: valid strings, a logger that lives for the process.
+        // SAFETY: valid strings, callbacks that live for the process.
         unsafe {
             f(
                 name.as_ptr(),
@@ -121,12 +132,12 @@ impl Fmu {
                 0,
                 0,
                 event_mode,
-                0,
+                early,
                 std::ptr::null(),
                 0,
                 std::ptr::null_mut(),
                 Some(log_message),
-                std::ptr::null(),
+                update,
             )
         }
     }
@@ -491,4 +502,109 @@ fn bad_calls_are_refused_with_a_reason() {
         unsafe { CStr::from_ptr(version()) }.to_str().unwrap(),
         "3.0"
     );
+}
+
+static UPDATES: Mutex<Vec<(f64, u8)>> = Mutex::new(Vec::new());
+
+extern "C" fn update(
+    _env: *mut c_void,
+    t: f64,
+    _set_requested: u8,
+    _get_allowed: u8,
+    _finished: u8,
+    can_return_early: u8,
+    early_requested: *mut u8,
+    _early_time: *mut f64,
+) {
+    UPDATES.lock().unwrap().push((t, can_return_early));
+    // SAFETY: the FMU passes a writable flag.
+    unsafe { *early_requested = 0 };
+}
+
+/// The normal gear at 3000 rpm with the exact solver, from rest, contact lost and regained
+/// about twice a mesh cycle: 0.05 s at a 1e-4 s communication step.
+fn exact_pair(fmu: &Fmu, early: u8, cb: Option<Update>) -> *mut c_void {
+    let token = gearphase_fmu3::xml::instantiation_token_of(&gearphase_fmu::spec::PAIR);
+    let c = fmu.instantiate_full(&token, 0, early, cb);
+    assert!(!c.is_null());
+    let set_i64: Symbol<SetI64> = fmu.sym("fmi3SetInt64");
+    // SAFETY: one value reference, one value: solver.method = exact (item 3).
+    assert_eq!(
+        unsafe { set_i64(c, [vr("solver.method")].as_ptr(), 1, [3i64].as_ptr(), 1) },
+        OK
+    );
+    fmu.init(c);
+    assert_eq!(
+        fmu.set_f64(c, "input_speed", gearphase::params::rpm_to_rad_s(3000.0)),
+        OK
+    );
+    c
+}
+
+/// Reference: the core's exact solver (`Simulation::advance_to_event`, the same loop in
+/// process). With early return allowed, fmi3DoStep returns at each contact loss and impact:
+/// earlyReturn set, lastSuccessfulTime the event's time (equal to the core's to 1e-12 s), the
+/// DTE there on the backlash boundary (|x| = b to 1e-12 of b); the master resumes from there.
+/// With an intermediate update callback that requests no early return, the step runs through
+/// and the callback hears of every event at the same times; without either, the results are
+/// the FMI 2.0 instance's (see `steps_equal_the_fmi2_instance`).
+#[test]
+fn early_return_at_every_contact_event() {
+    let fmu = Fmu::load();
+    let mut cfg = gearphase::Config::default();
+    cfg.solver.method = gearphase::params::Method::Exact;
+    let b = cfg.derived().half_backlash_m;
+    let mut core = gearphase::Simulation::new(&cfg).unwrap();
+    core.set_speed_rad_s(gearphase::params::rpm_to_rad_s(3000.0))
+        .unwrap();
+    let c = exact_pair(&fmu, 1, None);
+    let (h, n) = (1e-4, 500);
+    let (mut fmu_events, mut core_events) = (Vec::new(), Vec::new());
+    let (mut t_fmu, mut t_core) = (0.0f64, 0.0f64);
+    for k in 1..=n {
+        let mark = k as f64 * h;
+        while t_fmu < mark - 1e-15 {
+            let (s, flags, last) = fmu.step(c, t_fmu, mark - t_fmu);
+            assert_eq!(s, OK);
+            assert_eq!(flags[..2], [0, 0]);
+            t_fmu = last;
+            if flags[2] == 1 {
+                let x = fmu.get_f64(c, &["dte"])[0];
+                assert!((x.abs() - b).abs() < 1e-12 * b, "x {x:e} at {t_fmu}");
+                fmu_events.push(t_fmu);
+            } else {
+                assert!((t_fmu - mark).abs() < 1e-12);
+            }
+        }
+        while t_core < mark - 1e-15 {
+            let done = core.advance_to_event(mark - t_core).unwrap();
+            t_core += done;
+            if t_core < mark - 1e-15 {
+                core_events.push(t_core);
+            }
+        }
+    }
+    assert!(fmu_events.len() > 100, "{} events", fmu_events.len());
+    assert_eq!(fmu_events.len(), core_events.len());
+    for (a, e) in fmu_events.iter().zip(&core_events) {
+        assert!((a - e).abs() < 1e-12, "{a} vs {e}");
+    }
+    fmu.free(c);
+    // The callback hears of every event; it requests no early return, so none happens.
+    UPDATES.lock().unwrap().clear();
+    let c = exact_pair(&fmu, 1, Some(update));
+    let mut t = 0.0;
+    for k in 1..=n {
+        let (s, flags, last) = fmu.step(c, t, h);
+        assert_eq!((s, flags), (OK, [0, 0, 0]));
+        t = k as f64 * h;
+        assert!((last - t).abs() < 1e-12);
+    }
+    let heard: Vec<f64> = UPDATES.lock().unwrap().iter().map(|u| u.0).collect();
+    assert_eq!(heard.len(), core_events.len());
+    for (a, e) in heard.iter().zip(&core_events) {
+        assert!((a - e).abs() < 1e-12, "{a} vs {e}");
+    }
+    assert!(UPDATES.lock().unwrap().iter().all(|u| u.1 == 1));
+    fmu.free(c);
 }

@@ -347,6 +347,26 @@ impl Simulation {
     /// [`crate::schema::MAX_ADVANCE_STEPS`] steps long, so that one call does bounded work; a
     /// refused `dt` changes nothing.
     pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
+        self.check_dt(dt)?;
+        let h = self.core.step_s();
+        if let Stepper::Exact(ex) = &mut self.stepper {
+            ex.advance(&mut self.core, dt)?;
+            return self.core.check_all();
+        }
+        let (whole, rest) = split_interval(dt, h);
+        for _ in 0..whole {
+            self.step()?;
+        }
+        if rest > 0.0 {
+            self.stepper.partial_step(&mut self.core, rest)?;
+            self.core.check_all()?;
+        }
+        Ok(())
+    }
+
+    /// `dt` as an interval one advance may take: finite, >= 0, at most
+    /// [`crate::schema::MAX_ADVANCE_STEPS`] solver steps.
+    fn check_dt(&self, dt: f64) -> Result<(), SimError> {
         if !dt.is_finite() || dt < 0.0 {
             return Err(SimError::BadInput {
                 name: "dt",
@@ -367,19 +387,28 @@ impl Simulation {
                 ),
             });
         }
-        if let Stepper::Exact(ex) = &mut self.stepper {
-            ex.advance(&mut self.core, dt)?;
-            return self.core.check_all();
-        }
-        let (whole, rest) = split_interval(dt, h);
-        for _ in 0..whole {
-            self.step()?;
-        }
-        if rest > 0.0 {
-            self.stepper.partial_step(&mut self.core, rest)?;
-            self.core.check_all()?;
-        }
         Ok(())
+    }
+
+    /// Advances by `dt` (as [`Simulation::advance`]) but, with the exact solver, stops at the
+    /// first contact loss or impact on the way (the end of a closed-form piece on a backlash
+    /// boundary, located to round-off, the DTE there at +-b); returns the time advanced, `dt`
+    /// when no such event came. The other solvers advance the whole `dt` (they locate no
+    /// events between samples).
+    pub fn advance_to_event(&mut self, dt: f64) -> Result<f64, SimError> {
+        self.check_dt(dt)?;
+        if let Stepper::Exact(ex) = &mut self.stepper {
+            let t0 = self.core.state.time_s;
+            let left = ex.advance_to_crossing(&mut self.core, dt)?;
+            self.core.check_all()?;
+            return Ok(if left > 0.0 {
+                self.core.state.time_s - t0
+            } else {
+                dt
+            });
+        }
+        self.advance(dt)?;
+        Ok(dt)
     }
 
     /// Advances by `n` solver steps without looking at them (a discarded transient). The exact

@@ -337,6 +337,19 @@ impl Exact {
         res.map(|_| ())
     }
 
+    /// As [`Exact::advance`], stopping at the first contact loss or impact; returns the time
+    /// left of `dt` (0 when none came).
+    pub(super) fn advance_to_crossing(
+        &mut self,
+        core: &mut Core,
+        dt: f64,
+    ) -> Result<f64, SimError> {
+        let mut cache = self.cache_for(core);
+        let res = core.advance_exact_until(&mut cache, dt, false, true, None);
+        self.cache = Some(cache);
+        res
+    }
+
     /// As [`Exact::advance`], skipping whole periods of a settled periodic orbit
     /// (when enabled and the speed is positive). Once settled, the orbit's pieces are kept, so
     /// that the rest of the interval and the samples that follow are evaluated on them without
@@ -636,6 +649,20 @@ impl Core {
         cache: &mut ExactCache,
         dt: f64,
         stop_at_cycle: bool,
+        record: Option<&mut Vec<OrbitPiece>>,
+    ) -> Result<f64, SimError> {
+        self.advance_exact_until(cache, dt, stop_at_cycle, false, record)
+    }
+
+    /// [`Core::advance_exact_with`], also stopping (when `stop_at_crossing`) at the end of
+    /// the first piece of non-zero length that ends on a backlash boundary: a contact loss or
+    /// an impact. Returns the time left.
+    fn advance_exact_until(
+        &mut self,
+        cache: &mut ExactCache,
+        dt: f64,
+        stop_at_cycle: bool,
+        stop_at_crossing: bool,
         mut record: Option<&mut Vec<OrbitPiece>>,
     ) -> Result<f64, SimError> {
         // While the mesh turns, the time left is counted from the mesh phase still to go, not
@@ -675,7 +702,11 @@ impl Core {
                         return Ok(remaining.max(0.0));
                     }
                 }
-                PieceEnd::Crossing => {}
+                PieceEnd::Crossing => {
+                    if stop_at_crossing && p.t > 0.0 && remaining > 0.0 {
+                        return Ok(remaining);
+                    }
+                }
             }
         }
         Ok(0.0)
