@@ -223,3 +223,97 @@ pub fn model_description_of(spec: &Spec) -> String {
 pub fn model_description() -> String {
     model_description_of(&gearphase_fmu::spec::PAIR)
 }
+
+/// `terminalsAndIcons/terminalsAndIcons.xml`: the mechanical flanges of the coupling modes as
+/// FMI 3.0 terminals of the Modelica rotational flange kind (matchingRule `plug`, members `phi`
+/// angle and `w` speed as signals, `tau` the cut torque as a flow). GearPair: the input flange
+/// (input_angle, input_speed, input_flange_torque flowing in) and the output flange
+/// (output_angle, output_speed, load_torque: positive when the load resists, a torque flowing
+/// out). A train: the input flange, and a flange per body with a torque input (its angle,
+/// speed and torque, flowing in). The variables' causalities do not change: the flange inputs
+/// are read in `coupling.mode = "flange"`.
+pub fn terminals_of(spec: &Spec) -> String {
+    let has = |n: &str| spec.variables.iter().any(|v| v.name == n);
+    let mut terminals: Vec<(String, &str, String, [(String, &str); 3])> = Vec::new();
+    let flange_a = "org.modelica.Mechanics.Rotational.Interfaces.Flange_a";
+    let flange_b = "org.modelica.Mechanics.Rotational.Interfaces.Flange_b";
+    if has("input_angle") && has("input_speed") && has("input_flange_torque") {
+        terminals.push((
+            "input_flange".into(),
+            flange_a,
+            "Input flange (coupling.mode = flange): the upstream's angle and speed in, the \
+             torque it delivers into this FMU out"
+                .into(),
+            [
+                ("input_angle".into(), "signal"),
+                ("input_speed".into(), "signal"),
+                ("input_flange_torque".into(), "inflow"),
+            ],
+        ));
+    }
+    match &spec.train {
+        None => {
+            if has("output_angle") && has("output_speed") && has("load_torque") {
+                terminals.push((
+                    "output_flange".into(),
+                    flange_b,
+                    "Output flange: the gear's angle and speed out, the load torque in \
+                     (positive when it resists the rotation: a torque flowing out of this FMU)"
+                        .into(),
+                    [
+                        ("output_angle".into(), "signal"),
+                        ("output_speed".into(), "signal"),
+                        ("load_torque".into(), "outflow"),
+                    ],
+                ));
+            }
+        }
+        Some(_) => {
+            for v in spec.variables.iter() {
+                let Some(body) = v.name.strip_suffix(".torque") else {
+                    continue;
+                };
+                let (angle, speed) = (format!("{body}.angle"), format!("{body}.speed"));
+                if v.causality == gearphase_fmu::vars::Causality::Input
+                    && has(&angle)
+                    && has(&speed)
+                {
+                    terminals.push((
+                        body.to_string(),
+                        flange_b,
+                        format!(
+                            "Flange of body {body}: its angle and speed out, the torque applied \
+                             to it in (positive in its sense of rotation)"
+                        ),
+                        [
+                            (angle, "signal"),
+                            (speed, "signal"),
+                            (v.name.clone(), "inflow"),
+                        ],
+                    ));
+                }
+            }
+        }
+    }
+    let mut s = String::from(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiTerminalsAndIcons fmiVersion=\"3.0\">\n  <Terminals>\n",
+    );
+    for (name, kind, description, members) in &terminals {
+        let _ = writeln!(
+            s,
+            "    <Terminal name=\"{}\" matchingRule=\"plug\" terminalKind=\"{kind}\" description=\"{}\">",
+            esc(name),
+            esc(description)
+        );
+        for ((variable, variable_kind), member) in members.iter().zip(["phi", "w", "tau"]) {
+            let _ = writeln!(
+                s,
+                "      <TerminalMemberVariable variableName=\"{}\" memberName=\"{member}\" variableKind=\"{variable_kind}\"/>",
+                esc(variable)
+            );
+        }
+        s.push_str("    </Terminal>\n");
+    }
+    s.push_str("  </Terminals>\n</fmiTerminalsAndIcons>\n");
+    s
+}

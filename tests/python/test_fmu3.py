@@ -158,3 +158,57 @@ def test_serialized_state_continues_bit_identically_in_a_fresh_process():
     assert pickle.loads(p.stdout) == here
     s.terminate()
     s.freeInstance()
+
+
+def test_terminals_declare_the_flanges():
+    """terminalsAndIcons.xml validates against the FMI 3.0 schema (fmpy's copy of
+    fmi3TerminalsAndIcons.xsd) and names real variables: GearPair's input flange (input_angle,
+    input_speed as signals, input_flange_torque flowing in) and output flange (output_angle,
+    output_speed, load_torque flowing out); the train's input flange and gear_2's flange."""
+    from lxml import etree
+    import fmpy
+    xsd = Path(fmpy.__file__).parent / "schema" / "fmi3" / "fmi3TerminalsAndIcons.xsd"
+    schema = etree.XMLSchema(etree.parse(str(xsd)))
+    expected = {
+        FMU3: {"input_flange": [("input_angle", "phi", "signal"), ("input_speed", "w", "signal"),
+                                ("input_flange_torque", "tau", "inflow")],
+               "output_flange": [("output_angle", "phi", "signal"), ("output_speed", "w", "signal"),
+                                 ("load_torque", "tau", "outflow")]},
+        TRAIN3: {"input_flange": [("input_angle", "phi", "signal"), ("input_speed", "w", "signal"),
+                                  ("input_flange_torque", "tau", "inflow")],
+                 "gear_2": [("gear_2.angle", "phi", "signal"), ("gear_2.speed", "w", "signal"),
+                            ("gear_2.torque", "tau", "inflow")]},
+    }
+    for f, want in expected.items():
+        doc = etree.fromstring(zipfile.ZipFile(f).read("terminalsAndIcons/terminalsAndIcons.xml"))
+        assert schema.validate(doc), schema.error_log
+        names = {v.name for v in read_model_description(str(f)).modelVariables}
+        got = {}
+        for t in doc.iter("Terminal"):
+            assert t.get("matchingRule") == "plug"
+            assert t.get("terminalKind").startswith("org.modelica.Mechanics.Rotational.Interfaces.Flange_")
+            got[t.get("name")] = [(m.get("variableName"), m.get("memberName"), m.get("variableKind"))
+                                  for m in t.iter("TerminalMemberVariable")]
+        assert got == want, f
+        assert all(m[0] in names for ms in got.values() for m in ms)
+
+
+def test_fmpy_with_early_return_gets_a_row_at_every_contact_event():
+    """fmpy's FMI 3.0 master with earlyReturnAllowed, the normal gear at 3000 rpm from rest with
+    the exact solver (contact lost and regained): the FMU returns early at each contact event,
+    fmpy records a row there and resumes. Closed form: at those rows |DTE| is the half
+    backlash b to 1e-12 of b. At the 1e-4 s grid the run agrees with the one without early
+    return to 1e-9 of b (the pieces are split at other instants: round-off)."""
+    kw = dict(stop_time=0.02, output_interval=1e-4, output=["dte"],
+              start_values={"input_speed": OMEGA, "solver.method": 3})
+    a = simulate_fmu(str(FMU3), early_return_allowed=True, **kw)
+    b_run = simulate_fmu(str(FMU3), **kw)
+    md = read_model_description(str(FMU3))
+    b = float(next(v.start for v in md.modelVariables if v.name == "gear.backlash_m")) / 2
+    on_grid = np.isclose(a["time"] / 1e-4, np.round(a["time"] / 1e-4), rtol=0, atol=1e-6)
+    events = a[~on_grid]
+    assert len(events) > 30, len(events)
+    np.testing.assert_allclose(np.abs(events["dte"]), b, rtol=1e-12, atol=0)
+    grid = a[on_grid]
+    assert len(grid) == len(b_run)
+    np.testing.assert_allclose(grid["dte"], b_run["dte"], rtol=0, atol=1e-9 * b)

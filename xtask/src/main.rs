@@ -130,6 +130,7 @@ fn fmu3(out: &Path, binary: &[u8]) -> Result<()> {
     );
     let header = std::fs::read_to_string(root().join("fmu3/include/GearPair3.h"))
         .context("reading fmu3/include/GearPair3.h")?;
+    let terminals = gearphase_fmu3::xml::terminals_of(&gearphase_fmu::spec::PAIR);
     write_zip(
         out,
         &[
@@ -137,6 +138,10 @@ fn fmu3(out: &Path, binary: &[u8]) -> Result<()> {
             ("binaries/x86_64-linux/GearPair.so", binary),
             ("documentation/index.html", doc.as_bytes()),
             ("sources/GearPair3.h", header.as_bytes()),
+            (
+                "terminalsAndIcons/terminalsAndIcons.xml",
+                terminals.as_bytes(),
+            ),
         ],
     )
 }
@@ -148,6 +153,7 @@ fn train_fmu3(out: &Path, file: &Path, id: &str, binary: &[u8]) -> Result<()> {
     let spec = gearphase_fmu::spec::Spec::train(&text, id)
         .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
     let md = gearphase_fmu3::xml::model_description_of(&spec);
+    let terminals = gearphase_fmu3::xml::terminals_of(&spec);
     let doc = documentation3(id, &spec.variables, "a gear train (resources/train.toml)");
     let so = format!("binaries/x86_64-linux/{id}.so");
     write_zip(
@@ -158,6 +164,10 @@ fn train_fmu3(out: &Path, file: &Path, id: &str, binary: &[u8]) -> Result<()> {
             ("resources/train.toml", text.as_bytes()),
             ("resources/model_identifier.txt", id.as_bytes()),
             ("documentation/index.html", doc.as_bytes()),
+            (
+                "terminalsAndIcons/terminalsAndIcons.xml",
+                terminals.as_bytes(),
+            ),
         ],
     )
 }
