@@ -224,6 +224,10 @@ pub fn model_description() -> String {
     model_description_of(&gearphase_fmu::spec::PAIR)
 }
 
+/// A flange terminal: name, terminal kind, description, and its (variable, variable kind)
+/// members phi, w and tau.
+type Terminal = (String, &'static str, String, [(String, &'static str); 3]);
+
 /// `terminalsAndIcons/terminalsAndIcons.xml`: the mechanical flanges of the coupling modes as
 /// FMI 3.0 terminals of the Modelica rotational flange kind (matchingRule `plug`, members `phi`
 /// angle and `w` speed as signals, `tau` the cut torque as a flow). GearPair: the input flange
@@ -234,7 +238,7 @@ pub fn model_description() -> String {
 /// are read in `coupling.mode = "flange"`.
 pub fn terminals_of(spec: &Spec) -> String {
     let has = |n: &str| spec.variables.iter().any(|v| v.name == n);
-    let mut terminals: Vec<(String, &str, String, [(String, &str); 3])> = Vec::new();
+    let mut terminals: Vec<Terminal> = Vec::new();
     let flange_a = "org.modelica.Mechanics.Rotational.Interfaces.Flange_a";
     let flange_b = "org.modelica.Mechanics.Rotational.Interfaces.Flange_b";
     if has("input_angle") && has("input_speed") && has("input_flange_torque") {
