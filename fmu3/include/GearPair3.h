@@ -11,6 +11,12 @@
 #include <stdint.h>
 
 /**
+ * Most contact events one fmi3DoStep visits when it stops at each (early return or
+ * intermediate updates), so that one call does bounded work.
+ */
+#define MAX_EVENTS_PER_STEP 1000000
+
+/**
  * fmi3Instance.
  */
 typedef void *fmi3Instance;
@@ -48,7 +54,7 @@ const char *fmi3GetVersion(void);
 
 int fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean logging_on, size_t n, const char *const *categories);
 
-fmi3Instance fmi3InstantiateCoSimulation(const char *instance_name, const char *instantiation_token, const char *resource_path, fmi3Boolean _visible, fmi3Boolean logging_on, fmi3Boolean event_mode_used, fmi3Boolean early_return_allowed, const fmi3ValueReference *_required_intermediate, size_t _n_required_intermediate, void *instance_environment, fmi3LogMessageCallback log_message, fmi3IntermediateUpdateCallback _intermediate_update);
+fmi3Instance fmi3InstantiateCoSimulation(const char *instance_name, const char *instantiation_token, const char *resource_path, fmi3Boolean _visible, fmi3Boolean logging_on, fmi3Boolean event_mode_used, fmi3Boolean early_return_allowed, const fmi3ValueReference *_required_intermediate, size_t _n_required_intermediate, void *instance_environment, fmi3LogMessageCallback log_message, fmi3IntermediateUpdateCallback intermediate_update);
 
 void fmi3FreeInstance(fmi3Instance c);
 
@@ -59,6 +65,10 @@ int fmi3ExitInitializationMode(fmi3Instance c);
 int fmi3Terminate(fmi3Instance c);
 
 int fmi3Reset(fmi3Instance c);
+
+int fmi3EnterConfigurationMode(fmi3Instance c);
+
+int fmi3ExitConfigurationMode(fmi3Instance c);
 
 int fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference *vr, size_t nvr, double *values, size_t n_values);
 
@@ -140,10 +150,6 @@ int fmi3EnterStepMode(fmi3Instance c);
 int fmi3EvaluateDiscreteStates(fmi3Instance c);
 
 int fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *_a, fmi3Boolean *_b, fmi3Boolean *_d, fmi3Boolean *_e, fmi3Boolean *_f, double *_g);
-
-int fmi3EnterConfigurationMode(fmi3Instance c);
-
-int fmi3ExitConfigurationMode(fmi3Instance c);
 
 int fmi3GetNumberOfVariableDependencies(fmi3Instance c, fmi3ValueReference _vr, size_t *_n);
 

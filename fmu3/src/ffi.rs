@@ -62,6 +62,9 @@ pub struct Instance3 {
     /// The master's intermediate update callback and environment, if it gave one.
     intermediate: Fmi3IntermediateUpdateCallback,
     env: *mut c_void,
+    /// In Configuration Mode (entered from the instantiated state): only structural
+    /// parameters may be set.
+    configuring: bool,
 }
 
 /// Most contact events one fmi3DoStep visits when it stops at each (early return or
@@ -188,6 +191,29 @@ impl Instance3 {
         Status::Error
     }
 
+    /// In Configuration Mode only structural parameters may be set (they may also be set in
+    /// the instantiated state, as every parameter with an exact start: FMI 3.0's table for
+    /// fmi3Set{VariableType}); checks `vrs` for a setter.
+    fn check_structural(&mut self, call: &str, vrs: &[u32]) -> bool {
+        if !self.configuring {
+            return true;
+        }
+        let spec = self.inner.spec();
+        for &vr in vrs {
+            let Some(v) = spec.by_vr(vr) else { continue };
+            if !crate::xml::is_structural(&v.name) {
+                let m = format!(
+                    "{call}: in Configuration Mode only structural parameters may be set, not {} \
+                     (fmi3ExitConfigurationMode first)",
+                    v.name
+                );
+                self.error(&m);
+                return false;
+            }
+        }
+        true
+    }
+
     /// The FMI 3.0 type of value reference `vr`: which getter and setter it belongs to.
     fn type_of(&self, vr: u32) -> Option<&'static str> {
         let spec = self.inner.spec();
@@ -275,7 +301,7 @@ unsafe fn set_values<T: Copy>(
             let (Some(vrs), Some(vals)) = (slice(vr, nvr), slice(values, n_values)) else {
                 return i.error(&format!("{call}: null value-reference or value array"));
             };
-            if !i.check_call(call, ty, vrs, n_values) {
+            if !i.check_call(call, ty, vrs, n_values) || !i.check_structural(call, vrs) {
                 return Status::Error;
             }
             let xs: Vec<f64> = vals.iter().map(|&v| conv(v)).collect();
@@ -414,6 +440,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             early_return_allowed: early_return_allowed != 0,
             intermediate: intermediate_update,
             env: instance_environment,
+            configuring: false,
         };
         Box::into_raw(Box::new(i)) as Fmi3Instance
     })
@@ -441,6 +468,12 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     // SAFETY: `c` per the FMI contract.
     unsafe {
         with(c, |i| {
+            if i.configuring {
+                return i.error(
+                    "fmi3EnterInitializationMode: in Configuration Mode (fmi3ExitConfigurationMode \
+                     first)",
+                );
+            }
             let stop = (stop_time_defined != 0).then_some(stop_time);
             match i.inner.setup_experiment(start_time, stop) {
                 Status::Ok | Status::Warning => i.inner.enter_initialization(),
@@ -465,7 +498,46 @@ pub unsafe extern "C" fn fmi3Terminate(c: Fmi3Instance) -> c_int {
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Reset(c: Fmi3Instance) -> c_int {
     // SAFETY: `c` per the FMI contract.
-    unsafe { with(c, |i| i.inner.reset()) }
+    unsafe {
+        with(c, |i| {
+            i.configuring = false;
+            i.inner.reset()
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            if i.configuring || i.inner.phase() != Phase::Instantiated {
+                let m = format!(
+                    "fmi3EnterConfigurationMode is allowed in the instantiated state only (now \
+                     {:?}{})",
+                    i.inner.phase(),
+                    if i.configuring { ", configuring" } else { "" }
+                );
+                return i.error(&m);
+            }
+            i.configuring = true;
+            Status::Ok
+        })
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: Fmi3Instance) -> c_int {
+    // SAFETY: `c` per the FMI contract.
+    unsafe {
+        with(c, |i| {
+            if !i.configuring {
+                return i.error("fmi3ExitConfigurationMode: not in Configuration Mode");
+            }
+            i.configuring = false;
+            Status::Ok
+        })
+    }
 }
 
 #[no_mangle]
@@ -1140,28 +1212,6 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
             c,
             "fmi3UpdateDiscreteStates",
             "it has no event mode (hasEventMode = false)",
-        )
-    }
-}
-#[no_mangle]
-pub unsafe extern "C" fn fmi3EnterConfigurationMode(c: Fmi3Instance) -> c_int {
-    // SAFETY: forwarded FMI contract.
-    unsafe {
-        unsupported(
-            c,
-            "fmi3EnterConfigurationMode",
-            "it has no structural parameters to configure",
-        )
-    }
-}
-#[no_mangle]
-pub unsafe extern "C" fn fmi3ExitConfigurationMode(c: Fmi3Instance) -> c_int {
-    // SAFETY: forwarded FMI contract.
-    unsafe {
-        unsupported(
-            c,
-            "fmi3ExitConfigurationMode",
-            "it has no structural parameters to configure",
         )
     }
 }

@@ -11,6 +11,16 @@ use gearphase_fmu::spec::Spec;
 use gearphase_fmu::vars::{start_text, Causality, Kind, Params, UNITS};
 use gearphase_fmu::xml::{enumeration_types, esc, name_and_description, uuid_of};
 
+/// The parameters that change the model's structure, declared structuralParameter: the
+/// coupling mode (which inputs are read, which flanges exist) and the number of sub-pairs
+/// (how many slots of `mesh.sub_pairs` are in use). They are set in Configuration Mode.
+pub const STRUCTURAL: [&str; 3] = ["coupling.mode", "coupling.mode_code", "mesh.sub_pair_count"];
+
+/// Whether variable `name` is a structural parameter.
+pub fn is_structural(name: &str) -> bool {
+    STRUCTURAL.contains(&name)
+}
+
 /// The description's body, without the root element (the instantiation token hashes it).
 fn body(spec: &Spec) -> String {
     let params = Params::default();
@@ -93,6 +103,9 @@ fn body(spec: &Spec) -> String {
                 },
                 Some("calculated"),
             ),
+            Causality::Parameter if is_structural(&v.name) => {
+                ("structuralParameter", "fixed", Some("exact"))
+            }
             Causality::Parameter => ("parameter", "fixed", Some("exact")),
         };
         let unit_type = v.unit.map(|u| float_type_name(u, v.display_unit));

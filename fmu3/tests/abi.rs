@@ -442,7 +442,6 @@ fn bad_calls_are_refused_with_a_reason() {
     for name in [
         "fmi3EnterEventMode",
         "fmi3EnterStepMode",
-        "fmi3EnterConfigurationMode",
         "fmi3EvaluateDiscreteStates",
         "fmi3EnterContinuousTimeMode",
     ] {
@@ -606,5 +605,41 @@ fn early_return_at_every_contact_event() {
         assert!((a - e).abs() < 1e-12, "{a} vs {e}");
     }
     assert!(UPDATES.lock().unwrap().iter().all(|u| u.1 == 1));
+    fmu.free(c);
+}
+
+/// Structural parameters (coupling.mode, its Int32 twin, mesh.sub_pair_count) are set in the
+/// instantiated state or in Configuration Mode, where nothing else may be set; Configuration
+/// Mode is entered from the instantiated state and left before initialization.
+#[test]
+fn structural_parameters_in_configuration_mode() {
+    let fmu = Fmu::load();
+    let c = fmu.instantiate();
+    let set_i64: Symbol<SetI64> = fmu.sym("fmi3SetInt64");
+    let enter: Symbol<Simple> = fmu.sym("fmi3EnterConfigurationMode");
+    let exit: Symbol<Simple> = fmu.sym("fmi3ExitConfigurationMode");
+    let init: Symbol<EnterInit> = fmu.sym("fmi3EnterInitializationMode");
+    let mode = [vr("coupling.mode")];
+    // SAFETY: a live instance; one value reference, one value.
+    unsafe {
+        assert_eq!(set_i64(c, mode.as_ptr(), 1, [2i64].as_ptr(), 1), OK);
+        assert_eq!(exit(c), ERROR);
+        assert_eq!(enter(c), OK);
+        assert_eq!(enter(c), ERROR);
+        assert_eq!(set_i64(c, mode.as_ptr(), 1, [3i64].as_ptr(), 1), OK);
+        assert_eq!(fmu.set_f64(c, "gear.backlash_m", 1e-4), ERROR);
+        assert!(logged(
+            "in Configuration Mode only structural parameters may be set, not gear.backlash_m"
+        ));
+        assert_eq!(init(c, 0, 0.0, 0.0, 0, 0.0), ERROR);
+        assert_eq!(exit(c), OK);
+        let get_i64: Symbol<GetI64> = fmu.sym("fmi3GetInt64");
+        let mut x = [0i64];
+        assert_eq!(get_i64(c, mode.as_ptr(), 1, x.as_mut_ptr(), 1), OK);
+        assert_eq!(x[0], 3);
+    }
+    fmu.init(c);
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { enter(c) }, ERROR, "not after initialization");
     fmu.free(c);
 }

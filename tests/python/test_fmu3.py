@@ -31,8 +31,9 @@ def test_fmpy_validates_both_fmi3_fmus_with_no_problems():
 
 
 def test_the_fmi3_description_has_the_fmi2_variables():
-    """Reference: the FMI 2.0 description. Same names, value references, causalities, start
-    values and units; Reals are Float64, Integers Int32, Enumerations Enumerations of the
+    """Reference: the FMI 2.0 description. Same names, value references, causalities (the
+    coupling mode and the sub-pair count are structural parameters in FMI 3.0), start values
+    and units; Reals are Float64, Integers Int32, Enumerations Enumerations of the
     same items."""
     for two, three in ((FMU2, FMU3), (TRAIN2, TRAIN3)):
         a, b = read_model_description(str(two)), read_model_description(str(three))
@@ -40,9 +41,11 @@ def test_the_fmi3_description_has_the_fmi2_variables():
         vb = {v.name: v for v in b.modelVariables}
         assert va.keys() == vb.keys()
         kinds = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Enumeration", "Boolean": "Boolean"}
+        structural = {"coupling.mode", "coupling.mode_code", "mesh.sub_pair_count"}
         for n, x in va.items():
             y = vb[n]
-            assert (x.valueReference, x.causality) == (y.valueReference, y.causality), n
+            want = "structuralParameter" if n in structural else x.causality
+            assert (x.valueReference, want) == (y.valueReference, y.causality), n
             assert kinds[x.type] == y.type, n
             assert x.start == y.start or (x.start is None and y.start is None), n
             assert (x.unit or (x.declaredType.unit if x.declaredType else None)) == \
@@ -212,3 +215,38 @@ def test_fmpy_with_early_return_gets_a_row_at_every_contact_event():
     grid = a[on_grid]
     assert len(grid) == len(b_run)
     np.testing.assert_allclose(grid["dte"], b_run["dte"], rtol=0, atol=1e-9 * b)
+
+
+def test_structural_parameters_through_fmpy():
+    """coupling.mode is a structural parameter in FMI 3.0 (fmpy sets it in the instantiated
+    state, as it may). Torque-driven coupling (input and load torques in, angles and speeds out) equals the FMI
+    2.0 FMU's bit for bit."""
+    md = read_model_description(str(FMU3))
+    v = next(v for v in md.modelVariables if v.name == "coupling.mode")
+    assert v.causality == "structuralParameter"
+    kw = dict(stop_time=0.02, output_interval=1e-4, output=["dte", "output_speed"],
+              start_values={"input_speed": OMEGA, "coupling.mode": 3})
+    a = simulate_fmu(str(FMU2), **kw)
+    b = simulate_fmu(str(FMU3), **kw)
+    for n in a.dtype.names:
+        assert np.array_equal(a[n], b[n]), n
+
+
+@pytest.mark.skipif(not FMI_SIM, reason="FMI_SIM not set (scripts/test.sh builds it)")
+def test_fmi_sim_sets_a_structural_parameter(tmp_path):
+    """fmi-sim sets coupling.mode_code (the structural parameter's Int32 twin; fmi-sim reads no
+    Enumerations) to torque-driven: the FMI 3.0 FMU's outputs equal the FMI 2.0 FMU's under the
+    same setting, and differ from the default coupling's."""
+    res = {}
+    for tag, f, extra in (("2", FMU2, ["coupling.mode_code=3"]), ("3", FMU3, ["coupling.mode_code=3"]),
+                          ("default", FMU3, [])):
+        out = tmp_path / f"out{tag}.csv"
+        args = [FMI_SIM, "--model", str(f), "-o", str(out), "co-simulation", "-s", "0", "-f", "0.01",
+                "--step", "1e-4", "--output-interval", "1e-4", "--init-values", f"input_speed={OMEGA!r}"]
+        for e in extra:
+            args += ["--init-values", e]
+        subprocess.run(args, check=True, capture_output=True, timeout=300)
+        res[tag] = np.genfromtxt(out, delimiter=",", names=True)
+    for n in ("dte", "output_speed", "mesh_force"):
+        assert np.array_equal(res["2"][n], res["3"][n]), n
+    assert not np.array_equal(res["3"]["dte"], res["default"]["dte"])
