@@ -643,3 +643,309 @@ fn structural_parameters_in_configuration_mode() {
     assert_eq!(unsafe { enter(c) }, ERROR, "not after initialization");
     fmu.free(c);
 }
+
+/// Every exported function is callable with its standard signature: those of interfaces and
+/// capabilities GearPair does not offer answer fmi3Error and log "not supported by GearPair",
+/// the getters and setters of types it has no variables of accept an empty call and refuse a
+/// value reference, Scheduled Execution gives no instance; the instance stays usable.
+#[test]
+fn every_function_answers() {
+    let fmu = Fmu::load();
+    let c = fmu.instantiate();
+    fmu.init(c);
+    let vrs = [vr("dte")];
+    let (p, n) = (vrs.as_ptr(), 1usize);
+    let mut f64s = [0.0f64; 4];
+    let mut u64s = [0u64; 4];
+    let mut u8s = [0u8; 8];
+    let mut sizes = [0usize; 4];
+    let mut i32s = [0i32; 4];
+    let mut u32s = [0u32; 4];
+    let mut bins = [std::ptr::null::<u8>(); 4];
+    macro_rules! refused {
+        ($name:literal, $ty:ty, |$f:ident| $call:expr) => {{
+            let $f: Symbol<$ty> = fmu.sym($name);
+            // SAFETY: the standard's signature; every pointer is valid for what it says.
+            let s = unsafe { $call };
+            assert_eq!(s, ERROR, $name);
+            assert!(
+                logged(concat!($name, " is not supported by GearPair")),
+                $name
+            );
+        }};
+    }
+    type P = *mut c_void;
+    refused!(
+        "fmi3EnterEventMode",
+        unsafe extern "C" fn(P) -> c_int,
+        |f| f(c)
+    );
+    refused!(
+        "fmi3EnterStepMode",
+        unsafe extern "C" fn(P) -> c_int,
+        |f| f(c)
+    );
+    refused!(
+        "fmi3EvaluateDiscreteStates",
+        unsafe extern "C" fn(P) -> c_int,
+        |f| f(c)
+    );
+    refused!(
+        "fmi3EnterContinuousTimeMode",
+        unsafe extern "C" fn(P) -> c_int,
+        |f| f(c)
+    );
+    refused!(
+        "fmi3UpdateDiscreteStates",
+        unsafe extern "C" fn(P, *mut u8, *mut u8, *mut u8, *mut u8, *mut u8, *mut f64) -> c_int,
+        |f| {
+            let b = u8s.as_mut_ptr();
+            f(
+                c,
+                b,
+                b.add(1),
+                b.add(2),
+                b.add(3),
+                b.add(4),
+                f64s.as_mut_ptr(),
+            )
+        }
+    );
+    refused!(
+        "fmi3GetNumberOfVariableDependencies",
+        unsafe extern "C" fn(P, u32, *mut usize) -> c_int,
+        |f| f(c, vrs[0], sizes.as_mut_ptr())
+    );
+    refused!(
+        "fmi3GetVariableDependencies",
+        unsafe extern "C" fn(P, u32, *mut usize, *mut u32, *mut usize, *mut c_int, usize) -> c_int,
+        |f| f(
+            c,
+            vrs[0],
+            sizes.as_mut_ptr(),
+            u32s.as_mut_ptr(),
+            sizes.as_mut_ptr(),
+            i32s.as_mut_ptr(),
+            1
+        )
+    );
+    type Derivative = unsafe extern "C" fn(
+        P,
+        *const u32,
+        usize,
+        *const u32,
+        usize,
+        *const f64,
+        usize,
+        *mut f64,
+        usize,
+    ) -> c_int;
+    refused!("fmi3GetDirectionalDerivative", Derivative, |f| {
+        let seed = [1.0];
+        f(c, p, n, p, n, seed.as_ptr(), 1, f64s.as_mut_ptr(), 1)
+    });
+    refused!("fmi3GetAdjointDerivative", Derivative, |f| {
+        let seed = [1.0];
+        f(c, p, n, p, n, seed.as_ptr(), 1, f64s.as_mut_ptr(), 1)
+    });
+    refused!(
+        "fmi3GetOutputDerivatives",
+        unsafe extern "C" fn(P, *const u32, usize, *const i32, *mut f64, usize) -> c_int,
+        |f| f(c, p, n, [1i32].as_ptr(), f64s.as_mut_ptr(), 1)
+    );
+    refused!(
+        "fmi3GetIntervalDecimal",
+        unsafe extern "C" fn(P, *const u32, usize, *mut f64, *mut c_int) -> c_int,
+        |f| f(c, p, n, f64s.as_mut_ptr(), i32s.as_mut_ptr())
+    );
+    refused!(
+        "fmi3GetIntervalFraction",
+        unsafe extern "C" fn(P, *const u32, usize, *mut u64, *mut u64, *mut c_int) -> c_int,
+        |f| {
+            let q = u64s.as_mut_ptr();
+            f(c, p, n, q, q.add(1), i32s.as_mut_ptr())
+        }
+    );
+    refused!(
+        "fmi3GetShiftDecimal",
+        unsafe extern "C" fn(P, *const u32, usize, *mut f64) -> c_int,
+        |f| f(c, p, n, f64s.as_mut_ptr())
+    );
+    refused!(
+        "fmi3GetShiftFraction",
+        unsafe extern "C" fn(P, *const u32, usize, *mut u64, *mut u64) -> c_int,
+        |f| {
+            let q = u64s.as_mut_ptr();
+            f(c, p, n, q, q.add(1))
+        }
+    );
+    refused!(
+        "fmi3SetIntervalDecimal",
+        unsafe extern "C" fn(P, *const u32, usize, *const f64) -> c_int,
+        |f| f(c, p, n, [1e-3].as_ptr())
+    );
+    refused!(
+        "fmi3SetIntervalFraction",
+        unsafe extern "C" fn(P, *const u32, usize, *const u64, *const u64) -> c_int,
+        |f| f(c, p, n, [1u64].as_ptr(), [1000u64].as_ptr())
+    );
+    refused!(
+        "fmi3SetShiftDecimal",
+        unsafe extern "C" fn(P, *const u32, usize, *const f64) -> c_int,
+        |f| f(c, p, n, [0.0].as_ptr())
+    );
+    refused!(
+        "fmi3SetShiftFraction",
+        unsafe extern "C" fn(P, *const u32, usize, *const u64, *const u64) -> c_int,
+        |f| f(c, p, n, [0u64].as_ptr(), [1u64].as_ptr())
+    );
+    refused!(
+        "fmi3ActivateModelPartition",
+        unsafe extern "C" fn(P, u32, f64) -> c_int,
+        |f| f(c, 0, 0.0)
+    );
+    refused!(
+        "fmi3CompletedIntegratorStep",
+        unsafe extern "C" fn(P, u8, *mut u8, *mut u8) -> c_int,
+        |f| {
+            let b = u8s.as_mut_ptr();
+            f(c, 1, b, b.add(1))
+        }
+    );
+    refused!("fmi3SetTime", unsafe extern "C" fn(P, f64) -> c_int, |f| f(
+        c, 0.0
+    ));
+    refused!(
+        "fmi3SetContinuousStates",
+        unsafe extern "C" fn(P, *const f64, usize) -> c_int,
+        |f| f(c, [0.0].as_ptr(), 1)
+    );
+    type States = unsafe extern "C" fn(P, *mut f64, usize) -> c_int;
+    refused!("fmi3GetContinuousStateDerivatives", States, |f| f(
+        c,
+        f64s.as_mut_ptr(),
+        1
+    ));
+    refused!("fmi3GetEventIndicators", States, |f| f(
+        c,
+        f64s.as_mut_ptr(),
+        1
+    ));
+    refused!("fmi3GetContinuousStates", States, |f| f(
+        c,
+        f64s.as_mut_ptr(),
+        1
+    ));
+    refused!("fmi3GetNominalsOfContinuousStates", States, |f| f(
+        c,
+        f64s.as_mut_ptr(),
+        1
+    ));
+    type Count = unsafe extern "C" fn(P, *mut usize) -> c_int;
+    refused!("fmi3GetNumberOfEventIndicators", Count, |f| f(
+        c,
+        sizes.as_mut_ptr()
+    ));
+    refused!("fmi3GetNumberOfContinuousStates", Count, |f| f(
+        c,
+        sizes.as_mut_ptr()
+    ));
+
+    // Types GearPair has no variables of: an empty call is fine, a value reference is not.
+    type Typed = unsafe extern "C" fn(P, *const u32, usize, *mut c_void, usize) -> c_int;
+    for name in [
+        "fmi3GetFloat32",
+        "fmi3SetFloat32",
+        "fmi3GetInt8",
+        "fmi3SetInt8",
+        "fmi3GetUInt8",
+        "fmi3SetUInt8",
+        "fmi3GetInt16",
+        "fmi3SetInt16",
+        "fmi3GetUInt16",
+        "fmi3SetUInt16",
+        "fmi3GetUInt32",
+        "fmi3SetUInt32",
+        "fmi3GetUInt64",
+        "fmi3SetUInt64",
+        "fmi3GetString",
+        "fmi3SetString",
+    ] {
+        let f: Symbol<Typed> = fmu.sym(name);
+        let buf = u64s.as_mut_ptr() as *mut c_void;
+        // SAFETY: the standard's signature (every value array is a thin pointer); the buffer
+        // holds 4 elements of any of these types.
+        unsafe {
+            assert_eq!(f(c, p, 0, buf, 0), OK, "{name}");
+            assert_eq!(f(c, p, n, buf, 1), ERROR, "{name}");
+        }
+        assert!(logged(&format!("{name}: GearPair has no")), "{name}");
+    }
+    type Binary =
+        unsafe extern "C" fn(P, *const u32, usize, *mut usize, *mut *const u8, usize) -> c_int;
+    for name in ["fmi3GetBinary", "fmi3SetBinary"] {
+        let f: Symbol<Binary> = fmu.sym(name);
+        // SAFETY: as above.
+        unsafe {
+            assert_eq!(
+                f(c, p, n, sizes.as_mut_ptr(), bins.as_mut_ptr(), 1),
+                ERROR,
+                "{name}"
+            );
+        }
+    }
+    type Clock = unsafe extern "C" fn(P, *const u32, usize, *mut u8) -> c_int;
+    for name in ["fmi3GetClock", "fmi3SetClock"] {
+        let f: Symbol<Clock> = fmu.sym(name);
+        // SAFETY: as above.
+        unsafe {
+            assert_eq!(f(c, p, 0, u8s.as_mut_ptr()), OK, "{name}");
+            assert_eq!(f(c, p, n, u8s.as_mut_ptr()), ERROR, "{name}");
+        }
+    }
+    // Debug logging: known categories are taken, an unknown one is refused.
+    let logging: Symbol<unsafe extern "C" fn(P, u8, usize, *const *const c_char) -> c_int> =
+        fmu.sym("fmi3SetDebugLogging");
+    let known = CString::new("logEvents").unwrap();
+    let unknown = CString::new("logEverything").unwrap();
+    // SAFETY: arrays of one C string.
+    unsafe {
+        assert_eq!(logging(c, 1, 1, [known.as_ptr()].as_ptr()), OK);
+        assert_eq!(logging(c, 1, 1, [unknown.as_ptr()].as_ptr()), ERROR);
+        assert_eq!(logging(c, 0, 0, std::ptr::null()), OK);
+    }
+    type InstSE = unsafe extern "C" fn(
+        *const c_char,
+        *const c_char,
+        *const c_char,
+        u8,
+        u8,
+        P,
+        Option<Logger>,
+        *const c_void,
+        *const c_void,
+        *const c_void,
+    ) -> P;
+    let se: Symbol<InstSE> = fmu.sym("fmi3InstantiateScheduledExecution");
+    let name = CString::new("se").unwrap();
+    // SAFETY: valid strings; null callbacks are the optional ones.
+    let s = unsafe {
+        se(
+            name.as_ptr(),
+            name.as_ptr(),
+            std::ptr::null(),
+            0,
+            0,
+            std::ptr::null_mut(),
+            Some(log_message),
+            std::ptr::null(),
+            std::ptr::null(),
+            std::ptr::null(),
+        )
+    };
+    assert!(s.is_null());
+    // Still usable after all of it.
+    let (st, _, last) = fmu.step(c, 0.0, 1e-4);
+    assert_eq!((st, last), (OK, 1e-4));
+    fmu.free(c);
+}
