@@ -266,8 +266,13 @@ impl Instance {
         Status::Ok
     }
 
-    fn value(&mut self, vr: u32, kind: Kind) -> Result<f64, Status> {
-        let spec = Arc::clone(&self.spec);
+    fn value(
+        &mut self,
+        spec: &Spec,
+        vr: u32,
+        kind: Kind,
+        cache: &mut Option<gearphase::Outputs>,
+    ) -> Result<f64, Status> {
         let Some(var) = spec.by_vr(vr) else {
             return Err(self.error(&format!("unknown value reference {vr}")));
         };
@@ -297,7 +302,7 @@ impl Instance {
                     let m = format!("{} is not available before initialization mode", var.name);
                     return Err(self.error(&m));
                 };
-                plant.output(role, &self.params, self.inputs, self.angle_fresh)
+                plant.output_cached(role, &self.params, self.inputs, self.angle_fresh, cache)
             }
         })
     }
@@ -316,8 +321,10 @@ impl Instance {
         ) {
             return s;
         }
+        let spec = Arc::clone(&self.spec);
+        let mut cache = None;
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.value(*vr, kind) {
+            match self.value(&spec, *vr, kind, &mut cache) {
                 Ok(x) => *o = x,
                 Err(s) => return s,
             }
@@ -397,10 +404,18 @@ impl Instance {
                 }
             }
         }
-        // Then apply, on a copy, so that nothing is half-applied.
-        let mut params = self.params.clone();
+        // Then apply, on a copy, so that nothing is half-applied (the parameters and the
+        // body torques are copied only when the call sets some: inputs are set every step).
+        let role = |vr: &u32| by_vr(*vr).map(|v| v.role);
+        let mut params = vrs
+            .iter()
+            .any(|vr| matches!(role(vr), Some(Role::Param(_))))
+            .then(|| self.params.clone());
+        let mut torques = vrs
+            .iter()
+            .any(|vr| matches!(role(vr), Some(Role::BodyTorque(_))))
+            .then(|| self.torques.clone());
         let mut inputs = self.inputs;
-        let mut torques = self.torques.clone();
         for (vr, x) in vrs.iter().zip(values) {
             let Some(var) = by_vr(*vr) else { continue };
             match var.role {
@@ -409,12 +424,12 @@ impl Instance {
                 Role::LoadTorque => inputs[2] = *x,
                 Role::InputAngle => inputs[3] = *x,
                 Role::BodyTorque(i) => {
-                    if let Some(t) = torques.get_mut(i) {
+                    if let Some(t) = torques.as_mut().and_then(|t| t.get_mut(i)) {
                         *t = *x;
                     }
                 }
                 Role::Param(p) => {
-                    if let Err(e) = params.set(p, &var.name, *x) {
+                    if let Some(Err(e)) = params.as_mut().map(|ps| ps.set(p, &var.name, *x)) {
                         let m = format!("{e}; refused, the previous value stays");
                         return self.error(&m);
                     }
@@ -427,14 +442,20 @@ impl Instance {
         if let Some(sim) = self.sim.as_mut() {
             // Every value was checked above against the ranges the plant checks, so this
             // cannot fail half-way; a failure would be an internal error.
-            if let Err(m) = sim.set_inputs(inputs, &torques, fresh) {
+            let t = torques.as_deref().unwrap_or(&self.torques);
+            if let Err(m) = sim.set_inputs(inputs, t, fresh) {
+                let m = m.to_string();
                 return self.error(&m);
             }
         }
         // A new input angle: the next step starts the input flange there.
         self.angle_fresh = fresh;
-        self.torques = torques;
-        self.params = params;
+        if let Some(t) = torques {
+            self.torques = t;
+        }
+        if let Some(p) = params {
+            self.params = p;
+        }
         self.inputs = inputs;
         if self.phase == Phase::InitializationMode
             && vrs

@@ -359,6 +359,19 @@ impl Plant {
     /// The value of output `role` now, with `inputs` for the outputs that pass an input
     /// through.
     pub fn output(&self, role: Role, params: &Params, inputs: Inputs, angle_fresh: bool) -> f64 {
+        self.output_cached(role, params, inputs, angle_fresh, &mut None)
+    }
+
+    /// [`Plant::output`], computing a pair's outputs once into `cache` for all the values of
+    /// one get call.
+    pub fn output_cached(
+        &self,
+        role: Role,
+        params: &Params,
+        inputs: Inputs,
+        angle_fresh: bool,
+        cache: &mut Option<gearphase::Outputs>,
+    ) -> f64 {
         match self {
             Plant::Train { sim, .. } => match role {
                 Role::Mesh(g, f) => {
@@ -380,7 +393,7 @@ impl Plant {
                 _ => f64::NAN,
             },
             Plant::Pair { sim, rigid_angle } => {
-                let o = sim.outputs();
+                let o = *cache.get_or_insert_with(|| sim.outputs());
                 let g = &params.cfg.gear;
                 let ratio = g.base_radius_pinion_m / g.base_radius_gear_m;
                 match role {

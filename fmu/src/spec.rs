@@ -28,15 +28,18 @@ pub struct Spec {
     pub variables: Vec<Var>,
     /// The train of a GearTrain.fmu (with its file's text, which the GUID hashes).
     pub train: Option<(TrainConfig, String)>,
+    /// Index into `variables` + 1 by value reference (0: none): the lookup of every get and
+    /// set, O(1) (the value references are small numbers).
+    index: Vec<u32>,
 }
 
 /// GearPair.fmu.
 pub static PAIR: LazyLock<Arc<Spec>> = LazyLock::new(|| {
-    Arc::new(Spec {
-        model_identifier: crate::xml::MODEL_IDENTIFIER.to_string(),
-        variables: VARIABLES.clone(),
-        train: None,
-    })
+    Arc::new(Spec::new(
+        crate::xml::MODEL_IDENTIFIER.to_string(),
+        VARIABLES.clone(),
+        None,
+    ))
 });
 
 pub use gearphase::train::identifier;
@@ -119,7 +122,8 @@ impl Spec {
 
     /// The value-reference lookup.
     pub fn by_vr(&self, vr: u32) -> Option<&Var> {
-        self.variables.iter().find(|v| v.vr == vr)
+        let i = *self.index.get(vr as usize)?;
+        self.variables.get((i as usize).checked_sub(1)?)
     }
 
     /// The spec of GearTrain.fmu for the train in `text` (the file's contents), named
@@ -292,11 +296,30 @@ impl Spec {
                 w[0]
             ));
         }
-        Ok(Spec {
-            model_identifier: model_identifier.to_string(),
-            variables: vars,
-            train: Some((cfg, text.to_string())),
-        })
+        Ok(Spec::new(
+            model_identifier.to_string(),
+            vars,
+            Some((cfg, text.to_string())),
+        ))
+    }
+
+    /// A spec of these variables, indexed by value reference.
+    pub fn new(
+        model_identifier: String,
+        variables: Vec<Var>,
+        train: Option<(TrainConfig, String)>,
+    ) -> Spec {
+        let top = variables.iter().map(|v| v.vr as usize).max().unwrap_or(0);
+        let mut index = vec![0u32; top + 1];
+        for (i, v) in variables.iter().enumerate() {
+            index[v.vr as usize] = i as u32 + 1;
+        }
+        Spec {
+            model_identifier,
+            variables,
+            train,
+            index,
+        }
     }
 }
 
