@@ -429,6 +429,20 @@ pub fn trace_figure<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The colour bar of the waterfall maps: 0 to -80 dB re peak, viridis.
+fn db_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> anyhow::Result<()> {
+    let mut bar = colour_bar(area, "dB re peak", 45, -80.0..0.0)?;
+    bar.draw_series((0..80).map(|i| {
+        let v = -80.0 + i as f64;
+        Rectangle::new(
+            [(0.0, v), (1.0, v + 1.0)],
+            ViridisRGB::get_color_normalized(v, -80.0, 0.0).filled(),
+        )
+    }))
+    .map_err(err)?;
+    Ok(())
+}
+
 /// A run-up's (or coast-down's) order map: the amplitude of each order (evenly spaced from 0
 /// to `max_order`, one row each) per block of the track against the block's mean speed, in dB
 /// below the map's peak, with the mesh orders as faint lines; NaN amplitudes (orders not
@@ -508,16 +522,7 @@ pub fn runup_waterfall<DB: DrawingBackend>(
             ))
             .map_err(err)?;
     }
-    let mut bar = colour_bar(&bar_area, "dB re peak", 45, -80.0..0.0)?;
-    bar.draw_series((0..80).map(|i| {
-        let v = -80.0 + i as f64;
-        Rectangle::new(
-            [(0.0, v), (1.0, v + 1.0)],
-            ViridisRGB::get_color_normalized(v, -80.0, 0.0).filled(),
-        )
-    }))
-    .map_err(err)?;
-    Ok(())
+    db_colour_bar(&bar_area)
 }
 
 /// DTE spectrum vs speed of the up sweep: log amplitude colour map, mesh orders on the y
@@ -601,16 +606,7 @@ pub fn waterfall_figure<DB: DrawingBackend>(
         .map_err(err)?
         .label("f = f_n");
     // Colour bar.
-    let mut bar = colour_bar(&bar_area, "dB re peak", 45, -80.0..0.0)?;
-    bar.draw_series((0..80).map(|i| {
-        let v = -80.0 + i as f64;
-        Rectangle::new(
-            [(0.0, v), (1.0, v + 1.0)],
-            ViridisRGB::get_color_normalized(v, -80.0, 0.0).filled(),
-        )
-    }))
-    .map_err(err)?;
-    Ok(())
+    db_colour_bar(&bar_area)
 }
 
 /// Claim 11: level vs phase offset for each unequal pair, with the 1.5 + 1.5 and normal

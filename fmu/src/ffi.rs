@@ -4,9 +4,9 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ffi::{c_char, c_int, c_uint, c_void, CString};
 
+use crate::cabi::{guard, slice, slice_mut, string};
 use crate::instance::{Instance, Saved, Status};
 use crate::vars::Kind;
 use crate::xml;
@@ -43,11 +43,6 @@ pub struct Fmi2CallbackFunctions {
 const ERROR: c_int = Status::Error as c_int;
 const FATAL: c_int = Status::Fatal as c_int;
 
-/// Runs `f`, turning a panic into `on_panic`.
-fn guard<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
-}
-
 /// The instance behind a component pointer.
 ///
 /// # Safety
@@ -56,49 +51,6 @@ unsafe fn inst<'a>(c: Fmi2Component) -> Option<&'a mut Instance> {
     // SAFETY: by the contract above, a non-null `c` points to a live, exclusively used Instance
     // (FMI forbids concurrent calls on one instance).
     unsafe { (c as *mut Instance).as_mut() }
-}
-
-/// A slice from a C array, or None when the pointer is null but the length is not zero.
-///
-/// # Safety
-/// A non-null `p` must point to `n` readable elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-null and, by the caller's contract, valid for n elements.
-        Some(unsafe { std::slice::from_raw_parts(p, n) })
-    }
-}
-
-/// As [`slice`], mutable.
-///
-/// # Safety
-/// A non-null `p` must point to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-null and, by the caller's contract, valid for n elements.
-        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
-    }
-}
-
-/// A Rust string from a C string (lossy), or None for null.
-///
-/// # Safety
-/// A non-null `p` must point to a NUL-terminated string.
-unsafe fn string(p: *const c_char) -> Option<String> {
-    if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-null and NUL-terminated by the caller's contract.
-        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
-    }
 }
 
 #[no_mangle]

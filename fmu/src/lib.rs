@@ -8,6 +8,7 @@
 //! - [`chain`]: an in-process master for chained flange stages;
 //! - `ffi`: the C ABI, every body inside a panic boundary.
 
+pub mod cabi;
 pub mod chain;
 #[cfg(feature = "fmi2-abi")]
 pub mod ffi;

@@ -28,18 +28,9 @@ pub fn fnv1a(seed: u64, bytes: &[u8]) -> u64 {
     h
 }
 
-/// The body of the description without the GUID; the GUID is a hash of it, so any change of
-/// a variable changes the GUID.
-fn body(spec: &Spec) -> String {
-    let params = Params::default();
-    let vars = &spec.variables;
+/// The `<UnitDefinitions>` element of the units table (the same in FMI 2.0 and 3.0).
+pub fn unit_definitions() -> String {
     let mut s = String::new();
-    let _ = write!(
-        s,
-        "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool",
-        esc(&spec.model_identifier)
-    );
-    s.push_str("=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
     s.push_str("  <UnitDefinitions>\n");
     for (name, [kg, m, sec, rad], factor, displays) in UNITS {
         let mut base = String::new();
@@ -62,6 +53,23 @@ fn body(spec: &Spec) -> String {
         s.push_str("    </Unit>\n");
     }
     s.push_str("  </UnitDefinitions>\n");
+    s
+}
+
+/// The body of the description without the GUID; the GUID is a hash of it, so any change of
+/// a variable changes the GUID.
+fn body(spec: &Spec) -> String {
+    let params = Params::default();
+    let vars = &spec.variables;
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool",
+        esc(&spec.model_identifier)
+    );
+    s.push_str("=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" providesDirectionalDerivative=\"false\"/>\n");
+    s.push_str(&unit_definitions());
+
     s.push_str("  <TypeDefinitions>\n");
     for (name, description, items) in enumeration_types(spec) {
         let _ = writeln!(

@@ -14,10 +14,10 @@
     clippy::too_many_arguments
 )]
 
-use std::ffi::{c_char, c_int, c_void, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ffi::{c_char, c_int, c_void};
 use std::sync::Arc;
 
+use gearphase_fmu::cabi::{guard, slice, slice_mut, string};
 use gearphase_fmu::instance::{Instance, Phase, Saved, Status};
 use gearphase_fmu::spec::Spec;
 use gearphase_fmu::vars::Kind;
@@ -71,10 +71,6 @@ pub struct Instance3 {
 /// intermediate updates), so that one call does bounded work.
 pub const MAX_EVENTS_PER_STEP: u32 = 1_000_000;
 
-fn guard<T>(on_panic: T, f: impl FnOnce() -> T) -> T {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or(on_panic)
-}
-
 /// # Safety
 /// `c` must be null or a pointer returned by `fmi3InstantiateCoSimulation`, not yet freed.
 unsafe fn inst<'a>(c: Fmi3Instance) -> Option<&'a mut Instance3> {
@@ -92,43 +88,6 @@ unsafe fn with(c: Fmi3Instance, f: impl FnOnce(&mut Instance3) -> Status) -> c_i
             None => ERROR,
         }
     })
-}
-
-/// # Safety
-/// A non-null `p` must point to `n` readable elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-null and, by the caller's contract, valid for n elements.
-        Some(unsafe { std::slice::from_raw_parts(p, n) })
-    }
-}
-
-/// # Safety
-/// A non-null `p` must point to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-null and, by the caller's contract, valid for n elements.
-        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
-    }
-}
-
-/// # Safety
-/// `p` must be null or NUL-terminated.
-unsafe fn string(p: *const c_char) -> Option<String> {
-    if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-null and NUL-terminated by the caller's contract.
-        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
-    }
 }
 
 impl Instance3 {

@@ -8,8 +8,8 @@
 use std::fmt::Write;
 
 use gearphase_fmu::spec::Spec;
-use gearphase_fmu::vars::{start_text, Causality, Kind, Params, UNITS};
-use gearphase_fmu::xml::{enumeration_types, esc, name_and_description, uuid_of};
+use gearphase_fmu::vars::{start_text, Causality, Kind, Params};
+use gearphase_fmu::xml::{enumeration_types, esc, name_and_description, unit_definitions, uuid_of};
 
 /// The parameters that change the model's structure, declared structuralParameter: the
 /// coupling mode (which inputs are read, which flanges exist) and the number of sub-pairs
@@ -38,28 +38,8 @@ fn body(spec: &Spec) -> String {
          providesEvaluateDiscreteStates=\"false\"/>",
         esc(&spec.model_identifier)
     );
-    s.push_str("  <UnitDefinitions>\n");
-    for (name, [kg, m, sec, rad], factor, displays) in UNITS {
-        let mut base = String::new();
-        for (k, e) in [("kg", kg), ("m", m), ("s", sec), ("rad", rad)] {
-            if *e != 0 {
-                let _ = write!(base, " {k}=\"{e}\"");
-            }
-        }
-        if *factor != 1.0 {
-            let _ = write!(base, " factor=\"{factor:?}\"");
-        }
-        let _ = write!(
-            s,
-            "    <Unit name=\"{}\">\n      <BaseUnit{base}/>\n",
-            esc(name)
-        );
-        for (d, f) in displays.iter() {
-            let _ = writeln!(s, "      <DisplayUnit name=\"{d}\" factor=\"{f:?}\"/>");
-        }
-        s.push_str("    </Unit>\n");
-    }
-    s.push_str("  </UnitDefinitions>\n  <TypeDefinitions>\n");
+    s.push_str(&unit_definitions());
+    s.push_str("  <TypeDefinitions>\n");
     for (name, unit, display) in float_types(spec) {
         let _ = write!(
             s,
