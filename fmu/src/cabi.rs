@@ -24,7 +24,7 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
-/// As [`slice`], mutable.
+/// As [`slice()`], mutable.
 ///
 /// # Safety
 /// A non-null `p` must point to `n` writable elements.
