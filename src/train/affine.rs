@@ -156,13 +156,33 @@ impl StepCache {
         // z = off + map y0, column by column over contiguous slices: nalgebra's generic `gemv`
         // walks dynamic matrices with run-time strides one scalar at a time, which costs this
         // hot step several times what the vectorised columns do.
+        // Row blocks of eight: each block's sums stay in registers over all the columns, added
+        // in column order as one column at a time would (the same sums, bit for bit).
         let z = self.z.as_mut_slice();
-        z.copy_from_slice(c.off.as_slice());
         let rows = z.len();
-        for (col, &y) in c.map.as_slice().chunks_exact(rows).zip(self.y0.as_slice()) {
-            for (zi, &mij) in z.iter_mut().zip(col) {
-                *zi += mij * y;
+        let map = c.map.as_slice();
+        let y = self.y0.as_slice();
+        let off = c.off.as_slice();
+        let mut r = 0;
+        const BLOCK: usize = 8;
+        while r + BLOCK <= rows {
+            let mut acc = [0.0; BLOCK];
+            acc.copy_from_slice(&off[r..r + BLOCK]);
+            for (k, &yk) in y.iter().enumerate() {
+                let col = &map[k * rows + r..k * rows + r + BLOCK];
+                for (a, &m) in acc.iter_mut().zip(col) {
+                    *a += m * yk;
+                }
             }
+            z[r..r + BLOCK].copy_from_slice(&acc);
+            r += BLOCK;
+        }
+        for i in r..rows {
+            let mut a = off[i];
+            for (k, &yk) in y.iter().enumerate() {
+                a += map[k * rows + i] * yk;
+            }
+            z[i] = a;
         }
         let z = self.z.as_slice();
         let nm = c.regions.len();
