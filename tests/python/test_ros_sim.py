@@ -110,6 +110,14 @@ def settle(peer, names, quiet=0.3, timeout=10.0):
         time.sleep(quiet)
 
 
+def wait_count(peer, name, n, timeout=10.0):
+    """Waits until at least `n` messages arrived on topic `name` (then for any more to settle)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout and len(peer.get(name)) < n:
+        time.sleep(0.02)
+    settle(peer, [name])
+
+
 def stamp_s(t):
     return t.sec + t.nanosec * 1e-9
 
@@ -466,7 +474,9 @@ def test_lifecycle_transitions(run_node):
         assert lc.state().label == "finalized"
         assert not lc.do(1)
         assert lc.available() == []
-        settle(peer, [FQN + "/transition_event"])
+        # Twelve events (six transitions, each its request and its outcome); the last may come
+        # after the answer to the shutdown request on a loaded machine.
+        wait_count(peer, FQN + "/transition_event", 12)
         ev = [(e.msg.transition.id, e.msg.start_state.label, e.msg.goal_state.label)
               for _, e in peer.get(FQN + "/transition_event")]
         assert ev == [
@@ -505,7 +515,7 @@ def test_transition_spam(run_node):
                 quiet_since = time.monotonic()
             time.sleep(0.01)
         assert len(answers) >= 10
-        settle(peer, [FQN + "/transition_event"])
+        settle(peer, [FQN + "/transition_event"], quiet=1.0)
         ev = [e.msg for _, e in peer.get(FQN + "/transition_event")]
         # Every taken transition is a request/outcome pair; successes equal the answers' trues.
         assert len(ev) % 2 == 0
@@ -791,7 +801,7 @@ def test_shutdown_from_unconfigured_and_active(run_node, path, shutdown):
             assert lc.do(t)
         assert lc.do(0, "shutdown")
         assert lc.state().label == "finalized"
-        settle(peer, [FQN + "/transition_event"])
+        wait_count(peer, FQN + "/transition_event", 2 * (len(path) + 1))
         ev = [(e.msg.transition.id, e.msg.goal_state.label) for _, e in peer.get(FQN + "/transition_event")]
         assert ev[-2:] == [(shutdown, "shuttingdown"), (53, "finalized")], ev
     finally:
