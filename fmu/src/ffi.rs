@@ -6,8 +6,8 @@
 
 use std::ffi::{c_char, c_int, c_uint, c_void, CString};
 
-use crate::cabi::{guard, slice, slice_mut, string};
-use crate::instance::{Instance, Saved, Status};
+use crate::cabi::{guard, slice, slice_mut, state, string};
+use crate::instance::{Instance, Status};
 use crate::vars::Kind;
 use crate::xml;
 
@@ -440,59 +440,20 @@ pub unsafe extern "C" fn fmi2SetString(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
-    // SAFETY: `state` is null or writable (FMI contract), checked; a non-null *state was made by
-    // this function and is reused.
-    unsafe {
-        with(c, |i| {
-            if state.is_null() {
-                i.log(
-                    Status::Error,
-                    "logStatusError",
-                    "fmi2GetFMUstate: null state pointer",
-                );
-                return Status::Error;
-            }
-            let saved = i.save();
-            let existing = *state as *mut Saved;
-            match existing.as_mut() {
-                Some(s) => *s = saved,
-                None => *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState,
-            }
-            Status::Ok
-        })
-    }
+    // SAFETY: the FMI contract is `cabi::state::get`'s.
+    unsafe { with(c, |i| state::get(i, "fmi2GetFMUstate", state)) }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> c_int {
-    // SAFETY: a non-null `state` was made by fmi2GetFMUstate or fmi2DeSerializeFMUstate.
-    unsafe {
-        with(c, |i| match (state as *const Saved).as_ref() {
-            Some(s) => i.restore(s),
-            None => {
-                i.log(
-                    Status::Error,
-                    "logStatusError",
-                    "fmi2SetFMUstate: null state",
-                );
-                Status::Error
-            }
-        })
-    }
+    // SAFETY: the FMI contract is `cabi::state::set`'s.
+    unsafe { with(c, |i| state::set(i, "fmi2SetFMUstate", state)) }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> c_int {
-    // SAFETY: `state` is null or points to a state pointer made by this FMU (or null).
-    unsafe {
-        with(c, |_| {
-            if !state.is_null() && !(*state).is_null() {
-                drop(Box::from_raw(*state as *mut Saved));
-                *state = std::ptr::null_mut();
-            }
-            Status::Ok
-        })
-    }
+    // SAFETY: the FMI contract is `cabi::state::free`'s.
+    unsafe { with(c, |_| state::free(state)) }
 }
 
 #[no_mangle]
@@ -501,23 +462,10 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> c_int {
-    // SAFETY: `state` made by this FMU or null; `size` null or writable.
+    // SAFETY: the FMI contract is `cabi::state::size`'s.
     unsafe {
         with(c, |i| {
-            match ((state as *const Saved).as_ref(), size.as_mut()) {
-                (Some(s), Some(out)) => {
-                    *out = s.to_bytes().len();
-                    Status::Ok
-                }
-                _ => {
-                    i.log(
-                        Status::Error,
-                        "logStatusError",
-                        "fmi2SerializedFMUstateSize: null state or size",
-                    );
-                    Status::Error
-                }
-            }
+            state::size(i, "fmi2SerializedFMUstateSize", state, size)
         })
     }
 }
@@ -529,32 +477,10 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     bytes: *mut c_char,
     size: usize,
 ) -> c_int {
-    // SAFETY: `state` made by this FMU or null; `bytes` null or writable for `size` bytes.
+    // SAFETY: the FMI contract is `cabi::state::serialize`'s.
     unsafe {
         with(c, |i| {
-            let Some(s) = (state as *const Saved).as_ref() else {
-                i.log(
-                    Status::Error,
-                    "logStatusError",
-                    "fmi2SerializeFMUstate: null state",
-                );
-                return Status::Error;
-            };
-            let data = s.to_bytes();
-            match slice_mut(bytes as *mut u8, size) {
-                Some(out) if out.len() == data.len() => {
-                    out.copy_from_slice(&data);
-                    Status::Ok
-                }
-                _ => {
-                    let m = format!(
-                        "fmi2SerializeFMUstate: buffer of {size} bytes, state needs {}",
-                        data.len()
-                    );
-                    i.log(Status::Error, "logStatusError", &m);
-                    Status::Error
-                }
-            }
+            state::serialize(i, "fmi2SerializeFMUstate", state, bytes as *mut u8, size)
         })
     }
 }
@@ -566,31 +492,16 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> c_int {
-    // SAFETY: `bytes` null or readable for `size` bytes; `state` null or writable.
+    // SAFETY: the FMI contract is `cabi::state::deserialize`'s.
     unsafe {
         with(c, |i| {
-            let (Some(data), false) = (slice(bytes as *const u8, size), state.is_null()) else {
-                i.log(
-                    Status::Error,
-                    "logStatusError",
-                    "fmi2DeSerializeFMUstate: null bytes or state",
-                );
-                return Status::Error;
-            };
-            match Saved::from_bytes_for(data, &i.spec()) {
-                Ok(saved) => {
-                    match (*state as *mut Saved).as_mut() {
-                        Some(s) => *s = saved,
-                        None => *state = Box::into_raw(Box::new(saved)) as Fmi2FmuState,
-                    }
-                    Status::Ok
-                }
-                Err(e) => {
-                    let m = format!("fmi2DeSerializeFMUstate: {e}");
-                    i.log(Status::Error, "logStatusError", &m);
-                    Status::Error
-                }
-            }
+            state::deserialize(
+                i,
+                "fmi2DeSerializeFMUstate",
+                bytes as *const u8,
+                size,
+                state,
+            )
         })
     }
 }

@@ -17,8 +17,8 @@
 use std::ffi::{c_char, c_int, c_void};
 use std::sync::Arc;
 
-use gearphase_fmu::cabi::{guard, slice, slice_mut, string};
-use gearphase_fmu::instance::{Instance, Phase, Saved, Status};
+use gearphase_fmu::cabi::{guard, slice, slice_mut, state, string};
+use gearphase_fmu::instance::{Instance, Phase, Status};
 use gearphase_fmu::spec::Spec;
 use gearphase_fmu::vars::Kind;
 
@@ -995,45 +995,20 @@ pub unsafe extern "C" fn fmi3DoStep(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> c_int {
-    // SAFETY: `state` is null or writable, checked; a non-null *state was made by this FMU.
-    unsafe {
-        with(c, |i| {
-            if state.is_null() {
-                return i.error("fmi3GetFMUState: null state pointer");
-            }
-            let saved = i.inner.save();
-            match (*state as *mut Saved).as_mut() {
-                Some(s) => *s = saved,
-                None => *state = Box::into_raw(Box::new(saved)) as Fmi3FmuState,
-            }
-            Status::Ok
-        })
-    }
+    // SAFETY: the FMI contract is `cabi::state::get`'s.
+    unsafe { with(c, |i| state::get(&mut i.inner, "fmi3GetFMUState", state)) }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFMUState(c: Fmi3Instance, state: Fmi3FmuState) -> c_int {
-    // SAFETY: a non-null `state` was made by fmi3GetFMUState or fmi3DeserializeFMUState.
-    unsafe {
-        with(c, |i| match (state as *const Saved).as_ref() {
-            Some(s) => i.inner.restore(s),
-            None => i.error("fmi3SetFMUState: null state"),
-        })
-    }
+    // SAFETY: the FMI contract is `cabi::state::set`'s.
+    unsafe { with(c, |i| state::set(&mut i.inner, "fmi3SetFMUState", state)) }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(c: Fmi3Instance, state: *mut Fmi3FmuState) -> c_int {
-    // SAFETY: `state` is null or points to a state pointer made by this FMU (or null).
-    unsafe {
-        with(c, |_| {
-            if !state.is_null() && !(*state).is_null() {
-                drop(Box::from_raw(*state as *mut Saved));
-                *state = std::ptr::null_mut();
-            }
-            Status::Ok
-        })
-    }
+    // SAFETY: the FMI contract is `cabi::state::free`'s.
+    unsafe { with(c, |_| state::free(state)) }
 }
 
 #[no_mangle]
@@ -1042,16 +1017,10 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     state: Fmi3FmuState,
     size: *mut usize,
 ) -> c_int {
-    // SAFETY: `state` made by this FMU or null; `size` null or writable.
+    // SAFETY: the FMI contract is `cabi::state::size`'s.
     unsafe {
         with(c, |i| {
-            match ((state as *const Saved).as_ref(), size.as_mut()) {
-                (Some(s), Some(out)) => {
-                    *out = s.to_bytes().len();
-                    Status::Ok
-                }
-                _ => i.error("fmi3SerializedFMUStateSize: null state or size"),
-            }
+            state::size(&mut i.inner, "fmi3SerializedFMUStateSize", state, size)
         })
     }
 }
@@ -1063,24 +1032,10 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     bytes: *mut u8,
     size: usize,
 ) -> c_int {
-    // SAFETY: `state` made by this FMU or null; `bytes` null or writable for `size` bytes.
+    // SAFETY: the FMI contract is `cabi::state::serialize`'s.
     unsafe {
         with(c, |i| {
-            let Some(s) = (state as *const Saved).as_ref() else {
-                return i.error("fmi3SerializeFMUState: null state");
-            };
-            let data = s.to_bytes();
-            match slice_mut(bytes, size) {
-                Some(out) if out.len() == data.len() => {
-                    out.copy_from_slice(&data);
-                    Status::Ok
-                }
-                _ => i.error(&format!(
-                    "fmi3SerializeFMUState: buffer of {size} bytes, the state needs {} \
-                     (fmi3SerializedFMUStateSize)",
-                    data.len()
-                )),
-            }
+            state::serialize(&mut i.inner, "fmi3SerializeFMUState", state, bytes, size)
         })
     }
 }
@@ -1092,22 +1047,10 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     state: *mut Fmi3FmuState,
 ) -> c_int {
-    // SAFETY: `bytes` null or readable for `size` bytes; `state` null or writable.
+    // SAFETY: the FMI contract is `cabi::state::deserialize`'s.
     unsafe {
         with(c, |i| {
-            let (Some(data), false) = (slice(bytes, size), state.is_null()) else {
-                return i.error("fmi3DeserializeFMUState: null bytes or state");
-            };
-            match Saved::from_bytes_for(data, &i.inner.spec()) {
-                Ok(saved) => {
-                    match (*state as *mut Saved).as_mut() {
-                        Some(s) => *s = saved,
-                        None => *state = Box::into_raw(Box::new(saved)) as Fmi3FmuState,
-                    }
-                    Status::Ok
-                }
-                Err(e) => i.error(&format!("fmi3DeserializeFMUState: {e}")),
-            }
+            state::deserialize(&mut i.inner, "fmi3DeserializeFMUState", bytes, size, state)
         })
     }
 }

@@ -85,6 +85,10 @@ pub struct FmuTarget {
     real_at: Vec<usize>,
     real_vr: Vec<u32>,
     real_buf: Vec<f64>,
+    /// The same for Integer and Enumeration signals (one fmi2GetInteger).
+    int_at: Vec<usize>,
+    int_vr: Vec<u32>,
+    int_buf: Vec<i32>,
     teeth: f64,
     has_speed: bool,
 }
@@ -184,6 +188,9 @@ impl FmuTarget {
             real_at: Vec::new(),
             real_vr: Vec::new(),
             real_buf: Vec::new(),
+            int_at: Vec::new(),
+            int_vr: Vec::new(),
+            int_buf: Vec::new(),
             teeth,
             has_speed,
         })
@@ -226,6 +233,14 @@ impl Target for Bindable<'_> {
             .map(|(i, b)| (i, b.vr))
             .unzip();
         tg.real_buf = vec![0.0; tg.real_vr.len()];
+        (tg.int_at, tg.int_vr) = tg
+            .signals
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| matches!(b.kind, Kind::Integer | Kind::Enumeration(_)))
+            .map(|(i, b)| (i, b.vr))
+            .unzip();
+        tg.int_buf = vec![0; tg.int_vr.len()];
         Ok(())
     }
 
@@ -259,23 +274,21 @@ impl Target for Bindable<'_> {
                 out[i] = x;
             }
         }
+        if !tg.int_vr.is_empty() {
+            tg.inst
+                .get_integer(&tg.int_vr, &mut tg.int_buf)
+                .map_err(|e| e.to_string())?;
+            for (&i, &x) in tg.int_at.iter().zip(&tg.int_buf) {
+                out[i] = f64::from(x);
+            }
+        }
         for (i, b) in tg.signals.iter().enumerate() {
-            match b.kind {
-                Kind::Integer | Kind::Enumeration(_) => {
-                    let mut x = [0];
-                    tg.inst
-                        .get_integer(&[b.vr], &mut x)
-                        .map_err(|e| e.to_string())?;
-                    out[i] = f64::from(x[0]);
-                }
-                Kind::Boolean => {
-                    let mut x = [false];
-                    tg.inst
-                        .get_boolean(&[b.vr], &mut x)
-                        .map_err(|e| e.to_string())?;
-                    out[i] = f64::from(u8::from(x[0]));
-                }
-                _ => {}
+            if b.kind == Kind::Boolean {
+                let mut x = [false];
+                tg.inst
+                    .get_boolean(&[b.vr], &mut x)
+                    .map_err(|e| e.to_string())?;
+                out[i] = f64::from(u8::from(x[0]));
             }
         }
         Ok(())
