@@ -294,3 +294,30 @@ input = [{{ signal = "input_speed", kind = "hold", value = 314.159265 }}]
     .unwrap_err();
     assert!(e.to_string().contains("t.toml:3: model.set.mesh.gear: the core's train model takes its parameters from its file"), "{e}");
 }
+
+/// A scenario's model names a config file or a train file, not both, and a bad train file is
+/// named with its line and field.
+#[test]
+fn model_train_errors() {
+    let read = |name: &str| -> Result<String, String> {
+        match name {
+            "bad.toml" => Ok("[train]\ninput = \"nobody\"\n".into()),
+            "pair.toml" => Ok(String::new()),
+            _ => Err(format!("{name}: not here")),
+        }
+    };
+    let case = "[[case]]\nname = \"a\"\nduration_s = 0.01\n";
+    let e = Scenario::parse(
+        &format!("[model]\nconfig = \"pair.toml\"\ntrain = \"bad.toml\"\n{case}"),
+        "s.toml",
+        &read,
+    )
+    .unwrap_err();
+    assert!(e.to_string().starts_with("s.toml:3: model.train: give a config file or a train file, not both"), "{e}");
+    let e = Scenario::parse(&format!("[model]\ntrain = \"bad.toml\"\n{case}"), "s.toml", &read)
+        .unwrap_err();
+    assert!(e.to_string().starts_with("s.toml:2: model.train: "), "{e}");
+    let e = Scenario::parse(&format!("[model]\ntrain = \"gone.toml\"\n{case}"), "s.toml", &read)
+        .unwrap_err();
+    assert!(e.to_string().contains("gone.toml: not here"), "{e}");
+}

@@ -94,8 +94,9 @@ assert = [{ signal = "dte", stat = "no_divergence", min = 1.0 }]
 
 
 def test_what_the_node_does_not_have_exits_2(tmp_path):
-    """Signals the node does not publish, a train model (its per-mesh topics are not a pair's)
-    and a node that is not there: usage errors (exit 2) before anything runs."""
+    """Signals the node does not publish, a train model (its per-mesh topics are not a pair's),
+    a node that is not there and a DDS domain out of range: usage errors (exit 2) before
+    anything runs."""
     for text, where in [
         ('[[case]]\nname = "a"\nduration_s = 0.01\nrecord = ["mesh_stiffness"]\n',
          ':4: case[1].record[1]: unknown signal "mesh_stiffness"; gear_pair_node has dte, mesh_force, contact_state'),
@@ -108,3 +109,7 @@ def test_what_the_node_does_not_have_exits_2(tmp_path):
     assert r.returncode == 2 and "unknown signal" in r.stderr, r.stderr
     r = run(EXAMPLES / "normal-gear.toml", "--target", f"ros:{tmp_path / 'no_node'}")
     assert r.returncode == 2 and "is not a file" in r.stderr, r.stderr
+    bad_domain = subprocess.run([CLI, "scenario", "run", str(EXAMPLES / "normal-gear.toml"), "--target",
+                                 f"ros:{NODE}", "--quiet"], capture_output=True, text=True, timeout=60,
+                                env=dict(os.environ, ROS_DOMAIN_ID="999"))
+    assert bad_domain.returncode == 2 and 'ROS_DOMAIN_ID = "999"' in bad_domain.stderr, bad_domain.stderr
