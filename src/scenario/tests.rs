@@ -313,11 +313,23 @@ fn model_train_errors() {
         &read,
     )
     .unwrap_err();
-    assert!(e.to_string().starts_with("s.toml:3: model.train: give a config file or a train file, not both"), "{e}");
-    let e = Scenario::parse(&format!("[model]\ntrain = \"bad.toml\"\n{case}"), "s.toml", &read)
-        .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("s.toml:3: model.train: give a config file or a train file, not both"),
+        "{e}"
+    );
+    let e = Scenario::parse(
+        &format!("[model]\ntrain = \"bad.toml\"\n{case}"),
+        "s.toml",
+        &read,
+    )
+    .unwrap_err();
     assert!(e.to_string().starts_with("s.toml:2: model.train: "), "{e}");
-    let e = Scenario::parse(&format!("[model]\ntrain = \"gone.toml\"\n{case}"), "s.toml", &read)
-        .unwrap_err();
+    let e = Scenario::parse(
+        &format!("[model]\ntrain = \"gone.toml\"\n{case}"),
+        "s.toml",
+        &read,
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("gone.toml: not here"), "{e}");
 }
