@@ -17,6 +17,11 @@ const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
 const C4: f64 = 4.0 / 5.0;
 const C5: f64 = 8.0 / 9.0;
+
+/// The stage nodes as fractions of the step: stage `i` (1 to 6) of a step of length `h` is
+/// evaluated `STAGE_NODES[i - 1] * h` into it, as [`dp5_step`] and [`dp5_step_dyn`] pass it.
+pub const STAGE_NODES: [f64; 6] = [0.0, C2, C3, C4, C5, 1.0];
+
 const A21: f64 = 1.0 / 5.0;
 const A31: f64 = 3.0 / 40.0;
 const A32: f64 = 9.0 / 40.0;
@@ -135,34 +140,45 @@ pub type AffineStep = (DMatrix<f64>, DVector<f64>, Vec<AffineMap>);
 /// step stays where the affine form holds. The same formula as [`dp5_step`], applied to the
 /// maps instead of to one state (so the results agree to round-off).
 pub fn dp5_affine(a: &DMatrix<f64>, c: &DVector<f64>, h: f64) -> AffineStep {
-    let n = a.nrows();
+    dp5_affine_staged(&[(a, c); 6], h)
+}
+
+/// As [`dp5_affine`] for a system whose affine form changes within the step: stage `i`
+/// (1 to 6, at `tau = 0, C2 h, C3 h, C4 h, C5 h, h`) evaluates `y' = A_i y + c_i` with
+/// `(A_i, c_i) = systems[i - 1]` (a coefficient that switches at a known instant inside the
+/// step, as a mesh stiffness does, gives each stage the value the six-stage step would see).
+pub fn dp5_affine_staged(systems: &[(&DMatrix<f64>, &DVector<f64>); 6], h: f64) -> AffineStep {
+    let n = systems[0].0.nrows();
     let eye = DMatrix::<f64>::identity(n, n);
     let zero = DVector::<f64>::zeros(n);
-    // k_i = A Y_i + c as the map (A S_i, A s_i + c).
-    let k = |s: &DMatrix<f64>, v: &DVector<f64>| (a * s, a * v + c);
-    let (k1m, k1v) = k(&eye, &zero);
+    // k_i = A_i Y_i + c_i as the map (A_i S_i, A_i s_i + c_i).
+    let k = |i: usize, s: &DMatrix<f64>, v: &DVector<f64>| {
+        let (a, c) = systems[i];
+        (a * s, a * v + c)
+    };
+    let (k1m, k1v) = k(0, &eye, &zero);
     let s2 = (&eye + &k1m * (h * A21), &k1v * (h * A21));
-    let (k2m, k2v) = k(&s2.0, &s2.1);
+    let (k2m, k2v) = k(1, &s2.0, &s2.1);
     let s3 = (
         &eye + (&k1m * A31 + &k2m * A32) * h,
         (&k1v * A31 + &k2v * A32) * h,
     );
-    let (k3m, k3v) = k(&s3.0, &s3.1);
+    let (k3m, k3v) = k(2, &s3.0, &s3.1);
     let s4 = (
         &eye + (&k1m * A41 + &k2m * A42 + &k3m * A43) * h,
         (&k1v * A41 + &k2v * A42 + &k3v * A43) * h,
     );
-    let (k4m, k4v) = k(&s4.0, &s4.1);
+    let (k4m, k4v) = k(3, &s4.0, &s4.1);
     let s5 = (
         &eye + (&k1m * A51 + &k2m * A52 + &k3m * A53 + &k4m * A54) * h,
         (&k1v * A51 + &k2v * A52 + &k3v * A53 + &k4v * A54) * h,
     );
-    let (k5m, k5v) = k(&s5.0, &s5.1);
+    let (k5m, k5v) = k(4, &s5.0, &s5.1);
     let s6 = (
         &eye + (&k1m * A61 + &k2m * A62 + &k3m * A63 + &k4m * A64 + &k5m * A65) * h,
         (&k1v * A61 + &k2v * A62 + &k3v * A63 + &k4v * A64 + &k5v * A65) * h,
     );
-    let (k6m, k6v) = k(&s6.0, &s6.1);
+    let (k6m, k6v) = k(5, &s6.0, &s6.1);
     let m = &eye + (&k1m * B1 + &k3m * B3 + &k4m * B4 + &k5m * B5 + &k6m * B6) * h;
     let g = (&k1v * B1 + &k3v * B3 + &k4v * B4 + &k5v * B5 + &k6v * B6) * h;
     (m, g, vec![s2, s3, s4, s5, s6])

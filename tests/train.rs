@@ -493,7 +493,8 @@ fn campbell_predicts_the_two_stage_peaks() {
 
 /// The RK5 step by cached affine maps is the six-stage step (reference: the same train with
 /// the energy ledger kept, which takes six stages every step), to 1e-9 of the DTE over 0.2 s of
-/// the two-stage reducer at 3000 rpm (contact, switches, every cell).
+/// the two-stage reducer at 3000 rpm (contact, switches, every cell), and the steps across a
+/// stiffness switch take their cell's staged map.
 #[test]
 fn cached_steps_are_the_six_stage_steps() {
     let path = concat!(
@@ -506,17 +507,44 @@ fn cached_steps_are_the_six_stage_steps() {
         .unwrap();
     let mut slow = fast.clone();
     slow.track_energy();
+    let region = |sim: &TrainSim, g: usize| {
+        let (x, b) = (sim.dte_m(g), sim.model().half_backlash_m(g));
+        (x > b) as i8 - (x < -b) as i8
+    };
     let mut worst = 0.0_f64;
+    // Steps across a stiffness switch, steps where a contact changes, and steps by six stages
+    // where no contact changes (of those across a switch).
+    let (mut switched, mut contact, mut six_switch, mut six_other) = (0, 0, 0, 0);
     for _ in 0..20_000 {
+        let k0: Vec<f64> = (0..2).map(|g| fast.mesh_stiffness_n_m(g)).collect();
+        let r0: Vec<i8> = (0..2).map(|g| region(&fast, g)).collect();
+        let six0 = fast.six_stage_steps();
         fast.step().unwrap();
         slow.step().unwrap();
+        let switch = (0..2).any(|g| fast.mesh_stiffness_n_m(g) != k0[g]);
+        let change = (0..2).any(|g| region(&fast, g) != r0[g]);
+        let six = fast.six_stage_steps() > six0;
+        switched += usize::from(switch);
+        contact += usize::from(change);
+        six_switch += usize::from(six && switch && !change);
+        six_other += usize::from(six && !switch && !change);
         for g in 0..2 {
             let (a, b) = (fast.dte_m(g), slow.dte_m(g));
             worst = worst.max((a - b).abs() / b.abs());
         }
     }
-    println!("cached vs six-stage steps: worst relative DTE difference {worst:.3e}");
+    println!(
+        "cached vs six-stage steps: worst relative DTE difference {worst:.3e}; of 20000 steps \
+         {} by six stages, {switched} across a switch, {contact} with a contact change; by six \
+         stages with no contact change: {six_switch} across a switch, {six_other} not",
+        fast.six_stage_steps()
+    );
     assert!(worst < 1e-9, "{worst:e}");
+    assert_eq!(slow.six_stage_steps(), 20_000);
+    // Steps across a switch take their staged maps; six stages are for contact changes only
+    // (measured: 500 steps across a switch, 238 with a contact change, 236 by six stages).
+    assert!(switched >= 400 && contact > 0, "{switched} {contact}");
+    assert_eq!((six_switch, six_other), (0, 0));
 }
 
 /// The exact solver on a train of several meshes, shafts and a prescribed speed (the two-stage

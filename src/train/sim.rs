@@ -449,13 +449,14 @@ pub struct TrainSim {
     /// Scratch: every mesh's driver deviation and stiffness at the start of a step.
     theta_a0: Vec<f64>,
     k_before: Vec<f64>,
-    /// Scratch: every mesh's segment and region at the start of a step.
-    segs: Vec<usize>,
-    regs: Vec<i8>,
+    /// Scratch: the cell key of a step (see `affine.rs`).
+    cell_key: Vec<u32>,
     /// The RK5 steps' affine maps.
     cache: super::affine::StepCache,
     /// Whether the energy ledger is kept (every step then takes the six-stage path).
     track_energy: bool,
+    /// RK5 steps taken by the six-stage evaluation (see [`TrainSim::six_stage_steps`]).
+    six_stage_steps: u64,
     /// The exact solver's cells and contact regions (with `solver.method = "exact"`).
     exact: Box<super::exact::Exact>,
     /// Whether inputs changed from outside since the start ([`TrainSim::set_body_torque_n_m`],
@@ -573,10 +574,10 @@ impl TrainSim {
             torque: vec![0.0; n],
             theta_a0: vec![0.0; nm],
             k_before: vec![0.0; nm],
-            segs: vec![0; nm],
-            regs: vec![0; nm],
+            cell_key: Vec::with_capacity(2 * nm),
             cache: Default::default(),
             track_energy: false,
+            six_stage_steps: 0,
             exact: Box::default(),
             model,
         };
@@ -687,6 +688,13 @@ impl TrainSim {
     /// `MAX_EVENTS_PER_STEP` (256) events (a diagnostic; 0 for the other solvers).
     pub fn exact_fallbacks(&self) -> u64 {
         self.exact.fallbacks
+    }
+
+    /// RK5 steps taken by the six-stage evaluation rather than a cached affine map: where a
+    /// stage changes contact, a law is not affine, the ledger is kept or the input motion is
+    /// driven (a diagnostic; 0 for the other solvers).
+    pub fn six_stage_steps(&self) -> u64 {
+        self.six_stage_steps
     }
 
     /// The energy ledger since [`TrainSim::track_energy`], or `None` if it is not kept (the
@@ -1131,28 +1139,38 @@ impl TrainSim {
     }
 
     /// The RK5 step of length `h` by its cell's cached affine map (see `affine.rs`), when the
-    /// model's laws are affine, the ledger is not kept, every mesh stays in its stiffness
-    /// segment over the step and every stage in its contact region. Returns false, changing
-    /// nothing, otherwise.
+    /// model's laws are affine, the ledger is not kept and every stage stays in its contact
+    /// region. Returns false, changing nothing, otherwise.
     fn affine_step(&mut self, h: f64) -> bool {
         if !self.model.affine || self.track_energy || self.driven {
             return false;
         }
         let m = &*self.model;
         let s = &mut self.state;
+        let key = &mut self.cell_key;
+        key.clear();
         for (g, mesh) in m.meshes.iter().enumerate() {
             let p0 = s.mesh_phase[g];
             mesh.stiffness.lookup(p0, &mut self.hints[g]);
             let seg = mesh.stiffness.segments()[self.hints[g]];
             let p1 = p0 + self.fm[g] * h;
-            if !(p1 >= seg.start && p1 < seg.end) {
-                return false;
-            }
-            self.segs[g] = self.hints[g];
             let x = mesh.ra * s.angle_rad[mesh.a] - mesh.rb * s.angle_rad[mesh.b];
-            self.regs[g] = mesh.region(x);
+            let region = mesh.region(x);
+            if p1 >= seg.start && p1 < seg.end {
+                super::affine::push_mesh_key(key, self.hints[g], region);
+            } else {
+                // Across a switch: each stage's segment at its own instant, as the six-stage
+                // step looks it up (`Rhs::phase`).
+                let mut hint = self.hints[g];
+                let stages = crate::rk5::STAGE_NODES.map(|c| {
+                    let p = p0 + self.fm[g] * (c * h);
+                    mesh.stiffness.lookup(p - p.floor(), &mut hint);
+                    hint
+                });
+                super::affine::push_stage_key(key, &stages, region);
+            }
         }
-        let i = self.cache.cell(m, h, self.speed, &self.segs, &self.regs);
+        let i = self.cache.cell(m, h, self.speed, key);
         if !self.cache.apply(m, i, &mut s.angle_rad, &mut s.rate_rad_s) {
             return false;
         }
@@ -1325,6 +1343,7 @@ impl TrainSim {
             }
             _ => {
                 if !self.affine_step(h) {
+                    self.six_stage_steps += 1;
                     self.rk5_substep(h, None)
                 }
             }
