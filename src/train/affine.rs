@@ -139,7 +139,6 @@ pub(super) struct StepCache {
     h: f64,
     speed: f64,
     cells: Cells<Cell>,
-    y0: DVector<f64>,
     z: DVector<f64>,
     /// The processor's vector instructions.
     arch: pulp::Arch,
@@ -212,25 +211,21 @@ impl StepCache {
     ) -> bool {
         let c = &self.cells[i];
         let n = angle.len();
-        if self.y0.len() != 2 * n || self.z.len() != c.off.len() {
-            self.y0 = DVector::zeros(2 * n);
+        if self.z.len() != c.off.len() {
             self.z = DVector::zeros(c.off.len());
         }
-        self.y0.as_mut_slice()[..n].copy_from_slice(angle);
-        self.y0.as_mut_slice()[n..].copy_from_slice(rate);
         // Row blocks of eight (the map is padded with zero rows to whole blocks): each block's
         // sums stay in registers over all the columns, added in column order as one column at
         // a time would (the same sums, bit for bit, whatever the vector width: the widest the
         // processor has, chosen at run time, with no fused multiply-add).
         let rows = c.off.len();
         let (map, off) = (c.map.as_slice(), c.off.as_slice());
-        let (y, z) = (self.y0.as_slice(), self.z.as_mut_slice());
         self.arch.dispatch(MatVec {
             map,
             rows,
-            y,
+            y: [angle, rate],
             off,
-            z: &mut z[..rows],
+            z: &mut self.z.as_mut_slice()[..rows],
         });
         let z = self.z.as_slice();
         let stages = c.stages;
@@ -259,7 +254,7 @@ impl StepCache {
 struct MatVec<'a> {
     map: &'a [f64],
     rows: usize,
-    y: &'a [f64],
+    y: [&'a [f64]; 2],
     off: &'a [f64],
     z: &'a mut [f64],
 }
@@ -273,12 +268,13 @@ impl pulp::WithSimd for MatVec<'_> {
     }
 }
 
-/// `z = off + map y` for the column-major `map` of `rows` rows (a multiple of [`ROW_BLOCK`]),
-/// column by column over contiguous slices: nalgebra's generic `gemv` walks dynamic matrices
-/// with run-time strides one scalar at a time, which costs this hot step several times what the
-/// vectorised columns do. Maps of up to 48 rows keep all their sums in registers.
+/// `z = off + map y` for the column-major `map` of `rows` rows (a multiple of [`ROW_BLOCK`])
+/// and `y` the concatenation of its two parts, column by column over contiguous slices:
+/// nalgebra's generic `gemv` walks dynamic matrices with run-time strides one scalar at a time,
+/// which costs this hot step several times what the vectorised columns do. Maps of up to 48
+/// rows keep all their sums in registers.
 #[inline(always)]
-fn matvec(map: &[f64], rows: usize, y: &[f64], off: &[f64], z: &mut [f64]) {
+fn matvec(map: &[f64], rows: usize, y: [&[f64]; 2], off: &[f64], z: &mut [f64]) {
     match rows {
         8 => matvec_fixed::<8>(map, y, off, z),
         16 => matvec_fixed::<16>(map, y, off, z),
@@ -292,17 +288,20 @@ fn matvec(map: &[f64], rows: usize, y: &[f64], off: &[f64], z: &mut [f64]) {
 
 /// [`matvec`] for maps of `R` rows, every sum in a register.
 #[inline(always)]
-fn matvec_fixed<const R: usize>(map: &[f64], y: &[f64], off: &[f64], z: &mut [f64]) {
+fn matvec_fixed<const R: usize>(map: &[f64], y: [&[f64]; 2], off: &[f64], z: &mut [f64]) {
     let (Some(off), Some(z)) = (off.first_chunk::<R>(), z.first_chunk_mut::<R>()) else {
         return matvec_blocks(map, R, y, off, z);
     };
     let mut acc = *off;
-    for (col, &yk) in map.chunks_exact(R).zip(y) {
-        let Ok(col) = <&[f64; R]>::try_from(col) else {
-            continue;
-        };
-        for (a, &m) in acc.iter_mut().zip(col) {
-            *a += m * yk;
+    let (first, second) = map.split_at(y[0].len() * R);
+    for (cols, y) in [(first, y[0]), (second, y[1])] {
+        for (col, &yk) in cols.chunks_exact(R).zip(y) {
+            let Ok(col) = <&[f64; R]>::try_from(col) else {
+                continue;
+            };
+            for (a, &m) in acc.iter_mut().zip(col) {
+                *a += m * yk;
+            }
         }
     }
     *z = acc;
@@ -310,12 +309,12 @@ fn matvec_fixed<const R: usize>(map: &[f64], y: &[f64], off: &[f64], z: &mut [f6
 
 /// [`matvec`] for maps of any multiple of [`ROW_BLOCK`] rows, a block of rows at a time.
 #[inline(always)]
-fn matvec_blocks(map: &[f64], rows: usize, y: &[f64], off: &[f64], z: &mut [f64]) {
+fn matvec_blocks(map: &[f64], rows: usize, y: [&[f64]; 2], off: &[f64], z: &mut [f64]) {
     debug_assert_eq!(rows % ROW_BLOCK, 0);
     for r in (0..rows).step_by(ROW_BLOCK) {
         let mut acc = [0.0; ROW_BLOCK];
         acc.copy_from_slice(&off[r..r + ROW_BLOCK]);
-        for (col, &yk) in map.chunks_exact(rows).zip(y) {
+        for (col, &yk) in map.chunks_exact(rows).zip(y[0].iter().chain(y[1])) {
             for (a, &m) in acc.iter_mut().zip(&col[r..r + ROW_BLOCK]) {
                 *a += m * yk;
             }
