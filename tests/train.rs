@@ -541,10 +541,13 @@ fn cached_steps_are_the_six_stage_steps() {
     );
     assert!(worst < 1e-9, "{worst:e}");
     assert_eq!(slow.six_stage_steps(), 20_000);
-    // Steps across a switch take their staged maps; six stages are for contact changes only
-    // (measured: 500 steps across a switch, 238 with a contact change, 236 by six stages).
+    // Steps across a switch take their staged maps, but for the first two uses of each such
+    // cell (it is built on its third); other six-stage steps are contact changes (measured: 500
+    // steps across a switch, 238 with a contact change, 256 by six stages, 20 of them across a
+    // switch with no contact change).
     assert!(switched >= 400 && contact > 0, "{switched} {contact}");
-    assert_eq!((six_switch, six_other), (0, 0));
+    assert!(six_switch * 10 <= switched, "{six_switch} of {switched}");
+    assert_eq!(six_other, 0);
 }
 
 /// The exact solver on a train of several meshes, shafts and a prescribed speed (the two-stage

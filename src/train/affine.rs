@@ -91,6 +91,19 @@ impl<C> Cells<C> {
         self.insert_key(build)
     }
 
+    /// The index of the cell of `key` if it is built.
+    pub(super) fn get_key(&mut self, key: &[u32]) -> Option<usize> {
+        let same = self.key.len() == key.len() && self.key.iter().zip(key).all(|(a, b)| a == b);
+        if self.last < self.cells.len() && same {
+            return Some(self.last);
+        }
+        let i = *self.index.get(key)?;
+        self.key.clear();
+        self.key.extend_from_slice(key);
+        self.last = i;
+        Some(i)
+    }
+
     /// The cell of `self.key`, built by `build` if it is new.
     fn insert_key(&mut self, build: impl FnOnce() -> C) -> usize {
         if let Some(&i) = self.index.get(&self.key) {
@@ -130,6 +143,10 @@ pub(super) struct Cell {
     stages: usize,
 }
 
+/// How often a step across a switch asks for its cell before the cell is built (each build
+/// costs some hundred six-stage steps of the train).
+const STAGED_BUILD_AFTER: u32 = 3;
+
 /// Rows of `map` summed together in registers.
 const ROW_BLOCK: usize = 8;
 
@@ -139,6 +156,8 @@ pub(super) struct StepCache {
     h: f64,
     speed: f64,
     cells: Cells<Cell>,
+    /// Keys of steps across a switch asked for and not built yet, with how often.
+    seen: HashMap<Vec<u32>, u32>,
     z: DVector<f64>,
     /// The processor's vector instructions.
     arch: pulp::Arch,
@@ -186,17 +205,42 @@ fn decode(key: &[u32]) -> (Vec<[usize; 6]>, Vec<i8>) {
 
 impl StepCache {
     /// The map of the cell of `key` (every mesh's key words, in mesh order, see
-    /// [`push_stage_key`]) for a step `h` at input speed `speed`, built on first use.
-    pub(super) fn cell(&mut self, m: &TrainModel, h: f64, speed: f64, key: &[u32]) -> usize {
+    /// [`push_stage_key`]) for a step `h` at input speed `speed`, built on first use, or for a
+    /// step across a switch (`staged`) on its [`STAGED_BUILD_AFTER`]th (`None` before: such a
+    /// cell serves only the steps that cross a switch at that point of the step, and where the
+    /// motion does not repeat, most would be built for one step).
+    pub(super) fn cell(
+        &mut self,
+        m: &TrainModel,
+        h: f64,
+        speed: f64,
+        key: &[u32],
+        staged: bool,
+    ) -> Option<usize> {
         if self.h != h || self.speed != speed {
             self.h = h;
             self.speed = speed;
             self.cells.clear();
+            self.seen.clear();
         }
-        self.cells.find_key(key, || {
+        if staged {
+            if let Some(i) = self.cells.get_key(key) {
+                return Some(i);
+            }
+            if self.seen.len() >= MAX_CELLS {
+                self.seen.clear();
+            }
+            let n = self.seen.entry(key.to_vec()).or_insert(0);
+            *n += 1;
+            if *n < STAGED_BUILD_AFTER {
+                return None;
+            }
+            self.seen.remove(key);
+        }
+        Some(self.cells.find_key(key, || {
             let (stages, regions) = decode(key);
             build(m, h, speed, &stages, &regions)
-        })
+        }))
     }
 
     /// Applies cell `i` (from [`StepCache::cell`]) to the state (angles then rates) when every

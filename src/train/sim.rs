@@ -1149,6 +1149,7 @@ impl TrainSim {
         let s = &mut self.state;
         let key = &mut self.cell_key;
         key.clear();
+        let mut staged = false;
         for (g, mesh) in m.meshes.iter().enumerate() {
             let p0 = s.mesh_phase[g];
             mesh.stiffness.lookup(p0, &mut self.hints[g]);
@@ -1168,9 +1169,12 @@ impl TrainSim {
                     hint
                 });
                 super::affine::push_stage_key(key, &stages, region);
+                staged = true;
             }
         }
-        let i = self.cache.cell(m, h, self.speed, key);
+        let Some(i) = self.cache.cell(m, h, self.speed, key, staged) else {
+            return false;
+        };
         if !self.cache.apply(m, i, &mut s.angle_rad, &mut s.rate_rad_s) {
             return false;
         }
