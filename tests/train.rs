@@ -712,3 +712,52 @@ fn set_state_refuses_what_does_not_fit() {
     t.advance(1e-3).unwrap();
     assert_eq!(s.state(), t.state());
 }
+
+/// A chain of `pairs` paper stages joined by shafts (`train_bench`'s chains), the paper's
+/// torques on its ends.
+fn chain(pairs: usize) -> TrainConfig {
+    let mut c = TrainConfig::from_pair(&Config::default());
+    let stage = c.train.mesh[0].clone();
+    let (ti, to) = (
+        c.train.body[0].boundary.clone(),
+        c.train.body[1].boundary.clone(),
+    );
+    c.train.body.clear();
+    c.train.mesh.clear();
+    for p in 0..pairs {
+        for side in ["a", "b"] {
+            c.train
+                .body
+                .push(body(&format!("{side}{p}"), 0.01575, None));
+        }
+        let mut m = stage.clone();
+        m.driver = format!("a{p}");
+        m.driven = format!("b{p}");
+        m.name = None;
+        c.train.mesh.push(m);
+        if p > 0 {
+            c.train
+                .shaft
+                .push(shaft(&format!("b{}", p - 1), &format!("a{p}"), 1e5, 0.02));
+        }
+    }
+    c.train.input = Some("a0".into());
+    c.train.body[0].boundary = ti;
+    let last = c.train.body.len() - 1;
+    c.train.body[last].boundary = to;
+    c
+}
+
+/// RK5 steps a train by cached maps while a map costs less than the six stages, by the six
+/// stages beyond (about 28 bodies of such a chain): 24 bodies by maps (some six-stage steps at
+/// contact changes), 32 by six stages every step.
+#[test]
+fn large_trains_step_by_six_stages() {
+    for (pairs, by_maps) in [(12, true), (16, false)] {
+        let mut sim = TrainSim::new(&chain(pairs)).unwrap();
+        sim.set_speed_rad_s(300.0).unwrap();
+        sim.advance_steps(2000).unwrap();
+        let six = sim.six_stage_steps();
+        assert_eq!(six < 1000, by_maps, "{} bodies: {six} of 2000", 2 * pairs);
+    }
+}

@@ -24,12 +24,19 @@ use super::sim::TrainModel;
 /// wander).
 const MAX_CELLS: usize = 4096;
 
+/// Most bytes of maps a cache holds (fewer cells than [`MAX_CELLS`] for large trains, whose
+/// cells are large: see [`Cells::budget`]).
+const MAX_CACHE_BYTES: usize = 256 << 20;
+
 /// Cells of a piecewise-linear train, keyed by every mesh's stiffness segment and contact
 /// region, with the one used last checked first (most steps stay in it) and at most
-/// [`MAX_CELLS`] kept (then it starts afresh: memory stays bounded however the contacts wander).
+/// [`MAX_CELLS`] kept, fewer if they are large ([`Cells::budget`]; then it starts afresh: memory
+/// stays bounded however the contacts wander).
 #[derive(Debug, Clone)]
 pub(super) struct Cells<C> {
     cells: Vec<C>,
+    /// Most cells kept.
+    limit: usize,
     index: HashMap<Vec<u32>, usize>,
     key: Vec<u32>,
     last: usize,
@@ -39,6 +46,7 @@ impl<C> Default for Cells<C> {
     fn default() -> Self {
         Cells {
             cells: Vec::new(),
+            limit: MAX_CELLS,
             index: HashMap::new(),
             key: Vec::new(),
             last: 0,
@@ -47,6 +55,12 @@ impl<C> Default for Cells<C> {
 }
 
 impl<C> Cells<C> {
+    /// Keeps at most as many cells of `bytes` each as fit in [`MAX_CACHE_BYTES`] (at least one,
+    /// at most [`MAX_CELLS`]).
+    pub(super) fn budget(&mut self, bytes: usize) {
+        self.limit = (MAX_CACHE_BYTES / bytes.max(1)).clamp(1, MAX_CELLS);
+    }
+
     /// Forgets every cell.
     pub(super) fn clear(&mut self) {
         self.cells.clear();
@@ -110,7 +124,7 @@ impl<C> Cells<C> {
             self.last = i;
             return i;
         }
-        if self.cells.len() >= MAX_CELLS {
+        if self.cells.len() >= self.limit {
             self.clear();
         }
         self.index.insert(self.key.clone(), self.cells.len());
@@ -146,6 +160,9 @@ pub(super) struct Cell {
 /// How often a step across a switch asks for its cell before the cell is built (each build
 /// costs some hundred six-stage steps of the train).
 const STAGED_BUILD_AFTER: u32 = 3;
+
+/// Stage DTEs of a mesh a map checks (stages 2 to 6).
+const STAGES: usize = 5;
 
 /// Rows of `map` summed together in registers.
 const ROW_BLOCK: usize = 8;
@@ -222,12 +239,15 @@ impl StepCache {
             self.speed = speed;
             self.cells.clear();
             self.seen.clear();
+            let n = m.bodies();
+            let rows = (2 * n + m.meshes() * STAGES).div_ceil(ROW_BLOCK) * ROW_BLOCK;
+            self.cells.budget(rows * 2 * n * std::mem::size_of::<f64>());
         }
         if staged {
             if let Some(i) = self.cells.get_key(key) {
                 return Some(i);
             }
-            if self.seen.len() >= MAX_CELLS {
+            if self.seen.len() >= self.cells.limit {
                 self.seen.clear();
             }
             let n = self.seen.entry(key.to_vec()).or_insert(0);
@@ -386,6 +406,7 @@ fn build(m: &TrainModel, h: f64, speed: f64, stages: &[[usize; 6]], regions: &[i
     let (map, g, stages) = crate::rk5::dp5_affine_staged(&refs, h);
     let n = m.bodies();
     let nm = regions.len();
+    debug_assert_eq!(stages.len(), STAGES);
     let rows = (2 * n + nm * stages.len()).div_ceil(ROW_BLOCK) * ROW_BLOCK;
     let mut map_all = DMatrix::<f64>::zeros(rows, 2 * n);
     let mut off = DVector::<f64>::zeros(rows);
@@ -414,6 +435,25 @@ fn build(m: &TrainModel, h: f64, speed: f64, stages: &[[usize; 6]], regions: &[i
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A cache holds as many cells as its byte budget allows, at least one and at most
+    /// [`MAX_CELLS`], and starts afresh past them.
+    #[test]
+    fn caches_keep_to_their_budget() {
+        let mut cells = Cells::<u8>::default();
+        assert_eq!(cells.limit, MAX_CELLS);
+        cells.budget(MAX_CACHE_BYTES / 3);
+        assert_eq!(cells.limit, 3);
+        for k in 0..4u32 {
+            cells.find_key(&[k], || 0);
+        }
+        // The fourth cell started the cache afresh.
+        assert_eq!((cells.cells.len(), cells.index.len()), (1, 1));
+        cells.budget(usize::MAX);
+        assert_eq!(cells.limit, 1);
+        cells.budget(1);
+        assert_eq!(cells.limit, MAX_CELLS);
+    }
 
     /// A cell's key gives back the stage segments and the regions it was made from.
     #[test]

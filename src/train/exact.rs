@@ -118,6 +118,9 @@ impl Exact {
         for v in [&mut self.z, &mut self.z1, &mut self.term, &mut self.next] {
             *v = DVector::zeros(n);
         }
+        // A cell holds `ah`, `step` and the grid's maps, n x n each.
+        self.cells
+            .budget((GRID + 1) * n * n * std::mem::size_of::<f64>());
     }
 
     fn cell(&mut self, m: &TrainModel, segments: &[usize]) -> usize {

@@ -145,6 +145,10 @@ impl CMesh {
     }
 }
 
+/// How many multiply-adds of a cached map one unit of six-stage work (an element of the
+/// train, per stage) is worth, as measured: beyond it, RK5 steps take the six stages.
+const MAP_WORK_RATIO: usize = 20;
+
 /// A validated train compiled into the constants its equations of motion use.
 #[derive(Debug, Clone)]
 pub struct TrainModel {
@@ -157,8 +161,9 @@ pub struct TrainModel {
     applied: Vec<Applied>,
     shafts: Vec<CShaft>,
     meshes: Vec<CMesh>,
-    /// Whether every boundary law is affine in the state and every mesh phase nominal (the
-    /// RK5 step may then use the cached affine maps).
+    /// Whether every boundary law is affine in the state, every mesh phase nominal and the
+    /// train small enough for a map to be cheaper than six stages (the RK5 step may then use
+    /// the cached affine maps).
     affine: bool,
 }
 
@@ -235,10 +240,18 @@ impl TrainModel {
                 }
             })
             .collect();
+        // The cached map costs (2 n + 5 meshes) x 2 n multiply-adds a step, the six stages a
+        // few tens of operations per body, shaft and mesh each: past some 28 bodies of a
+        // chain of stages the six stages are cheaper (measured with the chains of
+        // `train_bench`, ns per step by maps and by six stages: 24 bodies 1650 and 1860,
+        // 32 bodies 4020 and 2310, 48 bodies 17 400 and 6070).
+        let map_work = (2 * n + 5 * t.mesh.len()) * 2 * n;
+        let stage_work = 6 * (n + t.shaft.len() + t.mesh.len());
         let affine = applied
             .iter()
             .all(|a| !matches!(a, Applied::Schedule(_) | Applied::Quadratic(_)))
-            && t.mesh.iter().all(|m| m.phase == PhaseSource::Nominal);
+            && t.mesh.iter().all(|m| m.phase == PhaseSource::Nominal)
+            && map_work <= MAP_WORK_RATIO * stage_work;
         Ok(TrainModel {
             affine,
             ratio: t.ratios()?,
