@@ -94,11 +94,8 @@ impl<C> Cells<C> {
     /// The index of the cell of `key` (any encoding that tells cells apart), built by `build`
     /// on first use.
     pub(super) fn find_key(&mut self, key: &[u32], build: impl FnOnce() -> C) -> usize {
-        // Element by element: these keys are a few words, shorter than a call to `memcmp`
-        // is worth.
-        let same = self.key.len() == key.len() && self.key.iter().zip(key).all(|(a, b)| a == b);
-        if self.last < self.cells.len() && same {
-            return self.last;
+        if let Some(i) = self.get_key(key) {
+            return i;
         }
         self.key.clear();
         self.key.extend_from_slice(key);
@@ -107,6 +104,8 @@ impl<C> Cells<C> {
 
     /// The index of the cell of `key` if it is built.
     pub(super) fn get_key(&mut self, key: &[u32]) -> Option<usize> {
+        // Element by element: these keys are a few words, shorter than a call to `memcmp`
+        // is worth.
         let same = self.key.len() == key.len() && self.key.iter().zip(key).all(|(a, b)| a == b);
         if self.last < self.cells.len() && same {
             return Some(self.last);
@@ -166,6 +165,12 @@ const STAGES: usize = 5;
 
 /// Rows of `map` summed together in registers.
 const ROW_BLOCK: usize = 8;
+
+/// Rows of a cell's map for `n` bodies and `meshes` meshes: the state, every mesh's stage
+/// DTEs, zero rows to whole blocks of [`ROW_BLOCK`].
+fn map_rows(n: usize, meshes: usize) -> usize {
+    (2 * n + meshes * STAGES).div_ceil(ROW_BLOCK) * ROW_BLOCK
+}
 
 /// The cache of a simulation.
 #[derive(Debug, Clone, Default)]
@@ -240,7 +245,7 @@ impl StepCache {
             self.cells.clear();
             self.seen.clear();
             let n = m.bodies();
-            let rows = (2 * n + m.meshes() * STAGES).div_ceil(ROW_BLOCK) * ROW_BLOCK;
+            let rows = map_rows(n, m.meshes());
             self.cells.budget(rows * 2 * n * std::mem::size_of::<f64>());
         }
         if staged {
@@ -407,7 +412,7 @@ fn build(m: &TrainModel, h: f64, speed: f64, stages: &[[usize; 6]], regions: &[i
     let n = m.bodies();
     let nm = regions.len();
     debug_assert_eq!(stages.len(), STAGES);
-    let rows = (2 * n + nm * stages.len()).div_ceil(ROW_BLOCK) * ROW_BLOCK;
+    let rows = map_rows(n, nm);
     let mut map_all = DMatrix::<f64>::zeros(rows, 2 * n);
     let mut off = DVector::<f64>::zeros(rows);
     map_all.rows_mut(0, 2 * n).copy_from(&map);
