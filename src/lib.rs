@@ -19,7 +19,9 @@
 //! - [`train`]: gear trains (bodies, shafts, meshes, boundary laws): modes, Campbell diagrams,
 //!   time simulation and sweeps with per-mesh metrics; the pair is the
 //!   smallest train;
-//! - [`mod@reference`]: closed-form solutions the tests and benchmarks check against.
+//! - [`mod@reference`]: closed-form solutions the tests and benchmarks check against;
+//! - [`files`]: the one reader of user-named files (regular files only, capped), the core's
+//!   only I/O.
 //!
 //! ```
 //! use gearphase::{Config, SpeedGrid, Direction, sweep::sweep};
@@ -37,6 +39,7 @@
 
 pub mod analysis;
 pub mod error;
+pub mod files;
 
 pub mod model;
 pub mod paper;

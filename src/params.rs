@@ -289,6 +289,7 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
     text: &str,
     origin: &str,
 ) -> Result<T, ConfigError> {
+    crate::files::check_toml_budget(text, origin)?;
     toml::from_str(text).map_err(|e| ConfigError::Parse {
         origin: clip(origin),
         message: e

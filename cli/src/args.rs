@@ -76,30 +76,10 @@ pub struct CommonArgs {
     pub quiet: bool,
 }
 
-/// Largest config file read, bytes (a config is a few hundred bytes; this bounds a mistaken
-/// `--config /dev/zero`).
-pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
-
-/// The text of a config file, at most [`MAX_CONFIG_BYTES`]; a file that cannot be read, is too
-/// large or is not UTF-8 is bad input (exit 2), named with its path.
+/// The text of a config, train or scenario file (see [`gearphase::files`]: regular files
+/// only, at most 16 MiB, UTF-8); anything else is bad input (exit 2), named with its path.
 pub fn read_config(path: &std::path::Path) -> Result<String, ConfigError> {
-    use std::io::Read;
-    let bad = |message: String| ConfigError::Parse {
-        origin: path.display().to_string(),
-        message,
-    };
-    let f = std::fs::File::open(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
-    let mut bytes = Vec::new();
-    f.take(MAX_CONFIG_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| bad(format!("cannot read it: {e}")))?;
-    if bytes.len() as u64 > MAX_CONFIG_BYTES {
-        return Err(bad(format!(
-            "larger than {} MiB, the most a config may be",
-            MAX_CONFIG_BYTES >> 20
-        )));
-    }
-    String::from_utf8(bytes).map_err(|e| bad(format!("not UTF-8 text: {e}")))
+    gearphase::files::read_config(path)
 }
 
 /// The help of a flag that sets schema field `path`, in the flag's unit (`scale` from SI):

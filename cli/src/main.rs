@@ -8,6 +8,7 @@ mod paper;
 mod plot;
 mod scenario;
 mod trains;
+mod worker;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -152,8 +153,35 @@ enum ScenarioAction {
         /// Cases run in parallel (default: one per core).
         #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
         jobs: Option<u16>,
+        /// With an FMU target: the longest one FMI call may take, s; a call still running then
+        /// ends its case's worker process and is the case's error.
+        #[arg(long, value_name = "SECONDS", default_value_t = worker::DEFAULT_CALL_TIMEOUT_S,
+              value_parser = timeout_s)]
+        call_timeout: f64,
+        /// With an FMU target: the longest a case may take, s; its worker process is then
+        /// killed and the case is an error.
+        #[arg(long, value_name = "SECONDS", default_value_t = worker::DEFAULT_CASE_TIMEOUT_S,
+              value_parser = timeout_s)]
+        case_timeout: f64,
         #[command(flatten)]
         common: args::CommonArgs,
+    },
+    /// One case on an unpacked FMU, in a process of its own (started by `scenario run`).
+    #[command(hide = true)]
+    Worker {
+        file: PathBuf,
+        #[arg(long)]
+        fmu_dir: PathBuf,
+        #[arg(long)]
+        fmu_name: String,
+        #[arg(long)]
+        case: usize,
+        #[arg(long)]
+        name: String,
+        #[arg(long, value_parser = timeout_s)]
+        call_timeout: f64,
+        #[arg(long)]
+        result: PathBuf,
     },
     /// Validate a scenario file without running it.
     Check {
@@ -522,6 +550,9 @@ A train model's signals are named as GearTrain.fmu names them: input_speed and <
 Targets: core (the in-process model); fmu:PATH.fmu: any FMI 2.0 Co-Simulation FMU for Linux
 x86-64, whose variables are then the inputs, signals and set names (each setting checked
 against its variable's type before anything runs), a call the FMU refuses is its case's error;
+each case runs in a worker process of its own, so that a crash, a signal, an exit or a call
+that does not return (--call-timeout, default 60 s; --case-timeout, default 1800 s) is that
+case's error and the report is written all the same;
 ros (gear_pair_node beside gearphase, or GEARPHASE_ROS_NODE) or ros:PATH: a paused node process
 per case, commanded on its topics and stepped through ~/step_simulation over DDS in domain
 ROS_DOMAIN_ID (run it inside the network namespace the DDS traffic belongs in); signals dte,
@@ -587,6 +618,16 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         }
+    }
+}
+
+/// A wall-clock limit in seconds: more than 0, at most a week.
+fn timeout_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x <= 604_800.0 => Ok(x),
+        _ => Err(format!(
+            "{s:?} is not a time limit in seconds (more than 0, at most 604800)"
+        )),
     }
 }
 
@@ -943,6 +984,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 out,
                 cross_check,
                 jobs,
+                call_timeout,
+                case_timeout,
                 common: args::CommonArgs { quiet },
             } => scenario::run_command(
                 &file,
@@ -952,6 +995,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 cross_check.as_deref(),
                 jobs.map(usize::from),
                 quiet,
+                worker::Limits {
+                    call_s: call_timeout,
+                    case_s: case_timeout,
+                },
+            ),
+            ScenarioAction::Worker {
+                file,
+                fmu_dir,
+                fmu_name,
+                case,
+                name,
+                call_timeout,
+                result,
+            } => worker::worker(
+                &file,
+                &fmu_dir,
+                &fmu_name,
+                case,
+                &name,
+                call_timeout,
+                &result,
             ),
             ScenarioAction::Check { file, target } => {
                 let tg = scenario::open_target(&target)?;

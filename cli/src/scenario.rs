@@ -24,13 +24,55 @@ pub struct Failed {
     pub total: usize,
 }
 
-/// One case's outcome, with its wall time.
+/// One case's outcome, with its wall time. Its samples are dropped once its files are
+/// written: a run holds the samples of the cases in progress only.
 struct Outcome {
     run: CaseRun,
     wall_s: f64,
 }
 
+/// An output directory, made and checked writable before any case runs.
+fn prepare_dir(flag: &str, dir: &Path) -> anyhow::Result<()> {
+    let bad = |why: String| -> anyhow::Error {
+        gearphase::ConfigError::out_of_range(flag, dir.display(), why).into()
+    };
+    if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+        return Err(bad("exists and is not a directory".into()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| bad(format!("cannot be made: {e}")))?;
+    tempfile::Builder::new()
+        .prefix(".gearphase-probe")
+        .tempfile_in(dir)
+        .map(drop)
+        .map_err(|e| bad(format!("cannot be written: {e}")))
+}
+
+/// Writes a case's CSV, plot and orders (`out`) and its cross-check files (`cross_check`).
+fn write_case_files(
+    out: Option<&Path>,
+    cross_check: Option<&Path>,
+    c: &scenario::Case,
+    run: &CaseRun,
+) -> anyhow::Result<()> {
+    let stem_name = scenario::file_stem(&c.name);
+    if let Some(dir) = out {
+        let stem = dir.join(&stem_name);
+        write_csv(&stem.with_extension("csv"), run)?;
+        plot_case(&stem, c, run)?;
+        write_orders(dir, &stem_name, c, run)?;
+    }
+    if let Some(dir) = cross_check {
+        write_cross_check(dir, &stem_name, c, run)?;
+    }
+    Ok(())
+}
+
 /// Runs the scenario and reports; an error of the scenario itself is a `ScenarioError`.
+/// Outputs are checked before any case runs; each case's files are written when it ends (and
+/// its samples dropped); the summary and the JUnit report (written whole, then renamed into
+/// place) cover every case, whatever happened to the others. Cases on an FMU run in worker
+/// processes within `limits` (see [`crate::worker`]).
+#[allow(clippy::too_many_arguments)]
 pub fn run_command(
     file: &Path,
     target: &str,
@@ -39,6 +81,7 @@ pub fn run_command(
     cross_check: Option<&Path>,
     jobs: Option<usize>,
     quiet: bool,
+    limits: crate::worker::Limits,
 ) -> anyhow::Result<()> {
     let tg = open_target(target)?;
     let sc = load_for_target(file, &tg)?;
@@ -50,10 +93,29 @@ pub fn run_command(
             );
         }
     }
-    // An FMU that may be instantiated only once per process runs its cases one at a time, and
-    // so do the node's (one node process and DDS participant each).
+    if let Some(p) = junit {
+        if p.is_dir() {
+            return Err(gearphase::ConfigError::out_of_range(
+                "--junit",
+                p.display(),
+                "a file to write, not a directory",
+            )
+            .into());
+        }
+    }
+    let mut report = junit
+        .map(|p| crate::output::Output::create(Some(p)))
+        .transpose()?;
+    if let Some(dir) = out {
+        prepare_dir("--out", dir)?;
+    }
+    if let Some(dir) = cross_check {
+        prepare_dir("--cross-check", dir)?;
+    }
+    // The node's cases run one at a time unless told otherwise (one node process and DDS
+    // participant each). An FMU's run in processes of their own, so an FMU that may be
+    // instantiated only once per process runs them in parallel too.
     let jobs = match &tg {
-        RunTarget::Fmu(f) if f.model_description().once_per_process => Some(1),
         RunTarget::Ros(_) => Some(jobs.unwrap_or(1)),
         _ => jobs,
     };
@@ -63,46 +125,39 @@ pub fn run_command(
         .context("thread pool")?;
     let pb = crate::progress(sc.cases.len() as u64, quiet);
     let t0 = Instant::now();
-    let outcomes: Vec<Outcome> = pool.install(|| {
+    let done: Vec<(Outcome, Option<anyhow::Error>)> = pool.install(|| {
         sc.cases
             .par_iter()
             .enumerate()
             .map(|(i, c)| {
                 let t = Instant::now();
-                let run = match &tg {
+                let mut run = match &tg {
                     RunTarget::Core => scenario::run(c),
-                    RunTarget::Fmu(f) => gearphase_master::scenario::run(f, c),
+                    RunTarget::Fmu(f) => crate::worker::run_case(file, f, i, c, limits),
                     RunTarget::Ros(o) => gearphase_ros::scenario::run(o, c, i),
                 };
+                let wall_s = t.elapsed().as_secs_f64();
+                let written = write_case_files(out, cross_check, c, &run)
+                    .with_context(|| format!("case {:?}", c.name))
+                    .err();
+                run.rows = Vec::new();
                 pb.inc(1);
-                Outcome {
-                    run,
-                    wall_s: t.elapsed().as_secs_f64(),
-                }
+                (Outcome { run, wall_s }, written)
             })
             .collect()
     });
     pb.finish_and_clear();
     let total_s = t0.elapsed().as_secs_f64();
-    if let Some(dir) = out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        for (c, o) in sc.cases.iter().zip(&outcomes) {
-            let stem = dir.join(file_stem(&c.name));
-            write_csv(&stem.with_extension("csv"), &o.run)?;
-            plot_case(&stem, c, &o.run)?;
-            write_orders(dir, &file_stem(&c.name), c, &o.run)?;
-        }
-    }
-    if let Some(dir) = cross_check {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        for (c, o) in sc.cases.iter().zip(&outcomes) {
-            write_cross_check(dir, &file_stem(&c.name), c, &o.run)?;
-        }
-    }
+    let (outcomes, write_errors): (Vec<Outcome>, Vec<Option<anyhow::Error>>) =
+        done.into_iter().unzip();
     print_summary(&sc, &outcomes)?;
-    if let Some(path) = junit {
-        let xml = junit_xml(file, &sc, &outcomes, target, total_s)?;
-        std::fs::write(path, xml).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(mut r) = report.take() {
+        let res = junit_xml(file, &sc, &outcomes, target, total_s)
+            .and_then(|xml| r.writer().write_all(&xml).map_err(Into::into));
+        r.finish(res)?;
+    }
+    if let Some(e) = write_errors.into_iter().flatten().next() {
+        return Err(e);
     }
     let failed = outcomes.iter().filter(|o| !o.run.passed()).count();
     if failed > 0 {
@@ -127,8 +182,8 @@ pub enum BadTarget {
 pub enum RunTarget {
     /// The in-process core.
     Core,
-    /// An FMU.
-    Fmu(gearphase_master::Fmu),
+    /// An FMU, unpacked (its cases load it in worker processes).
+    Fmu(gearphase_master::Unpacked),
     /// gear_pair_node over DDS.
     Ros(gearphase_ros::scenario::RosOptions),
 }
@@ -191,7 +246,7 @@ pub fn open_target(target: &str) -> anyhow::Result<RunTarget> {
         }
         Some(("ros", path)) if !path.is_empty() => ros(PathBuf::from(path)),
         Some(("fmu", path)) if !path.is_empty() => Ok(RunTarget::Fmu(
-            gearphase_master::Fmu::open(Path::new(path)).map_err(BadTarget::Fmu)?,
+            gearphase_master::Unpacked::open(Path::new(path)).map_err(BadTarget::Fmu)?,
         )),
         _ => Err(bad("core, fmu:PATH.fmu, ros or ros:PATH_TO_NODE")),
     }
@@ -217,21 +272,12 @@ pub fn load_for(path: &Path, vocab: Option<&scenario::Vocabulary>) -> anyhow::Re
     let text = crate::args::read_config(path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let read = |name: &str| -> Result<String, String> {
-        use std::io::Read;
-        let p = dir.join(name);
-        let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-        let mut s = String::new();
-        f.take(scenario::MAX_REFERENCE_BYTES as u64 + 1)
-            .read_to_string(&mut s)
-            .map_err(|e| format!("{}: {e}", p.display()))?;
-        if s.len() > scenario::MAX_REFERENCE_BYTES {
-            return Err(format!(
-                "{}: more than {} bytes",
-                p.display(),
-                scenario::MAX_REFERENCE_BYTES
-            ));
-        }
-        Ok(s)
+        gearphase::files::read_text(&dir.join(name), scenario::MAX_REFERENCE_BYTES as u64).map_err(
+            |e| match e {
+                gearphase::ConfigError::Parse { origin, message } => format!("{origin}: {message}"),
+                e => e.to_string(),
+            },
+        )
     };
     Ok(Scenario::parse_for(&text, &origin, &read, vocab)?)
 }
@@ -404,19 +450,6 @@ fn write_cross_check(
     Ok(())
 }
 
-/// A file name for a case: letters, digits, `-` and `_`.
-fn file_stem(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 fn write_csv(path: &Path, r: &CaseRun) -> anyhow::Result<()> {
     let mut w =
         csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
@@ -436,16 +469,14 @@ fn print_summary(sc: &Scenario, outcomes: &[Outcome]) -> anyhow::Result<()> {
         let mark = if r.passed() { "PASS" } else { "FAIL" };
         writeln!(o, "  {mark}  {}  ({:.3} s)", c.name, out.wall_s)?;
         if let Some(e) = &r.error {
-            writeln!(o, "        error: {e}")?;
+            writeln!(o, "        error: {}", xml_safe(e))?;
         }
         for v in &r.verdicts {
             writeln!(
                 o,
-                "        {} {}: measured {:e}, expected {} (line {})",
+                "        {} {} (line {})",
                 if v.pass { "ok  " } else { "FAIL" },
-                v.what,
-                v.measured,
-                v.expected,
+                v.describe(),
                 v.line
             )?;
         }
@@ -540,12 +571,7 @@ fn junit_xml(
                 .verdicts
                 .iter()
                 .filter(|v| !v.pass)
-                .map(|v| {
-                    format!(
-                        "{}: measured {:e}, expected {} ({}:{})",
-                        v.what, v.measured, v.expected, sc.origin, v.line
-                    )
-                })
+                .map(|v| xml_safe(&format!("{} ({}:{})", v.describe(), sc.origin, v.line)))
                 .collect();
             let mut el = BytesStart::new("failure");
             let msg = lines.first().cloned().unwrap_or_default();
@@ -561,13 +587,11 @@ fn junit_xml(
             .verdicts
             .iter()
             .map(|v| {
-                format!(
-                    "{} {}: measured {:e}, expected {}",
+                xml_safe(&format!(
+                    "{} {}",
                     if v.pass { "ok" } else { "FAIL" },
-                    v.what,
-                    v.measured,
-                    v.expected
-                )
+                    v.describe()
+                ))
             })
             .collect();
         w.write_event(Event::Start(BytesStart::new("system-out")))
@@ -586,6 +610,21 @@ fn junit_xml(
     let mut v = w.into_inner();
     v.push(b'\n');
     Ok(v)
+}
+
+/// `s` with every control character but newline and tab escaped (`\u{1b}`), for the JUnit
+/// XML and the terminal: XML 1.0 has no form for most of them, escaped or not, and an FMU's
+/// log may hold any byte.
+fn xml_safe(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c.is_control() && c != '\n' && c != '\t' {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 fn xml_err(e: impl std::fmt::Display) -> anyhow::Error {

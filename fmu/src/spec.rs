@@ -103,20 +103,22 @@ impl Spec {
     /// [`Spec::from_resources`] of the resources directory `dir` (FMI 3.0 passes a path).
     pub fn from_resource_dir(dir: &std::path::Path) -> Result<Spec, String> {
         let file = dir.join("train.toml");
-        let Ok(meta) = std::fs::metadata(&file) else {
+        if std::fs::symlink_metadata(&file).is_err() {
             return Err(String::new());
-        };
-        if meta.len() > MAX_TRAIN_FILE_BYTES {
-            return Err(format!(
-                "{} is larger than {MAX_TRAIN_FILE_BYTES} bytes",
-                file.display()
-            ));
         }
-        let text = std::fs::read_to_string(&file)
-            .map_err(|e| format!("reading {}: {e}", file.display()))?;
-        let id = std::fs::read_to_string(dir.join("model_identifier.txt"))
-            .map(|s| s.trim().to_string())
-            .unwrap_or_else(|_| "GearTrain".into());
+        // Regular files only, read without blocking and capped: a resource that is a FIFO or
+        // a link to /dev/zero is refused, not waited on or read without end.
+        let text =
+            gearphase::files::read_text(&file, MAX_TRAIN_FILE_BYTES).map_err(|e| e.to_string())?;
+        let id_file = dir.join("model_identifier.txt");
+        let id = if std::fs::symlink_metadata(&id_file).is_ok() {
+            gearphase::files::read_text(&id_file, 256)
+                .map_err(|e| e.to_string())?
+                .trim()
+                .to_string()
+        } else {
+            "GearTrain".into()
+        };
         Spec::train(&text, &id)
     }
 

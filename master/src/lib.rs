@@ -23,6 +23,14 @@ pub const MAX_UNPACKED_BYTES: u64 = 4 << 30;
 pub const MAX_FILES: usize = 100_000;
 /// Most log lines an instance keeps (the latest; older ones are counted).
 pub const MAX_LOG_LINES: usize = 200;
+/// Most bytes of modelDescription.xml (large Modelica models write some tens of MB).
+pub const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
+/// Deepest element nesting of modelDescription.xml (FMI 2.0 needs six levels).
+pub const MAX_DESCRIPTION_DEPTH: usize = 64;
+/// Most ScalarVariables of a model description.
+pub const MAX_VARIABLES: usize = 1_000_000;
+/// Most XML nodes of a model description (elements, attributes' text, comments).
+pub const MAX_DESCRIPTION_NODES: u32 = 20_000_000;
 
 /// What went wrong with an FMU.
 #[derive(Debug, thiserror::Error)]
@@ -131,10 +139,77 @@ pub struct ModelDescription {
     pub variables: Vec<Variable>,
 }
 
+/// The deepest element nesting of an XML text, found without building it: elements open at
+/// `<name` and close at `</` or `/>`; comments, CDATA, processing instructions, declarations
+/// and quoted attribute values are skipped whole. Stops with an error past `limit`.
+fn xml_depth(text: &str, limit: usize) -> Result<usize, String> {
+    let b = text.as_bytes();
+    let (mut i, mut depth, mut deepest) = (0usize, 0usize, 0usize);
+    let skip_to = |i: usize, end: &[u8]| -> usize {
+        b[i..]
+            .windows(end.len())
+            .position(|w| w == end)
+            .map_or(b.len(), |p| i + p + end.len())
+    };
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &b[i..];
+        if rest.starts_with(b"<!--") {
+            i = skip_to(i + 4, b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = skip_to(i + 9, b"]]>");
+        } else if rest.starts_with(b"<?") {
+            i = skip_to(i + 2, b"?>");
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = skip_to(i + 2, b">");
+        } else if rest.starts_with(b"<!") {
+            i = skip_to(i + 2, b">");
+        } else {
+            // A start tag: to its end, past quoted attribute values.
+            let mut j = i + 1;
+            let mut quote = None;
+            while j < b.len() {
+                match (quote, b[j]) {
+                    (None, q @ (b'"' | b'\'')) => quote = Some(q),
+                    (Some(q), c) if c == q => quote = None,
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                j += 1;
+            }
+            let empty = j > i + 1 && b.get(j - 1) == Some(&b'/');
+            if !empty {
+                depth += 1;
+                deepest = deepest.max(depth);
+                if depth > limit {
+                    return Err(format!(
+                        "elements nested deeper than {limit} levels (FMI 2.0 needs six)"
+                    ));
+                }
+            }
+            i = j + 1;
+        }
+    }
+    Ok(deepest)
+}
+
 impl ModelDescription {
     /// Reads the text of an FMI 2.0 modelDescription.xml with a CoSimulation element.
+    /// Refuses, before building any tree, a text nested deeper than
+    /// [`MAX_DESCRIPTION_DEPTH`], and then more than [`MAX_DESCRIPTION_NODES`] nodes or
+    /// [`MAX_VARIABLES`] variables, two variables of one name, and an input sharing its value
+    /// reference with another variable of its type (FMI 2.0 allows no alias of an input).
     pub fn parse(text: &str) -> Result<ModelDescription, String> {
-        let doc = roxmltree::Document::parse(text).map_err(|e| e.to_string())?;
+        xml_depth(text, MAX_DESCRIPTION_DEPTH)?;
+        let opts = roxmltree::ParsingOptions {
+            allow_dtd: false,
+            nodes_limit: MAX_DESCRIPTION_NODES,
+        };
+        let doc = roxmltree::Document::parse_with_options(text, opts).map_err(|e| e.to_string())?;
         let root = doc.root_element();
         if root.tag_name().name() != "fmiModelDescription" {
             return Err(format!(
@@ -176,6 +251,9 @@ impl ModelDescription {
                 .filter(|c| c.is_element() && c.tag_name().name() == "ScalarVariable")
                 .enumerate()
             {
+                if i >= MAX_VARIABLES {
+                    return Err(format!("more than {MAX_VARIABLES} ScalarVariables"));
+                }
                 let at = || format!("ScalarVariable {}", i + 1);
                 let name = attr(sv, "name").ok_or_else(|| format!("{}: no name", at()))?;
                 let vr = sv
@@ -209,6 +287,7 @@ impl ModelDescription {
                 });
             }
         }
+        check_names(&variables)?;
         Ok(ModelDescription {
             model_name: attr(root, "modelName").unwrap_or_default(),
             guid: attr(root, "guid").unwrap_or_default(),
@@ -225,6 +304,37 @@ impl ModelDescription {
     pub fn variable(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
     }
+}
+
+/// Two variables of one name, or an input sharing its value reference with another variable
+/// of its base type, are refused, naming both.
+fn check_names(vars: &[Variable]) -> Result<(), String> {
+    let mut by_name = std::collections::HashMap::with_capacity(vars.len());
+    for v in vars {
+        if by_name.insert(v.name.as_str(), v.vr).is_some() {
+            return Err(format!("two variables are named {:?}", v.name));
+        }
+    }
+    let base = |k: &Kind| match k {
+        Kind::Enumeration(_) => 1,
+        Kind::Real => 0,
+        Kind::Integer => 1,
+        Kind::Boolean => 2,
+        Kind::String => 3,
+    };
+    let mut by_vr: std::collections::HashMap<(u8, u32), &Variable> =
+        std::collections::HashMap::with_capacity(vars.len());
+    for v in vars {
+        if let Some(o) = by_vr.insert((base(&v.kind), v.vr), v) {
+            if v.causality == "input" || o.causality == "input" {
+                return Err(format!(
+                    "{:?} ({}) and {:?} ({}) share valueReference {}: an input has no alias",
+                    o.name, o.causality, v.name, v.causality, v.vr
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 type Instantiate = unsafe extern "C" fn(
@@ -361,10 +471,138 @@ pub fn status_name(s: c_int) -> String {
     }
 }
 
+/// Where an FMU's files are: a temporary directory it owns (removed when dropped), or a
+/// directory another owns (a worker process given its parent's unpacked FMU).
+#[derive(Debug)]
+enum Dir {
+    Owned(tempfile::TempDir),
+    Given(PathBuf),
+}
+
+impl Dir {
+    fn path(&self) -> &Path {
+        match self {
+            Dir::Owned(d) => d.path(),
+            Dir::Given(p) => p,
+        }
+    }
+}
+
+/// An FMU's files and its model description, its library not loaded: what a master needs to
+/// validate a scenario against its variables, and what [`Fmu::load`] loads, in this process
+/// or in a worker process given [`Unpacked::dir`].
+#[derive(Debug)]
+pub struct Unpacked {
+    path: String,
+    dir: Dir,
+    md: ModelDescription,
+}
+
+impl Unpacked {
+    /// Unpacks the FMU at `path` into a temporary directory (removed when this is dropped),
+    /// reads its modelDescription.xml (at most [`MAX_DESCRIPTION_BYTES`]) and checks that it
+    /// has `binaries/linux64/<modelIdentifier>.so`, without loading it.
+    pub fn open(path: &Path) -> Result<Unpacked, Error> {
+        let shown = path.display().to_string();
+        let archive = |reason: String| Error::Archive {
+            path: shown.clone(),
+            reason,
+        };
+        if !std::fs::metadata(path)
+            .map_err(|e| archive(e.to_string()))?
+            .is_file()
+        {
+            return Err(archive("not a regular file".into()));
+        }
+        let dir = tempfile::Builder::new()
+            .prefix("gearphase-fmu-")
+            .tempdir()
+            .map_err(|e| archive(format!("temporary directory: {e}")))?;
+        unpack(path, dir.path()).map_err(archive)?;
+        Unpacked::read(shown, Dir::Owned(dir))
+    }
+
+    /// An FMU already unpacked in `dir` by another (not removed when this is dropped);
+    /// `shown` names it in messages.
+    pub fn at(dir: &Path, shown: &str) -> Result<Unpacked, Error> {
+        Unpacked::read(shown.to_owned(), Dir::Given(dir.to_path_buf()))
+    }
+
+    fn read(shown: String, dir: Dir) -> Result<Unpacked, Error> {
+        let md_err = |reason: String| Error::ModelDescription {
+            path: shown.clone(),
+            reason,
+        };
+        let mdp = dir.path().join("modelDescription.xml");
+        let meta = std::fs::symlink_metadata(&mdp).map_err(|e| md_err(e.to_string()))?;
+        if !meta.is_file() {
+            return Err(md_err("not a regular file".into()));
+        }
+        let mut text = String::new();
+        std::fs::File::open(&mdp)
+            .and_then(|f| f.take(MAX_DESCRIPTION_BYTES + 1).read_to_string(&mut text))
+            .map_err(|e| md_err(e.to_string()))?;
+        if text.len() as u64 > MAX_DESCRIPTION_BYTES {
+            return Err(md_err(format!(
+                "more than {} MiB",
+                MAX_DESCRIPTION_BYTES >> 20
+            )));
+        }
+        let md = ModelDescription::parse(&text).map_err(md_err)?;
+        drop(text);
+        let id = &md.model_identifier;
+        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(md_err(format!(
+                "modelIdentifier {id:?} is not an identifier"
+            )));
+        }
+        let u = Unpacked {
+            path: shown,
+            dir,
+            md,
+        };
+        if !u.binary().is_file() {
+            return Err(Error::Binary {
+                path: u.binary_shown(),
+                reason: "not in the archive (this master runs Linux x86-64 binaries)".into(),
+            });
+        }
+        Ok(u)
+    }
+
+    fn binary(&self) -> PathBuf {
+        self.dir
+            .path()
+            .join(format!("binaries/linux64/{}.so", self.md.model_identifier))
+    }
+
+    fn binary_shown(&self) -> String {
+        format!(
+            "{}: binaries/linux64/{}.so",
+            self.path, self.md.model_identifier
+        )
+    }
+
+    /// Its model description.
+    pub fn model_description(&self) -> &ModelDescription {
+        &self.md
+    }
+
+    /// The archive's path, as given.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The directory its files are in.
+    pub fn dir(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
 /// An unpacked FMU with its library loaded.
 pub struct Fmu {
     path: String,
-    dir: tempfile::TempDir,
+    dir: Dir,
     md: ModelDescription,
     api: Arc<Api>,
     /// The loaded library (kept loaded: see [`Fmu`]'s drop).
@@ -443,41 +681,27 @@ fn file_uri(p: &Path) -> String {
 
 impl Fmu {
     /// Unpacks the FMU at `path` into a temporary directory, reads its modelDescription.xml
-    /// and loads `binaries/linux64/<modelIdentifier>.so`.
+    /// and loads `binaries/linux64/<modelIdentifier>.so` ([`Unpacked::open`], then
+    /// [`Fmu::load`]).
     pub fn open(path: &Path) -> Result<Fmu, Error> {
-        let shown = path.display().to_string();
-        let archive = |reason: String| Error::Archive {
-            path: shown.clone(),
-            reason,
-        };
-        let dir = tempfile::Builder::new()
-            .prefix("gearphase-fmu-")
-            .tempdir()
-            .map_err(|e| archive(format!("temporary directory: {e}")))?;
-        unpack(path, dir.path()).map_err(archive)?;
-        let md_err = |reason: String| Error::ModelDescription {
-            path: shown.clone(),
-            reason,
-        };
-        let text = std::fs::read_to_string(dir.path().join("modelDescription.xml"))
-            .map_err(|e| md_err(e.to_string()))?;
-        let md = ModelDescription::parse(&text).map_err(md_err)?;
-        let id = &md.model_identifier;
-        if id.is_empty() || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(md_err(format!(
-                "modelIdentifier {id:?} is not an identifier"
-            )));
-        }
-        let so: PathBuf = dir.path().join(format!("binaries/linux64/{id}.so"));
+        Fmu::load(Unpacked::open(path)?)
+    }
+
+    /// Loads an unpacked FMU's binary and its FMI 2.0 functions. Loading runs the library's
+    /// initialisers: a process that must survive a hostile FMU loads it in a worker process
+    /// (as `gearphase scenario run` does).
+    pub fn load(u: Unpacked) -> Result<Fmu, Error> {
+        let so = u.binary();
+        let shown_bin = u.binary_shown();
         let bin = |reason: String| Error::Binary {
-            path: format!("{shown}: binaries/linux64/{id}.so"),
+            path: shown_bin.clone(),
             reason,
         };
-        if !so.is_file() {
-            return Err(bin(
-                "not in the archive (this master runs Linux x86-64 binaries)".into(),
-            ));
-        }
+        let Unpacked {
+            path: shown,
+            dir,
+            md,
+        } = u;
         // SAFETY: loading a library runs its initialisers; an FMU's binary is trusted to be
         // what its archive says (as every FMI master trusts it).
         let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| bin(e.to_string()))?;

@@ -7,11 +7,14 @@
 use gearphase::scenario::{self, Case, CaseRun, Target, Vocabulary};
 use gearphase::schema::Value;
 
-use crate::{Error, Fmu, Instance, Kind, Variable};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use crate::{Error, Fmu, Instance, Kind, Unpacked, Variable};
 
 /// The variables of `fmu` a scenario may use: inputs (Real, Integer and Boolean inputs), the
 /// signals (outputs, locals and calculated parameters) and the parameters.
-pub fn vocabulary(fmu: &Fmu) -> Vocabulary {
+pub fn vocabulary(fmu: &Unpacked) -> Vocabulary {
     let md = fmu.model_description();
     let numeric = |v: &&Variable| {
         matches!(
@@ -48,7 +51,10 @@ pub fn vocabulary(fmu: &Fmu) -> Vocabulary {
 
 /// Checks every case's settings against the types (and declared bounds) of the FMU's
 /// variables, before anything runs; the error names the file, the line and the setting.
-pub fn check_settings(fmu: &Fmu, sc: &scenario::Scenario) -> Result<(), scenario::ScenarioError> {
+pub fn check_settings(
+    fmu: &Unpacked,
+    sc: &scenario::Scenario,
+) -> Result<(), scenario::ScenarioError> {
     let md = fmu.model_description();
     for c in &sc.cases {
         for s in &c.sets {
@@ -312,14 +318,113 @@ impl Target for Bindable<'_> {
     }
 }
 
+/// The FMI call in progress and when it began, for a watchdog thread that ends a process
+/// whose FMU does not return (see [`run_watched`]).
+#[derive(Debug, Default)]
+pub struct Watch {
+    now: Mutex<Option<(&'static str, f64, Instant)>>,
+}
+
+impl Watch {
+    fn begin(&self, call: &'static str, t: f64) {
+        if let Ok(mut g) = self.now.lock() {
+            *g = Some((call, t, Instant::now()));
+        }
+    }
+
+    fn end(&self) {
+        if let Ok(mut g) = self.now.lock() {
+            *g = None;
+        }
+    }
+
+    /// The call in progress for longer than `limit`, if one is: its name, the simulated time
+    /// it was made at and how long it has run.
+    pub fn overdue(&self, limit: Duration) -> Option<(&'static str, f64, Duration)> {
+        let g = self.now.lock().ok()?;
+        let (call, t, since) = (*g)?;
+        let d = since.elapsed();
+        (d > limit).then_some((call, t, d))
+    }
+}
+
+/// A target whose every call is timed by a [`Watch`].
+struct Watched<'a, T: Target> {
+    inner: T,
+    watch: &'a Watch,
+}
+
+impl<T: Target> Target for Watched<'_, T> {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+        self.inner.bind(inputs, signals)
+    }
+
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+        self.watch.begin("fmi2SetReal", t);
+        let r = self.inner.set_inputs(t, values);
+        self.watch.end();
+        r
+    }
+
+    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+        self.watch.begin("fmi2GetReal", f64::NAN);
+        let r = self.inner.read(out);
+        self.watch.end();
+        r
+    }
+
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), String> {
+        self.watch.begin("fmi2DoStep", t);
+        let r = self.inner.advance(t, dt);
+        self.watch.end();
+        r
+    }
+
+    fn has(&self, name: &str) -> bool {
+        self.inner.has(name)
+    }
+
+    fn teeth(&self) -> f64 {
+        self.inner.teeth()
+    }
+}
+
 /// Runs `case` on a fresh instance of `fmu` and judges it; an instance the FMU refuses to
 /// make or initialise is the case's error (the run of the other cases goes on).
 pub fn run(fmu: &Fmu, case: &Case) -> CaseRun {
-    match FmuTarget::new(fmu, case) {
+    run_watched(fmu, case, &Watch::default(), &mut |_| {})
+}
+
+/// [`run`] with every FMI call (instantiation and initialisation, each input, read and step,
+/// termination and freeing) marked in `watch`, so that another thread can see a call that
+/// does not return; `judged` sees the run once it is judged, before the instance is
+/// terminated and freed (which may fail in ways of their own).
+pub fn run_watched(
+    fmu: &Fmu,
+    case: &Case,
+    watch: &Watch,
+    judged: &mut dyn FnMut(&CaseRun),
+) -> CaseRun {
+    watch.begin("fmi2Instantiate to fmi2ExitInitializationMode", 0.0);
+    let made = FmuTarget::new(fmu, case);
+    watch.end();
+    match made {
         Ok(target) => {
-            let mut b = Bindable { fmu, target };
-            scenario::run_on(case, &mut b)
+            let mut b = Watched {
+                inner: Bindable { fmu, target },
+                watch,
+            };
+            let run = scenario::run_on(case, &mut b);
+            judged(&run);
+            watch.begin("fmi2Terminate and fmi2FreeInstance", case.duration_s);
+            drop(b);
+            watch.end();
+            run
         }
-        Err(e) => scenario::run::failed(case, e.to_string()),
+        Err(e) => {
+            let run = scenario::run::failed(case, e.to_string());
+            judged(&run);
+            run
+        }
     }
 }

@@ -250,8 +250,8 @@ fn yaml_to_param(y: &Yaml) -> Result<ParameterValue, ArgError> {
 /// `ros__parameters` of every matching top-level key (`/**`, `**`, the node's base or full name,
 /// `/**/name`), nested maps flattened with dots, in file order.
 pub fn load_params_file(path: &Path, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ArgError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| bad(format!("--params-file {}: {e}", path.display())))?;
+    let text =
+        gearphase::files::read_config(path).map_err(|e| bad(format!("--params-file: {e}")))?;
     let doc: Yaml = serde_yaml_ng::from_str(&text)
         .map_err(|e| bad(format!("--params-file {}: {e}", path.display())))?;
     let Yaml::Mapping(top) = doc else {

@@ -89,8 +89,9 @@ pub fn settings_from_args(args: &RosArgs, names: &Names) -> Result<Settings, Sta
         let ParameterValue::String(path) = v else {
             return Err(usage("parameter config_file: expected a string path"));
         };
-        let text =
-            std::fs::read_to_string(path).map_err(|e| usage(format!("config_file {path}: {e}")))?;
+        let text = gearphase::files::read_config(std::path::Path::new(path))
+            .map_err(|e| usage(format!("config_file: {e}")))?;
+        gearphase::files::check_toml_budget(&text, path).map_err(usage)?;
         // A train file has a [train] table; anything else is the pair's config.
         let is_train = text
             .parse::<toml::Table>()

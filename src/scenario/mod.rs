@@ -272,7 +272,8 @@ pub enum Stat {
     /// Fraction of samples out of drive-side contact (`contact_state` != 1).
     ContactLossFraction,
     /// Time from the window's start after which the signal stays inside `band` to the
-    /// window's end, s (the window's length when it never settles).
+    /// window's end, s; a signal still outside the band at the window's end never settles, and
+    /// its assertion fails whatever the bounds.
     SettlingTime,
     /// 1 if the run reached its end with every recorded value finite, else 0.
     NoDivergence,
@@ -486,6 +487,21 @@ pub fn parse_reference_csv(text: &str, name: &str) -> Result<(Vec<f64>, Vec<f64>
     Ok((t, v))
 }
 
+/// The file name stem of a case's outputs: its name with letters and digits kept (any
+/// script), `-` and `_`, and every other character made `_`. Two cases of one scenario never
+/// share a stem, even ignoring case (checked when it is read).
+pub fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// A verdict of one assertion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verdict {
@@ -497,6 +513,9 @@ pub struct Verdict {
     pub expected: String,
     /// Passed.
     pub pass: bool,
+    /// Why it failed whatever the expectation, when it did: a non-finite sample in the window
+    /// (with its time), an empty window, a signal that never settles.
+    pub note: Option<String>,
     /// The line of the assertion.
     pub line: usize,
 }
@@ -769,6 +788,8 @@ impl Scenario {
         vocabulary: Option<&Vocabulary>,
     ) -> Result<Scenario, ScenarioError> {
         let cx = Ctx { origin, text };
+        crate::files::check_toml_budget(text, origin)
+            .map_err(|e| cx.err(0, "(size)", e.to_string()))?;
         let file: File = toml::from_str(text).map_err(|e| {
             let line = e.span().map_or(0, |s| cx.line(s));
             cx.err(line, "(syntax)", e.message().to_string())
@@ -787,12 +808,34 @@ impl Scenario {
             if let Some(c) = &m.config {
                 let line = cx.line(c.span());
                 let t = read(c.get_ref()).map_err(|e| cx.err(line, "model.config", e))?;
+                if t.len() as u64 > crate::files::MAX_CONFIG_BYTES {
+                    return Err(cx.err(
+                        line,
+                        "model.config",
+                        format!(
+                            "{}: larger than {} MiB, the most a config file may be",
+                            c.get_ref(),
+                            crate::files::MAX_CONFIG_BYTES >> 20
+                        ),
+                    ));
+                }
                 base = Config::from_toml_str(&t, c.get_ref())
                     .map_err(|e| cx.err(line, "model.config", e.to_string()))?;
             }
             if let Some(c) = &m.train {
                 let line = cx.line(c.span());
                 let t = read(c.get_ref()).map_err(|e| cx.err(line, "model.train", e))?;
+                if t.len() as u64 > crate::files::MAX_CONFIG_BYTES {
+                    return Err(cx.err(
+                        line,
+                        "model.train",
+                        format!(
+                            "{}: larger than {} MiB, the most a train file may be",
+                            c.get_ref(),
+                            crate::files::MAX_CONFIG_BYTES >> 20
+                        ),
+                    ));
+                }
                 train = Some(
                     TrainConfig::from_toml_str(&t, c.get_ref())
                         .map_err(|e| cx.err(line, "model.train", e.to_string()))?,
@@ -837,11 +880,34 @@ impl Scenario {
             if name.is_empty() || name.len() > 200 {
                 return Err(cx.err(nline, format!("{p}.name"), "needs 1 to 200 characters"));
             }
+            if let Some(bad) = name.chars().find(|c| c.is_control()) {
+                return Err(cx.err(
+                    nline,
+                    format!("{p}.name"),
+                    format!(
+                        "holds the control character U+{:04X}: names appear in reports, \
+                         file names and terminals",
+                        bad as u32
+                    ),
+                ));
+            }
             if names.contains(&name) {
                 return Err(cx.err(
                     nline,
                     format!("{p}.name"),
                     format!("{name:?} names another case too"),
+                ));
+            }
+            let stem = file_stem(&name).to_lowercase();
+            if let Some(other) = names.iter().find(|o| file_stem(o).to_lowercase() == stem) {
+                return Err(cx.err(
+                    nline,
+                    format!("{p}.name"),
+                    format!(
+                        "{name:?} and {other:?} make one file name ({:?}, letters and digits \
+                         kept, case ignored): name them apart",
+                        file_stem(&name)
+                    ),
                 ));
             }
             names.push(name.clone());
@@ -1332,6 +1398,22 @@ fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, 
     Ok(t)
 }
 
+impl Verdict {
+    /// `dte max over [0, 1] s: measured 2e-6, expected <= 1e-6`, and why it failed whatever
+    /// the expectation when it did (`; non-finite sample (NaN) at t = 0.5 s`).
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "{}: measured {:e}, expected {}",
+            self.what, self.measured, self.expected
+        );
+        if let Some(n) = &self.note {
+            s += "; ";
+            s += n;
+        }
+        s
+    }
+}
+
 impl Assertion {
     /// `dte ac_rms over [0.3, 0.4] s`.
     pub fn what(&self) -> String {
@@ -1361,6 +1443,24 @@ impl Assertion {
             .collect();
         let x: Vec<f64> = idx.iter().map(|&k| values[k]).collect();
         let n = x.len() as f64;
+        // Any non-finite sample in the window fails the assertion (a statistic that skipped
+        // it, as a max or min fold does, would judge a signal that is not there); the whole
+        // run for `no_divergence`.
+        let bad = if self.stat == Stat::NoDivergence {
+            values.iter().position(|v| !v.is_finite())
+        } else {
+            idx.iter().copied().find(|&k| !values[k].is_finite())
+        };
+        let mut note = bad.map(|k| {
+            format!(
+                "non-finite sample ({}) at t = {} s",
+                values[k],
+                crate::schema::fmt_number(time.get(k).copied().unwrap_or(f64::NAN))
+            )
+        });
+        if note.is_none() && x.is_empty() && self.stat != Stat::NoDivergence {
+            note = Some("no sample in the window".into());
+        }
         let mean = x.iter().sum::<f64>() / n;
         let measured = if self.stat == Stat::NoDivergence {
             if !diverged && values.iter().all(|v| v.is_finite()) {
@@ -1386,7 +1486,15 @@ impl Assertion {
                     let (lo, hi) = self.band.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
                     match x.iter().rposition(|v| !(*v >= lo && *v <= hi)) {
                         None => 0.0,
-                        Some(k) if k + 1 == x.len() => t1 - t0,
+                        Some(k) if k + 1 == x.len() => {
+                            note.get_or_insert_with(|| {
+                                format!(
+                                    "never settles: outside the band at the window's end ({})",
+                                    crate::schema::fmt_number(x[k])
+                                )
+                            });
+                            f64::INFINITY
+                        }
                         Some(k) => time[idx[k + 1]] - t0,
                     }
                 }
@@ -1412,10 +1520,20 @@ impl Assertion {
                     runup::jump(&tr, runup::JUMP_RATIO).map_or(f64::NAN, |j| j.0)
                 }
                 Stat::Reference => match &self.reference {
-                    Some(r) => idx
-                        .iter()
-                        .filter_map(|&k| r.excess(time[k], values[k]))
-                        .fold(0.0, f64::max),
+                    Some(r) => {
+                        let ex: Vec<f64> = idx
+                            .iter()
+                            .filter_map(|&k| r.excess(time[k], values[k]))
+                            .collect();
+                        if ex.is_empty() {
+                            note.get_or_insert_with(|| {
+                                "no sample of the window lies in the reference's time range".into()
+                            });
+                            f64::NAN
+                        } else {
+                            ex.into_iter().fold(0.0, f64::max)
+                        }
+                    }
                     None => f64::NAN,
                 },
                 Stat::NoDivergence => unreachable!("handled above"),
@@ -1432,8 +1550,9 @@ impl Assertion {
             what: self.what(),
             measured,
             expected,
-            pass: measured.is_finite() && self.check.passes(measured),
+            pass: note.is_none() && measured.is_finite() && self.check.passes(measured),
             line: self.line,
+            note,
         }
     }
 }

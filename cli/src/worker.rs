@@ -1,0 +1,480 @@
+//! FMU cases out of process. An FMU's code is not ours: it may crash (SIGSEGV, abort, a stack
+//! overflow), call `exit`, loop or sleep in any call. `scenario run --target fmu:` therefore
+//! runs every case in a worker process of its own (this program again, with the hidden
+//! subcommand `scenario worker`), on the FMU the parent unpacked once; only the parent writes
+//! reports. What the worker does not report is the case's error:
+//! - a crash, a signal or an exit before the case is judged (its status and the worker's last
+//!   output are named);
+//! - an FMI call that does not return within the per-call limit (the worker's watchdog writes
+//!   the error and ends the worker at once);
+//! - a case that does not end within the per-case limit (the parent kills the worker).
+//!
+//! The worker writes its [`CaseRun`] to `result.partial`, ends the instance (fmi2Terminate and
+//! fmi2FreeInstance, which may crash too) and only then renames it to `result`: a result file
+//! is a case that ran and was freed. The encoding is private to this program (the parent and
+//! the worker are one executable): magic, then length-prefixed strings and raw `f64` bits.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context};
+use gearphase::scenario::{CaseRun, Verdict};
+
+/// Default per-call limit of an FMU target, s (`--call-timeout`).
+pub const DEFAULT_CALL_TIMEOUT_S: f64 = 60.0;
+/// Default per-case limit of an FMU target, s (`--case-timeout`).
+pub const DEFAULT_CASE_TIMEOUT_S: f64 = 1800.0;
+/// Most bytes of a worker's own output quoted in a case's error.
+const LOG_TAIL_BYTES: u64 = 600;
+
+const MAGIC: &[u8; 8] = b"GPCASE1\n";
+const END: &[u8; 4] = b"END\n";
+
+/// The wall-clock limits of an FMU case, s.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    /// Longest one FMI call may take.
+    pub call_s: f64,
+    /// Longest a whole case (its worker process) may take.
+    pub case_s: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            call_s: DEFAULT_CALL_TIMEOUT_S,
+            case_s: DEFAULT_CASE_TIMEOUT_S,
+        }
+    }
+}
+
+fn put_str(w: &mut impl Write, s: &str) -> std::io::Result<()> {
+    w.write_all(&(s.len() as u64).to_le_bytes())?;
+    w.write_all(s.as_bytes())
+}
+
+fn put_f64(w: &mut impl Write, x: f64) -> std::io::Result<()> {
+    w.write_all(&x.to_bits().to_le_bytes())
+}
+
+fn put_opt(w: &mut impl Write, s: &Option<String>) -> std::io::Result<()> {
+    match s {
+        None => w.write_all(&[0]),
+        Some(s) => {
+            w.write_all(&[1])?;
+            put_str(w, s)
+        }
+    }
+}
+
+/// Writes `run` in the worker's encoding.
+fn encode(w: &mut impl Write, run: &CaseRun) -> std::io::Result<()> {
+    w.write_all(MAGIC)?;
+    w.write_all(&(run.columns.len() as u64).to_le_bytes())?;
+    for c in &run.columns {
+        put_str(w, c)?;
+    }
+    w.write_all(&(run.rows.len() as u64).to_le_bytes())?;
+    for row in &run.rows {
+        for &x in row {
+            put_f64(w, x)?;
+        }
+    }
+    w.write_all(&(run.verdicts.len() as u64).to_le_bytes())?;
+    for v in &run.verdicts {
+        put_str(w, &v.what)?;
+        put_f64(w, v.measured)?;
+        put_str(w, &v.expected)?;
+        w.write_all(&[u8::from(v.pass)])?;
+        w.write_all(&(v.line as u64).to_le_bytes())?;
+        put_opt(w, &v.note)?;
+    }
+    put_opt(w, &run.error)?;
+    w.write_all(END)
+}
+
+/// A reader of the encoding that refuses anything short, long or malformed.
+struct Dec<'a> {
+    b: &'a [u8],
+}
+
+impl Dec<'_> {
+    fn take(&mut self, n: usize) -> anyhow::Result<&[u8]> {
+        if self.b.len() < n {
+            return Err(anyhow!("truncated"));
+        }
+        let (a, rest) = self.b.split_at(n);
+        self.b = rest;
+        Ok(a)
+    }
+
+    fn u64(&mut self) -> anyhow::Result<u64> {
+        let a = self.take(8)?;
+        Ok(u64::from_le_bytes(a.try_into()?))
+    }
+
+    /// A count of items of at least `size` bytes each, no more than the bytes left hold.
+    fn count(&mut self, size: usize) -> anyhow::Result<usize> {
+        let n = self.u64()?;
+        if n > (self.b.len() / size.max(1)) as u64 {
+            return Err(anyhow!("a count of {n} beyond the data"));
+        }
+        Ok(n as usize)
+    }
+
+    fn f64(&mut self) -> anyhow::Result<f64> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+
+    fn str(&mut self) -> anyhow::Result<String> {
+        let n = self.count(1)?;
+        Ok(String::from_utf8(self.take(n)?.to_vec())?)
+    }
+
+    fn opt(&mut self) -> anyhow::Result<Option<String>> {
+        match self.take(1)?[0] {
+            0 => Ok(None),
+            1 => Ok(Some(self.str()?)),
+            x => Err(anyhow!("flag {x}")),
+        }
+    }
+}
+
+fn decode(b: &[u8]) -> anyhow::Result<CaseRun> {
+    let mut d = Dec { b };
+    if d.take(MAGIC.len())? != MAGIC {
+        return Err(anyhow!("not a case result"));
+    }
+    let nc = d.count(8)?;
+    let columns = (0..nc)
+        .map(|_| d.str())
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let nr = d.count(8 * nc.max(1))?;
+    let mut rows = Vec::with_capacity(nr);
+    for _ in 0..nr {
+        rows.push(
+            (0..nc)
+                .map(|_| d.f64())
+                .collect::<anyhow::Result<Vec<_>>>()?,
+        );
+    }
+    let nv = d.count(8)?;
+    let mut verdicts = Vec::with_capacity(nv);
+    for _ in 0..nv {
+        let what = d.str()?;
+        let measured = d.f64()?;
+        let expected = d.str()?;
+        let pass = d.take(1)?[0] == 1;
+        let line = d.u64()? as usize;
+        let note = d.opt()?;
+        verdicts.push(Verdict {
+            what,
+            measured,
+            expected,
+            pass,
+            line,
+            note,
+        });
+    }
+    let error = d.opt()?;
+    if d.take(END.len())? != END || !d.b.is_empty() {
+        return Err(anyhow!("no end marker"));
+    }
+    Ok(CaseRun {
+        columns,
+        rows,
+        verdicts,
+        error,
+    })
+}
+
+/// Writes `run` to `path`.partial and returns that path (renamed by [`commit`]).
+fn write_partial(path: &Path, run: &CaseRun) -> std::io::Result<PathBuf> {
+    let partial = path.with_extension("partial");
+    let mut w = std::io::BufWriter::new(std::fs::File::create(&partial)?);
+    encode(&mut w, run)?;
+    w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    Ok(partial)
+}
+
+/// The worker's side: runs case `index` (named `name`) of `file` on the FMU unpacked in
+/// `fmu_dir`, with a watchdog on every FMI call, and writes the result to `result`.
+pub fn worker(
+    file: &Path,
+    fmu_dir: &Path,
+    fmu_name: &str,
+    index: usize,
+    name: &str,
+    call_s: f64,
+    result: &Path,
+) -> anyhow::Result<()> {
+    let fail = |msg: String| -> anyhow::Result<()> {
+        let run = CaseRun {
+            columns: vec!["time".into()],
+            rows: Vec::new(),
+            verdicts: Vec::new(),
+            error: Some(msg),
+        };
+        let p = write_partial(result, &run)?;
+        std::fs::rename(p, result)?;
+        Ok(())
+    };
+    let unpacked = gearphase_master::Unpacked::at(fmu_dir, fmu_name)?;
+    let vocab = gearphase_master::scenario::vocabulary(&unpacked);
+    let sc = crate::scenario::load_for(file, Some(&vocab))?;
+    let Some(case) = sc.cases.get(index).filter(|c| c.name == name) else {
+        return fail(format!(
+            "{}: case {} is no longer {name:?} (the file changed during the run)",
+            file.display(),
+            index + 1
+        ));
+    };
+    let failed = |msg: String| -> std::io::Result<()> {
+        let p = write_partial(result, &gearphase::scenario::run::failed(case, msg))?;
+        std::fs::rename(p, result)
+    };
+    let fmu = match gearphase_master::Fmu::load(unpacked) {
+        Ok(f) => f,
+        Err(e) => return Ok(failed(e.to_string())?),
+    };
+    let watch = gearphase_master::scenario::Watch::default();
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let limit = Duration::from_secs_f64(call_s);
+    let mut partial: Option<std::io::Result<PathBuf>> = None;
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            while !done.load(std::sync::atomic::Ordering::Acquire) {
+                std::thread::sleep(Duration::from_millis(20));
+                if let Some((call, t, d)) = watch.overdue(limit) {
+                    let at = if t.is_finite() {
+                        format!(" at t = {} s", gearphase::schema::fmt_number(t))
+                    } else {
+                        String::new()
+                    };
+                    let _ = failed(format!(
+                        "{call}{at} did not return within {:.1} s (the per-call limit, \
+                         --call-timeout); the FMU's process was ended",
+                        d.as_secs_f64()
+                    ));
+                    // The FMU holds this process: end it without running its exit handlers.
+                    // SAFETY: _exit takes no pointers and never returns.
+                    unsafe { libc::_exit(0) };
+                }
+            }
+        });
+        // The result is written once judged, before the instance is terminated and freed,
+        // and renamed into place only when that has returned.
+        gearphase_master::scenario::run_watched(&fmu, case, &watch, &mut |run| {
+            partial = Some(write_partial(result, run));
+        });
+        done.store(true, std::sync::atomic::Ordering::Release);
+    });
+    match partial {
+        Some(Ok(p)) => std::fs::rename(p, result)?,
+        Some(Err(e)) => return Err(e).context("writing the case's result"),
+        None => return Err(anyhow!("the case was not judged")),
+    }
+    Ok(())
+}
+
+/// The name of a signal number.
+fn signal_name(sig: i32) -> String {
+    let n = match sig {
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGILL => "SIGILL",
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGPIPE => "SIGPIPE",
+        libc::SIGTRAP => "SIGTRAP",
+        _ => return format!("signal {sig}"),
+    };
+    format!("{n} (signal {sig})")
+}
+
+/// The end of what the worker printed (the FMU's own output too), clipped and with control
+/// characters escaped, for a case's error.
+fn log_tail(path: &Path) -> String {
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return String::new();
+    };
+    let len = f.metadata().map(|m| m.len()).unwrap_or(0);
+    let skip = len.saturating_sub(LOG_TAIL_BYTES);
+    let mut b = Vec::new();
+    if std::io::Seek::seek(&mut f, std::io::SeekFrom::Start(skip)).is_err()
+        || f.take(LOG_TAIL_BYTES).read_to_end(&mut b).is_err()
+    {
+        return String::new();
+    }
+    let s: String = String::from_utf8_lossy(&b)
+        .trim()
+        .chars()
+        .flat_map(|c| {
+            if c == '\n' {
+                " | ".chars().collect::<Vec<_>>()
+            } else if c.is_control() {
+                c.escape_default().collect()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; its last output: {}{s}",
+            if skip > 0 { "..." } else { "" }
+        )
+    }
+}
+
+/// The parent's side: runs case `index` of the scenario `file` (already validated against the
+/// FMU) in a worker process on the FMU unpacked in `fmu`, within `limits`. Whatever the worker
+/// does, this returns the case's run: its result, or an error saying what happened.
+pub fn run_case(
+    file: &Path,
+    fmu: &gearphase_master::Unpacked,
+    index: usize,
+    case: &gearphase::scenario::Case,
+    limits: Limits,
+) -> CaseRun {
+    match run_case_inner(file, fmu, index, case, limits) {
+        Ok(r) => r,
+        Err(e) => gearphase::scenario::run::failed(case, format!("{e:#}")),
+    }
+}
+
+fn run_case_inner(
+    file: &Path,
+    fmu: &gearphase_master::Unpacked,
+    index: usize,
+    case: &gearphase::scenario::Case,
+    limits: Limits,
+) -> anyhow::Result<CaseRun> {
+    let exe = std::env::current_exe().context("locating this program for its worker")?;
+    let tmp = tempfile::Builder::new()
+        .prefix("gearphase-case-")
+        .tempdir()
+        .context("temporary directory of a worker")?;
+    let result = tmp.path().join("result");
+    let log_path = tmp.path().join("log");
+    let log = std::fs::File::create(&log_path).context("worker log")?;
+    let mut child = Command::new(exe)
+        .arg("scenario")
+        .arg("worker")
+        .arg(file)
+        .arg("--fmu-dir")
+        .arg(fmu.dir())
+        .arg("--fmu-name")
+        .arg(fmu.path())
+        .arg("--case")
+        .arg(index.to_string())
+        .arg("--name")
+        .arg(&case.name)
+        .arg("--call-timeout")
+        .arg(limits.call_s.to_string())
+        .arg("--result")
+        .arg(&result)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().context("worker log")?)
+        .stderr(log)
+        .spawn()
+        .context("starting the case's worker process")?;
+    let t0 = Instant::now();
+    let limit = Duration::from_secs_f64(limits.case_s);
+    let mut nap = Duration::from_millis(1);
+    let status = loop {
+        if let Some(s) = child.try_wait().context("waiting for the worker")? {
+            break s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(anyhow!(
+                "the case did not end within {} s (the per-case limit, --case-timeout); its \
+                 FMU's process was killed{}",
+                gearphase::schema::fmt_number(limits.case_s),
+                log_tail(&log_path)
+            ));
+        }
+        std::thread::sleep(nap);
+        nap = (nap * 2).min(Duration::from_millis(50));
+    };
+    let how = || {
+        use std::os::unix::process::ExitStatusExt;
+        match (status.signal(), status.code()) {
+            (Some(sig), _) => format!("was killed by {}", signal_name(sig)),
+            (None, Some(c)) => format!("exited with status {c}"),
+            (None, None) => "ended".to_string(),
+        }
+    };
+    if let Ok(bytes) = std::fs::read(&result) {
+        return decode(&bytes).context("the worker's result is malformed");
+    }
+    if let Ok(bytes) = std::fs::read(result.with_extension("partial")) {
+        // Judged, then lost in the freeing: the verdicts stand, the case is an error.
+        let mut run = decode(&bytes).context("the worker's result is malformed")?;
+        run.error = Some(format!(
+            "the FMU's process {} after the case ran, in fmi2Terminate or fmi2FreeInstance{}",
+            how(),
+            log_tail(&log_path)
+        ));
+        return Ok(run);
+    }
+    Err(anyhow!(
+        "the FMU's process {} before the case was judged{}",
+        how(),
+        log_tail(&log_path)
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The encoding round-trips every value bit for bit (NaN, infinities, -0) and refuses
+    /// truncated or padded data.
+    #[test]
+    fn encoding_round_trips() {
+        let run = CaseRun {
+            columns: vec!["time".into(), "dte".into()],
+            rows: vec![
+                vec![0.0, f64::NAN],
+                vec![1e-5, -0.0],
+                vec![2e-5, f64::INFINITY],
+            ],
+            verdicts: vec![Verdict {
+                what: "dte max over [0, 1] s".into(),
+                measured: f64::NAN,
+                expected: "<= 1e-6".into(),
+                pass: false,
+                line: 12,
+                note: Some("non-finite sample (NaN) at t = 0 s".into()),
+            }],
+            error: Some("fmi2DoStep returned fmi2Error".into()),
+        };
+        let mut b = Vec::new();
+        encode(&mut b, &run).unwrap();
+        let back = decode(&b).unwrap();
+        assert_eq!(back.columns, run.columns);
+        assert_eq!(back.error, run.error);
+        assert_eq!(back.verdicts[0].note, run.verdicts[0].note);
+        assert!(back.verdicts[0].measured.is_nan());
+        for (a, b) in back.rows.iter().flatten().zip(run.rows.iter().flatten()) {
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
+        assert!(decode(&b[..b.len() - 1]).is_err());
+        let mut long = b.clone();
+        long.push(0);
+        assert!(decode(&long).is_err());
+        // A count beyond the data is refused before any allocation.
+        let mut huge = MAGIC.to_vec();
+        huge.extend_from_slice(&u64::MAX.to_le_bytes());
+        assert!(decode(&huge).is_err());
+    }
+}
