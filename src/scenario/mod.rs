@@ -25,7 +25,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::schema::Value;
+use crate::schema::{fmt_number, Value};
 use crate::train::TrainConfig;
 use crate::{Config, ConfigError};
 
@@ -210,6 +210,20 @@ pub enum Timeline {
 }
 
 impl Timeline {
+    /// The least and the greatest value it takes (at its breakpoints: it is piecewise linear).
+    pub fn range(&self) -> (f64, f64) {
+        let vals: Vec<f64> = match self {
+            Timeline::Hold(v) => vec![*v],
+            Timeline::Step { before, after, .. } => vec![*before, *after],
+            Timeline::Ramp { from, to, .. } => vec![*from, *to],
+            Timeline::Table(p) => p.iter().map(|x| x.1).collect(),
+        };
+        vals.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(*v), hi.max(*v))
+            })
+    }
+
     /// The value at time `t`.
     pub fn at(&self, t: f64) -> f64 {
         match self {
@@ -476,7 +490,7 @@ pub fn parse_reference_csv(text: &str, name: &str) -> Result<(Vec<f64>, Vec<f64>
         };
         let (ti, vi) = (num(0)?, num(col)?);
         if t.last().is_some_and(|p| ti < *p) {
-            return Err(format!("row {}: time {ti} goes back", k + 2));
+            return Err(format!("row {}: time {} goes back", k + 2, fmt_number(ti)));
         }
         t.push(ti);
         v.push(vi);
@@ -580,7 +594,7 @@ struct FileInput {
     t1_s: Option<f64>,
     from: Option<f64>,
     to: Option<f64>,
-    points: Option<Vec<[f64; 2]>>,
+    points: Option<Vec<crate::schema::Two>>,
     from_rpm: Option<f64>,
     rate_rpm_s: Option<f64>,
 }
@@ -590,8 +604,8 @@ struct FileInput {
 struct FileAssert {
     signal: Spanned<String>,
     stat: Spanned<String>,
-    window: Option<Spanned<[f64; 2]>>,
-    band: Option<[f64; 2]>,
+    window: Option<Spanned<crate::schema::Two>>,
+    band: Option<crate::schema::Two>,
     expected: Option<f64>,
     tolerance: Option<f64>,
     rel_tolerance: Option<f64>,
@@ -753,7 +767,11 @@ fn finite(cx: &Ctx, line: usize, field: &str, v: f64) -> Result<f64, ScenarioErr
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(cx.err(line, field, format!("{v} is not a finite number")))
+        Err(cx.err(
+            line,
+            field,
+            format!("{} is not a finite number", fmt_number(v)),
+        ))
     }
 }
 
@@ -938,7 +956,10 @@ impl Scenario {
                 return Err(cx.err(
                     dline,
                     format!("{p}.duration_s"),
-                    format!("{duration} s: must be > 0 and at most {MAX_CASE_STEPS:e} solver steps of {h:e} s"),
+                    format!(
+                        "{} s: must be > 0 and at most {MAX_CASE_STEPS:e} solver steps of {h:e} s",
+                        fmt_number(duration)
+                    ),
                 ));
             }
             let step_s = match &c.step_s {
@@ -951,7 +972,7 @@ impl Scenario {
                         return Err(cx.err(
                             line,
                             format!("{p}.step_s"),
-                            format!("{v} s: must be a whole number of solver steps ({h:e} s) and at most duration_s"),
+                            format!("{} s: must be a whole number of solver steps ({h:e} s) and at most duration_s", fmt_number(v)),
                         ));
                     }
                     n * h
@@ -1010,7 +1031,29 @@ impl Scenario {
                         format!("{sig} has a timeline already"),
                     ));
                 }
-                let t = timeline(&cx, line, &ip, i)?;
+                let t = timeline(&cx, line, &ip, i, duration)?;
+                if vocabulary.is_none() {
+                    // The core's inputs take the schema's bounds: a timeline that leaves them
+                    // is refused now, not when the run reaches it.
+                    let (bound, unit) = if sig == "input_speed" {
+                        (crate::schema::MAX_SPEED_RAD_S, "rad/s")
+                    } else {
+                        (crate::schema::MAX_TORQUE_N_M, "N m")
+                    };
+                    let (lo, hi) = t.range();
+                    let worst = if lo.abs() > hi.abs() { lo } else { hi };
+                    if worst.abs() > bound {
+                        return Err(cx.err(
+                            line,
+                            ip.clone(),
+                            format!(
+                                "{sig} reaches {} {unit}; the model takes magnitudes up to {} {unit}",
+                                fmt_number(worst),
+                                fmt_number(bound)
+                            ),
+                        ));
+                    }
+                }
                 inputs.push((sig.clone(), t));
             }
             let mut asserts = Vec::new();
@@ -1051,7 +1094,7 @@ impl Scenario {
                     None => (0.0, duration),
                     Some(w) => {
                         let wl = cx.line(w.span());
-                        let [t0, t1] = *w.get_ref();
+                        let crate::schema::Two([t0, t1]) = *w.get_ref();
                         if !(t0.is_finite()
                             && t1.is_finite()
                             && 0.0 <= t0
@@ -1061,7 +1104,12 @@ impl Scenario {
                             return Err(cx.err(
                                 wl,
                                 format!("{ap}.window"),
-                                format!("[{t0}, {t1}] s is not inside the run [0, {duration}] s (start before end)"),
+                                format!(
+                                    "[{}, {}] s is not inside the run [0, {}] s (start before end)",
+                                    fmt_number(t0),
+                                    fmt_number(t1),
+                                    fmt_number(duration)
+                                ),
                             ));
                         }
                         if (t1 - t0) < step_s {
@@ -1075,7 +1123,7 @@ impl Scenario {
                     }
                 };
                 let band = match (stat, a.band) {
-                    (Stat::SettlingTime, Some([lo, hi]))
+                    (Stat::SettlingTime, Some(crate::schema::Two([lo, hi])))
                         if lo.is_finite() && hi.is_finite() && lo < hi =>
                     {
                         Some((lo, hi))
@@ -1287,7 +1335,29 @@ fn check_of(cx: &Ctx, line: usize, ap: &str, a: &FileAssert) -> Result<Check, Sc
     }
 }
 
-fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, ScenarioError> {
+fn timeline(
+    cx: &Ctx,
+    line: usize,
+    ip: &str,
+    i: &FileInput,
+    duration: f64,
+) -> Result<Timeline, ScenarioError> {
+    // A change that would come after the run's end never acts: refused, not ignored.
+    let within = |name: &str, t: f64| -> Result<(), ScenarioError> {
+        if t > duration {
+            Err(cx.err(
+                line,
+                format!("{ip}.{name}"),
+                format!(
+                    "{} s is after the run's end ({} s): it would never act",
+                    fmt_number(t),
+                    fmt_number(duration)
+                ),
+            ))
+        } else {
+            Ok(())
+        }
+    };
     let need = |name: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
         let v = v.ok_or_else(|| {
             cx.err(
@@ -1301,16 +1371,21 @@ fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, 
     let speed = i.signal.get_ref() == "input_speed";
     let t = match i.kind.get_ref().as_str() {
         "hold" => Timeline::Hold(need("value", i.value)?),
-        "step" => Timeline::Step {
-            t_s: need("t_s", i.t_s)?,
-            before: need("before", i.before)?,
-            after: need("after", i.after)?,
-        },
+        "step" => {
+            let t_s = need("t_s", i.t_s)?;
+            within("t_s", t_s)?;
+            Timeline::Step {
+                t_s,
+                before: need("before", i.before)?,
+                after: need("after", i.after)?,
+            }
+        }
         "ramp" => {
             let (t0, t1) = (need("t0_s", i.t0_s)?, need("t1_s", i.t1_s)?);
             if t1 <= t0 {
                 return Err(cx.err(line, format!("{ip}.t1_s"), "t1_s must be after t0_s"));
             }
+            within("t0_s", t0)?;
             Timeline::Ramp {
                 t0_s: t0,
                 t1_s: t1,
@@ -1334,7 +1409,7 @@ fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, 
                 ));
             }
             let mut out = Vec::with_capacity(pts.len());
-            for (k, [t, v]) in pts.iter().enumerate() {
+            for (k, crate::schema::Two([t, v])) in pts.iter().enumerate() {
                 if !(t.is_finite() && v.is_finite())
                     || out.last().is_some_and(|(tp, _): &(f64, f64)| *t <= *tp)
                 {
@@ -1360,6 +1435,18 @@ fn timeline(cx: &Ctx, line: usize, ip: &str, i: &FileInput) -> Result<Timeline, 
                 )
             })?;
             let t0 = i.t0_s.unwrap_or(0.0);
+            within("t0_s", t0)?;
+            if rate <= 0.0 {
+                return Err(cx.err(
+                    line,
+                    format!("{ip}.rate_rpm_s"),
+                    format!(
+                        "{} rpm/s: a rate is positive (the kind says which way: runup or \
+                         coastdown)",
+                        fmt_number(rate)
+                    ),
+                ));
+            }
             let rate = if i.kind.get_ref() == "coastdown" {
                 -rate.abs()
             } else {

@@ -333,3 +333,189 @@ fn model_train_errors() {
     .unwrap_err();
     assert!(e.to_string().contains("gone.toml: not here"), "{e}");
 }
+
+/// A non-finite sample anywhere in a window fails every statistic, whatever its bounds, and
+/// the verdict names the first such time; a window with no sample fails too. (Folds with
+/// `f64::max` skip NaN, a tube skips it, a band never contains it: each would otherwise pass.)
+#[test]
+fn non_finite_samples_fail_every_assertion() {
+    let time: Vec<f64> = (0..100).map(|k| k as f64 * 1e-3).collect();
+    let speed = vec![1.0; time.len()];
+    let mut x: Vec<f64> = time.iter().map(|t| t.sin()).collect();
+    x[40] = f64::NAN;
+    x[70] = f64::INFINITY;
+    let all_nan = vec![f64::NAN; time.len()];
+    let reference = Reference {
+        time: time.clone(),
+        value: time.iter().map(|t| t.sin()).collect(),
+        abs: 1.0,
+        rel: 0.0,
+        shift_s: 0.0,
+    };
+    let any = Check::Within {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
+    for stat in [
+        Stat::Max,
+        Stat::Min,
+        Stat::Mean,
+        Stat::Rms,
+        Stat::AcRms,
+        Stat::P2p,
+        Stat::ContactLossFraction,
+        Stat::SettlingTime,
+        Stat::Reference,
+        Stat::NoDivergence,
+    ] {
+        let a = Assertion {
+            signal: "dte".into(),
+            stat,
+            window: (0.0, 0.099),
+            band: (stat == Stat::SettlingTime).then_some((-10.0, 10.0)),
+            check: any,
+            reference: (stat == Stat::Reference).then(|| reference.clone()),
+            line: 3,
+        };
+        for signal in [&x, &all_nan] {
+            let v = a.judge(&time, signal, &speed, 20.0, false);
+            assert!(!v.pass, "{stat:?}: {v:?}");
+            let at = if signal[0].is_nan() { "0" } else { "0.04" };
+            let want = format!("non-finite sample (NaN) at t = {at} s");
+            assert_eq!(v.note.as_deref(), Some(want.as_str()), "{stat:?}");
+            assert!(v.describe().contains(&want), "{}", v.describe());
+        }
+        // The same window before the bad samples passes (the check is of the window only,
+        // but for no_divergence, which judges the whole run).
+        let early = Assertion {
+            window: (0.0, 0.03),
+            ..a.clone()
+        };
+        let v = early.judge(&time, &x, &speed, 20.0, false);
+        assert_eq!(v.pass, stat != Stat::NoDivergence, "{stat:?}: {v:?}");
+        let empty = Assertion {
+            window: (0.5, 0.6),
+            ..a
+        };
+        if stat != Stat::NoDivergence {
+            let v = empty.judge(&time, &x, &speed, 20.0, false);
+            assert!(!v.pass && v.note.as_deref() == Some("no sample in the window"));
+        }
+    }
+}
+
+/// A signal still outside its band at the window's end never settles: the assertion fails
+/// even with bounds the window's length would meet (it measured that length before).
+#[test]
+fn never_settling_fails() {
+    let time: Vec<f64> = (0..100).map(|k| k as f64 * 1e-3).collect();
+    let speed = vec![1.0; time.len()];
+    let grow: Vec<f64> = time.iter().map(|t| t * 100.0).collect();
+    let a = Assertion {
+        signal: "dte".into(),
+        stat: Stat::SettlingTime,
+        window: (0.0, 0.099),
+        band: Some((-1.0, 1.0)),
+        check: Check::Within {
+            lo: 0.0,
+            hi: f64::INFINITY,
+        },
+        reference: None,
+        line: 1,
+    };
+    let v = a.judge(&time, &grow, &speed, 20.0, false);
+    assert!(!v.pass && v.measured == f64::INFINITY, "{v:?}");
+    assert!(
+        v.note.as_deref().unwrap().starts_with("never settles"),
+        "{v:?}"
+    );
+    // Settling inside the window still measures the closed-form time: max(2 - 100 t, 0.5)
+    // enters the band at t = 0.01 s and stays.
+    let fall: Vec<f64> = time.iter().map(|t| (2.0 - 100.0 * t).max(0.5)).collect();
+    let v = a.judge(&time, &fall, &speed, 20.0, false);
+    assert!(v.pass && (v.measured - 0.01).abs() < 1e-12, "{v:?}");
+}
+
+/// Case names with control characters, and names that make one file stem (ignoring case),
+/// are refused with the line and both names.
+#[test]
+fn case_names_that_break_outputs_are_refused() {
+    let two = |a: &str, b: &str| {
+        format!(
+            "[[case]]\nname = \"{a}\"\nduration_s = 0.001\n[[case]]\nname = \"{b}\"\nduration_s = 0.001\n"
+        )
+    };
+    let e = Scenario::from_toml_str(&two("a b", "a_b"), "s.toml").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("\"a_b\" and \"a b\" make one file name"),
+        "{e}"
+    );
+    let e = Scenario::from_toml_str(&two("Run", "run"), "s.toml").unwrap_err();
+    assert_eq!(e.line, 5, "{e}");
+    // Names in other scripts keep their letters, so they stay apart.
+    assert!(Scenario::from_toml_str(&two("一号", "二号"), "s.toml").is_ok());
+    let e = Scenario::from_toml_str(&two("bell\\u0007", "x"), "s.toml").unwrap_err();
+    assert!(e.to_string().contains("control character U+0007"), "{e}");
+}
+
+/// Values and times that would only fail, or do nothing, once the run reaches them are
+/// refused when the scenario is read (line and field named): inputs beyond the schema's
+/// bounds, a change after the run's end, a negative run-up rate, a third number in a pair.
+#[test]
+fn run_time_problems_are_found_when_read() {
+    let case = |input: &str, assert: &str| {
+        format!(
+            "[[case]]\nname = \"c\"\nduration_s = 0.01\nrecord = [\"dte\"]\ninput = [{input}]\nassert = [{assert}]\n"
+        )
+    };
+    let ok_assert = r#"{ signal = "dte", stat = "max", max = 1.0 }"#;
+    for (input, assert, field, why) in [
+        (
+            r#"{ signal = "input_speed", kind = "hold", value = 1e300 }"#,
+            ok_assert,
+            "case[1].input[1]",
+            "input_speed reaches 1e300 rad/s; the model takes magnitudes up to 1e5 rad/s",
+        ),
+        (
+            r#"{ signal = "input_speed", kind = "runup", from_rpm = 1000, to = 1e6, rate_rpm_s = 1e9 }"#,
+            ok_assert,
+            "case[1].input[1]",
+            "input_speed reaches 1.04719755119659",
+        ),
+        (
+            r#"{ signal = "load_torque", kind = "ramp", t0_s = 0, t1_s = 0.01, from = 0, to = -2e9 }"#,
+            ok_assert,
+            "case[1].input[1]",
+            "load_torque reaches -2e9 N m",
+        ),
+        (
+            r#"{ signal = "input_torque", kind = "step", t_s = 100, before = 0, after = 10 }"#,
+            ok_assert,
+            "case[1].input[1].t_s",
+            "100 s is after the run's end (0.01 s): it would never act",
+        ),
+        (
+            r#"{ signal = "input_speed", kind = "runup", from_rpm = 1000, to = 2000, rate_rpm_s = -100 }"#,
+            ok_assert,
+            "case[1].input[1].rate_rpm_s",
+            "-100 rpm/s: a rate is positive",
+        ),
+        (
+            r#"{ signal = "input_speed", kind = "table", points = [[0, 1, 3]] }"#,
+            ok_assert,
+            "(syntax)",
+            "exactly two numbers",
+        ),
+        (
+            r#"{ signal = "input_speed", kind = "hold", value = 100 }"#,
+            r#"{ signal = "dte", stat = "max", max = 1.0, window = [0, 0.005, 0.01] }"#,
+            "(syntax)",
+            "exactly two numbers",
+        ),
+    ] {
+        let e = Scenario::from_toml_str(&case(input, assert), "s.toml").unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+        assert!(e.to_string().contains(why), "{why}: {e}");
+    }
+}

@@ -106,7 +106,11 @@ pub struct Boundary {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torque_n_m: Option<f64>,
     /// Schedule points `[time s, torque N m]`, times ascending (`schedule`).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(
+        default,
+        skip_serializing_if = "Vec::is_empty",
+        deserialize_with = "crate::schema::exact_pairs"
+    )]
     pub schedule: Vec<[f64; 2]>,
     /// Motor stall torque T0, N m (`motor`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
