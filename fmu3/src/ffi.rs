@@ -68,7 +68,9 @@ pub struct Instance3 {
 }
 
 /// Most contact events one fmi3DoStep visits when it stops at each (early return or
-/// intermediate updates), so that one call does bounded work.
+/// intermediate updates), so that one call does bounded work: past it the rest of the step is
+/// taken in one go, without stopping at events, and the step returns fmi3Warning (a refused
+/// step would leave the instance advanced, which fmi3Error does not allow).
 pub const MAX_EVENTS_PER_STEP: u32 = 1_000_000;
 
 /// # Safety
@@ -99,12 +101,17 @@ impl Instance3 {
     /// allowed the step ends there unless the callback declines the early return. Returns the
     /// status and whether it returned early.
     fn step(&mut self, t: f64, h: f64) -> (Status, bool) {
+        self.step_bounded(t, h, MAX_EVENTS_PER_STEP)
+    }
+
+    /// [`Instance3::step`] visiting at most `max_events` events.
+    fn step_bounded(&mut self, t: f64, h: f64, max_events: u32) -> (Status, bool) {
         if !self.early_return_allowed && self.intermediate.is_none() {
             return (self.inner.do_step(t, h), false);
         }
         let end = t + h;
         let mut now = t;
-        for _ in 0..MAX_EVENTS_PER_STEP {
+        for _ in 0..max_events {
             let (s, at_event) = self.inner.do_step_early(now, end - now);
             if !matches!(s, Status::Ok | Status::Warning) {
                 return (s, false);
@@ -139,10 +146,17 @@ impl Instance3 {
             }
         }
         let m = format!(
-            "fmi3DoStep: more than {MAX_EVENTS_PER_STEP} contact events in one step of {h} s; \
-             the instance stopped at {now} s"
+            "fmi3DoStep: more than {max_events} contact events in one step of {} s; the rest \
+             of the step, from {} s, was taken without stopping at events",
+            gearphase::schema::fmt_number(h),
+            gearphase::schema::fmt_number(now)
         );
-        (self.error(&m), false)
+        let s = self.inner.do_step(now, end - now);
+        if !matches!(s, Status::Ok | Status::Warning) {
+            return (s, false);
+        }
+        self.inner.log(Status::Warning, "logStatusWarning", &m);
+        (Status::Warning, false)
     }
 
     fn error(&mut self, msg: &str) -> Status {
@@ -1472,4 +1486,73 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 ) -> Fmi3Instance {
     // SAFETY: the callback is the master's.
     unsafe { refuse_instance(env, log, "fmi3InstantiateScheduledExecution") }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    static CALLS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+    /// An intermediate update callback that never asks for an early return.
+    unsafe extern "C" fn decline(
+        _env: *mut c_void,
+        _t: f64,
+        _a: Fmi3Boolean,
+        _b: Fmi3Boolean,
+        _c: Fmi3Boolean,
+        _can: Fmi3Boolean,
+        requested: *mut Fmi3Boolean,
+        _at: *mut f64,
+    ) {
+        CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // SAFETY: the instance passes a live out-value.
+        unsafe { *requested = 0 };
+    }
+
+    /// Past the events-per-call bound the step is finished, not refused half done: the
+    /// instance stands at the step's end (t + h to round-off), the status is fmi3Warning, the
+    /// callback heard exactly the bound's events, and the next step starts from the end.
+    /// Reference: the pair at 2700 rpm under the exact solver loses contact every mesh
+    /// cycle (the primary resonance), so a 0.01 s step holds far more than 5 events.
+    #[test]
+    fn past_the_event_bound_the_step_is_finished() {
+        let mut inner = Instance::new("t", Box::new(|_, _, _| {}), false);
+        let spec = inner.spec();
+        let vr = |n: &str| spec.variables.iter().find(|v| v.name == n).unwrap().vr;
+        assert_eq!(
+            inner.set(&[vr("solver.method")], Kind::Integer, &[3.0]),
+            Status::Ok
+        );
+        assert_eq!(inner.setup_experiment(0.0, None), Status::Ok);
+        assert_eq!(inner.enter_initialization(), Status::Ok);
+        assert_eq!(inner.exit_initialization(), Status::Ok);
+        let w = gearphase::params::rpm_to_rad_s(2700.0);
+        assert_eq!(
+            inner.set(&[vr("input_speed")], Kind::Real, &[w]),
+            Status::Ok
+        );
+        let mut i = Instance3 {
+            inner,
+            early_return_allowed: false,
+            intermediate: Some(decline),
+            env: std::ptr::null_mut(),
+            configuring: false,
+        };
+        // Settle onto the resonance branch first, visiting every event.
+        let (s, _) = i.step_bounded(0.0, 0.2, u32::MAX);
+        assert_eq!(s, Status::Ok);
+        let t = i.inner.time();
+        CALLS.store(0, std::sync::atomic::Ordering::Relaxed);
+        let (s, early) = i.step_bounded(t, 0.01, 5);
+        assert_eq!((s, early), (Status::Warning, false));
+        assert_eq!(CALLS.load(std::sync::atomic::Ordering::Relaxed), 5);
+        assert!(
+            (i.inner.time() - (t + 0.01)).abs() < 1e-12,
+            "{}",
+            i.inner.time()
+        );
+        let (s, _) = i.step_bounded(t + 0.01, 0.01, u32::MAX);
+        assert_eq!(s, Status::Ok);
+    }
 }
