@@ -169,16 +169,19 @@ enum ScenarioAction {
     /// One case on an unpacked FMU, in a process of its own (started by `scenario run`).
     #[command(hide = true)]
     Worker {
-        file: PathBuf,
+        /// Only load the FMU's binary (is it usable?), then report.
+        #[arg(long)]
+        probe: bool,
+        file: Option<PathBuf>,
         #[arg(long)]
         fmu_dir: PathBuf,
         #[arg(long)]
         fmu_name: String,
-        #[arg(long)]
+        #[arg(long, default_value_t = 0)]
         case: usize,
-        #[arg(long)]
+        #[arg(long, default_value = "")]
         name: String,
-        #[arg(long, value_parser = timeout_s)]
+        #[arg(long, value_parser = timeout_s, default_value_t = worker::DEFAULT_CALL_TIMEOUT_S)]
         call_timeout: f64,
         #[arg(long)]
         result: PathBuf,
@@ -1001,6 +1004,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 },
             ),
             ScenarioAction::Worker {
+                probe: true,
+                fmu_dir,
+                fmu_name,
+                result,
+                ..
+            } => worker::probe(&fmu_dir, &fmu_name, &result),
+            ScenarioAction::Worker {
                 file,
                 fmu_dir,
                 fmu_name,
@@ -1008,8 +1018,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 name,
                 call_timeout,
                 result,
+                ..
             } => worker::worker(
-                &file,
+                &file.ok_or_else(|| anyhow::anyhow!("scenario worker: no scenario file"))?,
                 &fmu_dir,
                 &fmu_name,
                 case,

@@ -176,6 +176,9 @@ pub enum BadTarget {
     /// The FMU could not be opened.
     #[error("--target: {0}")]
     Fmu(gearphase_master::Error),
+    /// Its binary does not load (tried in a worker process).
+    #[error("--target: {0}")]
+    Load(String),
 }
 
 /// A scenario target.
@@ -245,9 +248,11 @@ pub fn open_target(target: &str) -> anyhow::Result<RunTarget> {
             }
         }
         Some(("ros", path)) if !path.is_empty() => ros(PathBuf::from(path)),
-        Some(("fmu", path)) if !path.is_empty() => Ok(RunTarget::Fmu(
-            gearphase_master::Unpacked::open(Path::new(path)).map_err(BadTarget::Fmu)?,
-        )),
+        Some(("fmu", path)) if !path.is_empty() => {
+            let u = gearphase_master::Unpacked::open(Path::new(path)).map_err(BadTarget::Fmu)?;
+            crate::worker::check_loads(&u).map_err(BadTarget::Load)?;
+            Ok(RunTarget::Fmu(u))
+        }
         _ => Err(bad("core, fmu:PATH.fmu, ros or ros:PATH_TO_NODE")),
     }
 }
@@ -558,11 +563,12 @@ fn junit_xml(
         w.write_event(Event::Start(tc)).map_err(xml_err)?;
         let r = &o.run;
         if let Some(err) = &r.error {
+            let err = xml_safe(err);
             let mut el = BytesStart::new("error");
             el.push_attribute(("message", err.as_str()));
             el.push_attribute(("type", "RunError"));
             w.write_event(Event::Start(el)).map_err(xml_err)?;
-            w.write_event(Event::Text(BytesText::new(err)))
+            w.write_event(Event::Text(BytesText::new(&err)))
                 .map_err(xml_err)?;
             w.write_event(Event::End(BytesEnd::new("error")))
                 .map_err(xml_err)?;

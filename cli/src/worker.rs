@@ -29,6 +29,9 @@ pub const DEFAULT_CASE_TIMEOUT_S: f64 = 1800.0;
 /// Most bytes of a worker's own output quoted in a case's error.
 const LOG_TAIL_BYTES: u64 = 600;
 
+/// The worker's exit status after its watchdog ended an FMI call.
+const EXIT_TIMED_OUT: i32 = 124;
+
 const MAGIC: &[u8; 8] = b"GPCASE1\n";
 const END: &[u8; 4] = b"END\n";
 
@@ -210,6 +213,7 @@ pub fn worker(
     call_s: f64,
     result: &Path,
 ) -> anyhow::Result<()> {
+    die_with_parent();
     let fail = |msg: String| -> anyhow::Result<()> {
         let run = CaseRun {
             columns: vec!["time".into()],
@@ -243,6 +247,13 @@ pub fn worker(
     let done = std::sync::atomic::AtomicBool::new(false);
     let limit = Duration::from_secs_f64(call_s);
     let mut partial: Option<std::io::Result<PathBuf>> = None;
+    // The watchdog stops when the run ends, however it ends (a panic too).
+    struct Done<'a>(&'a std::sync::atomic::AtomicBool);
+    impl Drop for Done<'_> {
+        fn drop(&mut self) {
+            self.0.store(true, std::sync::atomic::Ordering::Release);
+        }
+    }
     std::thread::scope(|s| {
         s.spawn(|| {
             while !done.load(std::sync::atomic::Ordering::Acquire) {
@@ -253,23 +264,27 @@ pub fn worker(
                     } else {
                         String::new()
                     };
-                    let _ = failed(format!(
-                        "{call}{at} did not return within {:.1} s (the per-call limit, \
-                         --call-timeout); the FMU's process was ended",
-                        d.as_secs_f64()
-                    ));
+                    // Its own file: the main thread may be writing the partial result.
+                    let _ = std::fs::write(
+                        result.with_extension("timeout"),
+                        format!(
+                            "{call}{at} did not return within {:.1} s (the per-call limit, \
+                             --call-timeout); the FMU's process was ended",
+                            d.as_secs_f64()
+                        ),
+                    );
                     // The FMU holds this process: end it without running its exit handlers.
                     // SAFETY: _exit takes no pointers and never returns.
-                    unsafe { libc::_exit(0) };
+                    unsafe { libc::_exit(EXIT_TIMED_OUT) };
                 }
             }
         });
         // The result is written once judged, before the instance is terminated and freed,
         // and renamed into place only when that has returned.
+        let _done = Done(&done);
         gearphase_master::scenario::run_watched(&fmu, case, &watch, &mut |run| {
             partial = Some(write_partial(result, run));
         });
-        done.store(true, std::sync::atomic::Ordering::Release);
     });
     match partial {
         Some(Ok(p)) => std::fs::rename(p, result)?,
@@ -277,6 +292,113 @@ pub fn worker(
         None => return Err(anyhow!("the case was not judged")),
     }
     Ok(())
+}
+
+/// Asks the kernel to kill this worker when its parent dies (a killed runner leaves no
+/// worker running on without its limits), and ends it at once if the parent is gone already.
+fn die_with_parent() {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: prctl(PR_SET_PDEATHSIG) takes integer arguments only.
+        unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL, 0, 0, 0) };
+        // SAFETY: getppid has no preconditions.
+        if unsafe { libc::getppid() } == 1 {
+            std::process::exit(1);
+        }
+    }
+}
+
+/// Loads the FMU's binary in a worker process and returns at once: a binary that cannot be
+/// loaded, or whose initialisers crash or exit, is found before any case runs.
+pub fn probe(fmu_dir: &Path, fmu_name: &str, result: &Path) -> anyhow::Result<()> {
+    die_with_parent();
+    let unpacked = gearphase_master::Unpacked::at(fmu_dir, fmu_name)?;
+    let msg = match gearphase_master::Fmu::load(unpacked) {
+        Ok(_) => String::new(),
+        Err(e) => e.to_string(),
+    };
+    std::fs::write(result, msg)?;
+    Ok(())
+}
+
+/// Whether the FMU unpacked in `fmu` loads: its binary and every function this master calls,
+/// loaded in a worker process (so that its initialisers cannot harm this one). The error says
+/// why not.
+pub fn check_loads(fmu: &gearphase_master::Unpacked) -> Result<(), String> {
+    let run = || -> anyhow::Result<Result<(), String>> {
+        let exe = std::env::current_exe().context("locating this program for its worker")?;
+        let tmp = tempfile::Builder::new()
+            .prefix("gearphase-case-")
+            .tempdir()
+            .context("temporary directory of a worker")?;
+        let result = tmp.path().join("result");
+        let log_path = tmp.path().join("log");
+        let log = std::fs::File::create(&log_path).context("worker log")?;
+        let mut cmd = Command::new(exe);
+        cmd.arg("scenario")
+            .arg("worker")
+            .arg("--probe")
+            .arg(format!("--fmu-dir={}", fmu.dir().display()))
+            .arg(format!("--fmu-name={}", fmu.path()))
+            .arg(format!("--result={}", result.display()));
+        let status = wait_within(cmd, &log, Duration::from_secs(60))?;
+        Ok(match std::fs::read_to_string(&result) {
+            Ok(m) if m.is_empty() => Ok(()),
+            Ok(m) => Err(m),
+            Err(_) => Err(match status {
+                Some(s) => format!(
+                    "loading its binary, the process {}{}",
+                    how_ended(&s),
+                    log_tail(&log_path)
+                ),
+                None => "loading its binary took more than 60 s".into(),
+            }),
+        })
+    };
+    run().unwrap_or_else(|e| Err(format!("{e:#}")))
+}
+
+/// Starts `cmd` (its own process group, output to `log`) and waits at most `limit`; `None`
+/// when it was killed (with its group) for taking longer.
+fn wait_within(
+    mut cmd: Command,
+    log: &std::fs::File,
+    limit: Duration,
+) -> anyhow::Result<Option<std::process::ExitStatus>> {
+    use std::os::unix::process::CommandExt;
+    let mut child = cmd
+        .process_group(0)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().context("worker log")?)
+        .stderr(log.try_clone().context("worker log")?)
+        .spawn()
+        .context("starting a worker process")?;
+    let t0 = Instant::now();
+    let mut nap = Duration::from_millis(1);
+    loop {
+        if let Some(s) = child.try_wait().context("waiting for the worker")? {
+            return Ok(Some(s));
+        }
+        if t0.elapsed() > limit {
+            // The whole group: whatever the FMU started goes too.
+            // SAFETY: kill takes integers only; the group is the child's own.
+            unsafe { libc::kill(-(child.id() as i32), libc::SIGKILL) };
+            let _ = child.kill();
+            let _ = child.wait();
+            return Ok(None);
+        }
+        std::thread::sleep(nap);
+        nap = (nap * 2).min(Duration::from_millis(50));
+    }
+}
+
+fn how_ended(status: &std::process::ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.signal(), status.code()) {
+        (Some(sig), _) => format!("was killed by {}", signal_name(sig)),
+        (None, Some(c)) => format!("exited with status {c}"),
+        (None, None) => "ended".to_string(),
+    }
 }
 
 /// The name of a signal number.
@@ -364,61 +486,43 @@ fn run_case_inner(
     let result = tmp.path().join("result");
     let log_path = tmp.path().join("log");
     let log = std::fs::File::create(&log_path).context("worker log")?;
-    let mut child = Command::new(exe)
-        .arg("scenario")
+    let mut cmd = Command::new(exe);
+    // Values as `--flag=value` and the file after `--`: a name or path may start with `-`.
+    cmd.arg("scenario")
         .arg("worker")
-        .arg(file)
-        .arg("--fmu-dir")
-        .arg(fmu.dir())
-        .arg("--fmu-name")
-        .arg(fmu.path())
-        .arg("--case")
-        .arg(index.to_string())
-        .arg("--name")
-        .arg(&case.name)
-        .arg("--call-timeout")
-        .arg(limits.call_s.to_string())
-        .arg("--result")
-        .arg(&result)
-        .stdin(Stdio::null())
-        .stdout(log.try_clone().context("worker log")?)
-        .stderr(log)
-        .spawn()
-        .context("starting the case's worker process")?;
-    let t0 = Instant::now();
-    let limit = Duration::from_secs_f64(limits.case_s);
-    let mut nap = Duration::from_millis(1);
-    let status = loop {
-        if let Some(s) = child.try_wait().context("waiting for the worker")? {
-            break s;
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Err(anyhow!(
-                "the case did not end within {} s (the per-case limit, --case-timeout); its \
-                 FMU's process was killed{}",
-                gearphase::schema::fmt_number(limits.case_s),
-                log_tail(&log_path)
-            ));
-        }
-        std::thread::sleep(nap);
-        nap = (nap * 2).min(Duration::from_millis(50));
+        .arg(format!("--fmu-dir={}", fmu.dir().display()))
+        .arg(format!("--fmu-name={}", fmu.path()))
+        .arg(format!("--case={index}"))
+        .arg(format!("--name={}", case.name))
+        .arg(format!("--call-timeout={}", limits.call_s))
+        .arg(format!("--result={}", result.display()))
+        .arg("--")
+        .arg(file);
+    let Some(status) = wait_within(cmd, &log, Duration::from_secs_f64(limits.case_s))? else {
+        return Err(anyhow!(
+            "the case did not end within {} s (the per-case limit, --case-timeout); its \
+             FMU's process was killed{}",
+            gearphase::schema::fmt_number(limits.case_s),
+            log_tail(&log_path)
+        ));
     };
-    let how = || {
-        use std::os::unix::process::ExitStatusExt;
-        match (status.signal(), status.code()) {
-            (Some(sig), _) => format!("was killed by {}", signal_name(sig)),
-            (None, Some(c)) => format!("exited with status {c}"),
-            (None, None) => "ended".to_string(),
-        }
-    };
+    let how = || how_ended(&status);
+    if let Ok(why) = std::fs::read_to_string(result.with_extension("timeout")) {
+        let mut run = std::fs::read(result.with_extension("partial"))
+            .ok()
+            .and_then(|b| decode(&b).ok())
+            .unwrap_or_else(|| gearphase::scenario::run::failed(case, String::new()));
+        run.error = Some(format!("{why}{}", log_tail(&log_path)));
+        return Ok(run);
+    }
     if let Ok(bytes) = std::fs::read(&result) {
         return decode(&bytes).context("the worker's result is malformed");
     }
-    if let Ok(bytes) = std::fs::read(result.with_extension("partial")) {
+    if let Some(mut run) = std::fs::read(result.with_extension("partial"))
+        .ok()
+        .and_then(|b| decode(&b).ok())
+    {
         // Judged, then lost in the freeing: the verdicts stand, the case is an error.
-        let mut run = decode(&bytes).context("the worker's result is malformed")?;
         run.error = Some(format!(
             "the FMU's process {} after the case ran, in fmi2Terminate or fmi2FreeInstance{}",
             how(),

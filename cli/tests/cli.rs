@@ -529,7 +529,10 @@ fn hostile_input_exits_2_naming_it() {
             vec!["sweep", "--config", "/nonexistent/x.toml"],
             "/nonexistent/x.toml",
         ),
-        (vec!["sweep", "--config", "/dev/zero"], "larger than 16 MiB"),
+        (
+            vec!["sweep", "--config", "/dev/zero"],
+            "/dev/zero: a device: only regular files are read",
+        ),
         (vec!["continue", "--rpm", "0.001:1"], "--rpm = 0.001:1"),
         (vec!["continue", "--rpm", "0.3:1"], "--rpm"),
         (vec!["continue", "--rpm", "90000:1e12"], "--rpm"),

@@ -151,9 +151,12 @@ impl Instance3 {
             gearphase::schema::fmt_number(h),
             gearphase::schema::fmt_number(now)
         );
-        let s = self.inner.do_step(now, end - now);
-        if !matches!(s, Status::Ok | Status::Warning) {
-            return (s, false);
+        // Nothing left (the last event at the step's end, to round-off): nothing to take.
+        if end - now > 1e-12 * end.abs().max(1.0) {
+            let s = self.inner.do_step(now, end - now);
+            if !matches!(s, Status::Ok | Status::Warning) {
+                return (s, false);
+            }
         }
         self.inner.log(Status::Warning, "logStatusWarning", &m);
         (Status::Warning, false)

@@ -28,9 +28,10 @@ pub const MAX_DESCRIPTION_BYTES: u64 = 64 << 20;
 /// Deepest element nesting of modelDescription.xml (FMI 2.0 needs six levels).
 pub const MAX_DESCRIPTION_DEPTH: usize = 64;
 /// Most ScalarVariables of a model description.
-pub const MAX_VARIABLES: usize = 1_000_000;
-/// Most XML nodes of a model description (elements, attributes' text, comments).
-pub const MAX_DESCRIPTION_NODES: u32 = 20_000_000;
+pub const MAX_VARIABLES: usize = 500_000;
+/// Most XML nodes of a model description (elements, text, comments): some eight per variable,
+/// and a bound of the parse's memory (a few hundred MB).
+pub const MAX_DESCRIPTION_NODES: u32 = 4_000_000;
 
 /// What went wrong with an FMU.
 #[derive(Debug, thiserror::Error)]
@@ -170,18 +171,25 @@ fn xml_depth(text: &str, limit: usize) -> Result<usize, String> {
             i = skip_to(i + 2, b">");
         } else {
             // A start tag: to its end, past quoted attribute values.
+            // A `<` inside a quoted value ends it too (XML allows none there, and the parser
+            // stops at it), so a stray quote cannot hide the tags after it.
             let mut j = i + 1;
             let mut quote = None;
+            let mut cut = false;
             while j < b.len() {
                 match (quote, b[j]) {
                     (None, q @ (b'"' | b'\'')) => quote = Some(q),
                     (Some(q), c) if c == q => quote = None,
+                    (Some(_), b'<') => {
+                        cut = true;
+                        break;
+                    }
                     (None, b'>') => break,
                     _ => {}
                 }
                 j += 1;
             }
-            let empty = j > i + 1 && b.get(j - 1) == Some(&b'/');
+            let empty = !cut && j > i + 1 && b.get(j - 1) == Some(&b'/');
             if !empty {
                 depth += 1;
                 deepest = deepest.max(depth);
@@ -191,7 +199,7 @@ fn xml_depth(text: &str, limit: usize) -> Result<usize, String> {
                     ));
                 }
             }
-            i = j + 1;
+            i = if cut { j } else { j + 1 };
         }
     }
     Ok(deepest)

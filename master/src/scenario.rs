@@ -360,14 +360,14 @@ impl<T: Target> Target for Watched<'_, T> {
     }
 
     fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
-        self.watch.begin("fmi2SetReal", t);
+        self.watch.begin("fmi2Set* (the inputs)", t);
         let r = self.inner.set_inputs(t, values);
         self.watch.end();
         r
     }
 
     fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
-        self.watch.begin("fmi2GetReal", f64::NAN);
+        self.watch.begin("fmi2Get* (the signals)", f64::NAN);
         let r = self.inner.read(out);
         self.watch.end();
         r

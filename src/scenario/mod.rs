@@ -917,13 +917,25 @@ impl Scenario {
                 ));
             }
             let stem = file_stem(&name).to_lowercase();
-            if let Some(other) = names.iter().find(|o| file_stem(o).to_lowercase() == stem) {
+            // A case writes STEM.*, STEM_orders.csv, STEM_waterfall.*, STEM_ref.* and
+            // STEM_in.csv: no case's stem may be another's, or another's with a suffix.
+            let clash = |a: &str, b: &str| {
+                a == b
+                    || ["_orders", "_waterfall", "_ref", "_in"]
+                        .iter()
+                        .any(|x| a.strip_suffix(x) == Some(b) || b.strip_suffix(x) == Some(a))
+            };
+            if let Some(other) = names
+                .iter()
+                .find(|o| clash(&file_stem(o).to_lowercase(), &stem))
+            {
                 return Err(cx.err(
                     nline,
                     format!("{p}.name"),
                     format!(
                         "{name:?} and {other:?} make one file name ({:?}, letters and digits \
-                         kept, case ignored): name them apart",
+                         kept, case ignored, with the suffixes _orders, _waterfall, _ref and \
+                         _in of a case's files): name them apart",
                         file_stem(&name)
                     ),
                 ));

@@ -81,7 +81,7 @@ CASES = [
     ("stack overflow in fmi2DoStep", 5, "x", "max", "max = 1.0"),
     ("NaN output", 6, "x", "max", "max = 1.0"),
     ("abort in fmi2DoStep", 7, "x", "max", "max = 1.0"),
-    ("healthy again", 0, "x", "max", "max = 1.0"),
+    ("-healthy again", 0, "x", "max", "max = 1.0"),
 ]
 
 
@@ -132,7 +132,7 @@ def test_misbehaving_fmus_are_their_cases_errors_and_the_report_is_written(tmp_p
     for case in suite:
         kinds = [(type(x).__name__, x.message) for x in case.result]
         got[case.name] = kinds
-    assert got["healthy"] == [] and got["healthy again"] == [], got
+    assert got["healthy"] == [] and got["-healthy again"] == [], got
     expect = {
         "segfault in fmi2DoStep": "killed by SIGSEGV",
         "abort in fmi2FreeInstance": "after the case ran, in fmi2Terminate or fmi2FreeInstance",
@@ -164,7 +164,7 @@ def test_a_case_over_its_time_limit_is_killed(tmp_path, hostile_fmu):
     msgs = {c.name: [x.message for x in c.result] for c in suite}
     assert msgs["healthy"] == [] and "per-case limit" in msgs["fmi2DoStep never returns"][0], msgs
     for bad in ("0", "-1", "nan", "1e9", "x"):
-        r = subprocess.run([CLI, "scenario", "run", str(sc), "--target", f"fmu:{hostile_fmu}", "--case-timeout", bad],
+        r = subprocess.run([CLI, "scenario", "run", str(sc), "--target", f"fmu:{hostile_fmu}", f"--case-timeout={bad}"],
                            capture_output=True, text=True, timeout=60)
         assert r.returncode == 2 and "--case-timeout" in r.stderr, (bad, r.stderr)
 
@@ -198,3 +198,28 @@ def test_a_huge_model_description_is_refused_unread(tmp_path, hostile_fmu):
     assert r.returncode == 2 and "more than 64 MiB" in r.stderr, r.stderr
     peak_kib = int(r.stderr.strip().splitlines()[-1])
     assert peak_kib < 200 * 1024, peak_kib
+
+
+@pytest.mark.parametrize("change, why", [
+    (lambda c: c.replace("int fmi2DoStep(", "int notDoStep("), "fmi2DoStep"),
+    (lambda c: c + "\n__attribute__((constructor)) static void bye(void) { exit(0); }\n",
+     "loading its binary, the process exited with status 0"),
+    (lambda c: c + "\n__attribute__((constructor)) static void boom(void) { abort(); }\n",
+     "loading its binary, the process was killed by SIGABRT"),
+])
+def test_an_fmu_whose_binary_does_not_load_is_a_bad_target(tmp_path, change, why):
+    """The binary is loaded in a worker before any case (the runner never loads it): one
+    that lacks a function, or whose initialisers exit or crash, is a usage error (exit 2)
+    naming --target and why, for `check` and `run` alike."""
+    (tmp_path / "h.c").write_text(change(SOURCE))
+    so = tmp_path / "Hostile.so"
+    subprocess.run(["gcc", "-shared", "-fPIC", "-o", str(so), str(tmp_path / "h.c"), "-lm"], check=True)
+    fmu = tmp_path / "Bad.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", DESCRIPTION)
+        z.write(so, "binaries/linux64/Hostile.so")
+    sc = scenario(tmp_path / "s.toml", CASES[:1])
+    for action in ("check", "run"):
+        r = subprocess.run([CLI, "scenario", action, str(sc), "--target", f"fmu:{fmu}"],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and "--target" in r.stderr and why in r.stderr, (action, r.stderr)
