@@ -500,7 +500,7 @@ pub fn trace_command(
         }
     }
     sim.set_speed_rad_s(gearphase::params::rpm_to_rad_s(rpm))?;
-    sim.advance_steps(cfg.sweep.discard)?;
+    sim.advance_steps_in_calls(cfg.sweep.discard)?;
     let t = &cfg.train;
     let (nm, ns, nb) = (t.mesh.len(), t.shaft.len(), t.body.len());
     let mut sink = Output::create(out)?;

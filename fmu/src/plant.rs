@@ -295,6 +295,8 @@ impl Plant {
     ) -> Result<(), gearphase::SimError> {
         match self {
             Plant::Train { sim, last, .. } => {
+                // The step's work is checked before any input is touched.
+                sim.check_advance(h)?;
                 let t = sim.state().time_s;
                 if params.coupling.torque_extrapolation == Extrapolation::Linear {
                     if let Some((t0, x0)) = last.as_ref() {
@@ -316,6 +318,7 @@ impl Plant {
                 Ok(())
             }
             Plant::Stage { sim, bodies, last } => {
+                sim.check_advance(h)?;
                 let t = sim.state().time_s;
                 let extrapolate = params.coupling.torque_extrapolation == Extrapolation::Linear;
                 if extrapolate {

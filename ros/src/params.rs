@@ -608,6 +608,28 @@ impl Settings {
                 ),
             ));
         }
+        if let Some(t) = &self.train {
+            let work = per_tick.ceil() * t.step_work();
+            let max = gearphase::schema::MAX_ADVANCE_WORK;
+            if work > max {
+                let name = changes
+                    .iter()
+                    .rev()
+                    .map(|c| c.0.as_str())
+                    .find(|n| *n == "publish_rate" || *n == "solver.step_s")
+                    .unwrap_or("publish_rate");
+                return Err(err(
+                    name,
+                    format!(
+                        "one publish period (1 / {} Hz) of this train would be {work:.3e} units \
+                         of work ({per_tick:.3e} steps of {:.0} each), at most {max:e}: raise \
+                         publish_rate",
+                        node.publish_rate_hz,
+                        t.step_work()
+                    ),
+                ));
+            }
+        }
         Ok(Settings {
             config,
             node,

@@ -34,6 +34,12 @@ pub const MAX_STEP_S: f64 = 1.0e-2;
 /// FMU `doStep`): 1e7 steps, 100 s of simulated time at the paper's step, well under a second
 /// of computing.
 pub const MAX_ADVANCE_STEPS: f64 = 1.0e7;
+/// Most work one [`crate::train::TrainSim::advance`] call may take, in units of a body or mesh
+/// stepped once ([`crate::train::TrainModel::step_work`]: bodies + meshes per RK5 step, bodies
+/// cubed per exact step, whose maps are dense). The paper's pair (3 units) may take
+/// [`MAX_ADVANCE_STEPS`]; a 256-body chain some 4e5 RK5 steps or 12 exact ones: of the order
+/// of 10 s of computing at most.
+pub const MAX_ADVANCE_WORK: f64 = 2.0e8;
 /// Largest number of Fourier terms accepted for s(t).
 pub const MAX_FOURIER_TERMS: u32 = 2000;
 /// Largest number of sub-pairs of a generalised phasing gear.

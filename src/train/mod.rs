@@ -268,6 +268,17 @@ impl TrainConfig {
         Ok(cfg)
     }
 
+    /// The work of one solver step of this train, in units of a body or mesh stepped once:
+    /// bodies + meshes for RK5 and the reference mode, bodies cubed for the exact solver
+    /// (dense maps). One call's bound is [`crate::schema::MAX_ADVANCE_WORK`].
+    pub fn step_work(&self) -> f64 {
+        let n = self.train.body.len() as f64;
+        match self.solver.method {
+            crate::params::Method::Exact => n * n * n,
+            _ => n + self.train.mesh.len() as f64,
+        }
+    }
+
     /// The paper's pair as a train, with the pair's solver and sweep settings.
     pub fn from_pair(cfg: &Config) -> TrainConfig {
         TrainConfig {
@@ -496,7 +507,45 @@ impl Train {
                 .validate_stage()
                 .map_err(|e| e.prefixed(&format!("{p}.")))?;
         }
+        self.check_signal_names()?;
         self.ratios()?;
+        Ok(())
+    }
+
+    /// Refuses two elements whose names make one signal name (`gear 2` and `gear_2` are both
+    /// `gear_2.torque`; bodies and shafts share `.torque`, meshes have their own signals), as
+    /// every face names signals and FMU variables by [`identifier`].
+    fn check_signal_names(&self) -> Result<(), ConfigError> {
+        let mut seen: std::collections::HashMap<(bool, String), String> =
+            std::collections::HashMap::new();
+        let elements = (self.body.iter().enumerate())
+            .map(|(i, b)| (false, b.name.clone(), format!("train.body[{}].name", i + 1)))
+            .chain((0..self.shaft.len()).map(|i| {
+                (
+                    false,
+                    self.shaft_name(i),
+                    format!("train.shaft[{}].name", i + 1),
+                )
+            }))
+            .chain((0..self.mesh.len()).map(|i| {
+                (
+                    true,
+                    self.mesh_name(i),
+                    format!("train.mesh[{}].name", i + 1),
+                )
+            }));
+        for (mesh, name, field) in elements {
+            if let Some(other) = seen.insert((mesh, identifier(&name)), field.clone()) {
+                return Err(bad(
+                    field,
+                    format!("{:?}", clip(&name)),
+                    format!(
+                        "a name whose signals ({}.*) are not {other}'s too",
+                        identifier(&name)
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 

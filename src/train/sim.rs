@@ -270,6 +270,13 @@ impl TrainModel {
         &self.cfg
     }
 
+    /// The work of one solver step, in units of a body or mesh stepped once: bodies + meshes
+    /// for RK5 and the reference mode, bodies cubed for the exact solver (dense maps). The
+    /// bound of one call is [`crate::schema::MAX_ADVANCE_WORK`].
+    pub fn step_work(&self) -> f64 {
+        self.cfg.step_work()
+    }
+
     /// Number of bodies.
     pub fn bodies(&self) -> usize {
         self.n
@@ -1301,6 +1308,23 @@ impl TrainSim {
     /// (a rest within 1e-9 steps of zero or of a whole step is rounded to it). At most
     /// [`MAX_ADVANCE_STEPS`] steps per call; a refused call changes nothing.
     pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
+        self.check_advance(dt)?;
+        let h = self.step_s();
+        let (whole, rest) = crate::sim::split_interval(dt, h);
+        for _ in 0..whole {
+            self.step()?;
+        }
+        if rest > 0.0 {
+            self.step_by(rest)?;
+        }
+        Ok(())
+    }
+
+    /// Whether [`TrainSim::advance`] takes `dt`: finite, non-negative, at most
+    /// [`MAX_ADVANCE_STEPS`] solver steps and at most [`crate::schema::MAX_ADVANCE_WORK`] of
+    /// work ([`TrainModel::step_work`] per step), so that a caller can check before it
+    /// changes anything.
+    pub fn check_advance(&self, dt: f64) -> Result<(), SimError> {
         let h = self.step_s();
         if !dt.is_finite() || dt < 0.0 || dt / h > MAX_ADVANCE_STEPS {
             return Err(SimError::BadInput {
@@ -1312,12 +1336,29 @@ impl TrainSim {
                 ),
             });
         }
-        let (whole, rest) = crate::sim::split_interval(dt, h);
-        for _ in 0..whole {
-            self.step()?;
-        }
-        if rest > 0.0 {
-            self.step_by(rest)?;
+        self.check_work((dt / h).ceil(), "dt", dt)
+    }
+
+    fn check_work(&self, steps: f64, name: &'static str, value: f64) -> Result<(), SimError> {
+        let max = crate::schema::MAX_ADVANCE_WORK;
+        let per = self.model.step_work();
+        if steps * per > max {
+            return Err(SimError::BadInput {
+                name,
+                value,
+                reason: format!(
+                    "{} solver steps of this train ({} bodies, {} meshes, {:?}: {} units each) \
+                     are {} units of work, more than one call may take ({max:e}); at most {} \
+                     steps per call",
+                    crate::schema::fmt_number(steps),
+                    self.model.n,
+                    self.model.meshes.len(),
+                    self.model.cfg.solver.method,
+                    crate::schema::fmt_number(per),
+                    crate::schema::fmt_number(steps * per),
+                    crate::schema::fmt_number((max / per).floor())
+                ),
+            });
         }
         Ok(())
     }
@@ -1369,6 +1410,24 @@ impl TrainSim {
         self.check()
     }
 
+    /// The most solver steps one call may take (by [`MAX_ADVANCE_STEPS`] and
+    /// [`crate::schema::MAX_ADVANCE_WORK`]; at least one).
+    pub fn max_steps_per_call(&self) -> u64 {
+        let by_work = (crate::schema::MAX_ADVANCE_WORK / self.model.step_work()).floor();
+        by_work.clamp(1.0, MAX_ADVANCE_STEPS) as u64
+    }
+
+    /// Advances by `n` solver steps in as many calls of [`TrainSim::advance_steps`] as the
+    /// bounds need (the same steps as one call: a study's own loop, not one request's work).
+    pub fn advance_steps_in_calls(&mut self, mut n: u64) -> Result<(), SimError> {
+        while n > 0 {
+            let k = n.min(self.max_steps_per_call());
+            self.advance_steps(k)?;
+            n -= k;
+        }
+        Ok(())
+    }
+
     /// Advances by `n` solver steps (at most [`MAX_ADVANCE_STEPS`] per call; a refused call
     /// changes nothing).
     pub fn advance_steps(&mut self, n: u64) -> Result<(), SimError> {
@@ -1382,6 +1441,7 @@ impl TrainSim {
                 ),
             });
         }
+        self.check_work(n as f64, "steps", n as f64)?;
         for _ in 0..n {
             self.step()?;
         }

@@ -89,7 +89,7 @@ pub fn sweep_with_spectra<E: From<SimError>>(
     let mut torques: Vec<Vec<f64>> = vec![Vec::with_capacity(cfg.average as usize); ns];
     for (dir, rpm) in grid.schedule(direction) {
         sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
-        sim.advance_steps(cfg.discard)?;
+        sim.advance_steps_in_calls(cfg.discard)?;
         let before: Vec<f64> = (0..nm).map(|g| sim.dte_m(g)).collect();
         let mut sum_k = vec![0.0; nm];
         let mut sum_kc = vec![0.0; nm];

@@ -254,3 +254,77 @@ fn hostile_trains_are_refused_by_path() {
     c.solver.step_s = 1e-4;
     assert_eq!(c.validate().unwrap_err().field(), Some("solver.step_s"));
 }
+
+/// Reference: the bound's own arithmetic. One call's work is steps x `step_work` (bodies +
+/// meshes for RK5, bodies cubed for the exact solver): the paper's pair as a train takes the
+/// step bound's 1e7 steps (3 units each); a 202-body train (the pair and a 200-body chain
+/// behind its gear) may take 2e8 / 203 steps, and one more is refused before any work, with
+/// the estimate in the message and the state unchanged.
+#[test]
+fn work_per_call_is_bounded_by_an_estimate() {
+    let pair = TrainConfig::from_pair(&crate::Config::default());
+    let sim = TrainSim::new(&pair).unwrap();
+    assert_eq!(sim.model().step_work(), 3.0);
+    let h = pair.solver.step_s;
+    assert!(sim.check_advance(1e7 * h).is_ok());
+    let mut big = pair.clone();
+    let gear = big.train.body[1].name.clone();
+    let mut prev = gear;
+    for i in 0..200 {
+        let name = format!("c{i}");
+        big.train.body.push(body(&name, 1.0));
+        big.train.shaft.push(shaft(&prev, &name, 1.0e3));
+        prev = name;
+    }
+    let mut sim = TrainSim::new(&big).unwrap();
+    let per = sim.model().step_work();
+    assert_eq!(per, 202.0 + 1.0);
+    let most = (crate::schema::MAX_ADVANCE_WORK / per).floor();
+    assert!(sim.check_advance(most * h).is_ok());
+    let before = sim.state().clone();
+    let e = sim.advance((most + 1.0) * h).unwrap_err().to_string();
+    assert!(
+        e.contains("units of work") && e.contains("202 bodies"),
+        "{e}"
+    );
+    assert_eq!(sim.state().time_s, before.time_s);
+    let e = sim.advance_steps(most as u64 + 1).unwrap_err().to_string();
+    assert!(e.contains("units of work"), "{e}");
+    let mut exact = big;
+    exact.solver.method = crate::params::Method::Exact;
+    if let Ok(sim) = TrainSim::new(&exact) {
+        assert_eq!(sim.model().step_work(), 202f64.powi(3));
+        assert!(sim.check_advance(0.01).is_err());
+    }
+}
+
+/// Names that make one signal name are refused, naming the second element and the first:
+/// bodies `gear 2` and `gear_2`, a shaft named as a body (both have `.torque`), two meshes of
+/// one name. A body and a mesh may share a name (their signals differ).
+#[test]
+fn colliding_signal_names_are_refused() {
+    let base = TrainConfig::from_pair(&crate::Config::default());
+    let mut t = base.clone();
+    t.train.body.push(body("gear 2", 1.0));
+    t.train.body.push(body("gear_2", 1.0));
+    t.train.shaft.push(shaft("gear 2", "gear_2", 1.0e3));
+    let e = t.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("train.body[4].name") && e.contains("train.body[3].name"),
+        "{e}"
+    );
+    let mut t = base.clone();
+    let first = t.train.body[0].name.clone();
+    t.train.body.push(body("x", 1.0));
+    let mut s = shaft(&first, "x", 1.0e3);
+    s.name = Some(first.clone());
+    t.train.shaft.push(s);
+    let e = t.validate().unwrap_err().to_string();
+    assert!(e.contains("train.shaft[1].name"), "{e}");
+    let mut t = base;
+    let mut m = t.train.mesh[0].clone();
+    m.name = Some(t.train.mesh_name(0));
+    t.train.mesh.push(m);
+    let e = t.validate().unwrap_err().to_string();
+    assert!(e.contains("train.mesh[2].name"), "{e}");
+}
