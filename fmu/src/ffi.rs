@@ -133,8 +133,20 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 return std::ptr::null_mut();
             }
             _ => {
+                // Say why no GearTrain was found; a GUID to copy is never printed.
+                let why = match resources.as_deref() {
+                    None => "and no fmuResourceLocation was given (a GearTrain.fmu finds its \
+                             train in resources/train.toml there)"
+                        .to_string(),
+                    Some(r) => format!(
+                        "and the resource location {:?} holds no resources/train.toml this \
+                         library can read (a file: URI of the FMU's unpacked resources)",
+                        r.chars().take(200).collect::<String>()
+                    ),
+                };
                 let m = format!(
-                    "fmi2Instantiate: GUID {given:?} does not match this FMU's {expected:?}"
+                    "fmi2Instantiate: GUID {given:?} does not match this FMU (it is not \
+                     GearPair's), {why}"
                 );
                 instance.log(Status::Error, "logStatusError", &m);
                 return std::ptr::null_mut();
@@ -143,8 +155,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let expected = xml::guid_of(&spec);
         if given != expected {
             let m = format!(
-                "fmi2Instantiate: GUID {given:?} does not match this FMU's {expected:?} (from \
-                 resources/train.toml)"
+                "fmi2Instantiate: GUID {given:?} does not match this FMU's train (from \
+                 resources/train.toml): the file was changed after packaging, or the GUID is \
+                 another FMU's"
             );
             instance.log(Status::Error, "logStatusError", &m);
             return std::ptr::null_mut();

@@ -65,8 +65,16 @@ pub type LogFn = Box<dyn FnMut(Status, &str, &str)>;
 /// Magic and version at the start of a serialized FMU state.
 pub const STATE_MAGIC: &[u8; 8] = b"GEARPAIR";
 /// Version of the serialized state format (3: the coupling, the input angle and the plant of
-/// the coupling mode).
-pub const STATE_VERSION: u32 = 3;
+/// the coupling mode; 4: a CRC-32 of the JSON after the version).
+pub const STATE_VERSION: u32 = 4;
+
+/// Largest start, stop and current time of an instance, s (about 116 days): an f64 time
+/// there still resolves 2e-9 s, so the communication points of the finest step stay exact to
+/// 1e-4 of it. Past it the FMU's time would drift from the simulation's.
+pub const MAX_TIME_S: f64 = 1.0e7;
+
+/// Largest body rate in a restored state, rad/s (ten times the input speed bound).
+const MAX_STATE_RATE_RAD_S: f64 = 10.0 * MAX_SPEED_RAD_S;
 
 /// An FMU state: everything needed to continue, as owned data.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -200,8 +208,15 @@ impl Instance {
         if let Err(s) = self.require("fmi2SetupExperiment", &[Phase::Instantiated]) {
             return s;
         }
-        if !start.is_finite() || stop.is_some_and(|t| !t.is_finite() || t < start) {
-            let m = format!("fmi2SetupExperiment: bad start time {start} or stop time {stop:?}");
+        let ok = |t: f64| t.is_finite() && t.abs() <= MAX_TIME_S;
+        if !ok(start) || stop.is_some_and(|t| !ok(t) || t < start) {
+            let m = format!(
+                "fmi2SetupExperiment: start time {} and stop time {} must be finite, in [{:e}, \
+                 {MAX_TIME_S:e}] s, the stop not before the start",
+                gearphase::schema::fmt_number(start),
+                stop.map_or("(none)".into(), gearphase::schema::fmt_number),
+                -MAX_TIME_S
+            );
             return self.error(&m);
         }
         self.start_time = start;
@@ -521,6 +536,15 @@ impl Instance {
                 false,
             );
         }
+        if t + h > MAX_TIME_S {
+            let m = format!(
+                "{call}: communication step {} refused: it would take the FMU's time to {} s, \
+                 past its bound ({MAX_TIME_S:e} s); the instance is unchanged",
+                gearphase::schema::fmt_number(h),
+                gearphase::schema::fmt_number(t + h)
+            );
+            return (self.error(&m), false);
+        }
         let tol = 1e-9 * self.time.abs().max(1.0);
         if !t.is_finite() || (t - self.time).abs() > tol {
             let m = format!(
@@ -620,11 +644,13 @@ impl Instance {
 }
 
 impl Saved {
-    /// The serialized form: magic, version (u32 LE), JSON.
+    /// The serialized form: magic, version (u32 LE), CRC-32 (IEEE, u32 LE) of the JSON, JSON.
     pub fn to_bytes(&self) -> Vec<u8> {
+        let json = serde_json::to_vec(self).unwrap_or_default();
         let mut out = STATE_MAGIC.to_vec();
         out.extend_from_slice(&STATE_VERSION.to_le_bytes());
-        out.extend(serde_json::to_vec(self).unwrap_or_default());
+        out.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
+        out.extend(json);
         out
     }
 
@@ -644,8 +670,15 @@ impl Saved {
                 "FMU state format version {version}, this FMU reads {STATE_VERSION}"
             ));
         }
+        if bytes.len() < 16 {
+            return Err("corrupt FMU state: no checksum".into());
+        }
+        let crc = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]);
+        if crc32fast::hash(&bytes[16..]) != crc {
+            return Err("corrupt FMU state: its checksum does not match its contents".into());
+        }
         let saved: Saved =
-            serde_json::from_slice(&bytes[12..]).map_err(|e| format!("corrupt FMU state: {e}"))?;
+            serde_json::from_slice(&bytes[16..]).map_err(|e| format!("corrupt FMU state: {e}"))?;
         saved.check(spec)?;
         Ok(saved)
     }
@@ -677,11 +710,52 @@ impl Saved {
                 return Err(format!("{name} = {x}: allowed [{:e}, {lim:e}]", -lim));
             }
         }
-        if !(self.start_time.is_finite() && self.time.is_finite() && self.time >= self.start_time) {
+        let ok = |t: f64| t.is_finite() && t.abs() <= MAX_TIME_S;
+        if !(ok(self.start_time) && ok(self.time) && self.time >= self.start_time) {
             return Err(format!(
-                "times: start {} and current {} must be finite, current not before start",
-                self.start_time, self.time
+                "times: start {} and current {} must be finite, in [{:e}, {MAX_TIME_S:e}] s, \
+                 current not before start",
+                gearphase::schema::fmt_number(self.start_time),
+                gearphase::schema::fmt_number(self.time),
+                -MAX_TIME_S
             ));
+        }
+        if let Some(st) = &self.sim {
+            // The simulation's own time is the FMU's since the start, to round-off.
+            // Beyond these no run of this FMU goes: a DTE of a metre, a DTE rate of 1e4 m/s
+            // (the pitch-line speed of a 0.1 m radius at the speed bound), body rates ten
+            // times the speed bound.
+            let (sim_t, beyond) = match st {
+                PlantState::Pair { state, .. } => (
+                    state.time_s,
+                    [(state.dte_m, 1.0), (state.dte_velocity_m_s, 1e4)]
+                        .into_iter()
+                        .find(|(x, lim)| x.abs() > *lim),
+                ),
+                PlantState::Stage { state, .. } | PlantState::Train { state, .. } => (
+                    state.time_s,
+                    state
+                        .rate_rad_s
+                        .iter()
+                        .map(|x| (*x, MAX_STATE_RATE_RAD_S))
+                        .find(|(x, lim)| x.abs() > *lim),
+                ),
+            };
+            if let Some((x, lim)) = beyond {
+                return Err(format!(
+                    "a value of the simulation state ({}) is beyond {lim:e}, more than any run \
+                     of this FMU reaches",
+                    gearphase::schema::fmt_number(x)
+                ));
+            }
+            let want = self.time - self.start_time;
+            if (sim_t - want).abs() > 1e-9 * want.abs().max(1.0) {
+                return Err(format!(
+                    "the simulation's time {} s is not the FMU's time since the start ({} s)",
+                    gearphase::schema::fmt_number(sim_t),
+                    gearphase::schema::fmt_number(want)
+                ));
+            }
         }
         let needs_sim = matches!(self.phase, Phase::StepComplete | Phase::Terminated);
         match (&self.sim, needs_sim) {
@@ -761,13 +835,30 @@ mod tests {
             .unwrap_err()
             .contains("corrupt"));
         assert!(Saved::from_bytes(b"GEARPAIR").is_err());
-        let text = String::from_utf8_lossy(&bytes[12..])
+        // Any change of the contents fails the checksum: every single-bit flip of the JSON.
+        for k in 16..bytes.len() {
+            for bit in 0..8 {
+                let mut v = bytes.clone();
+                v[k] ^= 1 << bit;
+                let e = Saved::from_bytes(&v).unwrap_err();
+                assert!(e.contains("checksum"), "byte {k} bit {bit}: {e}");
+            }
+        }
+        // With a right checksum, the contents are still checked field by field.
+        let text = String::from_utf8_lossy(&bytes[16..])
             .replace("\"contact_ratio\":1.75", "\"contact_ratio\":7.5");
-        let mut bad = bytes[..12].to_vec();
-        bad.extend(text.as_bytes());
-        assert!(Saved::from_bytes(&bad)
+        assert!(Saved::from_bytes(&framed(text.as_bytes()))
             .unwrap_err()
             .contains("contact_ratio"));
+    }
+
+    /// Magic, version and checksum before `json`, as `Saved::to_bytes` frames it.
+    fn framed(json: &[u8]) -> Vec<u8> {
+        let mut out = STATE_MAGIC.to_vec();
+        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
+        out.extend_from_slice(&crc32fast::hash(json).to_le_bytes());
+        out.extend_from_slice(json);
+        out
     }
 
     fn every_value(i: &mut Instance) -> Vec<f64> {
@@ -843,18 +934,51 @@ mod tests {
         let mut v = json(&good);
         v["time"] = serde_json::json!(-1.0);
         cases.push(v);
+        // Times past the bound, a simulation time that is not the FMU's, a rate no run has.
+        let mut v = json(&good);
+        v["time"] = serde_json::json!(1e300);
+        cases.push(v);
+        let mut v = json(&good);
+        v["time"] = serde_json::json!(0.5);
+        cases.push(v);
+        let mut v = json(&good);
+        v["sim"]["Pair"]["state"]["dte_velocity_m_s"] = serde_json::json!(1e300);
+        cases.push(v);
         for v in cases {
             let saved: Saved = serde_json::from_value(v.clone()).unwrap();
             let before = every_value(&mut i);
             assert_eq!(i.restore(&saved), Status::Error, "{v}");
             assert_eq!(every_value(&mut i), before, "{v}");
-            let mut bytes = STATE_MAGIC.to_vec();
-            bytes.extend_from_slice(&STATE_VERSION.to_le_bytes());
-            bytes.extend(serde_json::to_vec(&v).unwrap());
-            assert!(Saved::from_bytes(&bytes).is_err());
+            let bytes = framed(&serde_json::to_vec(&v).unwrap());
+            let e = Saved::from_bytes(&bytes).unwrap_err();
+            assert!(!e.contains("checksum"), "{e}");
         }
         // A good state from another instance is taken whole.
         assert_eq!(i.restore(&other.save()), Status::Ok);
         assert_eq!(every_value(&mut i), every_value(&mut other));
+    }
+
+    /// Times are bounded where an f64 still resolves the finest step: a start at 1e12 s (where
+    /// the FMU's time drifted from the simulation's) is refused, and so is a step past the
+    /// bound; a start just under it works.
+    #[test]
+    fn times_are_bounded() {
+        let mut i = Instance::new("t", quiet(), false);
+        for (start, stop) in [
+            (1e12, None),
+            (-1e12, None),
+            (0.0, Some(1e300)),
+            (f64::NAN, None),
+        ] {
+            assert_eq!(i.setup_experiment(start, stop), Status::Error, "{start}");
+        }
+        let start = MAX_TIME_S - 1e-3;
+        assert_eq!(i.setup_experiment(start, None), Status::Ok);
+        assert_eq!(i.enter_initialization(), Status::Ok);
+        assert_eq!(i.exit_initialization(), Status::Ok);
+        assert_eq!(i.do_step(start, 1e-4), Status::Ok);
+        assert_eq!(i.time(), start + 1e-4);
+        assert_eq!(i.do_step(i.time(), 1e-2), Status::Error);
+        assert_eq!(i.time(), start + 1e-4);
     }
 }

@@ -300,7 +300,9 @@ impl Plant {
                 let t = sim.state().time_s;
                 if params.coupling.torque_extrapolation == Extrapolation::Linear {
                     if let Some((t0, x0)) = last.as_ref() {
-                        if t > *t0 {
+                        // A slope from a step shorter than the solver's is noise (a 1e-13 s
+                        // step would make any change a slope past every bound): held then.
+                        if t - *t0 >= sim.step_s() * (1.0 - 1e-9) {
                             for (i, (x, x_0)) in torques.iter().zip(x0).enumerate() {
                                 if torque_body(sim, i) {
                                     sim.set_body_torque_ramp(i, *x, (x - x_0) / (t - t0))?;
@@ -323,7 +325,8 @@ impl Plant {
                 let extrapolate = params.coupling.torque_extrapolation == Extrapolation::Linear;
                 if extrapolate {
                     if let Some((t0, [ti0, to0])) = *last {
-                        if t > t0 {
+                        // As for a train: no slope from a step shorter than the solver's.
+                        if t - t0 >= sim.step_s() * (1.0 - 1e-9) {
                             let dt = t - t0;
                             if bodies.input.is_none() {
                                 sim.set_body_torque_ramp(

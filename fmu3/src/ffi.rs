@@ -381,13 +381,17 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             // Not GearPair: a GearTrain.fmu carries its train in resources/train.toml.
             // SAFETY: null or NUL-terminated, per the FMI contract.
             let dir = unsafe { string(resource_path) };
-            match dir.map(|d| Spec::from_resource_dir(std::path::Path::new(&d))) {
+            match dir
+                .as_deref()
+                .map(|d| Spec::from_resource_dir(std::path::Path::new(d)))
+            {
                 Some(Ok(spec)) => {
                     let expected = crate::xml::instantiation_token_of(&spec);
                     if given != expected {
                         let m = format!(
                             "fmi3InstantiateCoSimulation: instantiation token {given:?} does \
-                             not match this FMU's {expected:?} (from resources/train.toml)"
+                             not match this FMU's train (from resources/train.toml): the file \
+                             was changed after packaging, or the token is another FMU's"
                         );
                         return refuse(&mut inner, &m);
                     }
@@ -398,9 +402,19 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
                     return refuse(&mut inner, &m);
                 }
                 _ => {
+                    // Say why no GearTrain was found; a token to copy is never printed.
+                    let why = match dir.as_deref() {
+                        None => "and no resourcePath was given (a GearTrain.fmu finds its \
+                                 train in resources/train.toml there)"
+                            .to_string(),
+                        Some(d) => format!(
+                            "and the resource path {:?} holds no train.toml",
+                            d.chars().take(200).collect::<String>()
+                        ),
+                    };
                     let m = format!(
                         "fmi3InstantiateCoSimulation: instantiation token {given:?} does not \
-                         match this FMU's {pair:?}"
+                         match (it is not GearPair's), {why}"
                     );
                     return refuse(&mut inner, &m);
                 }

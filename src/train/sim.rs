@@ -910,13 +910,14 @@ impl TrainSim {
             ));
         }
         if !(slope.is_finite() && slope.abs() <= max * 1e6) {
-            return Err(bad(
-                slope,
-                format!(
+            return Err(SimError::BadInput {
+                name: "body torque slope",
+                value: slope,
+                reason: format!(
                     "the torque's slope must be finite with magnitude at most {:e} N m/s",
                     max * 1e6
                 ),
-            ));
+            });
         }
         if slope != 0.0 && self.model.cfg.solver.method == Method::Exact {
             return Err(bad(
