@@ -12,7 +12,9 @@
 
 /**
  * Most contact events one fmi3DoStep visits when it stops at each (early return or
- * intermediate updates), so that one call does bounded work.
+ * intermediate updates), so that one call does bounded work: past it the rest of the step is
+ * taken in one go, without stopping at events, and the step returns fmi3Warning (a refused
+ * step would leave the instance advanced, which fmi3Error does not allow).
  */
 #define MAX_EVENTS_PER_STEP 1000000
 
