@@ -452,6 +452,14 @@ impl Instance {
                 _ => {}
             }
         }
+        // A GearTrain's coupling mode must fit its train: refused when set, not only when
+        // initialisation ends (which would leave the instance in Initialization Mode).
+        if let Some(p) = &params {
+            if let Err(e) = Plant::check_params(&spec, p) {
+                let m = format!("{e}; refused, the previous value stays");
+                return self.error(&m);
+            }
+        }
         let fresh =
             self.angle_fresh || (self.phase == Phase::StepComplete && inputs[3] != self.inputs[3]);
         if let Some(sim) = self.sim.as_mut() {

@@ -157,6 +157,42 @@ impl Plant {
         }
     }
 
+    /// Whether a GearTrain's `params` fit its train (the coupling mode and the torque
+    /// extrapolation), checked when they are set as well as when the plant is built; `Ok`
+    /// for GearPair.
+    pub fn check_params(spec: &Spec, params: &Params) -> Result<(), String> {
+        let Some((t, _)) = &spec.train else {
+            return Ok(());
+        };
+        let input = t.train.input_index();
+        let prescribed = t.train.body[input].boundary.as_ref().map(|b| b.law)
+            == Some(gearphase::train::Law::Speed);
+        if params.coupling.torque_extrapolation == Extrapolation::Linear
+            && t.solver.method == gearphase::params::Method::Exact
+        {
+            return Err(
+                "coupling.torque_extrapolation = \"linear\" needs the train file's \
+                        solver.method rk5 or reference (the exact solver's torques are constant \
+                        between events)"
+                    .into(),
+            );
+        }
+        match params.coupling.mode {
+            CouplingMode::PrescribedSpeed => Ok(()),
+            CouplingMode::Flange if prescribed => Ok(()),
+            CouplingMode::Flange => Err(format!(
+                "coupling.mode = \"flange\" needs the train's input body {:?} at prescribed \
+                 speed (law = \"speed\" in the train file)",
+                t.train.body[input].name
+            )),
+            CouplingMode::TorqueDriven => Err(
+                "coupling.mode = \"torque-driven\" is for GearPair.fmu: give a train's input \
+                 body a torque law in its file instead"
+                    .into(),
+            ),
+        }
+    }
+
     fn new_train(
         t: &gearphase::train::TrainConfig,
         params: &Params,

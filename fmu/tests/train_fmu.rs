@@ -73,7 +73,9 @@ fn train_fmu_is_the_core_train() {
 }
 
 /// Bad calls get fmi2Error and change nothing: a flange input while at prescribed speed, a
-/// torque out of range, flange or torque-driven coupling where the train cannot have it.
+/// torque out of range, flange or torque-driven coupling where the train cannot have it
+/// (refused when set, so that initialisation still ends), linear extrapolation under the exact
+/// solver.
 #[test]
 fn train_fmu_refuses_what_does_not_fit() {
     let spec = Arc::new(Spec::train(GEARBOX, "GearTrain").unwrap());
@@ -90,10 +92,13 @@ fn train_fmu_refuses_what_does_not_fit() {
     let mut i = instance(&spec);
     assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
     assert_eq!(i.enter_initialization(), Status::Ok);
-    assert_eq!(set(&mut i, &spec, "coupling.mode_code", 2.0), Status::Ok);
-    assert_eq!(i.exit_initialization(), Status::Error);
-    assert_eq!(set(&mut i, &spec, "coupling.mode_code", 3.0), Status::Ok);
-    assert_eq!(i.exit_initialization(), Status::Error);
+    for mode in [2.0, 3.0] {
+        assert_eq!(
+            set(&mut i, &spec, "coupling.mode_code", mode),
+            Status::Error
+        );
+        assert_eq!(get(&mut i, &spec, "coupling.mode_code"), 1.0);
+    }
     assert_eq!(set(&mut i, &spec, "coupling.mode_code", 1.0), Status::Ok);
     assert_eq!(i.exit_initialization(), Status::Ok);
     // Extrapolated torques need a solver whose forcing may change within a step.
@@ -105,12 +110,11 @@ fn train_fmu_refuses_what_does_not_fit() {
     assert_eq!(i.enter_initialization(), Status::Ok);
     assert_eq!(
         set(&mut i, &spec, "coupling.torque_extrapolation_code", 2.0),
-        Status::Ok
+        Status::Error
     );
-    assert_eq!(i.exit_initialization(), Status::Error);
     assert_eq!(
-        set(&mut i, &spec, "coupling.torque_extrapolation_code", 1.0),
-        Status::Ok
+        get(&mut i, &spec, "coupling.torque_extrapolation_code"),
+        1.0
     );
     assert_eq!(i.exit_initialization(), Status::Ok);
     // Elements whose identifiers collide, and a broken file, are refused when built.
@@ -177,4 +181,31 @@ fn train_fmu_state_continues_exactly() {
         Saved::from_bytes(&bytes).is_err(),
         "a GearTrain state is not a GearPair state"
     );
+}
+
+/// With linear torque extrapolation, a communication step shorter than the solver's gives no
+/// slope (the torque is held over the next step): a 1e-13 s step followed by a 1000 N m
+/// change used to make a slope of 1e16 N m/s, past the bound, and every later step failed.
+/// Reference: the same change after an ordinary step is extrapolated, and both instances
+/// keep stepping.
+#[test]
+fn no_slope_from_a_step_shorter_than_the_solvers() {
+    let spec = Arc::new(Spec::train(GEARBOX, "GearTrain").unwrap());
+    let mut i = instance(&spec);
+    assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization(), Status::Ok);
+    assert_eq!(
+        set(&mut i, &spec, "coupling.torque_extrapolation_code", 2.0),
+        Status::Ok
+    );
+    assert_eq!(set(&mut i, &spec, "input_speed", 100.0), Status::Ok);
+    assert_eq!(i.exit_initialization(), Status::Ok);
+    assert_eq!(i.do_step(0.0, 1e-4), Status::Ok);
+    assert_eq!(i.do_step(1e-4, 1e-13), Status::Ok);
+    assert_eq!(set(&mut i, &spec, "gear_2.torque", -1300.0), Status::Ok);
+    for k in 0..10 {
+        let t = i.time();
+        assert_eq!(i.do_step(t, 1e-4), Status::Ok, "step {k}");
+    }
+    assert!(get(&mut i, &spec, "stage_2.dte").is_finite());
 }

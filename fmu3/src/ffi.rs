@@ -172,6 +172,24 @@ impl Instance3 {
     /// fmi3Set{VariableType}); checks `vrs` for a setter.
     fn check_structural(&mut self, call: &str, vrs: &[u32]) -> bool {
         if !self.configuring {
+            // Structural parameters are set only in the instantiated state and in
+            // Configuration Mode (FMI 3.0, section 2.2.10): not in Initialization Mode.
+            if self.inner.phase() == Phase::InitializationMode {
+                let spec = self.inner.spec();
+                if let Some(v) = vrs
+                    .iter()
+                    .filter_map(|&vr| spec.by_vr(vr))
+                    .find(|v| crate::xml::is_structural(&v.name))
+                {
+                    let m = format!(
+                        "{call}: {} is a structural parameter, set only before \
+                         fmi3EnterInitializationMode (or in Configuration Mode)",
+                        v.name
+                    );
+                    self.error(&m);
+                    return false;
+                }
+            }
             return true;
         }
         let spec = self.inner.spec();
@@ -1571,5 +1589,27 @@ mod tests {
         );
         let (s, _) = i.step_bounded(t + 0.01, 0.01, u32::MAX);
         assert_eq!(s, Status::Ok);
+    }
+
+    /// Structural parameters are set in the instantiated state and in Configuration Mode,
+    /// not in Initialization Mode (FMI 3.0, 2.2.10); other parameters are still set there.
+    #[test]
+    fn structural_parameters_only_before_initialization() {
+        let inner = Instance::new("t", Box::new(|_, _, _| {}), false);
+        let spec = inner.spec();
+        let vr = |n: &str| spec.variables.iter().find(|v| v.name == n).unwrap().vr;
+        let mut i = Instance3 {
+            inner,
+            early_return_allowed: false,
+            intermediate: None,
+            env: std::ptr::null_mut(),
+            configuring: false,
+        };
+        let structural = [vr("mesh.sub_pair_count")];
+        assert!(i.check_structural("fmi3SetUInt64", &structural));
+        assert_eq!(i.inner.setup_experiment(0.0, None), Status::Ok);
+        assert_eq!(i.inner.enter_initialization(), Status::Ok);
+        assert!(!i.check_structural("fmi3SetUInt64", &structural));
+        assert!(i.check_structural("fmi3SetFloat64", &[vr("mesh.contact_ratio")]));
     }
 }

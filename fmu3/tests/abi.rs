@@ -609,8 +609,9 @@ fn early_return_at_every_contact_event() {
 }
 
 /// Structural parameters (coupling.mode, its Int32 twin, mesh.sub_pair_count) are set in the
-/// instantiated state or in Configuration Mode, where nothing else may be set; Configuration
-/// Mode is entered from the instantiated state and left before initialization.
+/// instantiated state or in Configuration Mode, where nothing else may be set, never in
+/// Initialization Mode; Configuration Mode is entered from the instantiated state and left
+/// before initialization.
 #[test]
 fn structural_parameters_in_configuration_mode() {
     let fmu = Fmu::load();
@@ -641,6 +642,17 @@ fn structural_parameters_in_configuration_mode() {
     fmu.init(c);
     // SAFETY: a live instance.
     assert_eq!(unsafe { enter(c) }, ERROR, "not after initialization");
+    fmu.free(c);
+    // Not in Initialization Mode either.
+    let c = fmu.instantiate();
+    // SAFETY: a live instance; one value reference, one value.
+    unsafe {
+        assert_eq!(init(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(set_i64(c, mode.as_ptr(), 1, [2i64].as_ptr(), 1), ERROR);
+    }
+    assert!(logged(
+        "coupling.mode is a structural parameter, set only before fmi3EnterInitializationMode"
+    ));
     fmu.free(c);
 }
 
