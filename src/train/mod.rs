@@ -506,6 +506,27 @@ impl Train {
             m.stage()
                 .validate_stage()
                 .map_err(|e| e.prefixed(&format!("{p}.")))?;
+            // Two gears mesh only at one base pitch, 2 pi r_b / z (1 % allowed for rounded
+            // radii).
+            let g = &m.gear;
+            let p1 =
+                2.0 * std::f64::consts::PI * g.base_radius_pinion_m / f64::from(g.teeth_pinion);
+            let p2 = 2.0 * std::f64::consts::PI * g.base_radius_gear_m / f64::from(g.teeth_gear);
+            if (p1 - p2).abs() > 0.01 * p1.max(p2) {
+                return Err(bad(
+                    format!("{p}.gear.base_radius_gear_m"),
+                    g.base_radius_gear_m,
+                    format!(
+                        "a base pitch 2 pi r_b / z that the driver's matches to 1 %: the driver's \
+                         is {:.4e} m (r_b {} m, {} teeth), the driven gear's {:.4e} m ({} teeth)",
+                        p1,
+                        crate::schema::fmt_number(g.base_radius_pinion_m),
+                        g.teeth_pinion,
+                        p2,
+                        g.teeth_gear
+                    ),
+                ));
+            }
         }
         self.check_signal_names()?;
         self.ratios()?;

@@ -131,7 +131,9 @@ fn bad_elements_are_named() {
 #[test]
 fn inconsistent_loops_are_refused() {
     let mut t = Train::from_pair(&Config::default());
+    // Ratio 0.1 / 0.07047 with the base pitch kept (71 teeth).
     t.mesh[0].gear.base_radius_gear_m = 0.1;
+    t.mesh[0].gear.teeth_gear = 71;
     t.shaft.push(shaft("pinion", "gear", 1e4));
     assert_eq!(
         t.validate().unwrap_err().field(),
@@ -141,6 +143,26 @@ fn inconsistent_loops_are_refused() {
     );
     // At the ratio 1 the loop is consistent.
     t.mesh[0].gear.base_radius_gear_m = t.mesh[0].gear.base_radius_pinion_m;
+    t.mesh[0].gear.teeth_gear = 50;
+    t.validate().unwrap();
+}
+
+/// Reference: involute geometry, base pitch 2 pi r_b / z equal on both gears of a mesh.
+/// Base pitches of 22 mm and 3.5 mm are refused naming both; the shipped gearbox (rounded
+/// radii, 1e-5 apart) is accepted.
+#[test]
+fn base_pitches_must_agree() {
+    let mut t = Train::from_pair(&Config::default());
+    t.mesh[0].gear.teeth_pinion = 20; // 2 pi 0.07047 / 20 = 22 mm against 8.9 mm
+    let e = t.validate().unwrap_err();
+    assert_eq!(
+        e.field(),
+        Some("train.mesh[1].gear.base_radius_gear_m"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("2.2139e-2 m"), "{e}");
+    t.mesh[0].gear.teeth_pinion = 50;
+    t.mesh[0].gear.base_radius_gear_m *= 1.005;
     t.validate().unwrap();
 }
 
