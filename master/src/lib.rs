@@ -788,6 +788,7 @@ impl Fmu {
             log,
             _callbacks: callbacks,
             initialized: false,
+            failed: None,
             _name: cname,
         };
         if c.is_null() {
@@ -810,11 +811,14 @@ pub struct Instance {
     _callbacks: Box<Callbacks>,
     _name: CString,
     initialized: bool,
+    /// The last refused call's status: after fmi2Error only fmi2FreeInstance (or fmi2Reset)
+    /// may follow, after fmi2Fatal nothing at all (FMI 2.0, 2.1.5).
+    failed: Option<c_int>,
 }
 
 // SAFETY: an instance is used by one thread at a time (methods take &mut self); FMI 2.0 lets
 // different instances of an FMU be driven from different threads unless the FMU says it can be
-// instantiated only once per process (the scenario runner then runs cases one at a time).
+// instantiated only once per process (the scenario runner runs each case in a process of its own).
 unsafe impl Send for Instance {}
 
 impl Instance {
@@ -844,6 +848,9 @@ impl Instance {
         if s == 0 || s == 1 {
             self.log.since_call.store(0, Ordering::Relaxed);
             return Ok(());
+        }
+        if s == 3 || s == 4 {
+            self.failed = Some(self.failed.map_or(s, |f| f.max(s)));
         }
         Err(Error::Call {
             call: call(),
@@ -969,9 +976,16 @@ impl Drop for Instance {
         if self.c.is_null() {
             return;
         }
-        // SAFETY: a live instance, freed once; terminate only after initialisation.
+        // After fmi2Fatal no function of the FMU may be called, for any instance: this one is
+        // left as it is (its process, a worker's, ends soon).
+        if self.failed == Some(4) {
+            self.c = std::ptr::null_mut();
+            return;
+        }
+        // SAFETY: a live instance, freed once; terminate only after initialisation and not
+        // after fmi2Error (then only fmi2FreeInstance may follow).
         unsafe {
-            if self.initialized {
+            if self.initialized && self.failed.is_none() {
                 (self.api.terminate)(self.c);
             }
             (self.api.free)(self.c);

@@ -57,7 +57,11 @@ int fmi2SetInteger(void *c, const unsigned *vr, size_t n, const int *v) { return
 int fmi2GetBoolean(void *c, const unsigned *vr, size_t n, int *v) { return 0; }
 int fmi2SetBoolean(void *c, const unsigned *vr, size_t n, const int *v) { return 0; }
 int fmi2SetString(void *c, const unsigned *vr, size_t n, const char **v) { return 0; }
-int fmi2DoStep(void *c, double t, double h, int x) { M *m = c; maybe(m, 0.01); m->t = t + h; return 0; }
+int fmi2DoStep(void *c, double t, double h, int x) {
+    M *m = c; maybe(m, 0.01);
+    if ((int)m->mode == 8 && t >= 0.01) { m->mode = 9; return 4; }
+    m->t = t + h; return 0;
+}
 """
 
 DESCRIPTION = """<?xml version="1.0" encoding="UTF-8"?>
@@ -81,6 +85,7 @@ CASES = [
     ("stack overflow in fmi2DoStep", 5, "x", "max", "max = 1.0"),
     ("NaN output", 6, "x", "max", "max = 1.0"),
     ("abort in fmi2DoStep", 7, "x", "max", "max = 1.0"),
+    ("fmi2Fatal from fmi2DoStep", 8, "x", "max", "max = 1.0"),
     ("-healthy again", 0, "x", "max", "max = 1.0"),
 ]
 
@@ -126,7 +131,7 @@ def test_misbehaving_fmus_are_their_cases_errors_and_the_report_is_written(tmp_p
                         "--out", str(tmp_path / "out"), "--call-timeout", "2", "--jobs", "2", "--quiet"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 1, (r.returncode, r.stdout, r.stderr)
-    assert "9 cases: 2 passed, 7 failed" in r.stdout, r.stdout
+    assert "10 cases: 2 passed, 8 failed" in r.stdout, r.stdout
     suite = next(iter(JUnitXml.fromfile(str(report))))
     got = {}
     for case in suite:
@@ -140,6 +145,9 @@ def test_misbehaving_fmus_are_their_cases_errors_and_the_report_is_written(tmp_p
         "fmi2DoStep never returns": "fmi2DoStep at t = 0.01 s did not return within",
         "stack overflow in fmi2DoStep": "killed by SIG",
         "abort in fmi2DoStep": "killed by SIGABRT",
+        # FMI 2.0: after fmi2Fatal every instance of the library is corrupt. That case's
+        # process ends with it; the next case loads the library afresh in its own.
+        "fmi2Fatal from fmi2DoStep": "returned fmi2Fatal",
     }
     for name, why in expect.items():
         (kind, message), = got[name]
