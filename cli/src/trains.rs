@@ -211,6 +211,11 @@ pub struct SweepOptions<'a> {
 pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<()> {
     let mut sim = TrainSim::new(cfg)?;
     gearphase::train::sweep::check_step_for_speed(&sim, o.grid.max_rpm())?;
+    let n = o.grid.schedule(o.direction).len() as f64;
+    gearphase::train::sweep::check_study_work(
+        &sim,
+        n * (cfg.sweep.discard + cfg.sweep.average) as f64,
+    )?;
     let pb = crate::progress(o.grid.schedule(o.direction).len() as u64, o.quiet);
     let mut points: Vec<TrainPoint> = Vec::new();
     let axis = o.plot.map(|_| gearphase::paper::WATERFALL_AXIS);
@@ -487,6 +492,13 @@ pub fn trace_command(
     }
     let mut sim = TrainSim::new(cfg)?;
     gearphase::train::sweep::check_step_for_speed(&sim, rpm)?;
+    let approach_points = approach.map_or(0, |g| g.rpm().iter().filter(|&&r| r < rpm).count());
+    gearphase::train::sweep::check_study_work(
+        &sim,
+        (approach_points as f64) * (cfg.sweep.discard + cfg.sweep.average) as f64
+            + cfg.sweep.discard as f64
+            + samples as f64,
+    )?;
     if let Some(g) = approach {
         let below: Vec<f64> = g.rpm().iter().copied().filter(|&r| r < rpm).collect();
         if !below.is_empty() {

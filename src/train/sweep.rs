@@ -62,6 +62,35 @@ pub fn check_step_for_speed(sim: &TrainSim, max_rpm: f64) -> Result<(), ConfigEr
     Ok(())
 }
 
+/// Most work one study (a sweep, a trace and its approach) may take, in the units of
+/// [`crate::train::TrainModel::step_work`]: about an hour of computing (a two-stage
+/// reducer's 121-point sweep is some 1e8).
+pub const MAX_STUDY_WORK: f64 = 1.0e12;
+
+/// Refuses, before any work, a study of `steps` solver steps of `sim`'s train whose work
+/// would pass [`MAX_STUDY_WORK`]; the error gives the estimate and what lowers it.
+pub fn check_study_work(sim: &TrainSim, steps: f64) -> Result<(), ConfigError> {
+    let per = sim.model().step_work();
+    let work = steps * per;
+    if work > MAX_STUDY_WORK {
+        let c = sim.model().config();
+        return Err(ConfigError::out_of_range(
+            "sweep.discard",
+            c.sweep.discard,
+            format!(
+                "a study of at most {MAX_STUDY_WORK:e} units of work: this one takes {steps:.3e} \
+                 solver steps of {per:.0} units ({} bodies, {} meshes, solver {:?}), {work:.3e} \
+                 in all; fewer speeds, a shorter sweep.discard or sweep.average, or another \
+                 solver",
+                c.train.body.len(),
+                c.train.mesh.len(),
+                c.solver.method
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Sweeps `sim` over `grid` in `direction`, calling `on_point` with each point as soon as it is
 /// done; `on_point` may stop the sweep by returning an error.
 pub fn sweep_with<E: From<SimError>>(

@@ -314,10 +314,9 @@ fn work_per_call_is_bounded_by_an_estimate() {
     assert!(e.contains("units of work"), "{e}");
     let mut exact = big;
     exact.solver.method = crate::params::Method::Exact;
-    if let Ok(sim) = TrainSim::new(&exact) {
-        assert_eq!(sim.model().step_work(), 202f64.powi(3));
-        assert!(sim.check_advance(0.01).is_err());
-    }
+    let sim = TrainSim::new(&exact).unwrap();
+    assert_eq!(sim.model().step_work(), 202f64.powi(3));
+    assert!(sim.check_advance(0.01).is_err());
 }
 
 /// Names that make one signal name are refused, naming the second element and the first:
@@ -349,4 +348,32 @@ fn colliding_signal_names_are_refused() {
     t.train.mesh.push(m);
     let e = t.validate().unwrap_err().to_string();
     assert!(e.contains("train.mesh[2].name"), "{e}");
+}
+
+/// A study's work is estimated before it starts: the paper's pair as a train sweeps 121
+/// speeds at the defaults (some 5e7 units), while a 256-body chain under the exact solver,
+/// some 8 hours per speed, is refused with the estimate.
+#[test]
+fn study_work_is_bounded() {
+    let pair = TrainConfig::from_pair(&crate::Config::default());
+    let per_point = (pair.sweep.discard + pair.sweep.average) as f64;
+    let sim = TrainSim::new(&pair).unwrap();
+    assert!(sweep::check_study_work(&sim, 121.0 * per_point).is_ok());
+    let mut big = pair.clone();
+    let mut prev = big.train.body[1].name.clone();
+    for i in 0..254 {
+        let name = format!("c{i}");
+        big.train.body.push(body(&name, 1.0));
+        big.train.shaft.push(shaft(&prev, &name, 1.0e3));
+        prev = name;
+    }
+    big.solver.method = crate::params::Method::Exact;
+    let sim = TrainSim::new(&big).unwrap();
+    let e = sweep::check_study_work(&sim, per_point)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("256 bodies") && e.contains("units of work"),
+        "{e}"
+    );
 }
