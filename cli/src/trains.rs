@@ -17,7 +17,11 @@ pub fn load(path: Option<&Path>, model: &ModelArgs) -> anyhow::Result<TrainConfi
     match path {
         Some(p) => {
             let text = args::read_config(p)?;
-            Ok(TrainConfig::from_toml_str(&text, &p.display().to_string())?)
+            let cfg = TrainConfig::from_toml_str(&text, &p.display().to_string())?;
+            for w in cfg.train.warnings() {
+                eprintln!("warning: {}: {w}", p.display());
+            }
+            Ok(cfg)
         }
         None => Ok(TrainConfig::from_pair(&model.config()?)),
     }

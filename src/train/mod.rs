@@ -652,6 +652,74 @@ impl Train {
             .collect())
     }
 
+    /// What a valid train does that its author may not have meant, one sentence each (the
+    /// faces print them as warnings): no input named (the first body is it), no meshes (no
+    /// mesh excitation or signals), bodies joined to nothing, bodies no path of shafts and
+    /// meshes joins to the input (their nominal speed is 0), and bodies at prescribed speed
+    /// other than the input (each turns at the input speed times its ratio, 0 when it is not
+    /// joined to the input).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.input.is_none() && self.body.len() > 1 {
+            w.push(format!(
+                "train.input is not given: the first body, {:?}, is the input",
+                clip(&self.body[0].name)
+            ));
+        }
+        if self.mesh.is_empty() {
+            w.push("the train has no meshes: no mesh excitation and no mesh signals".into());
+        }
+        let ratios = self.ratios().unwrap_or_default();
+        let input = self.input_index();
+        let joined = |i: usize| {
+            self.shaft
+                .iter()
+                .any(|s| s.from == self.body[i].name || s.to == self.body[i].name)
+                || self
+                    .mesh
+                    .iter()
+                    .any(|m| m.driver == self.body[i].name || m.driven == self.body[i].name)
+        };
+        let mut alone = Vec::new();
+        let mut apart = Vec::new();
+        for i in 0..self.body.len() {
+            if self.body.len() > 1 && !joined(i) {
+                alone.push(format!("{:?}", clip(&self.body[i].name)));
+            } else if i != input && ratios.get(i) == Some(&0.0) {
+                apart.push(format!("{:?}", clip(&self.body[i].name)));
+            }
+            if i != input && self.prescribed(i) {
+                w.push(format!(
+                    "body {:?} has a prescribed speed but is not the input: it turns at the \
+                     input speed times its ratio ({})",
+                    clip(&self.body[i].name),
+                    ratios.get(i).copied().unwrap_or(0.0)
+                ));
+            }
+        }
+        let list = |v: &[String]| {
+            let more = if v.len() > 8 { ", ..." } else { "" };
+            format!("{}{more}", v[..v.len().min(8)].join(", "))
+        };
+        if !alone.is_empty() {
+            w.push(format!(
+                "{} bod{} joined to nothing: {}",
+                alone.len(),
+                if alone.len() == 1 { "y is" } else { "ies are" },
+                list(&alone)
+            ));
+        }
+        if !apart.is_empty() {
+            w.push(format!(
+                "{} bod{} not joined to the input by shafts and meshes (nominal speed 0): {}",
+                apart.len(),
+                if apart.len() == 1 { "y is" } else { "ies are" },
+                list(&apart)
+            ));
+        }
+        w
+    }
+
     /// Whether body `i` has a prescribed speed.
     pub fn prescribed(&self, i: usize) -> bool {
         matches!(&self.body[i].boundary, Some(b) if b.law == Law::Speed)

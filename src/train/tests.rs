@@ -377,3 +377,46 @@ fn study_work_is_bounded() {
         "{e}"
     );
 }
+
+/// Trains that are valid but likely not meant are warned of, one sentence each, naming the
+/// bodies; the shipped gearbox draws no warning.
+#[test]
+fn topology_warnings() {
+    let gearbox = TrainConfig::from_toml_str(
+        include_str!("../../examples/trains/gearbox.toml"),
+        "gearbox.toml",
+    )
+    .unwrap();
+    assert_eq!(gearbox.train.warnings(), Vec::<String>::new());
+    let t = Train {
+        body: vec![
+            body("a", 0.2),
+            body("b", 0.05),
+            body("c", 0.1),
+            body("d", 0.1),
+        ],
+        shaft: vec![shaft("a", "b", 3.0e4), shaft("c", "d", 1.0e4)],
+        ..Train::default()
+    };
+    let w = t.warnings().join("\n");
+    assert!(w.contains("train.input is not given"), "{w}");
+    assert!(w.contains("no meshes"), "{w}");
+    assert!(
+        w.contains("2 bodies are not joined to the input") && w.contains("\"c\", \"d\""),
+        "{w}"
+    );
+    let mut t = t;
+    t.body.push(body("e", 1.0));
+    t.input = Some("a".into());
+    t.body[2].boundary = Some(Boundary {
+        law: Law::Speed,
+        ..Boundary::default()
+    });
+    let w = t.warnings().join("\n");
+    assert!(!w.contains("train.input"), "{w}");
+    assert!(w.contains("1 body is joined to nothing: \"e\""), "{w}");
+    assert!(
+        w.contains("body \"c\" has a prescribed speed but is not the input"),
+        "{w}"
+    );
+}
