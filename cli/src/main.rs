@@ -1031,6 +1031,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             ScenarioAction::Check { file, target } => {
                 let tg = scenario::open_target(&target)?;
                 let sc = scenario::load_for_target(&file, &tg)?;
+                scenario::warn_train(&sc);
                 println!(
                     "{}: {} cases, valid for {}",
                     sc.origin,

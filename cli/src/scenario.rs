@@ -85,6 +85,9 @@ pub fn run_command(
 ) -> anyhow::Result<()> {
     let tg = open_target(target)?;
     let sc = load_for_target(file, &tg)?;
+    if !quiet {
+        warn_train(&sc);
+    }
     if let RunTarget::Fmu(f) = &tg {
         if !quiet && sc.cases.iter().any(|c| c.train.is_some()) {
             eprintln!(
@@ -168,6 +171,16 @@ pub fn run_command(
         .into());
     }
     Ok(())
+}
+
+/// Prints the warnings of the scenario's train model, if it has one (see
+/// `gearphase::train::Train::warnings`).
+pub fn warn_train(sc: &Scenario) {
+    if let Some(t) = sc.cases.first().and_then(|c| c.train.as_ref()) {
+        for w in t.train.warnings() {
+            eprintln!("warning: {}: model.train: {w}", sc.origin);
+        }
+    }
 }
 
 /// An FMU target that cannot be used (a usage error: exit status 2).
