@@ -90,9 +90,37 @@ impl ConfigError {
     ) -> Self {
         ConfigError::OutOfRange {
             field: field.into(),
-            value: value.to_string(),
+            value: short_value(value.to_string()),
             allowed: allowed.into(),
         }
+    }
+}
+
+/// A number for a message: in full when short, in exponent form when its digits would run
+/// on (1e300 is `1e300`, not 301 digits).
+fn short_number(x: f64) -> String {
+    let s = x.to_string();
+    if s.len() > 24 {
+        format!("{x:e}")
+    } else {
+        s
+    }
+}
+
+/// A value as a message quotes it: a long number in exponent form, anything else clipped to
+/// 200 characters.
+fn short_value(s: String) -> String {
+    if s.len() > 24 {
+        if let Ok(x) = s.parse::<f64>() {
+            return format!("{x:e}");
+        }
+    }
+    if s.chars().count() > 200 {
+        let mut c: String = s.chars().take(200).collect();
+        c.push_str("...");
+        c
+    } else {
+        s
     }
 }
 
@@ -113,7 +141,7 @@ pub enum SimError {
         speed_rpm: f64,
     },
     /// An input given to the simulation is not usable (NaN, infinite or out of range).
-    #[error("invalid input {name} = {value}: {reason}")]
+    #[error("invalid input {name} = {}: {reason}", short_number(*.value))]
     BadInput {
         /// Name of the input (e.g. `input_speed`).
         name: &'static str,
@@ -125,4 +153,27 @@ pub enum SimError {
     /// The configuration is not valid for this run (e.g. a step too coarse for the speed).
     #[error(transparent)]
     Config(#[from] ConfigError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Huge numbers are quoted in exponent form, short ones as they are, long text clipped.
+    #[test]
+    fn messages_quote_numbers_short() {
+        let e = ConfigError::out_of_range("mesh.contact_ratio", 1e300, "[1, 2]").to_string();
+        assert_eq!(e, "invalid mesh.contact_ratio = 1e300: allowed [1, 2]");
+        let e = ConfigError::out_of_range("x", 1.75, "[1, 2]").to_string();
+        assert_eq!(e, "invalid x = 1.75: allowed [1, 2]");
+        let e = ConfigError::out_of_range("x", "a".repeat(500), "y").to_string();
+        assert!(e.len() < 240 && e.contains("..."), "{e}");
+        let e = SimError::BadInput {
+            name: "input_speed",
+            value: -1e300,
+            reason: "r".into(),
+        }
+        .to_string();
+        assert_eq!(e, "invalid input input_speed = -1e300: r");
+    }
 }
