@@ -1183,7 +1183,11 @@ impl Loop<'_> {
                             self.sim = SimState::Stopped;
                             self.publish_reset();
                         }
-                        SetAction::Quit => self.quit = true,
+                        SetAction::Quit => {
+                            // A running request is answered before the node goes.
+                            self.abort_job("the simulation is quitting");
+                            self.quit = true
+                        }
                     }
                     self.log.info(&format!(
                         "simulation {}",

@@ -367,6 +367,31 @@ def test_quitting_ends_the_node(run_node):
         peer.close()
 
 
+def test_quitting_answers_a_running_step_request(run_node):
+    """STATE_QUITTING while a StepSimulation request of 1e6 steps executes: the request is
+    answered (OPERATION_FAILED, naming the steps done), then the quit, then the node exits
+    cleanly (it used to quit with the step request never answered)."""
+    import threading
+
+    node = run_node("-p", "start_state:=paused")
+    peer = stepped_peer().start()
+    try:
+        stepper, control = Sim(peer), Sim(peer)
+        warm_up(stepper, peer, ["/gear_pair/dte"])
+        out = {}
+        th = threading.Thread(target=lambda: out.setdefault("r", stepper.step(1_000_000, timeout=60)))
+        th.start()
+        peer.wait_for("/gear_pair/dte", timeout=10)  # the long request is executing
+        assert control.set_state(3).result == OK
+        th.join(timeout=30)
+        r = out["r"]
+        assert r.result == OPERATION_FAILED and "quitting" in r.error_message, r
+        assert 0 < int(r.error_message.split("after ")[1].split()[0]) < 1_000_000, r
+        assert node.proc.wait(timeout=10) == 0
+    finally:
+        peer.close()
+
+
 def test_stepped_run_recorded_to_mcap(run_node, tmp_path):
     """A stepped run recorded into an MCAP bag (rosbags writer) and read back equals the
     stepped outputs as they arrived, message by message."""
