@@ -326,7 +326,39 @@ pub fn probe(fmu_dir: &Path, fmu_name: &str, result: &Path) -> anyhow::Result<()
 /// why not.
 pub fn check_loads(fmu: &gearphase_master::Unpacked) -> Result<(), String> {
     let run = || -> anyhow::Result<Result<(), String>> {
-        let exe = std::env::current_exe().context("locating this program for its worker")?;
+        let w = Worker::new(fmu)?;
+        let mut cmd = w.command();
+        cmd.arg("--probe");
+        let (result, log_path) = (&w.result, &w.log_path);
+        let status = wait_within(cmd, &w.log, Duration::from_secs(60))?;
+        Ok(match std::fs::read_to_string(result) {
+            Ok(m) if m.is_empty() => Ok(()),
+            Ok(m) => Err(m),
+            Err(_) => Err(match status {
+                Some(s) => format!(
+                    "loading its binary, the process {}{}",
+                    how_ended(&s),
+                    log_tail(log_path)
+                ),
+                None => "loading its binary took more than 60 s".into(),
+            }),
+        })
+    };
+    run().unwrap_or_else(|e| Err(format!("{e:#}")))
+}
+
+/// A worker's temporary directory (removed when dropped), its result and log files, and the
+/// FMU it runs on.
+struct Worker<'a> {
+    _tmp: tempfile::TempDir,
+    result: PathBuf,
+    log_path: PathBuf,
+    log: std::fs::File,
+    fmu: &'a gearphase_master::Unpacked,
+}
+
+impl<'a> Worker<'a> {
+    fn new(fmu: &'a gearphase_master::Unpacked) -> anyhow::Result<Worker<'a>> {
         let tmp = tempfile::Builder::new()
             .prefix("gearphase-case-")
             .tempdir()
@@ -334,28 +366,27 @@ pub fn check_loads(fmu: &gearphase_master::Unpacked) -> Result<(), String> {
         let result = tmp.path().join("result");
         let log_path = tmp.path().join("log");
         let log = std::fs::File::create(&log_path).context("worker log")?;
+        Ok(Worker {
+            _tmp: tmp,
+            result,
+            log_path,
+            log,
+            fmu,
+        })
+    }
+
+    /// `gearphase scenario worker` with the FMU and the result file (values as `--flag=value`:
+    /// a path may start with `-`).
+    fn command(&self) -> Command {
+        let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("gearphase"));
         let mut cmd = Command::new(exe);
         cmd.arg("scenario")
             .arg("worker")
-            .arg("--probe")
-            .arg(format!("--fmu-dir={}", fmu.dir().display()))
-            .arg(format!("--fmu-name={}", fmu.path()))
-            .arg(format!("--result={}", result.display()));
-        let status = wait_within(cmd, &log, Duration::from_secs(60))?;
-        Ok(match std::fs::read_to_string(&result) {
-            Ok(m) if m.is_empty() => Ok(()),
-            Ok(m) => Err(m),
-            Err(_) => Err(match status {
-                Some(s) => format!(
-                    "loading its binary, the process {}{}",
-                    how_ended(&s),
-                    log_tail(&log_path)
-                ),
-                None => "loading its binary took more than 60 s".into(),
-            }),
-        })
-    };
-    run().unwrap_or_else(|e| Err(format!("{e:#}")))
+            .arg(format!("--fmu-dir={}", self.fmu.dir().display()))
+            .arg(format!("--fmu-name={}", self.fmu.path()))
+            .arg(format!("--result={}", self.result.display()));
+        cmd
+    }
 }
 
 /// Starts `cmd` (its own process group, output to `log`) and waits at most `limit`; `None`
@@ -478,32 +509,21 @@ fn run_case_inner(
     case: &gearphase::scenario::Case,
     limits: Limits,
 ) -> anyhow::Result<CaseRun> {
-    let exe = std::env::current_exe().context("locating this program for its worker")?;
-    let tmp = tempfile::Builder::new()
-        .prefix("gearphase-case-")
-        .tempdir()
-        .context("temporary directory of a worker")?;
-    let result = tmp.path().join("result");
-    let log_path = tmp.path().join("log");
-    let log = std::fs::File::create(&log_path).context("worker log")?;
-    let mut cmd = Command::new(exe);
+    let w = Worker::new(fmu)?;
+    let (result, log_path, log) = (&w.result, &w.log_path, &w.log);
+    let mut cmd = w.command();
     // Values as `--flag=value` and the file after `--`: a name or path may start with `-`.
-    cmd.arg("scenario")
-        .arg("worker")
-        .arg(format!("--fmu-dir={}", fmu.dir().display()))
-        .arg(format!("--fmu-name={}", fmu.path()))
-        .arg(format!("--case={index}"))
+    cmd.arg(format!("--case={index}"))
         .arg(format!("--name={}", case.name))
         .arg(format!("--call-timeout={}", limits.call_s))
-        .arg(format!("--result={}", result.display()))
         .arg("--")
         .arg(file);
-    let Some(status) = wait_within(cmd, &log, Duration::from_secs_f64(limits.case_s))? else {
+    let Some(status) = wait_within(cmd, log, Duration::from_secs_f64(limits.case_s))? else {
         return Err(anyhow!(
             "the case did not end within {} s (the per-case limit, --case-timeout); its \
              FMU's process was killed{}",
             gearphase::schema::fmt_number(limits.case_s),
-            log_tail(&log_path)
+            log_tail(log_path)
         ));
     };
     let how = || how_ended(&status);
@@ -512,10 +532,10 @@ fn run_case_inner(
             .ok()
             .and_then(|b| decode(&b).ok())
             .unwrap_or_else(|| gearphase::scenario::run::failed(case, String::new()));
-        run.error = Some(format!("{why}{}", log_tail(&log_path)));
+        run.error = Some(format!("{why}{}", log_tail(log_path)));
         return Ok(run);
     }
-    if let Ok(bytes) = std::fs::read(&result) {
+    if let Ok(bytes) = std::fs::read(result) {
         return decode(&bytes).context("the worker's result is malformed");
     }
     if let Some(mut run) = std::fs::read(result.with_extension("partial"))
@@ -526,14 +546,14 @@ fn run_case_inner(
         run.error = Some(format!(
             "the FMU's process {} after the case ran, in fmi2Terminate or fmi2FreeInstance{}",
             how(),
-            log_tail(&log_path)
+            log_tail(log_path)
         ));
         return Ok(run);
     }
     Err(anyhow!(
         "the FMU's process {} before the case was judged{}",
         how(),
-        log_tail(&log_path)
+        log_tail(log_path)
     ))
 }
 

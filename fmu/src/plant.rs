@@ -106,6 +106,38 @@ fn resume(sim: &mut TrainSim, speed: f64, state: &TrainState) -> Result<(), Stri
         .map_err(|e| format!("simulation state: {e}"))
 }
 
+/// Whether a GearTrain of train `t` with `params` is a flange stage, or why those parameters
+/// do not fit the train: its coupling mode (flange needs the input at prescribed speed,
+/// torque-driven is GearPair's) and its torque extrapolation (linear needs RK5 or reference).
+fn train_flange(t: &gearphase::train::TrainConfig, params: &Params) -> Result<bool, String> {
+    let input = t.train.input_index();
+    let prescribed =
+        t.train.body[input].boundary.as_ref().map(|b| b.law) == Some(gearphase::train::Law::Speed);
+    if params.coupling.torque_extrapolation == Extrapolation::Linear
+        && t.solver.method == gearphase::params::Method::Exact
+    {
+        return Err(
+            "coupling.torque_extrapolation = \"linear\" needs the train file's solver.method \
+             rk5 or reference (the exact solver's torques are constant between events)"
+                .into(),
+        );
+    }
+    match params.coupling.mode {
+        CouplingMode::PrescribedSpeed => Ok(false),
+        CouplingMode::Flange if prescribed => Ok(true),
+        CouplingMode::Flange => Err(format!(
+            "coupling.mode = \"flange\" needs the train's input body {:?} at prescribed speed \
+             (law = \"speed\" in the train file)",
+            t.train.body[input].name
+        )),
+        CouplingMode::TorqueDriven => Err(
+            "coupling.mode = \"torque-driven\" is for GearPair.fmu: give a train's input body a \
+             torque law in its file instead"
+                .into(),
+        ),
+    }
+}
+
 /// Whether body `i` of `sim`'s train has a constant-torque law (a torque input).
 fn torque_body(sim: &TrainSim, i: usize) -> bool {
     sim.model().config().train.body[i]
@@ -161,35 +193,9 @@ impl Plant {
     /// extrapolation), checked when they are set as well as when the plant is built; `Ok`
     /// for GearPair.
     pub fn check_params(spec: &Spec, params: &Params) -> Result<(), String> {
-        let Some((t, _)) = &spec.train else {
-            return Ok(());
-        };
-        let input = t.train.input_index();
-        let prescribed = t.train.body[input].boundary.as_ref().map(|b| b.law)
-            == Some(gearphase::train::Law::Speed);
-        if params.coupling.torque_extrapolation == Extrapolation::Linear
-            && t.solver.method == gearphase::params::Method::Exact
-        {
-            return Err(
-                "coupling.torque_extrapolation = \"linear\" needs the train file's \
-                        solver.method rk5 or reference (the exact solver's torques are constant \
-                        between events)"
-                    .into(),
-            );
-        }
-        match params.coupling.mode {
-            CouplingMode::PrescribedSpeed => Ok(()),
-            CouplingMode::Flange if prescribed => Ok(()),
-            CouplingMode::Flange => Err(format!(
-                "coupling.mode = \"flange\" needs the train's input body {:?} at prescribed \
-                 speed (law = \"speed\" in the train file)",
-                t.train.body[input].name
-            )),
-            CouplingMode::TorqueDriven => Err(
-                "coupling.mode = \"torque-driven\" is for GearPair.fmu: give a train's input \
-                 body a torque law in its file instead"
-                    .into(),
-            ),
+        match &spec.train {
+            Some((t, _)) => train_flange(t, params).map(drop),
+            None => Ok(()),
         }
     }
 
@@ -199,6 +205,7 @@ impl Plant {
         inputs: Inputs,
         torques: &[f64],
     ) -> Result<Plant, String> {
+        let flange = train_flange(t, params)?;
         let mut t = t.clone();
         for (b, x) in t.train.body.iter_mut().zip(torques) {
             if let Some(bc) = b.boundary.as_mut() {
@@ -207,37 +214,6 @@ impl Plant {
                 }
             }
         }
-        let input = t.train.input_index();
-        let prescribed = t.train.body[input].boundary.as_ref().map(|b| b.law)
-            == Some(gearphase::train::Law::Speed);
-        if params.coupling.torque_extrapolation == Extrapolation::Linear
-            && t.solver.method == gearphase::params::Method::Exact
-        {
-            return Err(
-                "coupling.torque_extrapolation = \"linear\" needs the train file's \
-                        solver.method rk5 or reference (the exact solver's torques are constant \
-                        between events)"
-                    .into(),
-            );
-        }
-        let flange = match params.coupling.mode {
-            CouplingMode::PrescribedSpeed => false,
-            CouplingMode::Flange if prescribed => true,
-            CouplingMode::Flange => {
-                return Err(format!(
-                    "coupling.mode = \"flange\" needs the train's input body {:?} at \
-                     prescribed speed (law = \"speed\" in the train file)",
-                    t.train.body[input].name
-                ))
-            }
-            CouplingMode::TorqueDriven => {
-                return Err(
-                    "coupling.mode = \"torque-driven\" is for GearPair.fmu: give a \
-                            train's input body a torque law in its file instead"
-                        .into(),
-                )
-            }
-        };
         Ok(Plant::Train {
             sim: Box::new(rotating(&t, inputs)?),
             flange,
