@@ -614,6 +614,12 @@ fn the_library_is_a_gear_train_fmu_from_its_resources() {
         .instantiate_at("{00000000-0000-0000-0000-000000000000}", &uri)
         .is_null());
     assert!(logged("from resources/train.toml"));
+    // The refusal names the cause, never the GUID an edited train would need.
+    assert!(!LOG
+        .lock()
+        .unwrap()
+        .iter()
+        .any(|m| m.contains("{00000000-0000") && m.contains(&guid)));
     // A broken train file.
     std::fs::write(dir.join("train.toml"), "[train]\ninput = 3\n").unwrap();
     assert!(fmu.instantiate_at(&guid, &uri).is_null());
@@ -629,5 +635,8 @@ fn the_library_is_a_gear_train_fmu_from_its_resources() {
         assert!(fmu.instantiate_at(&guid, bad).is_null(), "{bad}");
     }
     assert!(logged("does not match this FMU"));
+    assert!(logged(
+        "holds no resources/train.toml this library can read"
+    ));
     std::fs::remove_dir_all(&dir).ok();
 }

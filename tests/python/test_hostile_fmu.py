@@ -231,3 +231,42 @@ def test_an_fmu_whose_binary_does_not_load_is_a_bad_target(tmp_path, change, why
         r = subprocess.run([CLI, "scenario", action, str(sc), "--target", f"fmu:{fmu}"],
                            capture_output=True, text=True, timeout=60)
         assert r.returncode == 2 and "--target" in r.stderr and why in r.stderr, (action, r.stderr)
+
+
+def test_bad_outputs_are_found_before_any_case_runs(tmp_path, hostile_fmu):
+    """A --out or --cross-check that is a file, or a --junit that is a directory, is a usage
+    error (exit 2) before any case runs: the case here would hang in fmi2DoStep until its
+    per-call limit and then fail (exit 1)."""
+    sc = scenario(tmp_path / "s.toml", [("fmi2DoStep never returns", 4, "x", "max", "max = 1.0")])
+    (tmp_path / "file").write_text("x")
+    for flag, value in [("--out", tmp_path / "file"), ("--cross-check", tmp_path / "file"),
+                        ("--junit", tmp_path)]:
+        r = subprocess.run([CLI, "scenario", "run", str(sc), "--target", f"fmu:{hostile_fmu}",
+                            "--call-timeout", "20", flag, str(value), "--quiet"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and flag in r.stderr, (flag, r.returncode, r.stderr)
+
+
+def test_memory_does_not_grow_with_the_case_count(tmp_path):
+    """Each case's samples are dropped when it ends (its files written): six cases of 1e5
+    samples peak no higher than one by more than half of one case's share (holding every case
+    until the end, as before, took about six times one case's samples)."""
+    def peak_kib(n):
+        sc = tmp_path / f"m{n}.toml"
+        sc.write_text("".join(textwrap.dedent(f"""
+            [[case]]
+            name = "c{i}"
+            duration_s = 1.0
+            record = ["dte", "dte_velocity", "mesh_force", "mesh_stiffness"]
+            input = [{{ signal = "input_speed", kind = "hold", value = 300.0 }}]
+            assert = [{{ signal = "dte", stat = "no_divergence", min = 1.0 }}]
+            """) for i in range(n)))
+        r = subprocess.run(["/usr/bin/time", "-f", "%M", CLI, "scenario", "run", str(sc), "--jobs", "1",
+                            "--quiet"], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+        return int(r.stderr.strip().splitlines()[-1])
+
+    one, six = peak_kib(1), peak_kib(6)
+    # One case of 1e5 samples and six columns holds some 10 MB: six held at once would add
+    # 50 MB more.
+    assert six - one < 15 * 1024, (one, six)
