@@ -329,7 +329,7 @@ pub fn check_loads(fmu: &gearphase_master::Unpacked) -> Result<(), String> {
         let w = Worker::new(fmu)?;
         let mut cmd = w.command();
         cmd.arg("--probe");
-        let (result, log_path) = (&w.result, &w.log_path);
+        let result = &w.result;
         let status = wait_within(cmd, &w.log, Duration::from_secs(60))?;
         Ok(match std::fs::read_to_string(result) {
             Ok(m) if m.is_empty() => Ok(()),
@@ -338,7 +338,7 @@ pub fn check_loads(fmu: &gearphase_master::Unpacked) -> Result<(), String> {
                 Some(s) => format!(
                     "loading its binary, the process {}{}",
                     how_ended(&s),
-                    log_tail(log_path)
+                    w.log.tail()
                 ),
                 None => "loading its binary took more than 60 s".into(),
             }),
@@ -347,14 +347,70 @@ pub fn check_loads(fmu: &gearphase_master::Unpacked) -> Result<(), String> {
     run().unwrap_or_else(|e| Err(format!("{e:#}")))
 }
 
-/// A worker's temporary directory (removed when dropped), its result and log files, and the
-/// FMU it runs on.
+/// A worker's temporary directory (removed when dropped), its result file, what it prints,
+/// and the FMU it runs on.
 struct Worker<'a> {
     _tmp: tempfile::TempDir,
     result: PathBuf,
-    log_path: PathBuf,
-    log: std::fs::File,
+    log: Log,
     fmu: &'a gearphase_master::Unpacked,
+}
+
+/// What a worker prints (the FMU's own output too), read from its pipes as it comes: only the
+/// last [`LOG_TAIL_BYTES`] are kept, so an FMU printing without end fills no disk and no
+/// memory.
+#[derive(Clone, Default)]
+struct Log(std::sync::Arc<std::sync::Mutex<LogTail>>);
+
+#[derive(Default)]
+struct LogTail {
+    bytes: Vec<u8>,
+    total: u64,
+    open_pipes: u32,
+}
+
+impl Log {
+    /// Reads `r` to its end on a thread of its own, keeping the tail.
+    fn drain(&self, mut r: impl Read + Send + 'static) {
+        if let Ok(mut g) = self.0.lock() {
+            g.open_pipes += 1;
+        }
+        let me = self.clone();
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 8192];
+            loop {
+                let n = r.read(&mut buf).unwrap_or(0);
+                let Ok(mut g) = me.0.lock() else { return };
+                if n == 0 {
+                    g.open_pipes -= 1;
+                    return;
+                }
+                g.total += n as u64;
+                g.bytes.extend_from_slice(&buf[..n]);
+                let (len, keep) = (g.bytes.len(), LOG_TAIL_BYTES as usize);
+                if len > 2 * keep {
+                    g.bytes.drain(..len - keep);
+                }
+            }
+        });
+    }
+
+    /// The end of what was printed, clipped and with control characters escaped, for a
+    /// case's error (after waiting briefly for the pipes to close).
+    fn tail(&self) -> String {
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_millis(200)
+            && self.0.lock().map(|g| g.open_pipes > 0).unwrap_or(false)
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let Ok(g) = self.0.lock() else {
+            return String::new();
+        };
+        let keep = LOG_TAIL_BYTES as usize;
+        let b = &g.bytes[g.bytes.len().saturating_sub(keep)..];
+        tail_text(b, g.total > LOG_TAIL_BYTES)
+    }
 }
 
 impl<'a> Worker<'a> {
@@ -364,13 +420,10 @@ impl<'a> Worker<'a> {
             .tempdir()
             .context("temporary directory of a worker")?;
         let result = tmp.path().join("result");
-        let log_path = tmp.path().join("log");
-        let log = std::fs::File::create(&log_path).context("worker log")?;
         Ok(Worker {
             _tmp: tmp,
             result,
-            log_path,
-            log,
+            log: Log::default(),
             fmu,
         })
     }
@@ -389,21 +442,27 @@ impl<'a> Worker<'a> {
     }
 }
 
-/// Starts `cmd` (its own process group, output to `log`) and waits at most `limit`; `None`
-/// when it was killed (with its group) for taking longer.
+/// Starts `cmd` (its own process group, its output read into `log`) and waits at most
+/// `limit`; `None` when it was killed (with its group) for taking longer.
 fn wait_within(
     mut cmd: Command,
-    log: &std::fs::File,
+    log: &Log,
     limit: Duration,
 ) -> anyhow::Result<Option<std::process::ExitStatus>> {
     use std::os::unix::process::CommandExt;
     let mut child = cmd
         .process_group(0)
         .stdin(Stdio::null())
-        .stdout(log.try_clone().context("worker log")?)
-        .stderr(log.try_clone().context("worker log")?)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .context("starting a worker process")?;
+    if let Some(o) = child.stdout.take() {
+        log.drain(o);
+    }
+    if let Some(e) = child.stderr.take() {
+        log.drain(e);
+    }
     let t0 = Instant::now();
     let mut nap = Duration::from_millis(1);
     loop {
@@ -449,21 +508,10 @@ fn signal_name(sig: i32) -> String {
     format!("{n} (signal {sig})")
 }
 
-/// The end of what the worker printed (the FMU's own output too), clipped and with control
+/// The end of what a worker printed (`clipped`: more came before it), with control
 /// characters escaped, for a case's error.
-fn log_tail(path: &Path) -> String {
-    let Ok(mut f) = std::fs::File::open(path) else {
-        return String::new();
-    };
-    let len = f.metadata().map(|m| m.len()).unwrap_or(0);
-    let skip = len.saturating_sub(LOG_TAIL_BYTES);
-    let mut b = Vec::new();
-    if std::io::Seek::seek(&mut f, std::io::SeekFrom::Start(skip)).is_err()
-        || f.take(LOG_TAIL_BYTES).read_to_end(&mut b).is_err()
-    {
-        return String::new();
-    }
-    let s: String = String::from_utf8_lossy(&b)
+fn tail_text(b: &[u8], clipped: bool) -> String {
+    let s: String = String::from_utf8_lossy(b)
         .trim()
         .chars()
         .flat_map(|c| {
@@ -479,10 +527,7 @@ fn log_tail(path: &Path) -> String {
     if s.is_empty() {
         String::new()
     } else {
-        format!(
-            "; its last output: {}{s}",
-            if skip > 0 { "..." } else { "" }
-        )
+        format!("; its last output: {}{s}", if clipped { "..." } else { "" })
     }
 }
 
@@ -510,7 +555,7 @@ fn run_case_inner(
     limits: Limits,
 ) -> anyhow::Result<CaseRun> {
     let w = Worker::new(fmu)?;
-    let (result, log_path, log) = (&w.result, &w.log_path, &w.log);
+    let (result, log) = (&w.result, &w.log);
     let mut cmd = w.command();
     // Values as `--flag=value` and the file after `--`: a name or path may start with `-`.
     cmd.arg(format!("--case={index}"))
@@ -523,7 +568,7 @@ fn run_case_inner(
             "the case did not end within {} s (the per-case limit, --case-timeout); its \
              FMU's process was killed{}",
             gearphase::schema::fmt_number(limits.case_s),
-            log_tail(log_path)
+            log.tail()
         ));
     };
     let how = || how_ended(&status);
@@ -532,7 +577,7 @@ fn run_case_inner(
             .ok()
             .and_then(|b| decode(&b).ok())
             .unwrap_or_else(|| gearphase::scenario::run::failed(case, String::new()));
-        run.error = Some(format!("{why}{}", log_tail(log_path)));
+        run.error = Some(format!("{why}{}", log.tail()));
         return Ok(run);
     }
     if let Ok(bytes) = std::fs::read(result) {
@@ -546,14 +591,14 @@ fn run_case_inner(
         run.error = Some(format!(
             "the FMU's process {} after the case ran, in fmi2Terminate or fmi2FreeInstance{}",
             how(),
-            log_tail(log_path)
+            log.tail()
         ));
         return Ok(run);
     }
     Err(anyhow!(
         "the FMU's process {} before the case was judged{}",
         how(),
-        log_tail(log_path)
+        log.tail()
     ))
 }
 

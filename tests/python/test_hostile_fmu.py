@@ -19,6 +19,7 @@ CLI = os.environ.get("GEARPHASE_BIN", "target/debug/gearphase")
 # is the time; u is an input it ignores.
 SOURCE = r"""
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -35,6 +36,7 @@ static void maybe(M *m, double when) {
     if (mode == 4) for (;;) sleep(1);
     if (mode == 5) deep(0);
     if (mode == 7) abort();
+    if (mode == 10) for (;;) fputs("spam spam spam\n", stderr);
 }
 void fmi2FreeInstance(void *c) { M *m = c; if ((int)m->mode == 2) abort(); free(c); }
 int fmi2SetupExperiment(void *c, int a, double b, double t0, int d, double t1) { return 0; }
@@ -270,3 +272,20 @@ def test_memory_does_not_grow_with_the_case_count(tmp_path):
     # One case of 1e5 samples and six columns holds some 10 MB: six held at once would add
     # 50 MB more.
     assert six - one < 15 * 1024, (one, six)
+
+
+def test_an_fmu_that_prints_without_end_fills_nothing(tmp_path, hostile_fmu):
+    """Its output is read from a pipe and only the last few hundred bytes kept: a step that
+    prints forever ends at its per-call limit, the error quotes the end of the output, and
+    the runner's memory stays flat (no log file grows on disk)."""
+    sc = scenario(tmp_path / "s.toml", [("chatty", 10, "x", "max", "max = 1.0")])
+    report = tmp_path / "r.xml"
+    r = subprocess.run(["/usr/bin/time", "-f", "%M", CLI, "scenario", "run", str(sc), "--target",
+                        f"fmu:{hostile_fmu}", "--call-timeout", "2", "--junit", str(report), "--quiet"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr
+    (case,) = next(iter(JUnitXml.fromfile(str(report))))
+    (err,) = case.result
+    assert "did not return within" in err.message and "its last output: ...spam spam" in err.message
+    assert len(err.message) < 1500, len(err.message)
+    assert int(r.stderr.strip().splitlines()[-1]) < 100 * 1024
