@@ -379,7 +379,12 @@ impl Log {
         std::thread::spawn(move || {
             let mut buf = [0u8; 8192];
             loop {
-                let n = r.read(&mut buf).unwrap_or(0);
+                let n = loop {
+                    match r.read(&mut buf) {
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        res => break res.unwrap_or(0),
+                    }
+                };
                 let Ok(mut g) = me.0.lock() else { return };
                 if n == 0 {
                     g.open_pipes -= 1;

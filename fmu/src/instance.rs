@@ -756,8 +756,11 @@ impl Saved {
                     gearphase::schema::fmt_number(x)
                 ));
             }
+            // Both are sums of steps (the master's and the solver's), so they part by round-off
+            // that grows with the step count: 1e-6 of the time holds any run of fewer than some
+            // 1e10 steps, and still tells a state whose times do not belong together.
             let want = self.time - self.start_time;
-            if (sim_t - want).abs() > 1e-9 * want.abs().max(1.0) {
+            if (sim_t - want).abs() > 1e-6 * want.abs().max(1e-3) {
                 return Err(format!(
                     "the simulation's time {} s is not the FMU's time since the start ({} s)",
                     gearphase::schema::fmt_number(sim_t),
@@ -988,5 +991,25 @@ mod tests {
         assert_eq!(i.time(), start + 1e-4);
         assert_eq!(i.do_step(i.time(), 1e-2), Status::Error);
         assert_eq!(i.time(), start + 1e-4);
+    }
+
+    /// A state saved far from time zero restores: the FMU's time (the master's summed
+    /// communication points) and the simulation's (summed solver steps) part by round-off
+    /// only, which the check allows. Reference: 1e3 steps of 1 ms from a start of 1e6 s, where
+    /// each sum rounds by up to 6e-11 s a step.
+    #[test]
+    fn states_far_from_zero_restore() {
+        let mut i = Instance::new("t", quiet(), false);
+        assert_eq!(i.setup_experiment(1e6, None), Status::Ok);
+        assert_eq!(i.enter_initialization(), Status::Ok);
+        assert_eq!(i.exit_initialization(), Status::Ok);
+        let mut t = 1e6;
+        for _ in 0..1000 {
+            assert_eq!(i.do_step(t, 1e-3), Status::Ok);
+            t += 1e-3;
+        }
+        let saved = i.save();
+        assert_eq!(i.restore(&saved), Status::Ok);
+        assert!(Saved::from_bytes(&saved.to_bytes()).is_ok());
     }
 }

@@ -312,9 +312,10 @@ impl Plant {
                 let t = sim.state().time_s;
                 if params.coupling.torque_extrapolation == Extrapolation::Linear {
                     if let Some((t0, x0)) = last.as_ref() {
-                        // A slope from a step shorter than the solver's is noise (a 1e-13 s
-                        // step would make any change a slope past every bound): held then.
-                        if t - *t0 >= sim.step_s() * (1.0 - 1e-9) {
+                        // A slope from a step much shorter than the solver's is noise (a 1e-13
+                        // s step would make any change a slope past every bound): held then.
+                        // Half a step leaves room for the round-off of summed times.
+                        if t - *t0 >= 0.5 * sim.step_s() {
                             for (i, (x, x_0)) in torques.iter().zip(x0).enumerate() {
                                 if torque_body(sim, i) {
                                     sim.set_body_torque_ramp(i, *x, (x - x_0) / (t - t0))?;
@@ -338,7 +339,7 @@ impl Plant {
                 if extrapolate {
                     if let Some((t0, [ti0, to0])) = *last {
                         // As for a train: no slope from a step shorter than the solver's.
-                        if t - t0 >= sim.step_s() * (1.0 - 1e-9) {
+                        if t - t0 >= 0.5 * sim.step_s() {
                             let dt = t - t0;
                             if bodies.input.is_none() {
                                 sim.set_body_torque_ramp(

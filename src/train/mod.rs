@@ -265,6 +265,7 @@ impl TrainConfig {
     pub fn from_toml_str(text: &str, origin: &str) -> Result<TrainConfig, ConfigError> {
         let cfg: TrainConfig = crate::params::parse_toml(text, origin)?;
         cfg.validate()?;
+        cfg.train.check_base_pitches()?;
         Ok(cfg)
     }
 
@@ -506,15 +507,25 @@ impl Train {
             m.stage()
                 .validate_stage()
                 .map_err(|e| e.prefixed(&format!("{p}.")))?;
-            // Two gears mesh only at one base pitch, 2 pi r_b / z (1 % allowed for rounded
-            // radii).
+        }
+        self.check_signal_names()?;
+        self.ratios()?;
+        Ok(())
+    }
+
+    /// Refuses a mesh whose two gears do not share a base pitch, 2 pi r_b / z, to 1 % (rounded
+    /// radii pass): two gears mesh only at one. A train file is checked so
+    /// ([`TrainConfig::from_toml_str`]); a pair's stage is the pair's, whose teeth and radii
+    /// are independent parameters of its model.
+    pub fn check_base_pitches(&self) -> Result<(), ConfigError> {
+        for (i, m) in self.mesh.iter().enumerate() {
             let g = &m.gear;
-            let p1 =
-                2.0 * std::f64::consts::PI * g.base_radius_pinion_m / f64::from(g.teeth_pinion);
-            let p2 = 2.0 * std::f64::consts::PI * g.base_radius_gear_m / f64::from(g.teeth_gear);
+            let tau = 2.0 * std::f64::consts::PI;
+            let p1 = tau * g.base_radius_pinion_m / f64::from(g.teeth_pinion);
+            let p2 = tau * g.base_radius_gear_m / f64::from(g.teeth_gear);
             if (p1 - p2).abs() > 0.01 * p1.max(p2) {
                 return Err(bad(
-                    format!("{p}.gear.base_radius_gear_m"),
+                    format!("train.mesh[{}].gear.base_radius_gear_m", i + 1),
                     g.base_radius_gear_m,
                     format!(
                         "a base pitch 2 pi r_b / z that the driver's matches to 1 %: the driver's \
@@ -528,8 +539,6 @@ impl Train {
                 ));
             }
         }
-        self.check_signal_names()?;
-        self.ratios()?;
         Ok(())
     }
 

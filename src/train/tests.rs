@@ -148,22 +148,25 @@ fn inconsistent_loops_are_refused() {
 }
 
 /// Reference: involute geometry, base pitch 2 pi r_b / z equal on both gears of a mesh.
-/// Base pitches of 22 mm and 3.5 mm are refused naming both; the shipped gearbox (rounded
-/// radii, 1e-5 apart) is accepted.
+/// Base pitches of 22 mm and 8.9 mm in a train file are refused naming both; 0.5 % apart
+/// passes. A pair's stage (teeth and radii independent parameters of the pair) is not held
+/// to it.
 #[test]
 fn base_pitches_must_agree() {
-    let mut t = Train::from_pair(&Config::default());
-    t.mesh[0].gear.teeth_pinion = 20; // 2 pi 0.07047 / 20 = 22 mm against 8.9 mm
-    let e = t.validate().unwrap_err();
+    let mut t = TrainConfig::from_pair(&Config::default());
+    t.train.mesh[0].gear.teeth_pinion = 20; // 2 pi 0.07047 / 20 = 22 mm against 8.9 mm
+    t.validate().unwrap();
+    let text = toml::to_string(&t).unwrap();
+    let e = TrainConfig::from_toml_str(&text, "t.toml").unwrap_err();
     assert_eq!(
         e.field(),
         Some("train.mesh[1].gear.base_radius_gear_m"),
         "{e}"
     );
     assert!(e.to_string().contains("2.2139e-2 m"), "{e}");
-    t.mesh[0].gear.teeth_pinion = 50;
-    t.mesh[0].gear.base_radius_gear_m *= 1.005;
-    t.validate().unwrap();
+    t.train.mesh[0].gear.teeth_pinion = 50;
+    t.train.mesh[0].gear.base_radius_gear_m *= 1.005;
+    t.train.check_base_pitches().unwrap();
 }
 
 #[test]
