@@ -14,6 +14,8 @@ echo "== formatting"
 cargo fmt --all -- --check
 echo "== lints"
 cargo clippy --workspace --all-targets --locked -- -D warnings
+# The command line without its FMU and ROS 2 targets (features) builds and lints too.
+cargo clippy --package gearphase-cli --all-targets --no-default-features --locked -- -D warnings
 echo "== docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked --quiet
 echo "== Rust tests"

@@ -4,6 +4,7 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 use gearphase::params::{DampingBasis, DampingWhen, GearKind, Method, SubPair};
+use gearphase::train::TrainConfig;
 use gearphase::{Config, ConfigError, SpeedGrid};
 
 /// `--rpm FROM:TO:STEP`, the speed grid of `sweep`, `bench` and `stability` (each sets its own
@@ -295,6 +296,57 @@ impl ModelArgs {
             cfg.sweep.average = v;
         }
         cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+impl ModelArgs {
+    /// The gear train of `path` for a command given `--train FILE`: the file is the model, so
+    /// the pair's model flags are refused (named); the solver and protocol flags (`--solver`,
+    /// `--dt`, `--discard`, `--average`) override the file's `[solver]` and `[sweep]` tables.
+    /// The train's warnings go to standard error.
+    pub fn train_config(&self, path: &std::path::Path) -> anyhow::Result<TrainConfig> {
+        let pair_only = [
+            ("--config", self.config.is_some()),
+            ("--gear", self.gear.is_some()),
+            ("--sub-pair", !self.sub_pair.is_empty()),
+            ("--cr", self.cr.is_some()),
+            ("--zeta", self.zeta.is_some()),
+            ("--damping-basis", self.damping_basis.is_some()),
+            ("--damping-when", self.damping_when.is_some()),
+            ("--backlash-um", self.backlash_um.is_some()),
+            ("--torque", self.torque.is_some()),
+            ("--k0", self.k0.is_some()),
+            ("--fourier-terms", self.fourier_terms.is_some()),
+        ];
+        if let Some((flag, _)) = pair_only.iter().find(|(_, given)| *given) {
+            return Err(ConfigError::out_of_range(
+                *flag,
+                "given",
+                "a flag of the pair's model, not taken with --train (the train file describes its \
+                 bodies and meshes; --solver, --dt, --discard and --average apply)",
+            )
+            .into());
+        }
+        let text = read_config(path)?;
+        let origin = path.display().to_string();
+        let mut cfg = TrainConfig::from_toml_str(&text, &origin)?;
+        if let Some(v) = self.dt {
+            cfg.solver.step_s = v;
+        }
+        if let Some(v) = self.solver {
+            cfg.solver.method = v.method();
+        }
+        if let Some(v) = self.discard {
+            cfg.sweep.discard = v;
+        }
+        if let Some(v) = self.average {
+            cfg.sweep.average = v;
+        }
+        cfg.validate()?;
+        for w in cfg.train.warnings() {
+            eprintln!("warning: {origin}: {w}");
+        }
         Ok(cfg)
     }
 }

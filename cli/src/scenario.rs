@@ -14,6 +14,29 @@ use rayon::prelude::*;
 
 use crate::plot::{self, Frame};
 
+/// Default per-call limit of an FMU target, s (`--call-timeout`).
+pub const DEFAULT_CALL_TIMEOUT_S: f64 = 60.0;
+/// Default per-case limit of an FMU target, s (`--case-timeout`).
+pub const DEFAULT_CASE_TIMEOUT_S: f64 = 1800.0;
+/// The wall-clock limits of an FMU case, s.
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(not(feature = "fmu"), allow(dead_code))]
+pub struct Limits {
+    /// Longest one FMI call may take.
+    pub call_s: f64,
+    /// Longest a whole case (its worker process) may take.
+    pub case_s: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            call_s: DEFAULT_CALL_TIMEOUT_S,
+            case_s: DEFAULT_CASE_TIMEOUT_S,
+        }
+    }
+}
+
 /// Some assertions failed (exit status 1, not a usage error).
 #[derive(Debug, thiserror::Error)]
 #[error("{failed} of {total} cases failed")]
@@ -81,13 +104,14 @@ pub fn run_command(
     cross_check: Option<&Path>,
     jobs: Option<usize>,
     quiet: bool,
-    limits: crate::worker::Limits,
+    limits: Limits,
 ) -> anyhow::Result<()> {
     let tg = open_target(target)?;
     let sc = load_for_target(file, &tg)?;
     if !quiet {
         warn_train(&sc);
     }
+    #[cfg(feature = "fmu")]
     if let RunTarget::Fmu(f) = &tg {
         if !quiet && sc.cases.iter().any(|c| c.train.is_some()) {
             eprintln!(
@@ -119,6 +143,7 @@ pub fn run_command(
     // participant each). An FMU's run in processes of their own, so an FMU that may be
     // instantiated only once per process runs them in parallel too.
     let jobs = match &tg {
+        #[cfg(feature = "ros")]
         RunTarget::Ros(_) => Some(jobs.unwrap_or(1)),
         _ => jobs,
     };
@@ -133,10 +158,15 @@ pub fn run_command(
             .par_iter()
             .enumerate()
             .map(|(i, c)| {
+                // The case's index names an FMU worker's case and a node's participant.
+                #[cfg(not(all(feature = "fmu", feature = "ros")))]
+                let _ = (i, limits);
                 let t = Instant::now();
                 let mut run = match &tg {
                     RunTarget::Core => scenario::run(c),
+                    #[cfg(feature = "fmu")]
                     RunTarget::Fmu(f) => crate::worker::run_case(file, f, i, c, limits),
+                    #[cfg(feature = "ros")]
                     RunTarget::Ros(o) => gearphase_ros::scenario::run(o, c, i),
                 };
                 let wall_s = t.elapsed().as_secs_f64();
@@ -184,6 +214,7 @@ pub fn warn_train(sc: &Scenario) {
 }
 
 /// An FMU target that cannot be used (a usage error: exit status 2).
+#[cfg(feature = "fmu")]
 #[derive(Debug, thiserror::Error)]
 pub enum BadTarget {
     /// The FMU could not be opened.
@@ -199,8 +230,10 @@ pub enum RunTarget {
     /// The in-process core.
     Core,
     /// An FMU, unpacked (its cases load it in worker processes).
+    #[cfg(feature = "fmu")]
     Fmu(gearphase_master::Unpacked),
     /// gear_pair_node over DDS.
+    #[cfg(feature = "ros")]
     Ros(gearphase_ros::scenario::RosOptions),
 }
 
@@ -208,7 +241,9 @@ impl RunTarget {
     fn vocabulary(&self) -> Option<scenario::Vocabulary> {
         match self {
             RunTarget::Core => None,
+            #[cfg(feature = "fmu")]
             RunTarget::Fmu(f) => Some(gearphase_master::scenario::vocabulary(f)),
+            #[cfg(feature = "ros")]
             RunTarget::Ros(_) => Some(gearphase_ros::scenario::vocabulary()),
         }
     }
@@ -217,7 +252,9 @@ impl RunTarget {
     pub fn describe(&self) -> String {
         match self {
             RunTarget::Core => "the core".into(),
+            #[cfg(feature = "fmu")]
             RunTarget::Fmu(f) => f.path().to_string(),
+            #[cfg(feature = "ros")]
             RunTarget::Ros(o) => format!("gear_pair_node ({})", o.node_exe.display()),
         }
     }
@@ -230,44 +267,72 @@ pub fn open_target(target: &str) -> anyhow::Result<RunTarget> {
     let bad = |why: &str| -> anyhow::Error {
         gearphase::ConfigError::out_of_range("--target", format!("{target:?}"), why).into()
     };
-    let ros = |exe: PathBuf| -> anyhow::Result<RunTarget> {
-        if !exe.is_file() {
-            return Err(bad(&format!("{} is not a file", exe.display())));
-        }
-        let domain = match std::env::var("ROS_DOMAIN_ID") {
-            Err(_) => 0,
-            Ok(v) => v
-                .trim()
-                .parse::<u16>()
-                .ok()
-                .filter(|d| *d <= 232)
-                .ok_or_else(|| bad(&format!("ROS_DOMAIN_ID = {v:?} is not a domain (0 to 232)")))?,
-        };
-        Ok(RunTarget::Ros(gearphase_ros::scenario::RosOptions {
-            node_exe: exe,
-            domain,
-        }))
-    };
     match target.split_once(':') {
         _ if target == "core" => Ok(RunTarget::Core),
-        _ if target == "ros" => {
-            let me = std::env::current_exe().context("locating this program")?;
-            match gearphase_ros::scenario::find_node(&me) {
-                Some(p) => ros(p),
-                None => Err(bad(
-                    "ros needs gear_pair_node beside gearphase (cargo build -p gearphase-ros) \
-                     or its path in GEARPHASE_ROS_NODE, or ros:PATH",
-                )),
-            }
-        }
-        Some(("ros", path)) if !path.is_empty() => ros(PathBuf::from(path)),
-        Some(("fmu", path)) if !path.is_empty() => {
-            let u = gearphase_master::Unpacked::open(Path::new(path)).map_err(BadTarget::Fmu)?;
-            crate::worker::check_loads(&u).map_err(BadTarget::Load)?;
-            Ok(RunTarget::Fmu(u))
-        }
+        _ if target == "ros" || target.starts_with("ros:") => ros_target(target, &bad),
+        Some(("fmu", path)) if !path.is_empty() => fmu_target(path, &bad),
         _ => Err(bad("core, fmu:PATH.fmu, ros or ros:PATH_TO_NODE")),
     }
+}
+
+/// `ros` or `ros:PATH`.
+#[cfg(feature = "ros")]
+fn ros_target(target: &str, bad: &dyn Fn(&str) -> anyhow::Error) -> anyhow::Result<RunTarget> {
+    let exe = match target.strip_prefix("ros:") {
+        Some("") => return Err(bad("core, fmu:PATH.fmu, ros or ros:PATH_TO_NODE")),
+        Some(path) => PathBuf::from(path),
+        None => {
+            let me = std::env::current_exe().context("locating this program")?;
+            gearphase_ros::scenario::find_node(&me).ok_or_else(|| {
+                bad(
+                    "ros needs gear_pair_node beside gearphase (cargo build -p gearphase-ros) \
+                     or its path in GEARPHASE_ROS_NODE, or ros:PATH",
+                )
+            })?
+        }
+    };
+    if !exe.is_file() {
+        return Err(bad(&format!("{} is not a file", exe.display())));
+    }
+    let domain = match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => 0,
+        Ok(v) => v
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| bad(&format!("ROS_DOMAIN_ID = {v:?} is not a domain (0 to 232)")))?,
+    };
+    Ok(RunTarget::Ros(gearphase_ros::scenario::RosOptions {
+        node_exe: exe,
+        domain,
+    }))
+}
+
+/// Without the `ros` feature: refused, saying how to get it.
+#[cfg(not(feature = "ros"))]
+fn ros_target(_: &str, bad: &dyn Fn(&str) -> anyhow::Error) -> anyhow::Result<RunTarget> {
+    Err(bad(
+        "core or fmu:PATH.fmu: this gearphase was built without the ROS 2 target (cargo build \
+         -p gearphase-cli --features ros)",
+    ))
+}
+
+/// `fmu:PATH`: unpacked and its binary tried in a worker process.
+#[cfg(feature = "fmu")]
+fn fmu_target(path: &str, _bad: &dyn Fn(&str) -> anyhow::Error) -> anyhow::Result<RunTarget> {
+    let u = gearphase_master::Unpacked::open(Path::new(path)).map_err(BadTarget::Fmu)?;
+    crate::worker::check_loads(&u).map_err(BadTarget::Load)?;
+    Ok(RunTarget::Fmu(u))
+}
+
+/// Without the `fmu` feature: refused, saying how to get it.
+#[cfg(not(feature = "fmu"))]
+fn fmu_target(_: &str, bad: &dyn Fn(&str) -> anyhow::Error) -> anyhow::Result<RunTarget> {
+    Err(bad(
+        "core or ros[:PATH]: this gearphase was built without the FMU target (cargo build -p \
+         gearphase-cli --features fmu)",
+    ))
 }
 
 /// Reads and validates a scenario file for `target`: an FMU's inputs, signals and settings by
@@ -276,6 +341,7 @@ pub fn open_target(target: &str) -> anyhow::Result<RunTarget> {
 pub fn load_for_target(path: &Path, target: &RunTarget) -> anyhow::Result<Scenario> {
     let vocab = target.vocabulary();
     let sc = load_for(path, vocab.as_ref())?;
+    #[cfg(feature = "fmu")]
     if let RunTarget::Fmu(f) = target {
         gearphase_master::scenario::check_settings(f, &sc)?;
     }

@@ -1,10 +1,11 @@
-//! The gear-train commands: `modes`, `campbell` and `train-sweep`, with their files and figures.
+//! The gear-train work of `modes`, `campbell`, `sweep --train` and `trace --train`, with
+//! their files and figures.
 
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
 
-use crate::args::{self, ModelArgs};
+use crate::args::ModelArgs;
 use crate::output::Output;
 use crate::plot::{self, frame, Frame, Grid};
 use gearphase::sweep::{Direction, SpeedGrid, POINT_COLUMNS};
@@ -12,17 +13,11 @@ use gearphase::train::campbell::{campbell, Campbell, CrossingKind};
 use gearphase::train::sweep::{sweep_with, sweep_with_spectra, TrainPoint};
 use gearphase::train::{TrainConfig, TrainSim};
 
-/// The train of `--train FILE`, or the pair of the model flags.
+/// The train of `--train FILE` (see [`ModelArgs::train_config`]), or the pair of the model
+/// flags as a two-body train.
 pub fn load(path: Option<&Path>, model: &ModelArgs) -> anyhow::Result<TrainConfig> {
     match path {
-        Some(p) => {
-            let text = args::read_config(p)?;
-            let cfg = TrainConfig::from_toml_str(&text, &p.display().to_string())?;
-            for w in cfg.train.warnings() {
-                eprintln!("warning: {}: {w}", p.display());
-            }
-            Ok(cfg)
-        }
+        Some(p) => model.train_config(p),
         None => Ok(TrainConfig::from_pair(&model.config()?)),
     }
 }
@@ -200,7 +195,7 @@ fn campbell_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Options of `gearphase train-sweep`.
+/// Options of `gearphase sweep --train`.
 pub struct SweepOptions<'a> {
     pub grid: SpeedGrid,
     pub direction: Direction,
@@ -211,7 +206,7 @@ pub struct SweepOptions<'a> {
     pub quiet: bool,
 }
 
-/// `gearphase train-sweep`: one row per speed and mesh.
+/// `gearphase sweep --train`: one row per speed and mesh.
 pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<()> {
     let mut sim = TrainSim::new(cfg)?;
     gearphase::train::sweep::check_step_for_speed(&sim, o.grid.max_rpm())?;
@@ -478,7 +473,7 @@ fn sweep_figure<DB: DrawingBackend>(
 /// Most samples one trace records (a bound on the file written).
 pub const MAX_TRACE_SAMPLES: u64 = 10_000_000;
 
-/// `gearphase train-trace`: one row per step after the transient.
+/// `gearphase trace --train`: one row per step after the transient.
 pub fn trace_command(
     cfg: &TrainConfig,
     rpm: f64,

@@ -22,10 +22,8 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, Context};
 use gearphase::scenario::{CaseRun, Verdict};
 
-/// Default per-call limit of an FMU target, s (`--call-timeout`).
-pub const DEFAULT_CALL_TIMEOUT_S: f64 = 60.0;
-/// Default per-case limit of an FMU target, s (`--case-timeout`).
-pub const DEFAULT_CASE_TIMEOUT_S: f64 = 1800.0;
+use crate::scenario::Limits;
+
 /// Most bytes of a worker's own output quoted in a case's error.
 const LOG_TAIL_BYTES: u64 = 600;
 
@@ -34,24 +32,6 @@ const EXIT_TIMED_OUT: i32 = 124;
 
 const MAGIC: &[u8; 8] = b"GPCASE1\n";
 const END: &[u8; 4] = b"END\n";
-
-/// The wall-clock limits of an FMU case, s.
-#[derive(Debug, Clone, Copy)]
-pub struct Limits {
-    /// Longest one FMI call may take.
-    pub call_s: f64,
-    /// Longest a whole case (its worker process) may take.
-    pub case_s: f64,
-}
-
-impl Default for Limits {
-    fn default() -> Limits {
-        Limits {
-            call_s: DEFAULT_CALL_TIMEOUT_S,
-            case_s: DEFAULT_CASE_TIMEOUT_S,
-        }
-    }
-}
 
 fn put_str(w: &mut impl Write, s: &str) -> std::io::Result<()> {
     w.write_all(&(s.len() as u64).to_le_bytes())?;

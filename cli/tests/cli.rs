@@ -745,7 +745,7 @@ fn modes_of_the_pair_and_bad_trains() {
     assert!(stderr(&o).contains("train.shaft[1].to"), "{}", stderr(&o));
     // A stage's pair keys are checked by the pair's schema rows, named in the train.
     std::fs::write(&bad, "[[train.body]]\nname = \"a\"\ninertia_kg_m2 = 1.0\n[[train.body]]\nname = \"b\"\ninertia_kg_m2 = 1.0\n[[train.mesh]]\ndriver = \"a\"\ndriven = \"b\"\n[train.mesh.mesh]\ncontact_ratio = 3.0\n").unwrap();
-    for cmd in ["modes", "campbell", "train-sweep"] {
+    for cmd in ["modes", "campbell", "sweep"] {
         let o = gearphase(&[cmd, "--train", bad.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(2), "{cmd}");
         assert!(
@@ -756,7 +756,7 @@ fn modes_of_the_pair_and_bad_trains() {
     }
 }
 
-/// `gearphase train-sweep --plot STEM` draws the Campbell-over-sweep figure, Fig. 6's panels
+/// `gearphase sweep --train FILE --plot STEM` draws the Campbell-over-sweep figure, Fig. 6's panels
 /// with every mesh a curve, and one waterfall map per mesh, each as PNG and SVG.
 #[test]
 fn train_sweep_plots_every_figure() {
@@ -767,7 +767,7 @@ fn train_sweep_plots_every_figure() {
     let dir = tempfile::tempdir().unwrap();
     let stem = dir.path().join("t");
     let o = gearphase(&[
-        "train-sweep",
+        "sweep",
         "--train",
         train,
         "--rpm",
@@ -793,7 +793,7 @@ fn train_sweep_plots_every_figure() {
     }
 }
 
-/// `gearphase train-trace`: one column per mesh quantity, shaft and body, one row per step;
+/// `gearphase trace --train`: one column per mesh quantity, shaft and body, one row per step;
 /// the DTE column is mesh 1's DTE (reference: the pair's trace at the same speed, which the
 /// pair as a train reproduces), and bad --samples are refused.
 #[test]
@@ -802,15 +802,7 @@ fn train_trace_writes_every_element() {
         env!("CARGO_MANIFEST_DIR"),
         "/../examples/trains/two-stage.toml"
     );
-    let o = gearphase(&[
-        "train-trace",
-        "--train",
-        train,
-        "--rpm",
-        "3000",
-        "--samples",
-        "5",
-    ]);
+    let o = gearphase(&["trace", "--train", train, "--rpm", "3000", "--samples", "5"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let rows: Vec<&str> = text.lines().collect();
@@ -829,15 +821,7 @@ fn train_trace_writes_every_element() {
         env!("CARGO_MANIFEST_DIR"),
         "/../examples/trains/paper-pair.toml"
     );
-    let t = gearphase(&[
-        "train-trace",
-        "--train",
-        pair,
-        "--rpm",
-        "3000",
-        "--samples",
-        "3",
-    ]);
+    let t = gearphase(&["trace", "--train", pair, "--rpm", "3000", "--samples", "3"]);
     let p = gearphase(&["trace", "--rpm", "3000", "--samples", "3"]);
     let (t, p) = (
         String::from_utf8_lossy(&t.stdout).into_owned(),
@@ -849,15 +833,7 @@ fn train_trace_writes_every_element() {
         assert!((x - y).abs() < 1e-12 * y.abs(), "{x} vs {y}");
     }
     for bad in ["0", "-1", "20000000"] {
-        let o = gearphase(&[
-            "train-trace",
-            "--train",
-            train,
-            "--rpm",
-            "3000",
-            "--samples",
-            bad,
-        ]);
+        let o = gearphase(&["trace", "--train", train, "--rpm", "3000", "--samples", bad]);
         assert_eq!(o.status.code(), Some(2), "{bad}");
     }
 }
@@ -872,7 +848,7 @@ fn train_command_flags_are_bounded() {
         (&["campbell", "--harmonics", "65"][..], "harmonics"),
         (
             &[
-                "train-sweep",
+                "sweep",
                 "--train",
                 concat!(
                     env!("CARGO_MANIFEST_DIR"),
@@ -890,7 +866,7 @@ fn train_command_flags_are_bounded() {
     }
 }
 
-/// `gearphase train-sweep` of the paper pair as a train writes the pair's metrics, one row per
+/// `gearphase sweep --train` of the paper pair as a train writes the pair's metrics, one row per
 /// speed and mesh (reference: `gearphase sweep` on the same grid, the same numbers to 1e-12).
 #[test]
 fn train_sweep_of_the_pair_file_is_the_pair_sweep() {
@@ -899,7 +875,7 @@ fn train_sweep_of_the_pair_file_is_the_pair_sweep() {
         "/../examples/trains/paper-pair.toml"
     );
     let flags = ["--rpm", "3000:3400:200", "--direction", "up"];
-    let t = gearphase(&[&["train-sweep", "--train", train][..], &flags[..]].concat());
+    let t = gearphase(&[&["sweep", "--train", train][..], &flags[..]].concat());
     assert!(t.status.success(), "{}", stderr(&t));
     let p = gearphase(&[&["sweep"][..], &flags[..]].concat());
     let (t, p) = (
@@ -920,5 +896,126 @@ fn train_sweep_of_the_pair_file_is_the_pair_sweep() {
                 "{x} vs {y}"
             );
         }
+    }
+}
+
+/// `sweep` and `trace` take `--train FILE`: the file is the model, so the pair's model flags
+/// are refused and named; the protocol flags apply to it; the pair-only outputs and the
+/// train-only ones are refused where they do not fit (exit 2 each).
+#[test]
+fn train_files_in_sweep_and_trace_take_only_the_flags_that_fit() {
+    let train = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/trains/paper-pair.toml"
+    );
+    for (args, name) in [
+        (&["sweep", "--train", train, "--cr", "1.5"][..], "--cr"),
+        (
+            &["sweep", "--train", train, "--gear", "phasing"][..],
+            "--gear",
+        ),
+        (
+            &["trace", "--train", train, "--rpm", "3000", "--torque", "50"][..],
+            "--torque",
+        ),
+        (&["modes", "--train", train, "--k0", "1e8"][..], "--k0"),
+        (
+            &[
+                "trace", "--train", train, "--rpm", "3000", "--format", "json",
+            ][..],
+            "--format",
+        ),
+        (
+            &[
+                "trace",
+                "--train",
+                train,
+                "--rpm",
+                "3000",
+                "--approach",
+                "down",
+            ][..],
+            "--approach",
+        ),
+        (
+            &[
+                "trace",
+                "--train",
+                train,
+                "--rpm",
+                "3000",
+                "--spectrum",
+                "s.csv",
+            ][..],
+            "--spectrum",
+        ),
+        (&["sweep", "--shafts", "s.csv"][..], "--train"),
+        (&["sweep", "--plot", "p"][..], "--train"),
+        (
+            &["sweep", "--train", train, "--dt", "1e-2"][..],
+            "solver.step_s",
+        ),
+    ] {
+        let o = gearphase(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(name), "{args:?}: {}", stderr(&o));
+    }
+    // --discard and --samples reach the train: the pair's trace and the pair file's trace with
+    // the same protocol flags agree (reference: the pair's own solver, to 1e-12), and a
+    // shorter transient gives another trace.
+    let flags = ["--rpm", "3000", "--samples", "3", "--discard", "200"];
+    let t = gearphase(&[&["trace", "--train", train][..], &flags[..]].concat());
+    let p = gearphase(&[&["trace"][..], &flags[..]].concat());
+    let d = gearphase(&["trace", "--train", train, "--rpm", "3000", "--samples", "3"]);
+    assert!(t.status.success(), "{}", stderr(&t));
+    let col = |o: &Output| -> Vec<f64> {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (t, p, d) = (col(&t), col(&p), col(&d));
+    assert_eq!((t.len(), p.len()), (3, 3));
+    for (x, y) in t.iter().zip(&p) {
+        assert!((x - y).abs() <= 1e-12 * y.abs(), "{x} vs {y}");
+    }
+    assert!(
+        t.iter().zip(&d).any(|(x, y)| x != y),
+        "--discard did not apply"
+    );
+}
+
+/// The FMU and ROS 2 scenario targets are cargo features: without them the command line
+/// depends on the core alone (`cargo tree`, which reads the lock file only).
+#[test]
+fn without_default_features_the_cli_depends_on_the_core_alone() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let o = Command::new(cargo)
+        .args([
+            "tree",
+            "--offline",
+            "--locked",
+            "-p",
+            "gearphase-cli",
+            "--no-default-features",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo tree");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tree = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(tree.contains("gearphase v"), "{tree}");
+    for face in [
+        "gearphase-master",
+        "gearphase-ros",
+        "gearphase-fmu",
+        "ros2-client",
+    ] {
+        assert!(!tree.contains(face), "{face} in:\n{tree}");
     }
 }

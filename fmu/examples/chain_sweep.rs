@@ -1,6 +1,6 @@
 //! An up-sweep of the two-stage gearbox (examples/trains/gearbox.toml) through two chained
 //! GearPair stages, printed as CSV (rpm, each mesh's DTE AC RMS), to set beside
-//! `gearphase train-sweep --train examples/trains/gearbox.toml --direction up`.
+//! `gearphase sweep --train examples/trains/gearbox.toml --direction up`.
 //!
 //! `cargo run --release -p gearphase-fmu --example chain_sweep -- FROM TO STEP` (rpm)
 

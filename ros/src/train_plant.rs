@@ -405,7 +405,7 @@ impl TrainPlant {
     }
 
     /// ResetSimulation: with `state`, back to static equilibrium turning at the commanded
-    /// speed under the commanded load (as `gearphase train-trace` starts), every angle 0; with
+    /// speed under the commanded load (as `gearphase trace --train` starts), every angle 0; with
     /// `time`, simulated time back to 0.
     pub fn reset(&mut self, time: bool, state: bool) {
         let t = if time { 0.0 } else { self.time_s() };

@@ -1,5 +1,5 @@
 """The two-stage gearbox's reference for the co-simulation tests: the core's monolithic train
-(the CLI's train-trace of examples/trains/gearbox.toml)."""
+(the CLI's `trace --train` of examples/trains/gearbox.toml)."""
 
 import csv
 import os
@@ -18,7 +18,7 @@ def train_trace(rpm):
     sweep.discard steps discarded, RECORD samples at the solver step."""
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "t.csv")
-        subprocess.run([BIN, "train-trace", "--train", TRAIN, "--rpm", str(rpm), "--samples",
+        subprocess.run([BIN, "trace", "--train", TRAIN, "--rpm", str(rpm), "--samples",
                         str(RECORD), "--quiet", "--out", out], check=True)
         rows = list(csv.DictReader(open(out)))
     return [np.array([float(r[f"mesh[{g}].dte_m"]) for r in rows]) for g in (1, 2)]

@@ -1,4 +1,4 @@
-"""The two-stage gearbox three ways: the core's monolithic train (the CLI's train-trace), two
+"""The two-stage gearbox three ways: the core's monolithic train (the CLI's trace --train), two
 GearPair.fmu stages chained by plain connections in an independent master (the Open
 Simulation Platform's libcosim, through libcosimpy, loading target/fmu/TwoStage.ssp), and
 (see test_geartrain.py) GearTrain.fmu.

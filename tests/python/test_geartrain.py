@@ -1,6 +1,6 @@
 """GearTrain.fmu (`cargo xtask fmu`: examples/trains/gearbox.toml as one FMU) under fmpy and
 fmi-sim: the third way of the two-stage gearbox. Its prescribed-speed mode runs the core's
-train itself, so it equals the CLI's train-trace sample by sample; its flange mode driven
+train itself, so it equals the CLI's trace --train sample by sample; its flange mode driven
 by a constant speed is the same motion.
 
 Run by scripts/test.sh after `cargo xtask fmu`.

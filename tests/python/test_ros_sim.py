@@ -568,7 +568,7 @@ def test_two_chained_nodes_in_lockstep_reproduce_the_train(run_node):
     chained by remapping (stage 1's ~/output_flange is stage 2's ~/input_flange, stage 2's
     ~/input_flange_torque is stage 1's ~/cmd_load_torque) and stepped in lockstep (stage 1,
     then stage 2, at a 2e-5 s exchange) from static equilibrium at 3000 rpm. Reference: the
-    core's monolithic train (`gearphase train-trace`), each mesh's DTE over 0.1 s after 0.5 s.
+    core's monolithic train (`gearphase trace --train`), each mesh's DTE over 0.1 s after 0.5 s.
     Tolerance: docs/COSIM.md's figures for the in-process chain with held torques at this step
     (AC RMS 4.66e-3, mean 3.58e-5 relative, worst mesh, at 3000 rpm) with a quarter of margin:
     the nodes couple as GearPair.fmu's stages do (flange samples at their time, the flange
