@@ -77,6 +77,15 @@ pub struct CommonArgs {
     pub quiet: bool,
 }
 
+/// The flags of every study on the model: progress, then the model.
+#[derive(Debug, Clone, Args)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub common: CommonArgs,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
 /// The text of a config, train or scenario file (see [`gearphase::files`]: regular files
 /// only, at most 16 MiB, UTF-8); anything else is bad input (exit 2), named with its path.
 pub fn read_config(path: &std::path::Path) -> Result<String, ConfigError> {

@@ -84,8 +84,8 @@ const ERROR: c_int = 3;
 
 impl Fmu {
     fn load() -> Fmu {
-        // SAFETY: loading our own cdylib, whose initialisers are Rust's (none of ours).
         let path = so_path();
+        // SAFETY: loading our own cdylib, whose initialisers are Rust's (none of ours).
         let lib = unsafe { Library::new(&path) }.unwrap_or_else(|e| {
             panic!("cannot load {}: {e}; build it first: cargo build --profile test -p gearphase-fmu --lib", path.display())
         });
@@ -328,8 +328,8 @@ fn bad_calls_are_refused_with_a_message() {
         last_log()
     );
     let getr: Symbol<GetReal> = fmu.sym("fmi2GetReal");
-    // SAFETY: deliberately null arrays with n > 0.
     assert_eq!(
+        // SAFETY: deliberately null arrays with n > 0.
         unsafe { getr(c, std::ptr::null(), 1, std::ptr::null_mut()) },
         ERROR
     );
@@ -338,8 +338,8 @@ fn bad_calls_are_refused_with_a_message() {
     assert!(last_log().contains("unknown value reference 999"));
     let geti: Symbol<GetInt> = fmu.sym("fmi2GetInteger");
     let mut iv = [0 as c_int];
-    // SAFETY: valid arrays.
     assert_eq!(
+        // SAFETY: valid arrays.
         unsafe { geti(c, [DTE].as_ptr(), 1, iv.as_mut_ptr()) },
         ERROR
     );
@@ -376,8 +376,8 @@ fn bad_calls_are_refused_with_a_message() {
     assert_eq!(fmu.step(c, 0.0, 1e-3), OK, "still usable");
     assert_eq!(fmu.call("fmi2CancelStep", c), ERROR);
     let setint: Symbol<SetInt> = fmu.sym("fmi2SetInteger");
-    // SAFETY: valid arrays.
     assert_eq!(
+        // SAFETY: valid arrays.
         unsafe { setint(c, [vr("mesh.fourier_terms")].as_ptr(), 1, [10].as_ptr()) },
         ERROR
     );
@@ -499,8 +499,8 @@ fn schema_bounds_through_the_abi() {
         let get = || -> f64 {
             if integer {
                 let mut out = [0 as c_int];
-                // SAFETY: one value for one value reference.
                 assert_eq!(
+                    // SAFETY: one value for one value reference.
                     unsafe { geti(c, [var.vr].as_ptr(), 1, out.as_mut_ptr()) },
                     OK
                 );

@@ -169,8 +169,8 @@ impl Fmu {
         let f: Symbol<GetF64> = self.sym("fmi3GetFloat64");
         let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
         let mut out = vec![0.0; vrs.len()];
-        // SAFETY: buffers of vrs.len() elements.
         assert_eq!(
+            // SAFETY: buffers of vrs.len() elements.
             unsafe { f(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len()) },
             OK
         );
@@ -209,8 +209,8 @@ fn steps_equal_the_fmi2_instance() {
     let fmu = Fmu::load();
     let c = fmu.instantiate();
     let set_i64: Symbol<SetI64> = fmu.sym("fmi3SetInt64");
-    // SAFETY: one value reference, one value: mesh.gear = phasing (item 2).
     assert_eq!(
+        // SAFETY: one value reference, one value: mesh.gear = phasing (item 2).
         unsafe { set_i64(c, [vr("mesh.gear")].as_ptr(), 1, [2i64].as_ptr(), 1) },
         OK
     );
@@ -496,8 +496,8 @@ fn bad_calls_are_refused_with_a_reason() {
         "fmi3InstantiateModelExchange: GearPair is a Co-Simulation FMU only"
     ));
     let version: Symbol<unsafe extern "C" fn() -> *const c_char> = fmu.sym("fmi3GetVersion");
-    // SAFETY: a static NUL-terminated string.
     assert_eq!(
+        // SAFETY: a static NUL-terminated string.
         unsafe { CStr::from_ptr(version()) }.to_str().unwrap(),
         "3.0"
     );
@@ -527,8 +527,8 @@ fn exact_pair(fmu: &Fmu, early: u8, cb: Option<Update>) -> *mut c_void {
     let c = fmu.instantiate_full(&token, 0, early, cb);
     assert!(!c.is_null());
     let set_i64: Symbol<SetI64> = fmu.sym("fmi3SetInt64");
-    // SAFETY: one value reference, one value: solver.method = exact (item 3).
     assert_eq!(
+        // SAFETY: one value reference, one value: solver.method = exact (item 3).
         unsafe { set_i64(c, [vr("solver.method")].as_ptr(), 1, [3i64].as_ptr(), 1) },
         OK
     );

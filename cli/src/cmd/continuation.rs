@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::args::{self, ModelArgs};
+use crate::args;
 use crate::branch;
 
 /// Follow the periodic orbits in speed (shooting on the mesh period with the exact solver,
@@ -37,14 +37,12 @@ pub struct Args {
     #[arg(long)]
     no_switch: bool,
     #[command(flatten)]
-    common: args::CommonArgs,
-    #[command(flatten)]
-    model: ModelArgs,
+    study: args::StudyArgs,
 }
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = a.model.config()?;
+    let cfg = a.study.model.config()?;
     let range = a.rpm.range()?;
     let grid = a
         .sweep
@@ -68,7 +66,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "Periodic orbits (shooting + continuation) and sweeps",
         )?;
     }
-    if !a.common.quiet {
+    if !a.study.common.quiet {
         eprintln!("gearphase: {}", branch::summary(&c));
     }
     Ok(())

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::args::{self, ModelArgs};
+use crate::args;
 use crate::branch;
 use gearphase::ConfigError;
 
@@ -36,14 +36,12 @@ pub struct Args {
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
     #[command(flatten)]
-    common: args::CommonArgs,
-    #[command(flatten)]
-    model: ModelArgs,
+    study: args::StudyArgs,
 }
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = a.model.config()?;
+    let cfg = a.study.model.config()?;
     let cr_sum = a.cr_sum;
     if !(2.0..=4.0).contains(&cr_sum) {
         return Err(ConfigError::out_of_range("--cr-sum", cr_sum, "[2, 4]").into());
@@ -71,7 +69,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     if let Some(best) = cells
         .iter()
-        .filter(|_| !a.common.quiet)
+        .filter(|_| !a.study.common.quiet)
         .filter(|c| c.peak_rms_m.is_finite())
         .min_by(|x, y| x.peak_rms_m.total_cmp(&y.peak_rms_m))
     {

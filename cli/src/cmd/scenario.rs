@@ -56,19 +56,8 @@ pub struct Args {
 enum Action {
     /// Run every case and judge it.
     Run {
-        /// Scenario file (TOML).
-        #[arg(value_name = "FILE.toml")]
-        file: PathBuf,
-        /// What runs the cases: core (the in-process model), fmu:PATH.fmu (any FMI 2.0
-        /// Co-Simulation FMU for Linux x86-64: inputs, signals and `set` names are then its
-        /// variables' names, checked before anything runs) or ros[:PATH] (gear_pair_node over
-        /// DDS, one paused node per case).
-        #[arg(
-            long,
-            default_value = "core",
-            value_name = "core|fmu:PATH.fmu|ros[:PATH]"
-        )]
-        target: String,
+        #[command(flatten)]
+        on: On,
         /// JUnit XML report.
         #[arg(long, value_name = "FILE.xml")]
         junit: Option<PathBuf>,
@@ -118,18 +107,27 @@ enum Action {
     },
     /// Validate a scenario file without running it.
     Check {
-        /// Scenario file (TOML).
-        #[arg(value_name = "FILE.toml")]
-        file: PathBuf,
-        /// The target to validate it for: core, fmu:PATH.fmu (its variables' names) or
-        /// ros[:PATH] (what gear_pair_node subscribes and publishes).
-        #[arg(
-            long,
-            default_value = "core",
-            value_name = "core|fmu:PATH.fmu|ros[:PATH]"
-        )]
-        target: String,
+        #[command(flatten)]
+        on: On,
     },
+}
+
+/// A scenario file and the target it runs on (or is validated for).
+#[derive(Debug, clap::Args)]
+struct On {
+    /// Scenario file (TOML).
+    #[arg(value_name = "FILE.toml")]
+    file: PathBuf,
+    /// What runs the cases: core (the in-process model), fmu:PATH.fmu (any FMI 2.0
+    /// Co-Simulation FMU for Linux x86-64: inputs, signals and `set` names are then its
+    /// variables' names, checked before anything runs) or ros[:PATH] (gear_pair_node over DDS,
+    /// one paused node per case: what it subscribes and publishes).
+    #[arg(
+        long,
+        default_value = "core",
+        value_name = "core|fmu:PATH.fmu|ros[:PATH]"
+    )]
+    target: String,
 }
 
 /// A wall-clock limit in seconds: more than 0, at most a week.
@@ -146,8 +144,7 @@ fn timeout_s(s: &str) -> Result<f64, String> {
 pub fn run(a: Args) -> anyhow::Result<()> {
     match a.action {
         Action::Run {
-            file,
-            target,
+            on: On { file, target },
             junit,
             out,
             cross_check,
@@ -195,7 +192,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             call_timeout,
             &result,
         ),
-        Action::Check { file, target } => {
+        Action::Check {
+            on: On { file, target },
+        } => {
             let tg = scenario::open_target(&target)?;
             let sc = scenario::load_for_target(&file, &tg)?;
             scenario::warn_train(&sc);

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::args::{self, ModelArgs};
+use crate::args;
 use crate::branch;
 use gearphase::periodic::ChartAxis;
 use gearphase::ConfigError;
@@ -33,14 +33,12 @@ pub struct Args {
     #[arg(long, value_name = "FILE.png")]
     plot: Option<PathBuf>,
     #[command(flatten)]
-    common: args::CommonArgs,
-    #[command(flatten)]
-    model: ModelArgs,
+    study: args::StudyArgs,
 }
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = a.model.config()?;
+    let cfg = a.study.model.config()?;
     let rpms = a.rpm.grid()?.rpm().to_vec();
     if rpms[0] < 1.0 {
         return Err(ConfigError::out_of_range("--rpm", rpms[0], "speeds of at least 1 rpm").into());
@@ -81,7 +79,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         )?;
     }
     let unstable = cells.iter().filter(|c| c.spectral_radius > 1.0).count();
-    if !a.common.quiet {
+    if !a.study.common.quiet {
         eprintln!("gearphase: {} cells, {unstable} unstable", cells.len());
     }
     Ok(())

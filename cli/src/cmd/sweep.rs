@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use super::{DirectionFlag, Format};
-use crate::args::{self, ModelArgs};
+use crate::args;
 use crate::output::Output;
 use gearphase::sweep::{sweep_with, Direction, POINT_COLUMNS};
 use gearphase::Simulation;
@@ -54,18 +54,16 @@ pub struct Args {
     #[arg(long, value_name = "STEM", requires = "train")]
     plot: Option<PathBuf>,
     #[command(flatten)]
-    common: args::CommonArgs,
-    #[command(flatten)]
-    model: ModelArgs,
+    study: args::StudyArgs,
 }
 
 /// Runs the command.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let grid = a.rpm.grid()?;
     let direction: Direction = a.direction.into();
-    let quiet = a.common.quiet;
+    let quiet = a.study.common.quiet;
     if let Some(path) = &a.train {
-        let cfg = a.model.train_config(path)?;
+        let cfg = a.study.model.train_config(path)?;
         return crate::trains::sweep_command(
             &cfg,
             crate::trains::SweepOptions {
@@ -79,7 +77,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             },
         );
     }
-    let cfg = a.model.config()?;
+    let cfg = a.study.model.config()?;
     gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
     let total = grid.schedule(direction).len() as u64;
     let pb = crate::progress(total, quiet);

@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use super::{ApproachFlag, Format};
-use crate::args::{self, ModelArgs};
+use crate::args;
 use crate::output::Output;
 use gearphase::spectrum::Window;
 use gearphase::sweep::SpeedGrid;
@@ -64,9 +64,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     train: Option<PathBuf>,
     #[command(flatten)]
-    common: args::CommonArgs,
-    #[command(flatten)]
-    model: ModelArgs,
+    study: args::StudyArgs,
 }
 
 /// Runs the command.
@@ -78,7 +76,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
 }
 
 fn run_train(a: &Args, path: &std::path::Path) -> anyhow::Result<()> {
-    let cfg = a.model.train_config(path)?;
+    let cfg = a.study.model.train_config(path)?;
     if a.format != Format::Csv {
         return Err(ConfigError::out_of_range("--format", "json", "csv for a train trace").into());
     }
@@ -101,12 +99,12 @@ fn run_train(a: &Args, path: &std::path::Path) -> anyhow::Result<()> {
         approach.as_ref(),
         a.samples.unwrap_or(cfg.sweep.average),
         a.out.as_deref(),
-        a.common.quiet,
+        a.study.common.quiet,
     )
 }
 
 fn run_pair(a: Args) -> anyhow::Result<()> {
-    let cfg = a.model.config()?;
+    let cfg = a.study.model.config()?;
     let rpm = a.rpm;
     let g = args::parse_grid(&a.grid, "--grid")?;
     SpeedGrid::from_points(vec![rpm])?;
@@ -135,7 +133,7 @@ fn run_pair(a: Args) -> anyhow::Result<()> {
         .as_deref()
         .map(|p| Output::create(Some(p)))
         .transpose()?;
-    if !a.common.quiet && std::io::stderr().is_terminal() {
+    if !a.study.common.quiet && std::io::stderr().is_terminal() {
         eprintln!("gearphase: tracing {rpm} rpm ...");
     }
     let tr = match trace(&cfg, rpm, &approach, n) {
