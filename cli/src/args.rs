@@ -309,6 +309,17 @@ impl ModelArgs {
     }
 }
 
+/// A flag of the pair's model given with `--train` (a usage error: exit status 2).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{flag} is a flag of the pair's model, not taken with --train: the train file describes its \
+     bodies and meshes (of the model flags, --solver, --dt, --discard and --average apply)"
+)]
+pub struct NotWithTrain {
+    /// The flag.
+    pub flag: &'static str,
+}
+
 impl ModelArgs {
     /// The gear train of `path` for a command given `--train FILE`: the file is the model, so
     /// the pair's model flags are refused (named); the solver and protocol flags (`--solver`,
@@ -329,13 +340,7 @@ impl ModelArgs {
             ("--fourier-terms", self.fourier_terms.is_some()),
         ];
         if let Some((flag, _)) = pair_only.iter().find(|(_, given)| *given) {
-            return Err(ConfigError::out_of_range(
-                *flag,
-                "given",
-                "a flag of the pair's model, not taken with --train (the train file describes its \
-                 bodies and meshes; --solver, --dt, --discard and --average apply)",
-            )
-            .into());
+            return Err(NotWithTrain { flag }.into());
         }
         let text = read_config(path)?;
         let origin = path.display().to_string();

@@ -129,6 +129,7 @@ fn main() -> ExitCode {
                 c.downcast_ref::<ConfigError>().is_some()
                     || c.downcast_ref::<gearphase::scenario::ScenarioError>()
                         .is_some()
+                    || c.downcast_ref::<args::NotWithTrain>().is_some()
                     || bad_target(c)
             }) || e
                 .downcast_ref::<gearphase::SimError>()

@@ -27,6 +27,11 @@ pub enum Output {
 
 impl Output {
     pub fn create(path: Option<&Path>) -> anyhow::Result<Output> {
+        Self::create_for("--out", path)
+    }
+
+    /// [`Output::create`] for the file of option `flag` (named in its errors).
+    pub fn create_for(flag: &str, path: Option<&Path>) -> anyhow::Result<Output> {
         match path {
             None => Ok(Output::Stdout(BufWriter::new(std::io::stdout()))),
             Some(dest) if std::fs::metadata(dest).is_ok_and(|m| !m.is_file() && !m.is_dir()) => {
@@ -38,7 +43,7 @@ impl Output {
             }
             Some(dest) if dest.is_dir() || dest.as_os_str().to_string_lossy().ends_with('/') => {
                 Err(ConfigError::out_of_range(
-                    "--out",
+                    flag,
                     dest.display(),
                     "a file to write, not a directory",
                 )

@@ -191,7 +191,14 @@ fn color(i: usize) -> RGBColor {
 macro_rules! render {
     ($stem:expr, $size:expr, |$root:ident| $body:expr) => {{
         let stem: &std::path::Path = $stem;
-        let svg = stem.with_extension("svg");
+        // STEM.svg and STEM.png, appended: a stem with a dot (`run.v1`) keeps it.
+        let with_ext = |ext: &str| {
+            let mut s = stem.as_os_str().to_os_string();
+            s.push(".");
+            s.push(ext);
+            std::path::PathBuf::from(s)
+        };
+        let svg = with_ext("svg");
         {
             let $root = plotters::prelude::SVGBackend::new(&svg, $size).into_drawing_area();
             $body?;
@@ -199,7 +206,7 @@ macro_rules! render {
                 .present()
                 .map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
         }
-        let png = stem.with_extension("png");
+        let png = with_ext("png");
         {
             let $root = plotters::prelude::BitMapBackend::new(&png, $size).into_drawing_area();
             $body?;

@@ -215,6 +215,21 @@ pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<(
         &sim,
         n * (cfg.sweep.discard + cfg.sweep.average) as f64,
     )?;
+    if let (Some(a), Some(b)) = (o.out, o.shafts) {
+        if a == b {
+            anyhow::bail!(gearphase::ConfigError::out_of_range(
+                "--shafts",
+                b.display(),
+                "a file other than --out's"
+            ));
+        }
+    }
+    // Outputs are opened before the work, so that a bad path fails at once.
+    let mut sink = Output::create(o.out)?;
+    let shafts_sink = o
+        .shafts
+        .map(|p| Output::create_for("--shafts", Some(p)))
+        .transpose()?;
     let pb = crate::progress(o.grid.schedule(o.direction).len() as u64, o.quiet);
     let mut points: Vec<TrainPoint> = Vec::new();
     let axis = o.plot.map(|_| gearphase::paper::WATERFALL_AXIS);
@@ -231,9 +246,14 @@ pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<(
         },
     );
     pb.finish_and_clear();
-    res?;
+    if let Err(e) = res {
+        sink.discard();
+        if let Some(s) = shafts_sink {
+            s.discard();
+        }
+        return Err(e);
+    }
     let t = &cfg.train;
-    let mut sink = Output::create(o.out)?;
     let res = (|| -> anyhow::Result<()> {
         let w = sink.writer();
         if o.json {
@@ -274,8 +294,7 @@ pub fn sweep_command(cfg: &TrainConfig, o: SweepOptions<'_>) -> anyhow::Result<(
         Ok(())
     })();
     sink.finish(res)?;
-    if let Some(path) = o.shafts {
-        let mut sink = Output::create(Some(path))?;
+    if let Some(mut sink) = shafts_sink {
         let res = (|| -> anyhow::Result<()> {
             let w = sink.writer();
             writeln!(w, "direction,rpm,shaft,mean_n_m,rms_ac_n_m,max_abs_n_m")?;
@@ -491,6 +510,8 @@ pub fn trace_command(
     }
     let mut sim = TrainSim::new(cfg)?;
     gearphase::train::sweep::check_step_for_speed(&sim, rpm)?;
+    // The output is opened before the work, so that a bad path fails at once.
+    let mut sink = Output::create(out)?;
     let approach_points = approach.map_or(0, |g| g.rpm().iter().filter(|&&r| r < rpm).count());
     gearphase::train::sweep::check_study_work(
         &sim,
@@ -514,7 +535,6 @@ pub fn trace_command(
     sim.advance_steps_in_calls(cfg.sweep.discard)?;
     let t = &cfg.train;
     let (nm, ns, nb) = (t.mesh.len(), t.shaft.len(), t.body.len());
-    let mut sink = Output::create(out)?;
     let res = (|| -> anyhow::Result<()> {
         let w = sink.writer();
         let mut head = vec!["t_s".to_string()];

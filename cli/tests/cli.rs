@@ -955,11 +955,21 @@ fn train_files_in_sweep_and_trace_take_only_the_flags_that_fit() {
             &["sweep", "--train", train, "--dt", "1e-2"][..],
             "solver.step_s",
         ),
+        (
+            &["trace", "--train", train, "--rpm", "3000", "--grid", "x"][..],
+            "--grid",
+        ),
     ] {
         let o = gearphase(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(name), "{args:?}: {}", stderr(&o));
     }
+    let o = gearphase(&["sweep", "--train", train, "--cr", "1.5"]);
+    assert!(
+        stderr(&o).contains("--cr is a flag of the pair's model, not taken with --train"),
+        "{}",
+        stderr(&o)
+    );
     // --discard and --samples reach the train: the pair's trace and the pair file's trace with
     // the same protocol flags agree (reference: the pair's own solver, to 1e-12), and a
     // shorter transient gives another trace.
@@ -1018,4 +1028,54 @@ fn without_default_features_the_cli_depends_on_the_core_alone() {
     ] {
         assert!(!tree.contains(face), "{face} in:\n{tree}");
     }
+}
+
+/// A train sweep's outputs are all checked before the work: a bad --shafts leaves no --out,
+/// names --shafts, and may not be --out's file; a plot stem with a dot keeps it.
+#[test]
+fn train_sweep_outputs_are_checked_first_and_named() {
+    let train = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/trains/two-stage.toml"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.csv");
+    let fast = [
+        "--rpm",
+        "1000:1500:500",
+        "--discard",
+        "100",
+        "--average",
+        "100",
+    ];
+    let run =
+        |extra: &[&str]| gearphase(&[&["sweep", "--train", train][..], &fast[..], extra].concat());
+    let o = run(&[
+        "--out",
+        out.to_str().unwrap(),
+        "--shafts",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--shafts"), "{}", stderr(&o));
+    assert!(!out.exists(), "--out written although --shafts was refused");
+    let o = run(&[
+        "--out",
+        out.to_str().unwrap(),
+        "--shafts",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!out.exists());
+    let stem = dir.path().join("run.v1");
+    let o = run(&["--direction", "up", "--plot", stem.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in [
+        "run.v1.png",
+        "run.v1-metrics.svg",
+        "run.v1-waterfall-mesh-2.png",
+    ] {
+        assert!(dir.path().join(name).is_file(), "{name} missing");
+    }
+    assert!(!dir.path().join("run.png").exists());
 }

@@ -3,32 +3,22 @@
 //!
 //!     cargo xtask fmu && cargo run --release -p gearphase-fmu --example abi_bench
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CString};
+use std::ffi::CString;
 use std::time::Instant;
 
-use gearphase_fmu::ffi::Fmi2CallbackFunctions;
+use gearphase_fmi2::Fmi2CallbackFunctions;
 use libloading::Library;
 
-type Instantiate = unsafe extern "C" fn(
-    *const c_char,
-    c_int,
-    *const c_char,
-    *const c_char,
-    *const Fmi2CallbackFunctions,
-    c_int,
-    c_int,
-) -> *mut c_void;
-type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
-type Setup = unsafe extern "C" fn(*mut c_void, c_int, f64, f64, c_int, f64) -> c_int;
-type GetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut f64) -> c_int;
-type SetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const f64) -> c_int;
-type DoStep = unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int;
+use gearphase_fmi2::{
+    Fmi2DoStep as DoStep, Fmi2GetReal as GetReal, Fmi2Instantiate as Instantiate,
+    Fmi2SetReal as SetReal, Fmi2SetupExperiment as Setup, Fmi2Simple as Simple,
+};
 
 fn main() {
     let so = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "target/fmu/libgearphase_fmu.so".into());
-    // SAFETY: our own library; the symbol types mirror fmi2FunctionTypes.h.
+    // SAFETY: our own library; the symbol types are fmi2FunctionTypes.h's (gearphase-fmi2).
     unsafe {
         let lib = Library::new(&so).expect("cargo xtask fmu first");
         let inst: libloading::Symbol<Instantiate> = lib.get(b"fmi2Instantiate").unwrap();

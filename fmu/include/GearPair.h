@@ -54,14 +54,24 @@
 #define VR_CODES 1000
 
 /**
- * fmi2Component.
+ * fmi2Component: an instance, opaque to the master.
  */
 typedef void *fmi2Component;
 
 /**
- * fmi2CallbackLogger.
+ * fmi2ComponentEnvironment: the master's pointer handed back to its callbacks.
  */
-typedef void (*fmi2CallbackLogger)(void*, const char*, int, const char*, const char*, ...);
+typedef void *fmi2ComponentEnvironment;
+
+/**
+ * fmi2Status: fmi2OK 0, fmi2Warning 1, fmi2Discard 2, fmi2Error 3, fmi2Fatal 4, fmi2Pending 5.
+ */
+typedef int fmi2Status;
+
+/**
+ * fmi2CallbackLogger: environment, instance name, status, category, printf format, arguments.
+ */
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, const char*, fmi2Status, const char*, const char*, ...);
 
 /**
  * fmi2CallbackFunctions.
@@ -72,30 +82,30 @@ typedef struct {
    */
   fmi2CallbackLogger logger;
   /**
-   * allocateMemory (unused: the FMU uses its own allocator).
+   * allocateMemory (calloc's contract).
    */
   void *(*allocate_memory)(size_t, size_t);
   /**
-   * freeMemory (unused).
+   * freeMemory.
    */
   void (*free_memory)(void*);
   /**
-   * stepFinished (unused: doStep is synchronous).
+   * stepFinished (asynchronous doStep only).
    */
-  void (*step_finished)(void*, int);
+  void (*step_finished)(fmi2ComponentEnvironment, fmi2Status);
   /**
-   * Passed back to the logger.
+   * Passed back to the callbacks.
    */
-  void *component_environment;
+  fmi2ComponentEnvironment component_environment;
 } fmi2CallbackFunctions;
 
 /**
- * fmi2Boolean.
+ * fmi2Boolean (`fmi2True` 1, `fmi2False` 0).
  */
 typedef int fmi2Boolean;
 
 /**
- * fmi2FMUstate.
+ * fmi2FMUstate: a saved instance state, opaque to the master.
  */
 typedef void *fmi2FMUstate;
 

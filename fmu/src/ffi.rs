@@ -4,41 +4,58 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CString};
+use std::ffi::{c_char, c_int, c_uint, CString};
 
 use crate::cabi::{guard, slice, slice_mut, state, string};
 use crate::instance::{Instance, Status};
 use crate::vars::Kind;
 use crate::xml;
 
-/// fmi2Component.
-pub type Fmi2Component = *mut c_void;
-/// fmi2FMUstate.
-pub type Fmi2FmuState = *mut c_void;
-/// fmi2Boolean.
-pub type Fmi2Boolean = c_int;
-/// fmi2ValueReference.
-pub type Fmi2ValueReference = c_uint;
+pub use gearphase_fmi2::{
+    Fmi2Boolean, Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2FmuState,
+    Fmi2ValueReference,
+};
 
-/// fmi2CallbackLogger.
-pub type Fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
->;
-
-/// fmi2CallbackFunctions.
-#[repr(C)]
-pub struct Fmi2CallbackFunctions {
-    /// Logger.
-    pub logger: Fmi2CallbackLogger,
-    /// allocateMemory (unused: the FMU uses its own allocator).
-    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    /// freeMemory (unused).
-    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    /// stepFinished (unused: doStep is synchronous).
-    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
-    /// Passed back to the logger.
-    pub component_environment: *mut c_void,
-}
+/// Every exported function has the standard's function type (one definition, in
+/// gearphase-fmi2, which the master and the ABI tests load symbols as): a signature that
+/// drifts from it does not compile.
+const _: () = {
+    use gearphase_fmi2 as t;
+    let _: t::Fmi2GetString = fmi2GetTypesPlatform;
+    let _: t::Fmi2GetString = fmi2GetVersion;
+    let _: t::Fmi2Instantiate = fmi2Instantiate;
+    let _: t::Fmi2FreeInstance = fmi2FreeInstance;
+    let _: t::Fmi2SetDebugLogging = fmi2SetDebugLogging;
+    let _: t::Fmi2SetupExperiment = fmi2SetupExperiment;
+    let _: t::Fmi2Simple = fmi2EnterInitializationMode;
+    let _: t::Fmi2Simple = fmi2ExitInitializationMode;
+    let _: t::Fmi2Simple = fmi2Terminate;
+    let _: t::Fmi2Simple = fmi2Reset;
+    let _: t::Fmi2Simple = fmi2CancelStep;
+    let _: t::Fmi2GetReal = fmi2GetReal;
+    let _: t::Fmi2GetInteger = fmi2GetInteger;
+    let _: t::Fmi2GetInteger = fmi2GetBoolean;
+    let _: t::Fmi2GetStringValues = fmi2GetString;
+    let _: t::Fmi2SetReal = fmi2SetReal;
+    let _: t::Fmi2SetInteger = fmi2SetInteger;
+    let _: t::Fmi2SetInteger = fmi2SetBoolean;
+    let _: t::Fmi2SetString = fmi2SetString;
+    let _: t::Fmi2GetFmuState = fmi2GetFMUstate;
+    let _: t::Fmi2SetFmuState = fmi2SetFMUstate;
+    let _: t::Fmi2FreeFmuState = fmi2FreeFMUstate;
+    let _: t::Fmi2SerializedFmuStateSize = fmi2SerializedFMUstateSize;
+    let _: t::Fmi2SerializeFmuState = fmi2SerializeFMUstate;
+    let _: t::Fmi2DeSerializeFmuState = fmi2DeSerializeFMUstate;
+    let _: t::Fmi2GetDirectionalDerivative = fmi2GetDirectionalDerivative;
+    let _: t::Fmi2SetRealInputDerivatives = fmi2SetRealInputDerivatives;
+    let _: t::Fmi2GetRealOutputDerivatives = fmi2GetRealOutputDerivatives;
+    let _: t::Fmi2DoStep = fmi2DoStep;
+    let _: t::Fmi2GetStatus = fmi2GetStatus;
+    let _: t::Fmi2GetRealStatus = fmi2GetRealStatus;
+    let _: t::Fmi2GetStatus = fmi2GetIntegerStatus;
+    let _: t::Fmi2GetStatus = fmi2GetBooleanStatus;
+    let _: t::Fmi2GetStringStatus = fmi2GetStringStatus;
+};
 
 const ERROR: c_int = Status::Error as c_int;
 const FATAL: c_int = Status::Fatal as c_int;

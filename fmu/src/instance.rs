@@ -712,7 +712,11 @@ impl Saved {
             ("input_speed", self.inputs[0], MAX_SPEED_RAD_S),
             ("input_torque", self.inputs[1], MAX_TORQUE_N_M),
             ("load_torque", self.inputs[2], MAX_TORQUE_N_M),
-            ("input_angle", self.inputs[3], 1e12),
+            (
+                "input_angle",
+                self.inputs[3],
+                gearphase::schema::MAX_ANGLE_RAD,
+            ),
         ] {
             if !(x.is_finite() && x.abs() <= lim) {
                 return Err(format!("{name} = {x}: allowed [{:e}, {lim:e}]", -lim));

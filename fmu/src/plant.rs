@@ -527,7 +527,7 @@ impl Plant {
                     rigid_angle: a,
                 },
             ) => {
-                if !(a.is_finite() && a.abs() <= 1e12) {
+                if !(a.is_finite() && a.abs() <= gearphase::schema::MAX_ANGLE_RAD) {
                     return Err(format!("rigid angle {a} out of range"));
                 }
                 sim.set_state(*state)

@@ -315,8 +315,8 @@ fn build() -> Vec<Var> {
             Input,
             Role::InputAngle,
             Some("rad"),
-            Some(-1e12),
-            Some(1e12),
+            Some(-gearphase::schema::MAX_ANGLE_RAD),
+            Some(gearphase::schema::MAX_ANGLE_RAD),
             "Input flange angle from the upstream component (coupling.mode = flange); \
              while never set after initialization the FMU integrates input_speed",
         ),

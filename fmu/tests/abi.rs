@@ -5,7 +5,7 @@ use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-use gearphase_fmu::ffi::{Fmi2CallbackFunctions, Fmi2CallbackLogger};
+use gearphase_fmi2::{Fmi2CallbackFunctions, Fmi2CallbackLogger};
 use libloading::{Library, Symbol};
 
 static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
@@ -50,29 +50,14 @@ fn so_path() -> PathBuf {
         .join("libgearphase_fmu.so")
 }
 
-type Instantiate = unsafe extern "C" fn(
-    *const c_char,
-    c_int,
-    *const c_char,
-    *const c_char,
-    *const Fmi2CallbackFunctions,
-    c_int,
-    c_int,
-) -> *mut c_void;
-type Free = unsafe extern "C" fn(*mut c_void);
-type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
-type Setup = unsafe extern "C" fn(*mut c_void, c_int, f64, f64, c_int, f64) -> c_int;
-type GetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut f64) -> c_int;
-type SetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const f64) -> c_int;
-type GetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut c_int) -> c_int;
-type SetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const c_int) -> c_int;
-type DoStep = unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int;
-type GetState = unsafe extern "C" fn(*mut c_void, *mut *mut c_void) -> c_int;
-type SetState = unsafe extern "C" fn(*mut c_void, *mut c_void) -> c_int;
-type StateSize = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut usize) -> c_int;
-type Serialize = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_char, usize) -> c_int;
-type Deserialize =
-    unsafe extern "C" fn(*mut c_void, *const c_char, usize, *mut *mut c_void) -> c_int;
+// The standard's function types, defined once (gearphase-fmi2), under short names.
+use gearphase_fmi2::{
+    Fmi2DeSerializeFmuState as Deserialize, Fmi2DoStep as DoStep, Fmi2FreeInstance as Free,
+    Fmi2GetFmuState as GetState, Fmi2GetInteger as GetInt, Fmi2GetReal as GetReal,
+    Fmi2Instantiate as Instantiate, Fmi2SerializeFmuState as Serialize,
+    Fmi2SerializedFmuStateSize as StateSize, Fmi2SetFmuState as SetState, Fmi2SetInteger as SetInt,
+    Fmi2SetReal as SetReal, Fmi2SetupExperiment as Setup, Fmi2Simple as Simple,
+};
 
 struct Fmu {
     lib: Library,

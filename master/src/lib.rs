@@ -8,7 +8,8 @@
 //! logger is C (`src/logger.c`) and its Rust sink never unwinds. What an FMU's own code does
 //! with the process is beyond a master's control.
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use gearphase_fmi2 as fmi;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -345,53 +346,22 @@ fn check_names(vars: &[Variable]) -> Result<(), String> {
     Ok(())
 }
 
-type Instantiate = unsafe extern "C" fn(
-    *const c_char,
-    c_int,
-    *const c_char,
-    *const c_char,
-    *const Callbacks,
-    c_int,
-    c_int,
-) -> *mut c_void;
-type Free = unsafe extern "C" fn(*mut c_void);
-type Simple = unsafe extern "C" fn(*mut c_void) -> c_int;
-type Setup = unsafe extern "C" fn(*mut c_void, c_int, f64, f64, c_int, f64) -> c_int;
-type GetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut f64) -> c_int;
-type SetReal = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const f64) -> c_int;
-type GetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *mut c_int) -> c_int;
-type SetInt = unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const c_int) -> c_int;
-type SetString =
-    unsafe extern "C" fn(*mut c_void, *const c_uint, usize, *const *const c_char) -> c_int;
-type DoStep = unsafe extern "C" fn(*mut c_void, f64, f64, c_int) -> c_int;
-
 /// The FMI 2.0 functions the master calls.
 struct Api {
-    instantiate: Instantiate,
-    free: Free,
-    setup: Setup,
-    enter_init: Simple,
-    exit_init: Simple,
-    terminate: Simple,
-    get_real: GetReal,
-    set_real: SetReal,
-    get_integer: GetInt,
-    set_integer: SetInt,
-    get_boolean: GetInt,
-    set_boolean: SetInt,
-    set_string: SetString,
-    do_step: DoStep,
-}
-
-/// fmi2CallbackFunctions.
-#[repr(C)]
-struct Callbacks {
-    logger:
-        unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...),
-    allocate: unsafe extern "C" fn(usize, usize) -> *mut c_void,
-    free: unsafe extern "C" fn(*mut c_void),
-    step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
-    env: *mut c_void,
+    instantiate: fmi::Fmi2Instantiate,
+    free: fmi::Fmi2FreeInstance,
+    setup: fmi::Fmi2SetupExperiment,
+    enter_init: fmi::Fmi2Simple,
+    exit_init: fmi::Fmi2Simple,
+    terminate: fmi::Fmi2Simple,
+    get_real: fmi::Fmi2GetReal,
+    set_real: fmi::Fmi2SetReal,
+    get_integer: fmi::Fmi2GetInteger,
+    set_integer: fmi::Fmi2SetInteger,
+    get_boolean: fmi::Fmi2GetInteger,
+    set_boolean: fmi::Fmi2SetInteger,
+    set_string: fmi::Fmi2SetString,
+    do_step: fmi::Fmi2DoStep,
 }
 
 extern "C" {
@@ -759,12 +729,12 @@ impl Fmu {
     /// A new Co-Simulation instance called `name`, with debug logging `logging`.
     pub fn instantiate(&self, name: &str, logging: bool) -> Result<Instance, Error> {
         let log = Box::new(Log::default());
-        let callbacks = Box::new(Callbacks {
-            logger: gearphase_master_logger,
-            allocate: calloc,
-            free,
+        let callbacks = Box::new(fmi::Fmi2CallbackFunctions {
+            logger: Some(gearphase_master_logger),
+            allocate_memory: Some(calloc),
+            free_memory: Some(free),
             step_finished: None,
-            env: &*log as *const Log as *mut c_void,
+            component_environment: &*log as *const Log as *mut c_void,
         });
         let cname = CString::new(name.replace('\0', " ")).unwrap_or_default();
         let guid = CString::new(self.md.guid.replace('\0', " ")).unwrap_or_default();
@@ -808,7 +778,7 @@ pub struct Instance {
     api: Arc<Api>,
     c: *mut c_void,
     log: Box<Log>,
-    _callbacks: Box<Callbacks>,
+    _callbacks: Box<fmi::Fmi2CallbackFunctions>,
     _name: CString,
     initialized: bool,
     /// The last refused call's status: after fmi2Error only fmi2FreeInstance (or fmi2Reset)

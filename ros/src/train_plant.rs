@@ -278,8 +278,8 @@ impl TrainPlant {
         Self::in_range(
             "input_flange position",
             angle_rad,
-            -1e12,
-            1e12,
+            -gearphase::schema::MAX_ANGLE_RAD,
+            gearphase::schema::MAX_ANGLE_RAD,
             self.sim.body_angle_rad(self.input),
         )?;
         let now = self.time_s();

@@ -26,6 +26,9 @@ use crate::params::{
 pub const MAX_SPEED_RAD_S: f64 = 1.0e5;
 /// Largest torque magnitude any face accepts, N m.
 pub const MAX_TORQUE_N_M: f64 = 1.0e9;
+/// Largest input (flange or rigid-rotation) angle magnitude any face accepts, rad: about
+/// 1.6e11 turns, where an f64 angle still resolves 1e-4 rad.
+pub const MAX_ANGLE_RAD: f64 = 1.0e12;
 /// Smallest solver step, s: below it a second of simulated time is more than 1e9 steps.
 pub const MIN_STEP_S: f64 = 1.0e-9;
 /// Largest solver step, s.

@@ -953,11 +953,14 @@ impl TrainSim {
     /// [`TrainSim::set_speed_rad_s`]. A refused input changes nothing.
     pub fn set_input_motion(&mut self, angle_rad: f64, speed_rad_s: f64) -> Result<(), SimError> {
         crate::sim::check_speed(speed_rad_s)?;
-        if !(angle_rad.is_finite() && angle_rad.abs() <= 1e12) {
+        if !(angle_rad.is_finite() && angle_rad.abs() <= crate::schema::MAX_ANGLE_RAD) {
             return Err(SimError::BadInput {
                 name: "input_angle",
                 value: angle_rad,
-                reason: "must be finite with magnitude at most 1e12 rad".into(),
+                reason: format!(
+                    "must be finite with magnitude at most {:e} rad",
+                    crate::schema::MAX_ANGLE_RAD
+                ),
             });
         }
         let m = Arc::clone(&self.model);

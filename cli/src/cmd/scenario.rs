@@ -118,10 +118,11 @@ struct On {
     /// Scenario file (TOML).
     #[arg(value_name = "FILE.toml")]
     file: PathBuf,
-    /// What runs the cases: core (the in-process model), fmu:PATH.fmu (any FMI 2.0
-    /// Co-Simulation FMU for Linux x86-64: inputs, signals and `set` names are then its
-    /// variables' names, checked before anything runs) or ros[:PATH] (gear_pair_node over DDS,
-    /// one paused node per case: what it subscribes and publishes).
+    /// The target the cases run on (`run`) or are validated for (`check`): core (the
+    /// in-process model), fmu:PATH.fmu (any FMI 2.0 Co-Simulation FMU for Linux x86-64:
+    /// inputs, signals and `set` names are then its variables' names, checked before anything
+    /// runs) or ros[:PATH] (gear_pair_node over DDS, one paused node per case: inputs and
+    /// signals are what it subscribes and publishes).
     #[arg(
         long,
         default_value = "core",

@@ -24,7 +24,8 @@ speed and mesh, direction,rpm,mesh, then the metrics above for that mesh (its do
 its own mesh orders). --shafts writes direction,rpm,shaft,mean_n_m,rms_ac_n_m,max_abs_n_m.
 --plot STEM draws STEM.png (the Campbell diagram over the swept speeds above every mesh's AC
 RMS DTE, predicted resonances marked), STEM-metrics.png (Fig. 6's four panels, every mesh a
-curve) and STEM-waterfall-mesh-N.png (each mesh's DTE spectrum over speed), each also as SVG.
+curve) and STEM-waterfall-mesh-N.png (each mesh's DTE spectrum over speed, drawn when the
+sweep goes up through two speeds or more), each also as SVG.
 The train file is the model: of the model flags only --solver, --dt, --discard and --average
 apply.
 

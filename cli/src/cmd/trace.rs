@@ -47,8 +47,8 @@ pub struct Args {
         value_name = "FROM:TO:STEP"
     )]
     grid: String,
-    /// Samples to record after the discarded transient (default: --average, or the train
-    /// file's sweep.average).
+    /// Samples to record after the discarded transient: the pair 2..=1e8, a train 1..=1e7
+    /// (default: --average, or the train file's sweep.average).
     #[arg(long, allow_hyphen_values = true)]
     samples: Option<u64>,
     /// Output format of the trace (a train's: csv).
@@ -81,9 +81,10 @@ fn run_train(a: &Args, path: &std::path::Path) -> anyhow::Result<()> {
         return Err(ConfigError::out_of_range("--format", "json", "csv for a train trace").into());
     }
     let point = SpeedGrid::from_points(vec![a.rpm])?;
+    let grid = args::parse_grid(&a.grid, "--grid")?;
     let approach = match a.approach {
         ApproachFlag::Direct => None,
-        ApproachFlag::Up => Some(args::parse_grid(&a.grid, "--grid")?),
+        ApproachFlag::Up => Some(grid),
         ApproachFlag::Down => {
             return Err(ConfigError::out_of_range(
                 "--approach",
