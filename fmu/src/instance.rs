@@ -230,7 +230,7 @@ impl Instance {
                 self.sim = Some(sim);
                 Ok(())
             }
-            Err(m) => Err(self.error(&m)),
+            Err(m) => Err(self.error(&m.to_string())),
         }
     }
 
@@ -785,7 +785,8 @@ impl Saved {
                 self.inputs,
                 &self.torques,
                 st,
-            )?)),
+            )
+            .map_err(|e| e.to_string())?)),
         }
     }
 }

@@ -10,10 +10,54 @@ use crate::vars::{Params, Role};
 use gearphase::train::coupling::{CouplingMode, Extrapolation, StageBodies};
 use gearphase::train::sim::TrainState;
 use gearphase::train::TrainSim;
-use gearphase::{Simulation, State};
+use gearphase::{ConfigError, SimError, Simulation, State};
 
 /// The inputs, by value reference order: input_speed, input_torque, load_torque, input_angle.
 pub type Inputs = [f64; 4];
+
+/// Why a plant could not be built, take its inputs or be restored: the data, not a text (the
+/// instance logs its `Display`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlantError {
+    /// The parameters do not describe a model.
+    Params(ConfigError),
+    /// The coupling parameters do not fit the train: `field` set to `value` needs `needs`.
+    Coupling {
+        /// The parameter, `coupling.mode` or `coupling.torque_extrapolation`.
+        field: &'static str,
+        /// Its value.
+        value: &'static str,
+        /// What it needs.
+        needs: String,
+    },
+    /// The simulation refused an input.
+    Input(SimError),
+    /// The simulation refused a saved state.
+    State(SimError),
+    /// A saved value out of its range (`what` names it).
+    Saved(&'static str),
+    /// A saved state of another coupling mode.
+    OtherMode,
+}
+
+impl std::fmt::Display for PlantError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlantError::Params(e) => write!(f, "invalid parameters: {e}"),
+            PlantError::Coupling {
+                field,
+                value,
+                needs,
+            } => write!(f, "{field} = \"{value}\" {needs}"),
+            PlantError::Input(e) => write!(f, "{e}"),
+            PlantError::State(e) => write!(f, "simulation state: {e}"),
+            PlantError::Saved(what) => write!(f, "{what} out of range"),
+            PlantError::OtherMode => write!(f, "the simulation state is of another coupling mode"),
+        }
+    }
+}
+
+impl std::error::Error for PlantError {}
 
 /// The simulated plant.
 #[derive(Debug, Clone)]
@@ -79,62 +123,68 @@ pub enum PlantState {
 
 /// A simulation of train `t` in static equilibrium turning rigidly at `inputs[0]`, its input
 /// at angle `inputs[3]`.
-fn rotating(t: &gearphase::train::TrainConfig, inputs: Inputs) -> Result<TrainSim, String> {
-    let mut sim = TrainSim::new(t).map_err(|e| format!("invalid parameters: {e}"))?;
-    sim.set_speed_rad_s(inputs[0]).map_err(|e| e.to_string())?;
+fn rotating(t: &gearphase::train::TrainConfig, inputs: Inputs) -> Result<TrainSim, PlantError> {
+    let mut sim = TrainSim::new(t).map_err(PlantError::Params)?;
+    sim.set_speed_rad_s(inputs[0]).map_err(PlantError::Input)?;
     let mut st = sim.state().clone();
     st.nominal_angle_rad = inputs[3];
-    sim.set_state(st).map_err(|e| e.to_string())?;
+    sim.set_state(st).map_err(PlantError::Input)?;
     Ok(sim)
 }
 
 /// A saved last step's torque inputs: finite time, `n` values in range.
-fn check_last(t: f64, x: &[f64], n: usize) -> Result<(), String> {
+fn check_last(t: f64, x: &[f64], n: usize) -> Result<(), PlantError> {
     let max = gearphase::schema::MAX_TORQUE_N_M;
     if t.is_finite() && x.len() == n && x.iter().all(|v| v.is_finite() && v.abs() <= max) {
         Ok(())
     } else {
-        Err("the last step's torque inputs are out of range".into())
+        Err(PlantError::Saved("the last step's torque inputs are"))
     }
 }
 
 /// `sim` at nominal speed `speed` in `state`, both checked.
-fn resume(sim: &mut TrainSim, speed: f64, state: &TrainState) -> Result<(), String> {
-    sim.set_speed_rad_s(speed)
-        .map_err(|e| format!("simulation state: {e}"))?;
-    sim.set_state(state.clone())
-        .map_err(|e| format!("simulation state: {e}"))
+fn resume(sim: &mut TrainSim, speed: f64, state: &TrainState) -> Result<(), PlantError> {
+    sim.set_speed_rad_s(speed).map_err(PlantError::State)?;
+    sim.set_state(state.clone()).map_err(PlantError::State)
 }
 
 /// Whether a GearTrain of train `t` with `params` is a flange stage, or why those parameters
 /// do not fit the train: its coupling mode (flange needs the input at prescribed speed,
 /// torque-driven is GearPair's) and its torque extrapolation (linear needs RK5 or reference).
-fn train_flange(t: &gearphase::train::TrainConfig, params: &Params) -> Result<bool, String> {
+fn train_flange(t: &gearphase::train::TrainConfig, params: &Params) -> Result<bool, PlantError> {
     let input = t.train.input_index();
     let prescribed =
         t.train.body[input].boundary.as_ref().map(|b| b.law) == Some(gearphase::train::Law::Speed);
     if params.coupling.torque_extrapolation == Extrapolation::Linear
         && t.solver.method == gearphase::params::Method::Exact
     {
-        return Err(
-            "coupling.torque_extrapolation = \"linear\" needs the train file's solver.method \
-             rk5 or reference (the exact solver's torques are constant between events)"
+        return Err(PlantError::Coupling {
+            field: "coupling.torque_extrapolation",
+            value: "linear",
+            needs: "needs the train file's solver.method rk5 or reference (the exact solver's \
+                    torques are constant between events)"
                 .into(),
-        );
+        });
     }
     match params.coupling.mode {
         CouplingMode::PrescribedSpeed => Ok(false),
         CouplingMode::Flange if prescribed => Ok(true),
-        CouplingMode::Flange => Err(format!(
-            "coupling.mode = \"flange\" needs the train's input body {:?} at prescribed speed \
-             (law = \"speed\" in the train file)",
-            t.train.body[input].name
-        )),
-        CouplingMode::TorqueDriven => Err(
-            "coupling.mode = \"torque-driven\" is for GearPair.fmu: give a train's input body a \
-             torque law in its file instead"
+        CouplingMode::Flange => Err(PlantError::Coupling {
+            field: "coupling.mode",
+            value: "flange",
+            needs: format!(
+                "needs the train's input body {:?} at prescribed speed (law = \"speed\" in the \
+                 train file)",
+                t.train.body[input].name
+            ),
+        }),
+        CouplingMode::TorqueDriven => Err(PlantError::Coupling {
+            field: "coupling.mode",
+            value: "torque-driven",
+            needs: "is for GearPair.fmu: give a train's input body a torque law in its file \
+                    instead"
                 .into(),
-        ),
+        }),
     }
 }
 
@@ -156,26 +206,26 @@ impl Plant {
         params: &Params,
         inputs: Inputs,
         torques: &[f64],
-    ) -> Result<Plant, String> {
+    ) -> Result<Plant, PlantError> {
         if let Some((t, _)) = &spec.train {
             return Self::new_train(t, params, inputs, torques);
         }
         let mut cfg = params
             .config()
-            .map_err(|e| format!("invalid parameters: {e}"))?;
+            .map_err(PlantError::Params)?;
         cfg.load.input_torque_n_m = inputs[1];
         cfg.load.load_torque_n_m = Some(inputs[2]);
         let stage = params
             .coupling
             .stage(&cfg)
-            .map_err(|e| format!("invalid parameters: {e}"))?;
+            .map_err(PlantError::Params)?;
         match stage {
             None => {
                 let mut sim =
-                    Simulation::new(&cfg).map_err(|e| format!("invalid parameters: {e}"))?;
+                    Simulation::new(&cfg).map_err(PlantError::Params)?;
                 sim.set_speed_rad_s(inputs[0])
                     .and_then(|()| sim.set_torques(inputs[1], inputs[2]))
-                    .map_err(|e| e.to_string())?;
+                    .map_err(PlantError::Input)?;
                 Ok(Plant::Pair {
                     sim,
                     rigid_angle: inputs[3],
@@ -192,7 +242,7 @@ impl Plant {
     /// Whether a GearTrain's `params` fit its train (the coupling mode and the torque
     /// extrapolation), checked when they are set as well as when the plant is built; `Ok`
     /// for GearPair.
-    pub fn check_params(spec: &Spec, params: &Params) -> Result<(), String> {
+    pub fn check_params(spec: &Spec, params: &Params) -> Result<(), PlantError> {
         match &spec.train {
             Some((t, _)) => train_flange(t, params).map(drop),
             None => Ok(()),
@@ -204,7 +254,7 @@ impl Plant {
         params: &Params,
         inputs: Inputs,
         torques: &[f64],
-    ) -> Result<Plant, String> {
+    ) -> Result<Plant, PlantError> {
         let flange = train_flange(t, params)?;
         let mut t = t.clone();
         for (b, x) in t.train.body.iter_mut().zip(torques) {
@@ -228,7 +278,7 @@ impl Plant {
         inputs: Inputs,
         torques: &[f64],
         angle_fresh: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), PlantError> {
         match self {
             Plant::Train { sim, flange, .. } => {
                 for (i, x) in torques.iter().enumerate() {
@@ -238,7 +288,7 @@ impl Plant {
                         .map(|b| b.law)
                         == Some(gearphase::train::Law::Torque)
                     {
-                        sim.set_body_torque_n_m(i, *x).map_err(|e| e.to_string())?;
+                        sim.set_body_torque_n_m(i, *x).map_err(PlantError::Input)?;
                     }
                 }
                 let r = if *flange {
@@ -254,7 +304,7 @@ impl Plant {
                 } else {
                     Ok(())
                 };
-                return r.map_err(|e| e.to_string());
+                return r.map_err(PlantError::Input);
             }
             Plant::Pair { sim, .. } => sim
                 .set_speed_rad_s(inputs[0])
@@ -267,7 +317,7 @@ impl Plant {
                 r.and_then(|()| sim.set_body_torque_n_m(bodies.gear, -inputs[2]))
             }
         }
-        .map_err(|e| e.to_string())
+        .map_err(PlantError::Input)
     }
 
     /// As [`Plant::advance`], but a pair stops at the first contact loss or impact when its
@@ -503,7 +553,7 @@ impl Plant {
         inputs: Inputs,
         torques: &[f64],
         st: &PlantState,
-    ) -> Result<Plant, String> {
+    ) -> Result<Plant, PlantError> {
         let mut plant = Plant::new(spec, params, inputs, torques)?;
         match (&mut plant, st) {
             (
@@ -528,10 +578,9 @@ impl Plant {
                 },
             ) => {
                 if !(a.is_finite() && a.abs() <= gearphase::schema::MAX_ANGLE_RAD) {
-                    return Err(format!("rigid angle {a} out of range"));
+                    return Err(PlantError::Saved("rigid angle"));
                 }
-                sim.set_state(*state)
-                    .map_err(|e| format!("simulation state: {e}"))?;
+                sim.set_state(*state).map_err(PlantError::State)?;
                 *rigid_angle = *a;
             }
             (
@@ -548,7 +597,7 @@ impl Plant {
                 resume(sim, *speed_rad_s, state)?;
                 *last = *l;
             }
-            _ => return Err("the simulation state is of another coupling mode".into()),
+            _ => return Err(PlantError::OtherMode),
         }
         Ok(plant)
     }
