@@ -779,14 +779,10 @@ impl Saved {
                 self.phase
             )),
             (None, false) => Ok(None),
-            (Some(st), _) => Ok(Some(Plant::restore(
-                spec,
-                &self.params,
-                self.inputs,
-                &self.torques,
-                st,
-            )
-            .map_err(|e| e.to_string())?)),
+            (Some(st), _) => Ok(Some(
+                Plant::restore(spec, &self.params, self.inputs, &self.torques, st)
+                    .map_err(|e| e.to_string())?,
+            )),
         }
     }
 }

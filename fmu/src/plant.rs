@@ -210,19 +210,13 @@ impl Plant {
         if let Some((t, _)) = &spec.train {
             return Self::new_train(t, params, inputs, torques);
         }
-        let mut cfg = params
-            .config()
-            .map_err(PlantError::Params)?;
+        let mut cfg = params.config().map_err(PlantError::Params)?;
         cfg.load.input_torque_n_m = inputs[1];
         cfg.load.load_torque_n_m = Some(inputs[2]);
-        let stage = params
-            .coupling
-            .stage(&cfg)
-            .map_err(PlantError::Params)?;
+        let stage = params.coupling.stage(&cfg).map_err(PlantError::Params)?;
         match stage {
             None => {
-                let mut sim =
-                    Simulation::new(&cfg).map_err(PlantError::Params)?;
+                let mut sim = Simulation::new(&cfg).map_err(PlantError::Params)?;
                 sim.set_speed_rad_s(inputs[0])
                     .and_then(|()| sim.set_torques(inputs[1], inputs[2]))
                     .map_err(PlantError::Input)?;
