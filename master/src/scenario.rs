@@ -4,7 +4,7 @@
 //! set at each sample instant where they change, after initialisation, and every sample is
 //! read after the step that reaches it.
 
-use gearphase::scenario::{self, Case, CaseRun, Target, Vocabulary};
+use gearphase::scenario::{self, Case, CaseRun, Target, TargetError, Vocabulary};
 use gearphase::schema::Value;
 
 use std::sync::Mutex;
@@ -204,7 +204,7 @@ impl FmuTarget {
 }
 
 impl FmuTarget {
-    fn bind_all(md: &crate::ModelDescription, names: &[String]) -> Result<Vec<Bound>, String> {
+    fn bind_all(md: &crate::ModelDescription, names: &[String]) -> Result<Vec<Bound>, TargetError> {
         names
             .iter()
             .map(|n| {
@@ -213,7 +213,7 @@ impl FmuTarget {
                         vr: v.vr,
                         kind: v.kind.clone(),
                     })
-                    .ok_or_else(|| format!("the FMU has no variable {n}"))
+                    .ok_or_else(|| TargetError::external(format!("the FMU has no variable {n}")))
             })
             .collect()
     }
@@ -226,7 +226,7 @@ pub struct Bindable<'a> {
 }
 
 impl Target for Bindable<'_> {
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
         let md = self.fmu.model_description();
         let tg = &mut self.target;
         tg.inputs = FmuTarget::bind_all(md, inputs)?;
@@ -250,7 +250,7 @@ impl Target for Bindable<'_> {
         Ok(())
     }
 
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
         let tg = &mut self.target;
         for (b, &x) in tg.inputs.iter().zip(values) {
             let r = match b.kind {
@@ -264,18 +264,18 @@ impl Target for Bindable<'_> {
                     b.kind
                 ))),
             };
-            r.map_err(|e| format!("t = {t} s: {e}"))?;
+            r.map_err(|e| TargetError::external(e).at(t))?;
         }
         Ok(())
     }
 
-    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
         let tg = &mut self.target;
         // The Real signals in one call.
         if !tg.real_vr.is_empty() {
             tg.inst
                 .get_real(&tg.real_vr, &mut tg.real_buf)
-                .map_err(|e| e.to_string())?;
+                .map_err(TargetError::external)?;
             for (&i, &x) in tg.real_at.iter().zip(&tg.real_buf) {
                 out[i] = x;
             }
@@ -283,7 +283,7 @@ impl Target for Bindable<'_> {
         if !tg.int_vr.is_empty() {
             tg.inst
                 .get_integer(&tg.int_vr, &mut tg.int_buf)
-                .map_err(|e| e.to_string())?;
+                .map_err(TargetError::external)?;
             for (&i, &x) in tg.int_at.iter().zip(&tg.int_buf) {
                 out[i] = f64::from(x);
             }
@@ -293,18 +293,20 @@ impl Target for Bindable<'_> {
                 let mut x = [false];
                 tg.inst
                     .get_boolean(&[b.vr], &mut x)
-                    .map_err(|e| e.to_string())?;
+                    .map_err(TargetError::external)?;
                 out[i] = f64::from(u8::from(x[0]));
             }
         }
         Ok(())
     }
 
-    fn advance(&mut self, _t: f64, dt: f64) -> Result<(), String> {
+    fn advance(&mut self, _t: f64, dt: f64) -> Result<(), TargetError> {
         let tg = &mut self.target;
         // The communication point is the FMU's own time (the sum of the steps taken), as an
         // FMU that checks it against its time expects.
-        tg.inst.do_step(tg.time, dt).map_err(|e| e.to_string())?;
+        tg.inst
+            .do_step(tg.time, dt)
+            .map_err(TargetError::external)?;
         tg.time += dt;
         Ok(())
     }
@@ -355,25 +357,25 @@ struct Watched<'a, T: Target> {
 }
 
 impl<T: Target> Target for Watched<'_, T> {
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
         self.inner.bind(inputs, signals)
     }
 
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
         self.watch.begin("fmi2Set* (the inputs)", t);
         let r = self.inner.set_inputs(t, values);
         self.watch.end();
         r
     }
 
-    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
         self.watch.begin("fmi2Get* (the signals)", f64::NAN);
         let r = self.inner.read(out);
         self.watch.end();
         r
     }
 
-    fn advance(&mut self, t: f64, dt: f64) -> Result<(), String> {
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), TargetError> {
         self.watch.begin("fmi2DoStep", t);
         let r = self.inner.advance(t, dt);
         self.watch.end();

@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use gearphase::scenario::{self, Case, CaseRun, Target, Timeline, Vocabulary};
+use gearphase::scenario::{self, Case, CaseRun, Target, TargetError, Timeline, Vocabulary};
 use gearphase::schema::Value;
 use ros2_client::{Context, ContextOptions, Name, Node, NodeName, NodeOptions, Publisher};
 use ros2_client::{QosProfile, Subscription};
@@ -264,8 +264,9 @@ impl<'a> RosTarget<'a> {
     }
 }
 
-impl Target for RosTarget<'_> {
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+/// The node's calls, their failures in the node's words ([`Target`] below wraps them).
+impl RosTarget<'_> {
+    fn try_bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
         let input = |n: &str| scenario::INPUTS.iter().position(|x| x.0 == n);
         self.driven = inputs
             .iter()
@@ -283,7 +284,7 @@ impl Target for RosTarget<'_> {
         Ok(())
     }
 
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+    fn try_set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
         let mut x = self.inputs;
         for (&k, &v) in self.driven.iter().zip(values) {
             x[k] = v;
@@ -306,7 +307,7 @@ impl Target for RosTarget<'_> {
         Ok(())
     }
 
-    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+    fn try_read(&mut self, out: &mut [f64]) {
         for (o, &s) in out.iter_mut().zip(&self.signals) {
             *o = match s {
                 0 | 1 => self.now[s],
@@ -314,10 +315,9 @@ impl Target for RosTarget<'_> {
                 _ => self.inputs[s - 3],
             };
         }
-        Ok(())
     }
 
-    fn advance(&mut self, t: f64, _dt: f64) -> Result<(), String> {
+    fn try_advance(&mut self, t: f64) -> Result<(), String> {
         if self.ahead.is_empty() {
             // Steps ahead while the inputs hold (no command falls between them).
             let n_total = (self.case.duration_s / self.case.step_s).round() as u64;
@@ -340,6 +340,27 @@ impl Target for RosTarget<'_> {
         self.now = self.ahead.pop_front().unwrap_or([f64::NAN; 2]);
         self.step += 1;
         Ok(())
+    }
+}
+
+impl Target for RosTarget<'_> {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
+        self.try_bind(inputs, signals)
+            .map_err(TargetError::external)
+    }
+
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
+        self.try_set_inputs(t, values)
+            .map_err(TargetError::external)
+    }
+
+    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
+        self.try_read(out);
+        Ok(())
+    }
+
+    fn advance(&mut self, t: f64, _dt: f64) -> Result<(), TargetError> {
+        self.try_advance(t).map_err(TargetError::external)
     }
 
     fn has(&self, name: &str) -> bool {

@@ -32,7 +32,7 @@ use crate::{Config, ConfigError};
 pub mod run;
 pub mod runup;
 
-pub use run::{run, run_on, CaseRun, Target};
+pub use run::{run, run_on, CaseRun, Target, TargetError};
 
 /// Most cases in one scenario.
 pub const MAX_CASES: usize = 1000;

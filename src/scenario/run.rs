@@ -29,20 +29,82 @@ impl CaseRun {
     }
 }
 
+/// Why a target refused a call of a case's run; the case's error is its `Display`.
+#[derive(Debug)]
+pub enum TargetError {
+    /// A bound name that is not one of the target's inputs (`as_input`) or signals.
+    Unknown {
+        /// The name.
+        name: String,
+        /// Whether it was bound as a driven input.
+        as_input: bool,
+    },
+    /// The core's model refused an input, or diverged.
+    Sim(crate::SimError),
+    /// An external target's own error (an FMU call's status, a node that did not answer),
+    /// kept as it is.
+    External(Box<dyn std::error::Error + Send + Sync>),
+    /// The error at time `t_s` of the run.
+    At {
+        /// The sample instant, s.
+        t_s: f64,
+        /// What went wrong there.
+        error: Box<TargetError>,
+    },
+}
+
+impl TargetError {
+    /// An external target's error.
+    pub fn external(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> TargetError {
+        TargetError::External(e.into())
+    }
+
+    /// This error at time `t_s`.
+    pub fn at(self, t_s: f64) -> TargetError {
+        TargetError::At {
+            t_s,
+            error: Box::new(self),
+        }
+    }
+}
+
+impl std::fmt::Display for TargetError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TargetError::Unknown {
+                name,
+                as_input: true,
+            } => write!(f, "{name} is not an input"),
+            TargetError::Unknown { name, .. } => write!(f, "unknown signal {name}"),
+            TargetError::Sim(e) => write!(f, "{e}"),
+            TargetError::External(e) => write!(f, "{e}"),
+            TargetError::At { t_s, error } => write!(f, "t = {t_s} s: {error}"),
+        }
+    }
+}
+
+impl std::error::Error for TargetError {}
+
+impl From<crate::SimError> for TargetError {
+    fn from(e: crate::SimError) -> TargetError {
+        TargetError::Sim(e)
+    }
+}
+
 /// A system a case drives. [`run_on`] calls [`Target::bind`] once, then at every sample
 /// instant `t = k step_s`: [`Target::set_inputs`] (at `t = 0`, and whenever a driven input
 /// changes), [`Target::read`], and [`Target::advance`] to the next instant. An error ends the
-/// run; its message is the case's error.
+/// run; its `Display` is the case's error.
 pub trait Target {
     /// Binds the driven inputs and the signals to read, by name (names the scenario was
     /// validated against).
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String>;
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError>;
     /// Sets the driven inputs (in bind order) at time `t`.
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String>;
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError>;
     /// Reads the bound signals (in bind order) now.
-    fn read(&mut self, out: &mut [f64]) -> Result<(), String>;
+    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError>;
     /// Advances from `t` by `dt` (a whole number of the model's solver steps).
-    fn advance(&mut self, t: f64, dt: f64) -> Result<(), String>;
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), TargetError>;
     /// Whether the target has signal `name` (to record `input_speed` for orders).
     fn has(&self, name: &str) -> bool;
     /// The driving gear's tooth count, for orders (NaN when unknown).
@@ -67,15 +129,20 @@ fn pair_input(name: &str) -> Option<usize> {
 }
 
 impl Target for PairTarget {
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
         self.driven = inputs
             .iter()
-            .map(|n| pair_input(n).ok_or_else(|| format!("{n} is not an input")))
+            .map(|n| {
+                pair_input(n).ok_or_else(|| TargetError::Unknown {
+                    name: n.clone(),
+                    as_input: true,
+                })
+            })
             .collect::<Result<_, _>>()?;
         self.signals = signals.to_vec();
         Ok(())
     }
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
         let mut x = self.inputs;
         for (&k, &v) in self.driven.iter().zip(values) {
             x[k] = v;
@@ -83,11 +150,11 @@ impl Target for PairTarget {
         self.sim
             .set_speed_rad_s(x[0])
             .and_then(|()| self.sim.set_torques(x[1], x[2]))
-            .map_err(|e| format!("t = {t} s: {e}"))?;
+            .map_err(|e| TargetError::Sim(e).at(t))?;
         self.inputs = x;
         Ok(())
     }
-    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
         let o = self.sim.outputs();
         for (v, name) in out.iter_mut().zip(&self.signals) {
             *v = match name.as_str() {
@@ -102,8 +169,8 @@ impl Target for PairTarget {
         }
         Ok(())
     }
-    fn advance(&mut self, _t: f64, _dt: f64) -> Result<(), String> {
-        self.sim.advance_steps(self.per).map_err(|e| e.to_string())
+    fn advance(&mut self, _t: f64, _dt: f64) -> Result<(), TargetError> {
+        Ok(self.sim.advance_steps(self.per)?)
     }
     fn has(&self, name: &str) -> bool {
         name == "input_speed"
@@ -171,20 +238,36 @@ impl TrainTarget {
 }
 
 impl Target for TrainTarget {
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), String> {
-        let r = |n: &String| self.resolve(n).ok_or_else(|| format!("unknown signal {n}"));
-        let driven = inputs.iter().map(r).collect::<Result<_, _>>()?;
-        let read = signals.iter().map(r).collect::<Result<_, _>>()?;
+    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
+        let r = |n: &String, as_input: bool| {
+            self.resolve(n)
+                .filter(|s| {
+                    !as_input || matches!(s, TrainSignal::Speed | TrainSignal::BodyTorque(_))
+                })
+                .ok_or_else(|| TargetError::Unknown {
+                    name: n.clone(),
+                    as_input,
+                })
+        };
+        let driven = inputs
+            .iter()
+            .map(|n| r(n, true))
+            .collect::<Result<_, _>>()?;
+        let read = signals
+            .iter()
+            .map(|n| r(n, false))
+            .collect::<Result<_, _>>()?;
         (self.driven, self.signals) = (driven, read);
         Ok(())
     }
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), String> {
+    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
         let (mut speed, mut torques) = (self.speed, self.torques.clone());
         for (d, &v) in self.driven.iter().zip(values) {
             match *d {
                 TrainSignal::Speed => speed = v,
                 TrainSignal::BodyTorque(i) => torques[i] = v,
-                _ => return Err("not an input".into()),
+                // bind admits only the two input kinds
+                _ => {}
             }
         }
         let r = (|| {
@@ -198,11 +281,11 @@ impl Target for TrainTarget {
             }
             Ok::<(), crate::SimError>(())
         })();
-        r.map_err(|e| format!("t = {t} s: {e}"))?;
+        r.map_err(|e| TargetError::Sim(e).at(t))?;
         (self.speed, self.torques) = (speed, torques);
         Ok(())
     }
-    fn read(&mut self, out: &mut [f64]) -> Result<(), String> {
+    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
         for (v, s) in out.iter_mut().zip(&self.signals) {
             *v = match *s {
                 TrainSignal::Speed => self.speed,
@@ -224,8 +307,8 @@ impl Target for TrainTarget {
         }
         Ok(())
     }
-    fn advance(&mut self, _t: f64, dt: f64) -> Result<(), String> {
-        self.sim.advance(dt).map_err(|e| e.to_string())
+    fn advance(&mut self, _t: f64, dt: f64) -> Result<(), TargetError> {
+        Ok(self.sim.advance(dt)?)
     }
     fn has(&self, name: &str) -> bool {
         name == "input_speed"
@@ -321,7 +404,10 @@ pub fn run_on(case: &Case, target: &mut dyn Target) -> CaseRun {
     }
     let inputs: Vec<String> = case.inputs.iter().map(|(n, _)| n.clone()).collect();
     let mut rows = Vec::new();
-    let mut error = target.bind(&inputs, &columns[1..]).err();
+    let mut error = target
+        .bind(&inputs, &columns[1..])
+        .err()
+        .map(|e| e.to_string());
     let n = (case.duration_s / case.step_s).round() as u64;
     let mut applied: Option<Vec<f64>> = None;
     let mut x = vec![0.0; inputs.len()];
@@ -335,7 +421,7 @@ pub fn run_on(case: &Case, target: &mut dyn Target) -> CaseRun {
         }
         if applied.as_ref() != Some(&x) {
             if let Err(e) = target.set_inputs(t, &x) {
-                error = Some(e);
+                error = Some(e.to_string());
                 break;
             }
             applied = Some(x.clone());
@@ -343,7 +429,7 @@ pub fn run_on(case: &Case, target: &mut dyn Target) -> CaseRun {
         let mut row = vec![0.0; columns.len()];
         row[0] = t;
         if let Err(e) = target.read(&mut row[1..]) {
-            error = Some(format!("t = {t} s: {e}"));
+            error = Some(e.at(t).to_string());
             break;
         }
         rows.push(row);
@@ -351,7 +437,7 @@ pub fn run_on(case: &Case, target: &mut dyn Target) -> CaseRun {
             break;
         }
         if let Err(e) = target.advance(t, case.step_s) {
-            error = Some(e);
+            error = Some(e.to_string());
         }
     }
     let col = |name: &str| -> Vec<f64> {
