@@ -3,7 +3,9 @@
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
-use gearphase::params::{DampingBasis, DampingWhen, GearKind, Method, SubPair};
+use gearphase::params::{
+    DampingBasis, DampingWhen, GearKind, Method, SolverParams, SubPair, SweepParams,
+};
 use gearphase::train::TrainConfig;
 use gearphase::{Config, ConfigError, SpeedGrid};
 
@@ -75,6 +77,17 @@ pub struct CommonArgs {
     /// No progress bar, progress messages or summary line on standard error.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `--out FILE` and `--plot FILE.png` of the map commands (`stability`, `design`).
+#[derive(Debug, Clone, Args)]
+pub struct MapOutputs {
+    /// Map output (CSV); standard output if absent.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Map (PNG and SVG beside it).
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
 }
 
 /// The flags of every study on the model: progress, then the model.
@@ -220,6 +233,23 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
+    /// The solver and protocol flags (`--dt`, `--solver`, `--discard`, `--average`) over a
+    /// pair's or a train's `[solver]` and `[sweep]` tables.
+    fn protocol(&self, solver: &mut SolverParams, sweep: &mut SweepParams) {
+        if let Some(v) = self.dt {
+            solver.step_s = v;
+        }
+        if let Some(v) = self.solver {
+            solver.method = v.method();
+        }
+        if let Some(v) = self.discard {
+            sweep.discard = v;
+        }
+        if let Some(v) = self.average {
+            sweep.average = v;
+        }
+    }
+
     /// The configuration: paper defaults, then --config, then the flags; validated.
     pub fn config(&self) -> anyhow::Result<Config> {
         let mut cfg = match &self.config {
@@ -292,18 +322,7 @@ impl ModelArgs {
                 }
             };
         }
-        if let Some(v) = self.dt {
-            cfg.solver.step_s = v;
-        }
-        if let Some(v) = self.solver {
-            cfg.solver.method = v.method();
-        }
-        if let Some(v) = self.discard {
-            cfg.sweep.discard = v;
-        }
-        if let Some(v) = self.average {
-            cfg.sweep.average = v;
-        }
+        self.protocol(&mut cfg.solver, &mut cfg.sweep);
         cfg.validate()?;
         Ok(cfg)
     }
@@ -345,18 +364,7 @@ impl ModelArgs {
         let text = read_config(path)?;
         let origin = path.display().to_string();
         let mut cfg = TrainConfig::from_toml_str(&text, &origin)?;
-        if let Some(v) = self.dt {
-            cfg.solver.step_s = v;
-        }
-        if let Some(v) = self.solver {
-            cfg.solver.method = v.method();
-        }
-        if let Some(v) = self.discard {
-            cfg.sweep.discard = v;
-        }
-        if let Some(v) = self.average {
-            cfg.sweep.average = v;
-        }
+        self.protocol(&mut cfg.solver, &mut cfg.sweep);
         cfg.validate()?;
         for w in cfg.train.warnings() {
             eprintln!("warning: {origin}: {w}");

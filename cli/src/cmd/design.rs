@@ -1,6 +1,5 @@
 //! `gearphase design`: the two-sub-pair design map.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use crate::args;
@@ -29,12 +28,8 @@ pub struct Args {
     offset: String,
     #[command(flatten)]
     rpm: args::RangeArg,
-    /// Map output (CSV); standard output if absent.
-    #[arg(long, value_name = "FILE")]
-    out: Option<PathBuf>,
-    /// Map (PNG and SVG beside it).
-    #[arg(long, value_name = "FILE.png")]
-    plot: Option<PathBuf>,
+    #[command(flatten)]
+    outputs: args::MapOutputs,
     #[command(flatten)]
     study: args::StudyArgs,
 }
@@ -59,8 +54,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let t0 = Instant::now();
     let cells = branch::run_design(&cfg, &offsets, &cr1s, cr_sum, range)?;
-    branch::write_design_csv(&cells, a.out.as_deref())?;
-    if let Some(p) = &a.plot {
+    branch::write_design_csv(&cells, a.outputs.out.as_deref())?;
+    if let Some(p) = &a.outputs.plot {
         let title = format!(
             "Two half-width sub-pairs, CR1 + CR2 = {cr_sum}: worst stable AC RMS DTE over {}..{} rpm",
             range.0, range.1

@@ -1,7 +1,5 @@
 //! `gearphase stability`: the linear parametric stability chart.
 
-use std::path::PathBuf;
-
 use crate::args;
 use crate::branch;
 use gearphase::periodic::ChartAxis;
@@ -26,12 +24,8 @@ pub struct Args {
     /// Damping ratios instead of contact ratios, FROM:TO:STEP.
     #[arg(long, value_name = "FROM:TO:STEP")]
     zeta_axis: Option<String>,
-    /// Chart output (CSV); standard output if absent.
-    #[arg(long, value_name = "FILE")]
-    out: Option<PathBuf>,
-    /// Map (PNG and SVG beside it).
-    #[arg(long, value_name = "FILE.png")]
-    plot: Option<PathBuf>,
+    #[command(flatten)]
+    outputs: args::MapOutputs,
     #[command(flatten)]
     study: args::StudyArgs,
 }
@@ -66,8 +60,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .into());
     }
     let cells = branch::run_stability(&cfg, axis, &rpms, &values)?;
-    branch::write_chart_csv(&cells, axis, a.out.as_deref())?;
-    if let Some(p) = &a.plot {
+    branch::write_chart_csv(&cells, axis, a.outputs.out.as_deref())?;
+    if let Some(p) = &a.outputs.plot {
         branch::plot_chart(
             &branch::stem_of(p),
             &cells,
