@@ -10,7 +10,7 @@ use std::time::Instant;
 use gearphase::sweep::{sweep, Direction, SpeedGrid};
 use gearphase::train::sim::TrainSim;
 use gearphase::train::sweep::sweep as train_sweep;
-use gearphase::train::{Body, Shaft, TrainConfig};
+use gearphase::train::{Body, Shaft, TrainConfig, TrainModel};
 use gearphase::Config;
 
 fn main() {
@@ -23,17 +23,55 @@ fn main() {
     let two = TrainConfig::from_toml_str(&text, path).expect("valid train");
     let steps = |c: &TrainConfig| (c.sweep.discard + c.sweep.average) as f64 * 121.0;
 
+    // The paper pair three ways, interleaved round by round (medians of 5 rounds, so that a
+    // busy machine slows all of them alike): the pair's own solver, the pair as a train (the
+    // pair kernel) and the same train forced onto the generic kernel.
     let cfg = Config::default();
-    let t = Instant::now();
-    sweep(&cfg, &grid, Direction::Up).expect("pair sweep");
-    let pair_s = t.elapsed().as_secs_f64();
     let as_train = TrainConfig::from_pair(&cfg);
-    let t = Instant::now();
-    train_sweep(&as_train, &grid, Direction::Up).expect("train sweep");
-    let as_train_s = t.elapsed().as_secs_f64();
+    let model = std::sync::Arc::new(TrainModel::new(&as_train).expect("model"));
+    let mut ex_pair = cfg.clone();
+    ex_pair.solver.method = gearphase::params::Method::Exact;
+    let ex_train = TrainConfig::from_pair(&ex_pair);
+    let time = |f: &mut dyn FnMut()| {
+        let t = Instant::now();
+        f();
+        t.elapsed().as_secs_f64()
+    };
+    let mut rounds: [Vec<f64>; 5] = Default::default();
+    for _ in 0..5 {
+        rounds[0].push(time(&mut || {
+            sweep(&cfg, &grid, Direction::Up).expect("pair sweep");
+        }));
+        rounds[1].push(time(&mut || {
+            train_sweep(&as_train, &grid, Direction::Up).expect("train sweep");
+        }));
+        rounds[2].push(time(&mut || {
+            let mut generic = TrainSim::generic(std::sync::Arc::clone(&model));
+            gearphase::train::sweep::sweep_with(&mut generic, &grid, Direction::Up, |_| {
+                Ok::<(), gearphase::SimError>(())
+            })
+            .expect("generic sweep");
+        }));
+        rounds[3].push(time(&mut || {
+            sweep(&ex_pair, &grid, Direction::Up).expect("exact pair sweep");
+        }));
+        rounds[4].push(time(&mut || {
+            train_sweep(&ex_train, &grid, Direction::Up).expect("exact train sweep");
+        }));
+    }
+    let [pair_s, as_train_s, generic_s, ex_pair_s, ex_train_s] = rounds.map(|mut r| {
+        r.sort_by(f64::total_cmp);
+        r[2]
+    });
     println!(
-        "paper pair, 121-point up sweep: pair solver {pair_s:.3} s, as a train {as_train_s:.3} s ({:.1} ns/step)",
-        as_train_s / steps(&as_train) * 1e9
+        "paper pair, 121-point up sweep (medians of 5 interleaved rounds): pair solver \
+         {pair_s:.3} s, as a train {as_train_s:.3} s (pair kernel), on the generic kernel \
+         {generic_s:.3} s ({:.1} ns/step)",
+        generic_s / steps(&as_train) * 1e9
+    );
+    println!(
+        "paper pair, the same sweep, exact solver: pair solver {ex_pair_s:.3} s, as a train \
+         {ex_train_s:.3} s (pair kernel)"
     );
 
     let t = Instant::now();

@@ -62,8 +62,28 @@ fn worst(a: &PointResult, b: &PointResult) -> (f64, &'static str) {
     w
 }
 
+/// A sweep of `cfg` on the generic kernel, also where the pair kernel would take it (a train
+/// that is the pair runs on the pair's solvers otherwise: see `tests/pair_kernel.rs`).
+fn generic_sweep(
+    cfg: &TrainConfig,
+    grid: &SpeedGrid,
+    direction: Direction,
+) -> Vec<gearphase::train::sweep::TrainPoint> {
+    let model = std::sync::Arc::new(gearphase::train::TrainModel::new(cfg).unwrap());
+    let mut sim = TrainSim::generic(model);
+    assert_eq!(sim.kernel(), gearphase::train::sim::Kernel::Generic);
+    let mut out = Vec::new();
+    gearphase::train::sweep::sweep_with(&mut sim, grid, direction, |p| {
+        out.push(p);
+        Ok::<(), gearphase::SimError>(())
+    })
+    .unwrap();
+    out
+}
+
 /// The paper's pair described as a train reproduces the pair's up-and-down sweep, every metric,
-/// under `method`. Reference: the pair's own solver on the same grid.
+/// under `method`, on the generic kernel (a separate implementation: bodies' deviations, n-body
+/// maps and closed forms). Reference: the pair's own solver on the same grid.
 fn pair_as_train(method: Method, grid: &str, tol: f64) {
     let mut cfg = Config::default();
     cfg.solver.method = method;
@@ -79,7 +99,7 @@ fn pair_as_train(method: Method, grid: &str, tol: f64) {
         Ok::<(), gearphase::SimError>(())
     })
     .unwrap();
-    let train = train_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both).unwrap();
+    let train = generic_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both);
     assert_eq!(pair.len(), train.len());
     let mut w = (0.0, "", 0.0);
     for (p, t) in pair.iter().zip(&train) {
@@ -123,7 +143,7 @@ fn the_pair_as_a_train_is_the_pair_in_its_other_branches() {
     cfg.sweep.average = 10_000;
     let grid: SpeedGrid = "500:6500:1000".parse().unwrap();
     let pair = sweep(&cfg, &grid, Direction::Both).unwrap();
-    let train = train_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both).unwrap();
+    let train = generic_sweep(&TrainConfig::from_pair(&cfg), &grid, Direction::Both);
     for (p, t) in pair.iter().zip(&train) {
         let (r, name) = worst(p, &t.meshes[0]);
         assert!(r <= 1e-12, "{:.3e} in {name} at {} rpm", r, p.rpm);
@@ -586,11 +606,13 @@ fn exact_trains_match_the_reference_mode() {
 }
 
 /// A train starts in static equilibrium under its torques (reference: the pair's closed form
-/// x = b + F / k(0), F = Ti / r1 for balanced torques), to 1e-12, with no motion.
+/// x = b + F / k(0), F = Ti / r1 for balanced torques), to 1e-12, with no motion: the generic
+/// kernel's least-squares solve.
 #[test]
 fn a_train_starts_in_static_equilibrium() {
     let cfg = Config::default();
-    let sim = TrainSim::new(&TrainConfig::from_pair(&cfg)).unwrap();
+    let model = gearphase::train::TrainModel::new(&TrainConfig::from_pair(&cfg)).unwrap();
+    let sim = TrainSim::generic(std::sync::Arc::new(model));
     let d = cfg.derived();
     let k0 = gearphase::stiffness::MeshStiffness::new(&cfg).at(0.0);
     let want = d.half_backlash_m + d.static_force_n / k0;

@@ -35,6 +35,9 @@ use crate::schema::MAX_ADVANCE_STEPS;
 use crate::sim::DIVERGENCE_LIMIT_M;
 use crate::stiffness::MeshStiffness;
 
+mod pair;
+pub use pair::Kernel;
+
 /// A boundary law compiled.
 #[derive(Debug, Clone, PartialEq)]
 enum Applied {
@@ -165,6 +168,8 @@ pub struct TrainModel {
     /// train small enough for a map to be cheaper than six stages (the RK5 step may then use
     /// the cached affine maps).
     affine: bool,
+    /// The paper's pair this train is, compiled, if it is one (the pair kernel, `pair.rs`).
+    pair: Option<Arc<crate::model::Model>>,
 }
 
 impl TrainModel {
@@ -254,6 +259,7 @@ impl TrainModel {
             && map_work <= MAP_WORK_RATIO * stage_work;
         Ok(TrainModel {
             affine,
+            pair: pair::pair_model(cfg),
             ratio: t.ratios()?,
             cfg: cfg.clone(),
             n,
@@ -435,6 +441,11 @@ pub struct TrainState {
     pub mesh_cycles: Vec<i64>,
     /// Energy ledger.
     pub ledger: Ledger,
+    /// The pair's own coordinates when the train runs on the pair kernel
+    /// ([`TrainSim::kernel`]): a restored state whose angles and rates they map to exactly
+    /// continues from them bit for bit; otherwise they are ignored (and may be left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair: Option<crate::sim::State>,
 }
 
 /// What one mesh shows now.
@@ -483,6 +494,8 @@ pub struct TrainSim {
     /// [`TrainSim::set_input_motion`]): steps then take RK5's six stages, since cached maps
     /// would be rebuilt at every change.
     driven: bool,
+    /// The pair kernel's simulation, when the train is the paper's pair (`pair.rs`).
+    pair: Option<Box<crate::Simulation>>,
 }
 
 /// The right-hand side over one step.
@@ -567,15 +580,29 @@ impl DynSystem for Rhs<'_> {
 
 impl TrainSim {
     /// A simulation of `cfg` at rest in static equilibrium under its torques at time 0, at zero
-    /// speed and every mesh at phase 0.
+    /// speed and every mesh at phase 0. A train that is the paper's pair
+    /// ([`TrainModel::as_pair`]) runs on the pair's solvers ([`Kernel::Pair`]), whose static
+    /// equilibrium has the rigid coordinate at 0; any other on the generic kernel, from the
+    /// least-squares deviations.
     pub fn new(cfg: &TrainConfig) -> Result<TrainSim, ConfigError> {
         Ok(Self::from_model(Arc::new(TrainModel::new(cfg)?)))
     }
 
-    /// A simulation of an already compiled model.
+    /// A simulation of an already compiled model (its kernel chosen as [`TrainSim::new`]
+    /// says).
     pub fn from_model(model: Arc<TrainModel>) -> TrainSim {
+        if model.pair.is_none() {
+            return TrainSim::generic(model);
+        }
+        let mut sim = TrainSim::build(model);
+        sim.start_pair();
+        sim
+    }
+
+    /// A simulation of `model` with every deviation zero, on the generic kernel.
+    fn build(model: Arc<TrainModel>) -> TrainSim {
         let (n, nm) = (model.n, model.meshes.len());
-        let mut sim = TrainSim {
+        TrainSim {
             state: TrainState {
                 time_s: 0.0,
                 angle_rad: vec![0.0; n],
@@ -584,7 +611,9 @@ impl TrainSim {
                 mesh_cycles: vec![0; nm],
                 nominal_angle_rad: 0.0,
                 ledger: Ledger::default(),
+                pair: None,
             },
+            pair: None,
             driven: false,
             speed: 0.0,
             fm: vec![0.0; nm],
@@ -600,9 +629,7 @@ impl TrainSim {
             six_stage_steps: 0,
             exact: Box::default(),
             model,
-        };
-        sim.state.angle_rad = sim.static_equilibrium();
-        sim
+        }
     }
 
     /// Deviations in static equilibrium at time 0 and rest: the linear problem of every mesh
@@ -700,6 +727,8 @@ impl TrainSim {
     /// RK5's six stages with the two energy integrals (no cached affine maps): slower, the
     /// same motion to round-off.
     pub fn track_energy(&mut self) {
+        // The pair's solvers keep no ledger: the generic kernel takes over from here.
+        self.leave_pair();
         self.track_energy = true;
         self.state.ledger = Ledger::default();
     }
@@ -746,6 +775,7 @@ impl TrainSim {
             self.fm[g] = m.mesh_frequency_hz(g, speed);
         }
         self.state.ledger.speed_change_work_j += self.kinetic_energy_j() - before;
+        self.pair_set_speed(speed);
         Ok(())
     }
 
@@ -784,6 +814,17 @@ impl TrainSim {
 
     /// What mesh `g` shows now.
     pub fn mesh(&self, g: usize) -> MeshOutputs {
+        if let Some(p) = self.pair_sim() {
+            let o = p.outputs();
+            return MeshOutputs {
+                dte_m: o.dte_m,
+                dte_velocity_m_s: o.dte_velocity_m_s,
+                force_n: o.mesh_force_n,
+                stiffness_n_m: o.mesh_stiffness_n_m,
+                contact: o.contact,
+                phase: o.mesh_phase,
+            };
+        }
         let mesh = &self.model.meshes[g];
         let s = &self.state;
         let x = mesh.ra * s.angle_rad[mesh.a] - mesh.rb * s.angle_rad[mesh.b];
@@ -806,12 +847,18 @@ impl TrainSim {
     /// Stiffness of mesh `g` now, N/m.
     #[inline]
     pub fn mesh_stiffness_n_m(&self, g: usize) -> f64 {
+        if let Some(p) = self.pair_sim() {
+            return p.mesh_stiffness();
+        }
         self.model.meshes[g].stiffness.at(self.state.mesh_phase[g])
     }
 
     /// DTE of mesh `g` now, m.
     #[inline]
     pub fn dte_m(&self, g: usize) -> f64 {
+        if let Some(p) = self.pair_sim() {
+            return p.state().dte_m;
+        }
         let mesh = &self.model.meshes[g];
         let th = &self.state.angle_rad;
         mesh.ra * th[mesh.a] - mesh.rb * th[mesh.b]
@@ -935,11 +982,16 @@ impl TrainSim {
             }
         };
         if law != Some(&next) {
+            if slope != 0.0 {
+                // The pair's torques hold between calls: the generic kernel takes over.
+                self.leave_pair();
+            }
             // Copy on write: a model shared with other simulations stays as it is.
             Arc::make_mut(&mut self.model).applied[i] = next;
             self.cache = Default::default();
             self.exact.forget();
             self.driven = true;
+            self.pair_set_torques();
         }
         Ok(())
     }
@@ -1008,6 +1060,9 @@ impl TrainSim {
     /// Returns false, changing nothing, when a body is at prescribed speed or the input's
     /// speed is out of range.
     pub fn recentre(&mut self) -> bool {
+        if let Some(done) = self.pair_recentre() {
+            return done;
+        }
         let m = Arc::clone(&self.model);
         if m.inv_j.contains(&0.0) {
             return false;
@@ -1074,6 +1129,9 @@ impl TrainSim {
             .any(|i| m.inv_j[i] == 0.0 && (state.angle_rad[i] != 0.0 || state.rate_rad_s[i] != 0.0))
         {
             return Err(bad("a body at prescribed speed has a deviation".into()));
+        }
+        if self.pair.is_some() {
+            return self.pair_set_state(state);
         }
         let old = std::mem::replace(&mut self.state, state);
         if let Err(e) = self.check() {
@@ -1305,6 +1363,9 @@ impl TrainSim {
 
     /// Advances by one solver step.
     pub fn step(&mut self) -> Result<(), SimError> {
+        if let Some(done) = self.pair_steps(1) {
+            return done;
+        }
         self.step_by(self.step_s())
     }
 
@@ -1313,6 +1374,9 @@ impl TrainSim {
     /// [`MAX_ADVANCE_STEPS`] steps per call; a refused call changes nothing.
     pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
         self.check_advance(dt)?;
+        if let Some(done) = self.pair_advance(dt) {
+            return done;
+        }
         let h = self.step_s();
         let (whole, rest) = crate::sim::split_interval(dt, h);
         for _ in 0..whole {
@@ -1446,6 +1510,9 @@ impl TrainSim {
             });
         }
         self.check_work(n as f64, "steps", n as f64)?;
+        if let Some(done) = self.pair_steps(n) {
+            return done;
+        }
         for _ in 0..n {
             self.step()?;
         }

@@ -111,6 +111,10 @@ pub fn sweep_with_spectra<E: From<SimError>>(
     mut on_point: impl FnMut(TrainPoint) -> Result<(), E>,
 ) -> Result<(), E> {
     check_step_for_speed(sim, grid.max_rpm()).map_err(SimError::from)?;
+    // The pair kernel sweeps as the pair does, bit for bit and on as many threads.
+    if let Some(done) = sim.pair_sweep(grid, direction, axis, &mut on_point) {
+        return done;
+    }
     let cfg = sim.model().config().sweep.clone();
     let (nm, ns) = (sim.model().meshes(), sim.model().shafts());
     let mut spectrum = SpectrumWorkspace::default();
