@@ -168,6 +168,7 @@ impl Model {
     }
 
     /// Gear angles (theta1, theta2) from the modal coordinates (x, q).
+    #[inline]
     pub fn thetas(&self, x: f64, q: f64) -> (f64, f64) {
         let det = self.r1 * self.j2 / self.r2 + self.r2 * self.j1 / self.r1;
         (

@@ -6,7 +6,6 @@
 
 use crate::scenario::{Case, Verdict};
 use crate::train::{Law, TrainSim};
-use crate::Simulation;
 
 /// A case's run: the recorded signals and the verdicts.
 #[derive(Debug, Clone, PartialEq)]
@@ -111,115 +110,97 @@ pub trait Target {
     fn teeth(&self) -> f64;
 }
 
-/// The core's pair, as GearPair.fmu names its variables.
-struct PairTarget {
-    sim: Simulation,
-    /// Inputs in force: speed, input torque, load torque.
-    inputs: [f64; 3],
-    driven: Vec<usize>,
-    signals: Vec<String>,
-    per: u64,
-    teeth: f64,
-}
-
-fn pair_input(name: &str) -> Option<usize> {
-    ["input_speed", "input_torque", "load_torque"]
-        .iter()
-        .position(|n| *n == name)
-}
-
-impl Target for PairTarget {
-    fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
-        self.driven = inputs
-            .iter()
-            .map(|n| {
-                pair_input(n).ok_or_else(|| TargetError::Unknown {
-                    name: n.clone(),
-                    as_input: true,
-                })
-            })
-            .collect::<Result<_, _>>()?;
-        self.signals = signals.to_vec();
-        Ok(())
-    }
-    fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
-        let mut x = self.inputs;
-        for (&k, &v) in self.driven.iter().zip(values) {
-            x[k] = v;
-        }
-        self.sim
-            .set_speed_rad_s(x[0])
-            .and_then(|()| self.sim.set_torques(x[1], x[2]))
-            .map_err(|e| TargetError::Sim(e).at(t))?;
-        self.inputs = x;
-        Ok(())
-    }
-    fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
-        let o = self.sim.outputs();
-        for (v, name) in out.iter_mut().zip(&self.signals) {
-            *v = match name.as_str() {
-                "dte" => o.dte_m,
-                "dte_velocity" => o.dte_velocity_m_s,
-                "mesh_force" => o.mesh_force_n,
-                "mesh_stiffness" => o.mesh_stiffness_n_m,
-                "contact_state" => o.contact.code() as f64,
-                "mesh_phase" => o.mesh_phase,
-                n => pair_input(n).map_or(f64::NAN, |k| self.inputs[k]),
-            };
-        }
-        Ok(())
-    }
-    fn advance(&mut self, _t: f64, _dt: f64) -> Result<(), TargetError> {
-        Ok(self.sim.advance_steps(self.per)?)
-    }
-    fn has(&self, name: &str) -> bool {
-        name == "input_speed"
-    }
-    fn teeth(&self) -> f64 {
-        self.teeth
-    }
-}
-
-/// What a train signal reads.
+/// What a signal of the core's target reads (or an input sets).
 #[derive(Debug, Clone, Copy)]
-enum TrainSignal {
+enum CoreSignal {
     Speed,
     BodyTorque(usize),
+    /// The pair's load torque To: the gear's torque with its sign turned (the load acts
+    /// against the rotation).
+    LoadTorque,
+    /// Mesh `g`'s field `f` of [`super::MESH_SIGNALS`].
     Mesh(usize, usize),
+    Phase(usize),
     Shaft(usize),
     Angle(usize),
     BodySpeed(usize),
 }
 
-/// The core's train, as GearTrain.fmu names its variables (and drives its model: every
-/// torque input set at each input change, the speed when it changed).
-struct TrainTarget {
+/// The core's model, a train (the paper's pair is a two-body train on the pair kernel), with
+/// its names as the FMU of its kind gives them: GearPair.fmu's for the pair, GearTrain.fmu's
+/// for a train. Every torque input is set at each input change, the speed when it changed.
+struct CoreTarget {
     sim: TrainSim,
+    /// GearPair.fmu's names (`dte`, `input_torque`, `load_torque`, ...) rather than the
+    /// train's (`<mesh>.dte`, `<body>.torque`, ...).
+    pair_names: bool,
     /// Inputs in force: the input speed, then every body's constant torque (NaN for a body
     /// without a torque law).
     speed: f64,
     torques: Vec<f64>,
-    driven: Vec<TrainSignal>,
-    signals: Vec<TrainSignal>,
+    driven: Vec<CoreSignal>,
+    signals: Vec<CoreSignal>,
     teeth: f64,
+    /// Whether the torques have been set once.
+    applied: bool,
+    /// The last interval advanced and its number of solver steps.
+    per: (f64, u64),
 }
 
-impl TrainTarget {
-    fn resolve(&self, name: &str) -> Option<TrainSignal> {
-        use crate::train::identifier as id;
-        let t = &self.sim.model().config().train;
-        if name == "input_speed" {
-            return Some(TrainSignal::Speed);
+impl CoreTarget {
+    fn new(sim: TrainSim, pair_names: bool) -> CoreTarget {
+        let tr = &sim.model().config().train;
+        let torques = tr
+            .body
+            .iter()
+            .map(|b| match &b.boundary {
+                Some(bc) if bc.law == Law::Torque => bc.torque_n_m.unwrap_or(0.0),
+                _ => f64::NAN,
+            })
+            .collect();
+        let teeth = tr
+            .mesh
+            .first()
+            .map_or(f64::NAN, |m| m.gear.teeth_pinion as f64);
+        CoreTarget {
+            sim,
+            pair_names,
+            speed: 0.0,
+            torques,
+            driven: Vec::new(),
+            signals: Vec::new(),
+            teeth,
+            applied: false,
+            per: (f64::NAN, 0),
         }
+    }
+
+    fn resolve(&self, name: &str) -> Option<CoreSignal> {
+        use crate::train::identifier as id;
+        if name == "input_speed" {
+            return Some(CoreSignal::Speed);
+        }
+        if self.pair_names {
+            return match name {
+                "input_torque" => Some(CoreSignal::BodyTorque(0)),
+                "load_torque" => Some(CoreSignal::LoadTorque),
+                "mesh_phase" => Some(CoreSignal::Phase(0)),
+                _ => super::MESH_SIGNALS
+                    .iter()
+                    .position(|f| *f == name)
+                    .map(|f| CoreSignal::Mesh(0, f)),
+            };
+        }
+        let t = &self.sim.model().config().train;
         let (head, field) = name.rsplit_once('.')?;
         for (i, b) in t.body.iter().enumerate() {
             if id(&b.name) == head {
                 match field {
                     "torque" if !self.torques[i].is_nan() => {
-                        return Some(TrainSignal::BodyTorque(i))
+                        return Some(CoreSignal::BodyTorque(i))
                     }
-                    "angle" => return Some(TrainSignal::Angle(i)),
-                    "speed" => return Some(TrainSignal::BodySpeed(i)),
+                    "angle" => return Some(CoreSignal::Angle(i)),
+                    "speed" => return Some(CoreSignal::BodySpeed(i)),
                     _ => {}
                 }
             }
@@ -227,22 +208,26 @@ impl TrainTarget {
         for g in 0..t.mesh.len() {
             if id(&t.mesh_name(g)) == head {
                 if let Some(f) = super::MESH_SIGNALS.iter().position(|f| *f == field) {
-                    return Some(TrainSignal::Mesh(g, f));
+                    return Some(CoreSignal::Mesh(g, f));
                 }
             }
         }
         (0..t.shaft.len())
             .find(|&s| field == "torque" && id(&t.shaft_name(s)) == head)
-            .map(TrainSignal::Shaft)
+            .map(CoreSignal::Shaft)
     }
 }
 
-impl Target for TrainTarget {
+impl Target for CoreTarget {
     fn bind(&mut self, inputs: &[String], signals: &[String]) -> Result<(), TargetError> {
         let r = |n: &String, as_input: bool| {
             self.resolve(n)
                 .filter(|s| {
-                    !as_input || matches!(s, TrainSignal::Speed | TrainSignal::BodyTorque(_))
+                    !as_input
+                        || matches!(
+                            s,
+                            CoreSignal::Speed | CoreSignal::BodyTorque(_) | CoreSignal::LoadTorque
+                        )
                 })
                 .ok_or_else(|| TargetError::Unknown {
                     name: n.clone(),
@@ -261,37 +246,73 @@ impl Target for TrainTarget {
         Ok(())
     }
     fn set_inputs(&mut self, t: f64, values: &[f64]) -> Result<(), TargetError> {
-        let (mut speed, mut torques) = (self.speed, self.torques.clone());
-        for (d, &v) in self.driven.iter().zip(values) {
-            match *d {
-                TrainSignal::Speed => speed = v,
-                TrainSignal::BodyTorque(i) => torques[i] = v,
-                // bind admits only the two input kinds
-                _ => {}
-            }
-        }
+        // Validate every value, then apply: a refused one leaves every input as it was.
+        let sim = &self.sim;
         let r = (|| {
-            for (i, &x) in torques.iter().enumerate() {
-                if !x.is_nan() {
-                    self.sim.set_body_torque_n_m(i, x)?;
+            for (d, &v) in self.driven.iter().zip(values) {
+                match *d {
+                    CoreSignal::Speed => crate::sim::check_speed(v)?,
+                    CoreSignal::BodyTorque(i) => sim.check_body_torque_n_m(i, v)?,
+                    CoreSignal::LoadTorque => sim.check_body_torque_n_m(1, -v)?,
+                    // bind admits only the input kinds
+                    _ => {}
                 }
-            }
-            if speed != self.sim.speed_rad_s() {
-                self.sim.set_speed_rad_s(speed)?;
             }
             Ok::<(), crate::SimError>(())
         })();
         r.map_err(|e| TargetError::Sim(e).at(t))?;
-        (self.speed, self.torques) = (speed, torques);
+        for (d, &v) in self.driven.iter().zip(values) {
+            let (i, x) = match *d {
+                CoreSignal::Speed => {
+                    self.speed = v;
+                    continue;
+                }
+                CoreSignal::BodyTorque(i) => (i, v),
+                CoreSignal::LoadTorque => (1, -v),
+                _ => continue,
+            };
+            self.torques[i] = x;
+        }
+        if !self.applied {
+            // The first call sets every torque of the model's, as the FMU's first step does.
+            for (i, &x) in self.torques.iter().enumerate() {
+                if !x.is_nan() {
+                    self.sim.set_body_torque_n_m(i, x)?;
+                }
+            }
+            self.applied = true;
+        } else {
+            for d in &self.driven {
+                if let CoreSignal::BodyTorque(i) = *d {
+                    self.sim.set_body_torque_n_m(i, self.torques[i])?;
+                } else if let CoreSignal::LoadTorque = *d {
+                    self.sim.set_body_torque_n_m(1, self.torques[1])?;
+                }
+            }
+        }
+        if self.speed != self.sim.speed_rad_s() {
+            self.sim.set_speed_rad_s(self.speed)?;
+        }
         Ok(())
     }
     fn read(&mut self, out: &mut [f64]) -> Result<(), TargetError> {
+        // Each mesh's outputs once per read.
+        let mut now: Option<(usize, crate::train::sim::MeshOutputs)> = None;
+        let mut mesh = |g: usize| match now {
+            Some((h, m)) if h == g => m,
+            _ => {
+                let m = self.sim.mesh(g);
+                now = Some((g, m));
+                m
+            }
+        };
         for (v, s) in out.iter_mut().zip(&self.signals) {
             *v = match *s {
-                TrainSignal::Speed => self.speed,
-                TrainSignal::BodyTorque(i) => self.torques[i],
-                TrainSignal::Mesh(g, f) => {
-                    let m = self.sim.mesh(g);
+                CoreSignal::Speed => self.speed,
+                CoreSignal::BodyTorque(i) => self.torques[i],
+                CoreSignal::LoadTorque => -self.torques[1],
+                CoreSignal::Mesh(g, f) => {
+                    let m = mesh(g);
                     [
                         m.dte_m,
                         m.dte_velocity_m_s,
@@ -300,15 +321,20 @@ impl Target for TrainTarget {
                         m.contact.code() as f64,
                     ][f]
                 }
-                TrainSignal::Shaft(k) => self.sim.shaft_torque_n_m(k),
-                TrainSignal::Angle(i) => self.sim.body_angle_rad(i),
-                TrainSignal::BodySpeed(i) => self.sim.body_speed_rad_s(i),
+                CoreSignal::Phase(g) => mesh(g).phase,
+                CoreSignal::Shaft(k) => self.sim.shaft_torque_n_m(k),
+                CoreSignal::Angle(i) => self.sim.body_angle_rad(i),
+                CoreSignal::BodySpeed(i) => self.sim.body_speed_rad_s(i),
             };
         }
         Ok(())
     }
     fn advance(&mut self, _t: f64, dt: f64) -> Result<(), TargetError> {
-        Ok(self.sim.advance(dt)?)
+        // `dt` is a whole number of solver steps (the case's `step_s`, the same every call).
+        if dt != self.per.0 {
+            self.per = (dt, (dt / self.sim.step_s()).round().max(1.0) as u64);
+        }
+        Ok(self.sim.advance_steps(self.per.1)?)
     }
     fn has(&self, name: &str) -> bool {
         name == "input_speed"
@@ -318,52 +344,18 @@ impl Target for TrainTarget {
     }
 }
 
-/// Runs `case` on the core (its train when it has one, the pair otherwise) and judges its
-/// assertions. A run that diverges or meets a refused input stops there; its error is
-/// reported and the assertions judge what was recorded.
+/// Runs `case` on the core (its train when it has one, the paper's pair as a two-body train
+/// otherwise) and judges its assertions. A run that diverges or meets a refused input stops
+/// there; its error is reported and the assertions judge what was recorded.
 pub fn run(case: &Case) -> CaseRun {
-    let target: Result<Box<dyn Target>, String> = match &case.train {
-        Some(t) => TrainSim::new(t).map_err(|e| e.to_string()).map(|sim| {
-            let tr = &t.train;
-            let torques = tr
-                .body
-                .iter()
-                .map(|b| match &b.boundary {
-                    Some(bc) if bc.law == Law::Torque => bc.torque_n_m.unwrap_or(0.0),
-                    _ => f64::NAN,
-                })
-                .collect();
-            let teeth = tr
-                .mesh
-                .first()
-                .map_or(f64::NAN, |m| m.gear.teeth_pinion as f64);
-            Box::new(TrainTarget {
-                sim,
-                speed: 0.0,
-                torques,
-                driven: Vec::new(),
-                signals: Vec::new(),
-                teeth,
-            }) as Box<dyn Target>
-        }),
-        None => Simulation::new(&case.config)
-            .map_err(|e| e.to_string())
-            .map(|sim| {
-                let per = (case.step_s / sim.step_s()).round().max(1.0) as u64;
-                let cfg = &case.config;
-                Box::new(PairTarget {
-                    sim,
-                    inputs: [0.0, cfg.load.input_torque_n_m, cfg.load_torque_n_m()],
-                    driven: Vec::new(),
-                    signals: Vec::new(),
-                    per,
-                    teeth: cfg.gear.teeth_pinion as f64,
-                }) as Box<dyn Target>
-            }),
+    let target = match &case.train {
+        Some(t) => TrainSim::new(t).map(|sim| CoreTarget::new(sim, false)),
+        None => crate::train::TrainModel::from_pair(&case.config)
+            .map(|m| CoreTarget::new(TrainSim::from_model(std::sync::Arc::new(m)), true)),
     };
     match target {
-        Ok(mut t) => run_on(case, t.as_mut()),
-        Err(e) => failed(case, e),
+        Ok(mut t) => run_on(case, &mut t),
+        Err(e) => failed(case, e.to_string()),
     }
 }
 

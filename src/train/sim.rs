@@ -176,6 +176,22 @@ impl TrainModel {
     /// Validates `cfg` and compiles it.
     pub fn new(cfg: &TrainConfig) -> Result<TrainModel, ConfigError> {
         cfg.validate()?;
+        Self::compile(cfg)
+    }
+
+    /// The paper's pair `cfg` as a train ([`TrainConfig::from_pair`]), validated by the pair's
+    /// own rules ([`Config::validate`](crate::Config::validate), so that it takes exactly the
+    /// configurations the pair takes and names their fields as the pair does) and compiled for
+    /// the pair kernel: a simulation of it steps the pair's solvers ([`Kernel::Pair`]).
+    pub fn from_pair(cfg: &crate::Config) -> Result<TrainModel, ConfigError> {
+        let pair = Arc::new(crate::model::Model::new(cfg)?);
+        let mut model = Self::compile(&TrainConfig::from_pair(cfg))?;
+        model.pair = Some(pair);
+        Ok(model)
+    }
+
+    /// Compiles a validated train.
+    fn compile(cfg: &TrainConfig) -> Result<TrainModel, ConfigError> {
         let t = &cfg.train;
         let n = t.body.len();
         let inertia: Vec<f64> = t.body.iter().map(|b| b.inertia_kg_m2).collect();
@@ -768,6 +784,12 @@ impl TrainSim {
     /// do not jump.
     pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
         crate::sim::check_speed(speed)?;
+        if self.pair.is_some() {
+            // No ledger is kept on the pair kernel.
+            self.speed = speed;
+            self.pair_set_speed(speed);
+            return Ok(());
+        }
         let before = self.kinetic_energy_j();
         self.speed = speed;
         let m = &self.model;
@@ -934,6 +956,40 @@ impl TrainSim {
         torque: f64,
         slope: f64,
     ) -> Result<(), SimError> {
+        self.check_body_torque_ramp(i, torque, slope)?;
+        let law = self.model.applied.get(i);
+        let next = if slope == 0.0 {
+            Applied::Torque(torque)
+        } else {
+            Applied::Ramp {
+                t0: self.state.time_s,
+                x0: torque,
+                slope,
+            }
+        };
+        if law != Some(&next) {
+            if slope != 0.0 {
+                // The pair's torques hold between calls: the generic kernel takes over.
+                self.leave_pair();
+            }
+            // Copy on write: a model shared with other simulations stays as it is.
+            Arc::make_mut(&mut self.model).applied[i] = next;
+            self.cache = Default::default();
+            self.exact.forget();
+            self.driven = true;
+            self.pair_set_torques();
+        }
+        Ok(())
+    }
+
+    /// Whether [`TrainSim::set_body_torque_n_m`] takes `torque` for body `i` (so that a caller
+    /// setting several inputs can check them all before it changes any).
+    pub fn check_body_torque_n_m(&self, i: usize, torque: f64) -> Result<(), SimError> {
+        self.check_body_torque_ramp(i, torque, 0.0)
+    }
+
+    /// Whether [`TrainSim::set_body_torque_ramp`] takes its arguments.
+    fn check_body_torque_ramp(&self, i: usize, torque: f64, slope: f64) -> Result<(), SimError> {
         let max = crate::schema::MAX_TORQUE_N_M;
         let law = self.model.applied.get(i);
         let bad = |value: f64, reason: String| SimError::BadInput {
@@ -971,27 +1027,6 @@ impl TrainSim {
                 slope,
                 "a torque that changes within a step needs solver.method rk5 or reference".into(),
             ));
-        }
-        let next = if slope == 0.0 {
-            Applied::Torque(torque)
-        } else {
-            Applied::Ramp {
-                t0: self.state.time_s,
-                x0: torque,
-                slope,
-            }
-        };
-        if law != Some(&next) {
-            if slope != 0.0 {
-                // The pair's torques hold between calls: the generic kernel takes over.
-                self.leave_pair();
-            }
-            // Copy on write: a model shared with other simulations stays as it is.
-            Arc::make_mut(&mut self.model).applied[i] = next;
-            self.cache = Default::default();
-            self.exact.forget();
-            self.driven = true;
-            self.pair_set_torques();
         }
         Ok(())
     }

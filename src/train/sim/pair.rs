@@ -145,14 +145,21 @@ impl TrainSim {
         let Some(p) = &self.pair else { return };
         let st = *p.state();
         let m = p.model();
-        let (t1, t2) = m.thetas(st.dte_m, st.rigid_kg_m);
-        let (w1, w2) = m.thetas(st.dte_velocity_m_s, st.rigid_rate_kg_m_s);
+        let ([t1, t2], [w1, w2]) = (
+            m.thetas(st.dte_m, st.rigid_kg_m).into(),
+            m.thetas(st.dte_velocity_m_s, st.rigid_rate_kg_m_s).into(),
+        );
         let s = &mut self.state;
         s.time_s = st.time_s;
-        s.angle_rad.copy_from_slice(&[t1, t2]);
-        s.rate_rad_s.copy_from_slice(&[w1, w2]);
-        s.mesh_phase[0] = st.mesh_phase;
-        s.mesh_cycles[0] = st.mesh_cycles;
+        if let ([a1, a2], [r1, r2], [p], [c]) = (
+            &mut s.angle_rad[..],
+            &mut s.rate_rad_s[..],
+            &mut s.mesh_phase[..],
+            &mut s.mesh_cycles[..],
+        ) {
+            (*a1, *a2, *r1, *r2) = (t1, t2, w1, w2);
+            (*p, *c) = (st.mesh_phase, st.mesh_cycles);
+        }
         s.pair = Some(st);
     }
 
