@@ -740,8 +740,11 @@ impl Saved {
             let (sim_t, beyond) = match st {
                 PlantState::Pair { state, .. } => (
                     state.time_s,
-                    [(state.dte_m, 1.0), (state.dte_velocity_m_s, 1e4)]
-                        .into_iter()
+                    state
+                        .pair
+                        .iter()
+                        .flat_map(|p| [(p.dte_m, 1.0), (p.dte_velocity_m_s, 1e4)])
+                        .chain(state.rate_rad_s.iter().map(|x| (*x, MAX_STATE_RATE_RAD_S)))
                         .find(|(x, lim)| x.abs() > *lim),
                 ),
                 PlantState::Stage { state, .. } | PlantState::Train { state, .. } => (
@@ -930,7 +933,7 @@ mod tests {
         let json = |s: &Saved| serde_json::to_value(s).unwrap();
         let mut cases = Vec::new();
         let mut v = json(&good);
-        v["sim"]["Pair"]["state"]["mesh_phase"] = serde_json::json!(7.5);
+        v["sim"]["Pair"]["state"]["mesh_phase"] = serde_json::json!([7.5]);
         v["time"] = serde_json::json!(123.0);
         v["params"]["cfg"]["mesh"]["contact_ratio"] = serde_json::json!(1.2);
         cases.push(v);
@@ -954,7 +957,14 @@ mod tests {
         v["time"] = serde_json::json!(0.5);
         cases.push(v);
         let mut v = json(&good);
-        v["sim"]["Pair"]["state"]["dte_velocity_m_s"] = serde_json::json!(1e300);
+        v["sim"]["Pair"]["state"]["pair"]["dte_velocity_m_s"] = serde_json::json!(1e300);
+        cases.push(v);
+        let mut v = json(&good);
+        v["sim"]["Pair"]["state"]["rate_rad_s"][1] = serde_json::json!(1e300);
+        cases.push(v);
+        // Sizes that are not the pair's.
+        let mut v = json(&good);
+        v["sim"]["Pair"]["state"]["angle_rad"] = serde_json::json!([0.0]);
         cases.push(v);
         for v in cases {
             let saved: Saved = serde_json::from_value(v.clone()).unwrap();

@@ -1,5 +1,6 @@
 //! What an instance simulates, by coupling mode: the pair itself (`prescribed-speed`, the
-//! core's [`Simulation`]) or the stage's train (`flange`, `torque-driven`, the core's
+//! core's two-body train of the pair, [`gearphase::train::TrainModel::from_pair`], which steps
+//! the pair's own solvers) or the stage's train (`flange`, `torque-driven`, the core's
 //! [`TrainSim`] of [`gearphase::train::coupling::Coupling::stage`]). One interface for inputs, steps, outputs and saved
 //! states, so the instance's state machine does not care which.
 
@@ -10,7 +11,7 @@ use crate::vars::{Params, Role};
 use gearphase::train::coupling::{CouplingMode, Extrapolation, StageBodies};
 use gearphase::train::sim::TrainState;
 use gearphase::train::TrainSim;
-use gearphase::{ConfigError, SimError, Simulation, State};
+use gearphase::{ConfigError, SimError};
 
 /// The inputs, by value reference order: input_speed, input_torque, load_torque, input_angle.
 pub type Inputs = [f64; 4];
@@ -65,8 +66,8 @@ pub enum Plant {
     /// The paper's pair at prescribed speed, with the rigid rotation's angle (the pinion's,
     /// rad) integrated from the speed.
     Pair {
-        /// The pair.
-        sim: Simulation,
+        /// The pair, a two-body train on the pair kernel.
+        sim: Box<TrainSim>,
         /// The pinion's rigid-rotation angle, rad.
         rigid_angle: f64,
     },
@@ -96,8 +97,8 @@ pub enum Plant {
 pub enum PlantState {
     /// The pair's state and rigid angle.
     Pair {
-        /// The pair's state.
-        state: State,
+        /// The pair's state (its train's, carrying the pair's own coordinates).
+        state: TrainState,
         /// The pinion's rigid-rotation angle, rad.
         rigid_angle: f64,
     },
@@ -119,6 +120,17 @@ pub enum PlantState {
         /// The last step's time and body torque inputs.
         last: Option<(f64, Vec<f64>)>,
     },
+}
+
+/// Sets the pair's speed and torques (the pinion's the input torque, the gear's the load
+/// against it), all checked before any is set.
+fn set_pair_inputs(sim: &mut TrainSim, inputs: Inputs) -> Result<(), SimError> {
+    gearphase::sim::check_speed(inputs[0])?;
+    sim.check_body_torque_n_m(0, inputs[1])?;
+    sim.check_body_torque_n_m(1, -inputs[2])?;
+    sim.set_speed_rad_s(inputs[0])?;
+    sim.set_body_torque_n_m(0, inputs[1])?;
+    sim.set_body_torque_n_m(1, -inputs[2])
 }
 
 /// A simulation of train `t` in static equilibrium turning rigidly at `inputs[0]`, its input
@@ -216,10 +228,10 @@ impl Plant {
         let stage = params.coupling.stage(&cfg).map_err(PlantError::Params)?;
         match stage {
             None => {
-                let mut sim = Simulation::new(&cfg).map_err(PlantError::Params)?;
-                sim.set_speed_rad_s(inputs[0])
-                    .and_then(|()| sim.set_torques(inputs[1], inputs[2]))
-                    .map_err(PlantError::Input)?;
+                let model =
+                    gearphase::train::TrainModel::from_pair(&cfg).map_err(PlantError::Params)?;
+                let mut sim = Box::new(TrainSim::from_model(std::sync::Arc::new(model)));
+                set_pair_inputs(&mut sim, inputs).map_err(PlantError::Input)?;
                 Ok(Plant::Pair {
                     sim,
                     rigid_angle: inputs[3],
@@ -300,9 +312,7 @@ impl Plant {
                 };
                 return r.map_err(PlantError::Input);
             }
-            Plant::Pair { sim, .. } => sim
-                .set_speed_rad_s(inputs[0])
-                .and_then(|()| sim.set_torques(inputs[1], inputs[2])),
+            Plant::Pair { sim, .. } => set_pair_inputs(sim, inputs),
             Plant::Stage { sim, bodies, .. } => {
                 let r = match bodies.input {
                     Some(_) => Ok(()),
@@ -456,7 +466,11 @@ impl Plant {
                 _ => f64::NAN,
             },
             Plant::Pair { sim, rigid_angle } => {
-                let o = *cache.get_or_insert_with(|| sim.outputs());
+                let Some(o) = cache.or_else(|| sim.pair_outputs()) else {
+                    // Only a ledger or a torque ramp leaves the pair kernel: never here.
+                    return f64::NAN;
+                };
+                *cache = Some(o);
                 let g = &params.cfg.gear;
                 let ratio = g.base_radius_pinion_m / g.base_radius_gear_m;
                 match role {
@@ -524,7 +538,7 @@ impl Plant {
     pub fn save(&self) -> PlantState {
         match self {
             Plant::Pair { sim, rigid_angle } => PlantState::Pair {
-                state: *sim.state(),
+                state: sim.state().clone(),
                 rigid_angle: *rigid_angle,
             },
             Plant::Train { sim, last, .. } => PlantState::Train {
@@ -574,7 +588,7 @@ impl Plant {
                 if !(a.is_finite() && a.abs() <= gearphase::schema::MAX_ANGLE_RAD) {
                     return Err(PlantError::Saved("rigid angle"));
                 }
-                sim.set_state(*state).map_err(PlantError::State)?;
+                sim.set_state(state.clone()).map_err(PlantError::State)?;
                 *rigid_angle = *a;
             }
             (

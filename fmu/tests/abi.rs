@@ -192,8 +192,9 @@ const SPEED: u32 = 1;
 const DTE: u32 = 10;
 const OUTPUTS: [u32; 9] = [10, 11, 12, 13, 15, 16, 17, 18, 19];
 
-/// Stepping at 3000 rpm through the ABI gives exactly what the core simulator gives for the
-/// same intervals (the FMU adds nothing to the physics).
+/// Stepping at 3000 rpm through the ABI gives exactly what the core's pair simulator gives for
+/// the same intervals, every output bit for bit (the FMU adds nothing to the physics; it runs
+/// the pair as a two-body train on the pair kernel, which is the pair's own solver).
 #[test]
 fn steps_match_the_core_simulator() {
     let fmu = Fmu::load();
@@ -211,9 +212,18 @@ fn steps_match_the_core_simulator() {
         let (s, v) = fmu.get(c, &OUTPUTS);
         assert_eq!(s, OK);
         let o = sim.outputs();
-        assert_eq!(v[0], o.dte_m);
-        assert_eq!(v[2], o.mesh_force_n);
-        assert_eq!(v[8], o.mesh_phase);
+        let want = [
+            o.dte_m,
+            o.dte_velocity_m_s,
+            o.mesh_force_n,
+            o.mesh_stiffness_n_m,
+            o.theta1_rad,
+            o.theta2_rad,
+            o.omega1_rad_s,
+            o.omega2_rad_s,
+            o.mesh_phase,
+        ];
+        assert_eq!(v, want);
     }
     let (_, time) = fmu.get(c, &[0]);
     assert!((time[0] - 0.2).abs() < 1e-12);

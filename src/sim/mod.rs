@@ -154,8 +154,6 @@ pub const DIVERGENCE_LIMIT_M: f64 = 1.0;
 
 pub use crate::schema::{MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
 
-/// Ok for a commanded input speed every simulation takes: finite, |speed| <=
-/// [`MAX_SPEED_RAD_S`] rad/s.
 /// `dt` as whole steps of `h` and a rest: a rest within 1e-9 steps of a whole step is that
 /// step, one within 1e-9 steps of zero is nothing.
 pub(crate) fn split_interval(dt: f64, h: f64) -> (u64, f64) {
@@ -170,7 +168,10 @@ pub(crate) fn split_interval(dt: f64, h: f64) -> (u64, f64) {
     (whole as u64, rest)
 }
 
-pub(crate) fn check_speed(speed: f64) -> Result<(), SimError> {
+/// Ok for a commanded input speed every simulation takes: finite, |speed| <=
+/// [`MAX_SPEED_RAD_S`] rad/s (so that a caller setting several inputs can check them all
+/// before it sets any).
+pub fn check_speed(speed: f64) -> Result<(), SimError> {
     if speed.is_finite() && speed.abs() <= MAX_SPEED_RAD_S {
         Ok(())
     } else {

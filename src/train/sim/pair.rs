@@ -345,3 +345,29 @@ impl TrainSim {
         Ok(())
     }
 }
+
+impl TrainSim {
+    /// The pair's own outputs (its DTE, force, stiffness, gear vibration angles and rates,
+    /// phase), when this simulation runs on the pair kernel; `None` on the generic kernel.
+    pub fn pair_outputs(&self) -> Option<crate::sim::Outputs> {
+        self.pair_sim().map(Simulation::outputs)
+    }
+
+    /// Advances by `dt` as [`TrainSim::advance`] does, but on the pair kernel with the exact
+    /// solver stops at the first contact loss or impact on the way (as
+    /// [`Simulation::advance_to_event`]); returns the time advanced (`dt` when no such event
+    /// came, and always on the generic kernel and the other solvers). A refused call changes
+    /// nothing.
+    pub fn advance_to_event(&mut self, dt: f64) -> Result<f64, SimError> {
+        self.check_advance(dt)?;
+        let Some(p) = self.pair.as_deref_mut() else {
+            return self.advance(dt).map(|()| dt);
+        };
+        let r = p.advance_to_event(dt);
+        if let Ok(done) = r {
+            self.state.nominal_angle_rad += self.speed * done;
+        }
+        self.sync_pair();
+        r
+    }
+}
