@@ -6,4 +6,6 @@
 #![warn(missing_docs)]
 
 pub mod ffi;
+pub mod instance;
+pub mod refused;
 pub mod xml;
