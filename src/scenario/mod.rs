@@ -39,7 +39,7 @@ pub mod runup;
 mod validate;
 mod vocabulary;
 
-pub use reference::{parse_reference_csv, Reference, MAX_REFERENCE_BYTES};
+pub use reference::{parse_reference_csv, Reference, ReferenceCsvError, MAX_REFERENCE_BYTES};
 pub use vocabulary::{Vocabulary, INPUTS, MESH_SIGNALS, SIGNALS};
 
 pub use run::{run, run_on, CaseRun, Target, TargetError};

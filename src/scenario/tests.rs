@@ -217,12 +217,33 @@ fn reference_tube() {
     // Parsing: quoted header, the named column, errors with the row.
     let (tt, vv) = parse_reference_csv("\"time\",\"dte\"\n0,1\n1,2\n", "dte").unwrap();
     assert_eq!((tt, vv), (vec![0.0, 1.0], vec![1.0, 2.0]));
-    assert!(parse_reference_csv("time,dte\n0,1\n1,x\n", "dte")
-        .unwrap_err()
-        .contains("row 3"));
+    assert_eq!(
+        parse_reference_csv("time,dte\n0,1\n\n1,x\n", "dte"),
+        Err(ReferenceCsvError::NotANumber { line: 4, column: 2 })
+    );
     assert!(parse_reference_csv("time,dte\n0,1\n1,2\n", "force")
         .unwrap_err()
+        .to_string()
         .contains("no column"));
+    // Quoted cells may hold the separator; the other columns need not be numbers; lines may be
+    // ragged where the two columns are there.
+    let (tt, vv) = parse_reference_csv(
+        "time,\"a, b\",dte\n0,\"x, y\",1\n 1 , z , 2 ,extra\n",
+        "dte",
+    )
+    .unwrap();
+    assert_eq!((tt, vv), (vec![0.0, 1.0], vec![1.0, 2.0]));
+    for (text, want) in [
+        ("", "empty"),
+        ("time,dte\n0,1\n", "two data lines"),
+        ("time,dte\n1,1\n0,2\n", "line 3: time 0 goes back"),
+        ("time,dte\n0,1\n1,inf\n", "line 3: column 2"),
+        ("time,dte\n0,1\n1\n", "line 3: column 2"),
+        ("time,dte\n0,\"1\n", "line"),
+    ] {
+        let e = parse_reference_csv(text, "dte").unwrap_err().to_string();
+        assert!(e.contains(want), "{text:?}: {e}");
+    }
 }
 
 /// A train of one pair is the pair: `examples/trains/paper-pair.toml` as a scenario's model
