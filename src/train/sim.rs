@@ -285,7 +285,7 @@ impl TrainSim {
 
     /// What mesh `g` shows now.
     pub fn mesh(&self, g: usize) -> MeshOutputs {
-        if let Some(p) = self.pair_sim() {
+        if let Some(p) = self.pair_sim().filter(|_| g == 0) {
             let o = p.outputs();
             return MeshOutputs {
                 dte_m: o.dte_m,
@@ -318,7 +318,7 @@ impl TrainSim {
     /// Stiffness of mesh `g` now, N/m.
     #[inline]
     pub fn mesh_stiffness_n_m(&self, g: usize) -> f64 {
-        if let Some(p) = self.pair_sim() {
+        if let Some(p) = self.pair_sim().filter(|_| g == 0) {
             return p.mesh_stiffness();
         }
         self.model.meshes[g].stiffness.at(self.state.mesh_phase[g])
@@ -327,7 +327,7 @@ impl TrainSim {
     /// DTE of mesh `g` now, m.
     #[inline]
     pub fn dte_m(&self, g: usize) -> f64 {
-        if let Some(p) = self.pair_sim() {
+        if let Some(p) = self.pair_sim().filter(|_| g == 0) {
             return p.state().dte_m;
         }
         let mesh = &self.model.meshes[g];

@@ -268,7 +268,14 @@ impl TrainSim {
         if self.pair.is_some() {
             return self.pair_set_state(state);
         }
-        let old = std::mem::replace(&mut self.state, state);
+        // The generic kernel has no pair coordinates to keep.
+        let old = std::mem::replace(
+            &mut self.state,
+            TrainState {
+                pair: None,
+                ..state
+            },
+        );
         if let Err(e) = self.check() {
             self.state = old;
             return Err(bad(format!("the state is out of range: {e}")));
