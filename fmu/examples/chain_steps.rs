@@ -17,21 +17,26 @@ fn stats(x: &[f64]) -> (f64, f64) {
 }
 
 /// Worst relative AC RMS and mean differences over both meshes, or the divergence message.
-fn error(train: &TrainConfig, rpm: f64, h: f64, how: Extrapolation) -> Result<(f64, f64), String> {
-    let mut stages = chain_stages(train).map_err(|e| e.to_string())?;
+fn error(
+    train: &TrainConfig,
+    rpm: f64,
+    h: f64,
+    how: Extrapolation,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let mut stages = chain_stages(train)?;
     for s in &mut stages {
         s.coupling.torque_extrapolation = how;
     }
     let w = rpm_to_rad_s(rpm);
     let mut chain = Chain::new(&stages, w, h)?;
-    let mut mono = TrainSim::new(train).map_err(|e| e.to_string())?;
-    mono.set_speed_rad_s(w).map_err(|e| e.to_string())?;
+    let mut mono = TrainSim::new(train)?;
+    mono.set_speed_rad_s(w)?;
     let n = (h / train.solver.step_s).round() as u64;
     let (settle, record) = ((0.3 / h) as usize, (0.1 / h) as usize);
     let (mut a, mut b) = ([vec![], vec![]], [vec![], vec![]]);
     for k in 0..settle + record {
         chain.step()?;
-        mono.advance_steps(n).map_err(|e| e.to_string())?;
+        mono.advance_steps(n)?;
         if k >= settle {
             for g in 0..2 {
                 a[g].push(chain.get(g, "dte")?);

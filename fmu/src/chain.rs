@@ -10,6 +10,50 @@ use gearphase::train::coupling::ChainStage;
 use crate::instance::{Instance, Status};
 use crate::vars::{Causality, Params, Role, VARIABLES};
 
+/// Why a chain could not be built or stepped: the stage and time where it happened, and the
+/// call or variable that failed with its status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainError {
+    /// The stage, from 1, when one stage failed.
+    pub stage: Option<usize>,
+    /// The communication time, s, when a step failed.
+    pub time_s: Option<f64>,
+    /// What failed and how (the call or variable and the instance's status).
+    pub what: String,
+}
+
+impl ChainError {
+    fn at_stage(mut self, k: usize) -> ChainError {
+        self.stage = Some(k + 1);
+        self
+    }
+}
+
+impl From<String> for ChainError {
+    fn from(what: String) -> ChainError {
+        ChainError {
+            stage: None,
+            time_s: None,
+            what,
+        }
+    }
+}
+
+impl std::fmt::Display for ChainError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(k) = self.stage {
+            write!(f, "stage {k}")?;
+            if let Some(t) = self.time_s {
+                write!(f, " at t = {t}")?;
+            }
+            write!(f, ": ")?;
+        }
+        write!(f, "{}", self.what)
+    }
+}
+
+impl std::error::Error for ChainError {}
+
 /// Chained stages and their communication step.
 pub struct Chain {
     stages: Vec<Instance>,
@@ -76,11 +120,11 @@ impl Chain {
     /// Initialised instances of `stages`, the head at input speed `speed` rad/s (each stage at
     /// its ratio of it, every input flange where its upstream output is), communicating every
     /// `h` s. Errors name the stage and the call that failed.
-    pub fn new(stages: &[ChainStage], speed: f64, h: f64) -> Result<Chain, String> {
+    pub fn new(stages: &[ChainStage], speed: f64, h: f64) -> Result<Chain, ChainError> {
         let mut out: Vec<Instance> = Vec::new();
         let (mut w, mut angle) = (speed, 0.0);
         for (k, st) in stages.iter().enumerate() {
-            let at = |e: String| format!("stage {}: {e}", k + 1);
+            let at = |e: String| ChainError::from(e).at_stage(k);
             let mut i = Instance::new(&format!("stage{}", k + 1), Box::new(|_, _, _| {}), false);
             check(i.setup_experiment(0.0, None), "setup").map_err(at)?;
             check(i.enter_initialization(), "initialization").map_err(at)?;
@@ -100,7 +144,7 @@ impl Chain {
         }
         for (k, i) in out.iter_mut().enumerate() {
             check(i.exit_initialization(), "exit initialization")
-                .map_err(|e| format!("stage {}: {e}", k + 1))?;
+                .map_err(|e| ChainError::from(e).at_stage(k))?;
         }
         let mut vrs = [(0, crate::vars::Kind::Real); 6];
         for (v, name) in vrs.iter_mut().zip(EXCHANGED) {
@@ -116,7 +160,7 @@ impl Chain {
 
     /// One communication step: the exchange, then every stage steps. An error names the stage
     /// (a diverged stage reports fmi2Error).
-    pub fn step(&mut self) -> Result<(), String> {
+    pub fn step(&mut self) -> Result<(), ChainError> {
         for k in 1..self.stages.len() {
             let (up, down) = self.stages.split_at_mut(k);
             let (s1, s2) = (&mut up[k - 1], &mut down[0]);
@@ -126,26 +170,29 @@ impl Chain {
             set_vr(s1, load, get_vr(s2, flange)?)?;
         }
         for (k, s) in self.stages.iter_mut().enumerate() {
-            check(s.do_step(self.time, self.h), "doStep")
-                .map_err(|e| format!("stage {} at t = {}: {e}", k + 1, self.time))?;
+            check(s.do_step(self.time, self.h), "doStep").map_err(|e| ChainError {
+                stage: Some(k + 1),
+                time_s: Some(self.time),
+                what: e,
+            })?;
         }
         self.time += self.h;
         Ok(())
     }
 
     /// Sets the head's input speed, rad/s (held from the next step on; its angle integrates it).
-    pub fn set_speed(&mut self, speed: f64) -> Result<(), String> {
-        let head = self.stages.first_mut().ok_or("no stages")?;
-        set(head, "input_speed", speed)
+    pub fn set_speed(&mut self, speed: f64) -> Result<(), ChainError> {
+        let head = self.stages.first_mut().ok_or("no stages".to_string())?;
+        Ok(set(head, "input_speed", speed)?)
     }
 
     /// Variable `name` of stage `k` (from 0).
-    pub fn get(&mut self, k: usize, name: &str) -> Result<f64, String> {
+    pub fn get(&mut self, k: usize, name: &str) -> Result<f64, ChainError> {
         let i = self
             .stages
             .get_mut(k)
             .ok_or_else(|| format!("no stage {}", k + 1))?;
-        get(i, name)
+        get(i, name).map_err(|e| ChainError::from(e).at_stage(k))
     }
 
     /// Communication time now, s.

@@ -144,7 +144,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let resources = unsafe { string(resource_location) };
         let spec = match resources.as_deref().map(crate::spec::Spec::from_resources) {
             Some(Ok(spec)) => spec,
-            Some(Err(e)) if !e.is_empty() => {
+            Some(Err(e)) if e != crate::spec::SpecError::NoTrain => {
                 let m = format!("fmi2Instantiate: {e}");
                 instance.log(Status::Error, "logStatusError", &m);
                 return std::ptr::null_mut();

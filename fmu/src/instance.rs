@@ -386,7 +386,7 @@ impl Instance {
                 _ => {}
             }
             let checked = match var.role {
-                Role::Param(p) => Params::check(p, &var.name, *x),
+                Role::Param(p) => Params::check(p, &var.name, *x).map_err(|e| e.to_string()),
                 _ => {
                     let lo = var.min.unwrap_or(f64::NEG_INFINITY);
                     let hi = var.max.unwrap_or(f64::INFINITY);
@@ -651,6 +651,46 @@ impl Instance {
     }
 }
 
+/// Why a serialized FMU state was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SavedError {
+    /// Not this FMU's state format (the magic bytes).
+    BadMagic,
+    /// Another version of the format.
+    Version(u32),
+    /// Too short to hold its checksum.
+    NoChecksum,
+    /// The contents do not match their checksum.
+    Checksum,
+    /// The contents are not a state (the JSON reader's reason).
+    Json(String),
+    /// A part of the state does not fit this FMU or is out of range (which, and why).
+    Invalid(String),
+}
+
+impl std::fmt::Display for SavedError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SavedError::BadMagic => write!(f, "not a GearPair FMU state (bad magic)"),
+            SavedError::Version(v) => {
+                write!(
+                    f,
+                    "FMU state format version {v}, this FMU reads {STATE_VERSION}"
+                )
+            }
+            SavedError::NoChecksum => write!(f, "corrupt FMU state: no checksum"),
+            SavedError::Checksum => write!(
+                f,
+                "corrupt FMU state: its checksum does not match its contents"
+            ),
+            SavedError::Json(e) => write!(f, "corrupt FMU state: {e}"),
+            SavedError::Invalid(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for SavedError {}
+
 impl Saved {
     /// The serialized form: magic, version (u32 LE), CRC-32 (IEEE, u32 LE) of the JSON, JSON.
     pub fn to_bytes(&self) -> Vec<u8> {
@@ -663,31 +703,29 @@ impl Saved {
     }
 
     /// Parses and checks a serialized state of GearPair.fmu.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Saved, String> {
+    pub fn from_bytes(bytes: &[u8]) -> Result<Saved, SavedError> {
         Self::from_bytes_for(bytes, &crate::spec::PAIR)
     }
 
     /// Parses and checks a serialized state of the FMU `spec`.
-    pub fn from_bytes_for(bytes: &[u8], spec: &Spec) -> Result<Saved, String> {
+    pub fn from_bytes_for(bytes: &[u8], spec: &Spec) -> Result<Saved, SavedError> {
         if bytes.len() < 12 || &bytes[..8] != STATE_MAGIC {
-            return Err("not a GearPair FMU state (bad magic)".into());
+            return Err(SavedError::BadMagic);
         }
         let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
         if version != STATE_VERSION {
-            return Err(format!(
-                "FMU state format version {version}, this FMU reads {STATE_VERSION}"
-            ));
+            return Err(SavedError::Version(version));
         }
         if bytes.len() < 16 {
-            return Err("corrupt FMU state: no checksum".into());
+            return Err(SavedError::NoChecksum);
         }
         let crc = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]);
         if crc32fast::hash(&bytes[16..]) != crc {
-            return Err("corrupt FMU state: its checksum does not match its contents".into());
+            return Err(SavedError::Checksum);
         }
         let saved: Saved =
-            serde_json::from_slice(&bytes[16..]).map_err(|e| format!("corrupt FMU state: {e}"))?;
-        saved.check(spec)?;
+            serde_json::from_slice(&bytes[16..]).map_err(|e| SavedError::Json(e.to_string()))?;
+        saved.check(spec).map_err(SavedError::Invalid)?;
         Ok(saved)
     }
 
@@ -845,10 +883,11 @@ mod tests {
         assert_eq!(Saved::from_bytes(&bytes).unwrap(), saved);
         let mut v = bytes.clone();
         v[8] = 9;
-        assert!(Saved::from_bytes(&v).unwrap_err().contains("version 9"));
-        assert!(Saved::from_bytes(&bytes[..bytes.len() - 3])
-            .unwrap_err()
-            .contains("corrupt"));
+        assert_eq!(Saved::from_bytes(&v), Err(SavedError::Version(9)));
+        assert_eq!(
+            Saved::from_bytes(&bytes[..bytes.len() - 3]),
+            Err(SavedError::Checksum)
+        );
         assert!(Saved::from_bytes(b"GEARPAIR").is_err());
         // Any change of the contents fails the checksum: every single-bit flip of the JSON.
         for k in 16..bytes.len() {
@@ -856,7 +895,7 @@ mod tests {
                 let mut v = bytes.clone();
                 v[k] ^= 1 << bit;
                 let e = Saved::from_bytes(&v).unwrap_err();
-                assert!(e.contains("checksum"), "byte {k} bit {bit}: {e}");
+                assert_eq!(e, SavedError::Checksum, "byte {k} bit {bit}: {e}");
             }
         }
         // With a right checksum, the contents are still checked field by field.
@@ -864,6 +903,7 @@ mod tests {
             .replace("\"contact_ratio\":1.75", "\"contact_ratio\":7.5");
         assert!(Saved::from_bytes(&framed(text.as_bytes()))
             .unwrap_err()
+            .to_string()
             .contains("contact_ratio"));
     }
 
@@ -973,7 +1013,7 @@ mod tests {
             assert_eq!(every_value(&mut i), before, "{v}");
             let bytes = framed(&serde_json::to_vec(&v).unwrap());
             let e = Saved::from_bytes(&bytes).unwrap_err();
-            assert!(!e.contains("checksum"), "{e}");
+            assert!(matches!(e, SavedError::Invalid(_)), "{e}");
         }
         // A good state from another instance is taken whole.
         assert_eq!(i.restore(&other.save()), Status::Ok);

@@ -89,31 +89,62 @@ pub fn uri_path(uri: &str) -> Option<std::path::PathBuf> {
 /// Longest train file a GearTrain.fmu reads, bytes.
 pub const MAX_TRAIN_FILE_BYTES: u64 = 16 << 20;
 
+/// Why no GearTrain spec was made from an FMU's resources.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpecError {
+    /// The resources hold no `train.toml` (or the location is not a `file:` URI): not a
+    /// GearTrain.fmu.
+    NoTrain,
+    /// A resource file could not be read (not a regular file, too long, not UTF-8, ...).
+    Read(gearphase::ConfigError),
+    /// `train.toml` is not a valid train.
+    Train(gearphase::ConfigError),
+    /// Two variables would share this name (elements whose identifiers collide).
+    Collision(String),
+}
+
+impl std::fmt::Display for SpecError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SpecError::NoTrain => write!(f, "no resources/train.toml"),
+            SpecError::Read(e) => write!(f, "{e}"),
+            SpecError::Train(e) => write!(f, "resources/train.toml: {e}"),
+            SpecError::Collision(name) => write!(
+                f,
+                "two variables would both be named {name:?}: rename the train's elements so \
+                 that their names differ in letters, digits or '_'"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SpecError {}
+
 impl Spec {
     /// The spec of the GearTrain.fmu whose resources are at `uri`: its `train.toml` and its
-    /// model identifier (`model_identifier.txt`, `GearTrain` if absent). An empty error means
-    /// there is no train file (not a GearTrain.fmu); others say what is wrong.
-    pub fn from_resources(uri: &str) -> Result<Spec, String> {
+    /// model identifier (`model_identifier.txt`, `GearTrain` if absent). [`SpecError::NoTrain`]
+    /// means there is no train file (not a GearTrain.fmu); the others say what is wrong.
+    pub fn from_resources(uri: &str) -> Result<Spec, SpecError> {
         let Some(dir) = uri_path(uri) else {
-            return Err(String::new());
+            return Err(SpecError::NoTrain);
         };
         Self::from_resource_dir(&dir)
     }
 
     /// [`Spec::from_resources`] of the resources directory `dir` (FMI 3.0 passes a path).
-    pub fn from_resource_dir(dir: &std::path::Path) -> Result<Spec, String> {
+    pub fn from_resource_dir(dir: &std::path::Path) -> Result<Spec, SpecError> {
         let file = dir.join("train.toml");
         if std::fs::symlink_metadata(&file).is_err() {
-            return Err(String::new());
+            return Err(SpecError::NoTrain);
         }
         // Regular files only, read without blocking and capped: a resource that is a FIFO or
         // a link to /dev/zero is refused, not waited on or read without end.
         let text =
-            gearphase::files::read_text(&file, MAX_TRAIN_FILE_BYTES).map_err(|e| e.to_string())?;
+            gearphase::files::read_text(&file, MAX_TRAIN_FILE_BYTES).map_err(SpecError::Read)?;
         let id_file = dir.join("model_identifier.txt");
         let id = if std::fs::symlink_metadata(&id_file).is_ok() {
             gearphase::files::read_text(&id_file, 256)
-                .map_err(|e| e.to_string())?
+                .map_err(SpecError::Read)?
                 .trim()
                 .to_string()
         } else {
@@ -131,9 +162,9 @@ impl Spec {
     /// The spec of GearTrain.fmu for the train in `text` (the file's contents), named
     /// `model_identifier`. Errors name what is wrong (an invalid train, or two elements whose
     /// identifiers collide).
-    pub fn train(text: &str, model_identifier: &str) -> Result<Spec, String> {
-        let cfg = TrainConfig::from_toml_str(text, "resources/train.toml")
-            .map_err(|e| format!("resources/train.toml: {e}"))?;
+    pub fn train(text: &str, model_identifier: &str) -> Result<Spec, SpecError> {
+        let cfg =
+            TrainConfig::from_toml_str(text, "resources/train.toml").map_err(SpecError::Train)?;
         let t = &cfg.train;
         let base = |v: &Var| Var {
             depends: &[],
@@ -292,11 +323,7 @@ impl Spec {
         let mut names: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
         names.sort_unstable();
         if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-            return Err(format!(
-                "two variables would both be named {:?}: rename the train's elements so that \
-                 their names differ in letters, digits or '_'",
-                w[0]
-            ));
+            return Err(SpecError::Collision(w[0].to_string()));
         }
         Ok(Spec::new(
             model_identifier.to_string(),

@@ -669,7 +669,7 @@ impl Params {
     }
 
     /// Checks `x` for parameter `p` against the schema (type and range), naming `name`.
-    pub fn check(p: Param, name: &str, x: f64) -> Result<(), String> {
+    pub fn check(p: Param, name: &str, x: f64) -> Result<(), gearphase::ConfigError> {
         match p {
             Param::Field(f) => f.check(name, &f64_to_value(f, x)).map(|_| ()),
             Param::SubPair { field, .. } => field.check(name, &f64_to_value(field, x)).map(|_| ()),
@@ -686,28 +686,25 @@ impl Params {
                 }
             }
         }
-        .map_err(|e| e.to_string())
     }
 
     /// Sets parameter `p` (after [`Params::check`]); a refused value changes nothing.
-    pub fn set(&mut self, p: Param, name: &str, x: f64) -> Result<(), String> {
+    pub fn set(&mut self, p: Param, name: &str, x: f64) -> Result<(), gearphase::ConfigError> {
         Self::check(p, name, x)?;
         match p {
-            Param::Field(f) => f
-                .set(name, &mut self.cfg, &f64_to_value(f, x))
-                .map_err(|e| e.to_string()),
+            Param::Field(f) => f.set(name, &mut self.cfg, &f64_to_value(f, x)),
             Param::SubPairCount => {
                 self.sub_pair_count = x as usize;
                 Ok(())
             }
-            Param::Coupling(f) => f
-                .set(name, &mut self.coupling, &f64_to_value(f, x))
-                .map_err(|e| e.to_string()),
+            Param::Coupling(f) => f.set(name, &mut self.coupling, &f64_to_value(f, x)),
             Param::SubPair { index, field } => match self.slots.get_mut(index) {
-                Some(slot) => field
-                    .set(name, slot, &f64_to_value(field, x))
-                    .map_err(|e| e.to_string()),
-                None => Err(format!("{name}: no such sub-pair slot")),
+                Some(slot) => field.set(name, slot, &f64_to_value(field, x)),
+                None => Err(gearphase::ConfigError::out_of_range(
+                    name,
+                    index + 1,
+                    format!("a sub-pair slot of {}", self.slots.len()),
+                )),
             },
         }
     }

@@ -126,9 +126,10 @@ fn train_fmu_refuses_what_does_not_fit() {
         .replace("to = \"pinion 1\"", "to = \"pinion-1\"")
         .replace("driver = \"pinion 1\"", "driver = \"pinion-1\"");
     let e = Spec::train(&clash, "GearTrain").unwrap_err();
-    assert!(e.contains("pinion_1"), "{e}");
+    assert!(e.to_string().contains("pinion_1"), "{e}");
     let e = Spec::train("[train]\ninput = 3", "GearTrain").unwrap_err();
-    assert!(e.contains("train.toml"), "{e}");
+    assert!(matches!(e, gearphase_fmu::spec::SpecError::Train(_)), "{e}");
+    assert!(e.to_string().contains("train.toml"), "{e}");
 }
 
 /// A state saved in flange mode (torques extrapolated) and serialized continues bit for bit

@@ -245,7 +245,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
                     }
                     Arc::new(spec)
                 }
-                Some(Err(e)) if !e.is_empty() => {
+                Some(Err(e)) if e != gearphase_fmu::spec::SpecError::NoTrain => {
                     let m = format!("fmi3InstantiateCoSimulation: {e}");
                     return refuse(&mut inner, &m);
                 }
