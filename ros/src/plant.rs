@@ -5,8 +5,8 @@
 
 use std::sync::Arc;
 
-use gearphase::Model;
-use gearphase::{Config, Outputs, SimError, Simulation};
+use gearphase::train::{TrainModel, TrainSim};
+use gearphase::{Config, Outputs, SimError};
 
 /// Commands in force.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,7 +68,8 @@ pub struct Joints {
 
 /// The running model.
 pub struct Plant {
-    sim: Simulation,
+    /// The pair, a two-body train on the pair kernel.
+    sim: Box<TrainSim>,
     config: Config,
     commands: Commands,
     limits: Limits,
@@ -88,7 +89,8 @@ pub const MAX_BATCH: usize = 1 << 20;
 impl Plant {
     /// A plant of `config` at rest in static equilibrium, speed 0, the configured torque.
     pub fn new(config: &Config, limits: Limits) -> Result<Plant, String> {
-        let sim = Simulation::new(config).map_err(|e| e.to_string())?;
+        let model = TrainModel::from_pair(config).map_err(|e| e.to_string())?;
+        let sim = Box::new(TrainSim::from_model(Arc::new(model)));
         let commands = Commands {
             speed_rad_s: 0.0,
             input_torque_n_m: config.load.input_torque_n_m,
@@ -156,9 +158,10 @@ impl Plant {
 
     fn apply_commands(&mut self) -> Result<(), SimError> {
         let c = self.commands;
-        self.sim.set_speed_rad_s(c.speed_rad_s)?;
         let load = self.load_of(&c);
-        self.sim.set_torques(c.input_torque_n_m, load)
+        gearphase::sim::check_speed(c.speed_rad_s)?;
+        pair_torques(&mut self.sim, c.input_torque_n_m, load)?;
+        self.sim.set_speed_rad_s(c.speed_rad_s)
     }
 
     fn check(
@@ -232,14 +235,12 @@ impl Plant {
         kept: f64,
     ) -> Result<(), Rejected> {
         let load = self.load_of(next);
-        self.sim
-            .set_torques(next.input_torque_n_m, load)
-            .map_err(|e| Rejected {
-                what,
-                value: v,
-                reason: e.to_string(),
-                kept,
-            })?;
+        pair_torques(&mut self.sim, next.input_torque_n_m, load).map_err(|e| Rejected {
+            what,
+            value: v,
+            reason: e.to_string(),
+            kept,
+        })?;
         self.commands = *next;
         Ok(())
     }
@@ -257,21 +258,27 @@ impl Plant {
         if n == 0 {
             return Ok(());
         }
-        let result = if self.batch_on {
-            let t0 = self.t_base_s + self.steps as f64 * h;
-            let (batch, dropped) = (&mut self.batch, &mut self.batch_dropped);
-            let mut i = 0u64;
-            self.sim.sample_steps(n, |x, _k| {
-                i += 1;
-                if batch.len() < MAX_BATCH {
-                    batch.push([t0 + i as f64 * h, x]);
-                } else {
-                    *dropped += 1;
-                }
-            })
-        } else {
-            self.sim.advance_steps(n)
-        };
+        let t0 = self.t_base_s + self.steps as f64 * h;
+        let (mut done, mut result) = (0u64, Ok(()));
+        // In calls of at most the simulation's bound each (the same steps as one call).
+        while done < n && result.is_ok() {
+            let k = (n - done).min(self.sim.max_steps_per_call());
+            result = if self.batch_on {
+                let (batch, dropped) = (&mut self.batch, &mut self.batch_dropped);
+                let mut i = done;
+                self.sim.sample_steps(k, |x, _k| {
+                    i += 1;
+                    if batch.len() < MAX_BATCH {
+                        batch.push([t0 + i as f64 * h, x]);
+                    } else {
+                        *dropped += 1;
+                    }
+                })
+            } else {
+                self.sim.advance_steps(k)
+            };
+            done += k;
+        }
         match result {
             Ok(()) => {
                 self.steps += n;
@@ -291,12 +298,7 @@ impl Plant {
 
     /// Back to static equilibrium at speed 0 (commanded torques kept), at time `t_s`.
     fn reset_to_rest(&mut self, t_s: f64) {
-        let mut sim = Simulation::from_model(self.sim.model_arc());
-        let mut state = *sim.state();
-        state.time_s = t_s;
-        // A fresh simulation's state is finite; set_state cannot fail on it.
-        let _ = sim.set_state(state);
-        self.sim = sim;
+        self.sim = fresh_at(&self.sim, t_s);
         self.commands.speed_rad_s = 0.0;
         // The torques were accepted before; re-applying them cannot fail.
         let _ = self.apply_commands();
@@ -310,18 +312,13 @@ impl Plant {
     pub fn reset(&mut self, time: bool, state: bool) {
         let t = if time { 0.0 } else { self.time_s() };
         if state {
-            let mut sim = Simulation::from_model(self.sim.model_arc());
-            let mut st = *sim.state();
-            st.time_s = t;
-            // A fresh simulation's state is finite; set_state cannot fail on it.
-            let _ = sim.set_state(st);
-            self.sim = sim;
+            self.sim = fresh_at(&self.sim, t);
             // The commands were accepted before; re-applying them cannot fail.
             let _ = self.apply_commands();
-        } else {
-            let mut st = *self.sim.state();
+        } else if let Some(mut st) = self.sim.pair_state() {
             st.time_s = t;
-            let _ = self.sim.set_state(st);
+            // The pair's own state with another time: finite, so taken.
+            let _ = self.sim.set_pair_state(st);
         }
         self.sim_rebase(t);
         self.batch.clear();
@@ -341,7 +338,7 @@ impl Plant {
         config: &Config,
         input_torque_changed: bool,
     ) -> Result<(), String> {
-        let model = Model::new(config).map_err(|e| e.to_string())?;
+        let model = TrainModel::from_pair(config).map_err(|e| e.to_string())?;
         self.reconfigure_with(Arc::new(model), input_torque_changed)
     }
 
@@ -349,14 +346,21 @@ impl Plant {
     /// node builds it on a worker thread and swaps it in here).
     pub fn reconfigure_with(
         &mut self,
-        model: Arc<Model>,
+        model: Arc<TrainModel>,
         input_torque_changed: bool,
     ) -> Result<(), String> {
-        let config = &model.config().clone();
-        let mut sim = Simulation::from_model(model);
+        let config = &model
+            .as_pair()
+            .ok_or("the model is not the paper's pair")?
+            .clone();
+        let mut sim = Box::new(TrainSim::from_model(model));
         let now = self.time_s();
-        sim.set_state(*self.sim.state())
-            .map_err(|e| e.to_string())?;
+        // The pair's own state carries over exactly (DTE, rigid coordinate, rates, phase).
+        let st = self
+            .sim
+            .pair_state()
+            .ok_or("the plant left the pair kernel")?;
+        sim.set_pair_state(st).map_err(|e| e.to_string())?;
         let old = (
             std::mem::replace(&mut self.sim, sim),
             self.config.clone(),
@@ -376,18 +380,35 @@ impl Plant {
 
     /// The outputs at the current instant.
     pub fn outputs(&self) -> Outputs {
-        self.sim.outputs()
+        self.pair_outputs()
+    }
+
+    /// The pair's outputs (the plant's train has the pair's shape, so there are always some).
+    fn pair_outputs(&self) -> Outputs {
+        self.sim.pair_outputs().unwrap_or(Outputs {
+            time_s: self.time_s(),
+            dte_m: f64::NAN,
+            dte_velocity_m_s: f64::NAN,
+            mesh_force_n: f64::NAN,
+            mesh_stiffness_n_m: f64::NAN,
+            contact: gearphase::model::Contact::Separated,
+            theta1_rad: f64::NAN,
+            theta2_rad: f64::NAN,
+            omega1_rad_s: f64::NAN,
+            omega2_rad_s: f64::NAN,
+            mesh_phase: f64::NAN,
+        })
     }
 
     /// Joint positions, velocities and efforts at the current instant. The rigid rotation is
     /// the integral of the input speed (from the mesh phase); the gear turns at `z1/z2` of it.
     pub fn joints(&self) -> Joints {
-        let o = self.sim.outputs();
+        let o = self.pair_outputs();
         let s = self.sim.state();
         let g = &self.config.gear;
         let ratio = g.teeth_pinion as f64 / g.teeth_gear as f64;
-        let pinion =
-            std::f64::consts::TAU * (s.mesh_cycles as f64 + s.mesh_phase) / g.teeth_pinion as f64;
+        let pinion = std::f64::consts::TAU * (s.mesh_cycles[0] as f64 + s.mesh_phase[0])
+            / g.teeth_pinion as f64;
         let speed = self.commands.speed_rad_s;
         let load = self.load_of(&self.commands);
         Joints {
@@ -406,6 +427,27 @@ impl Plant {
     pub fn take_batch(&mut self) -> Vec<[f64; 2]> {
         std::mem::take(&mut self.batch)
     }
+}
+
+/// Sets the pair's input torque (the pinion's) and load torque (against the gear), both
+/// checked before either is set.
+fn pair_torques(sim: &mut TrainSim, input_n_m: f64, load_n_m: f64) -> Result<(), SimError> {
+    sim.check_body_torque_n_m(0, input_n_m)?;
+    sim.check_body_torque_n_m(1, -load_n_m)?;
+    sim.set_body_torque_n_m(0, input_n_m)?;
+    sim.set_body_torque_n_m(1, -load_n_m)
+}
+
+/// A fresh simulation of `sim`'s model (static equilibrium, speed 0, mesh phase 0) at time
+/// `t_s`.
+fn fresh_at(sim: &TrainSim, t_s: f64) -> Box<TrainSim> {
+    let mut fresh = Box::new(TrainSim::from_model(sim.model_arc()));
+    if let Some(mut st) = fresh.pair_state() {
+        st.time_s = t_s;
+        // A fresh simulation's state is finite; it is taken.
+        let _ = fresh.set_pair_state(st);
+    }
+    fresh
 }
 
 #[cfg(test)]

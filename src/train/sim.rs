@@ -215,6 +215,11 @@ impl TrainSim {
         &self.model
     }
 
+    /// A shared handle on the compiled model (for a fresh simulation of it).
+    pub fn model_arc(&self) -> Arc<TrainModel> {
+        Arc::clone(&self.model)
+    }
+
     /// The current state.
     pub fn state(&self) -> &TrainState {
         &self.state
@@ -477,6 +482,18 @@ impl TrainSim {
     /// Advances by `n` solver steps (at most [`MAX_ADVANCE_STEPS`] per call; a refused call
     /// changes nothing).
     pub fn advance_steps(&mut self, n: u64) -> Result<(), SimError> {
+        self.check_advance_steps(n)?;
+        if let Some(done) = self.pair_steps(n) {
+            return done;
+        }
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Whether [`TrainSim::advance_steps`] takes `n` steps.
+    fn check_advance_steps(&self, n: u64) -> Result<(), SimError> {
         if n as f64 > MAX_ADVANCE_STEPS {
             return Err(SimError::BadInput {
                 name: "steps",
@@ -487,13 +504,6 @@ impl TrainSim {
                 ),
             });
         }
-        self.check_work(n as f64, "steps", n as f64)?;
-        if let Some(done) = self.pair_steps(n) {
-            return done;
-        }
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
+        self.check_work(n as f64, "steps", n as f64)
     }
 }

@@ -43,7 +43,7 @@ const MAX_REQUESTS_PER_TICK: usize = 8;
 
 /// A model being built off the loop for an accepted parameter change.
 struct Rebuild {
-    rx: std::sync::mpsc::Receiver<Result<Arc<gearphase::Model>, String>>,
+    rx: std::sync::mpsc::Receiver<Result<Arc<gearphase::train::TrainModel>, String>>,
     /// The change made the configured input torque the torque command.
     torque: bool,
 }

@@ -108,7 +108,7 @@ impl Loop<'_> {
                 std::thread::Builder::new()
                     .name("model builder".into())
                     .spawn(move || {
-                        let m = gearphase::Model::new(&cfg)
+                        let m = gearphase::train::TrainModel::from_pair(&cfg)
                             .map(Arc::new)
                             .map_err(|e| e.to_string());
                         let _ = tx.send(m);

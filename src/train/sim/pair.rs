@@ -347,10 +347,97 @@ impl TrainSim {
 }
 
 impl TrainSim {
-    /// The pair's own outputs (its DTE, force, stiffness, gear vibration angles and rates,
-    /// phase), when this simulation runs on the pair kernel; `None` on the generic kernel.
+    /// The pair's outputs (its DTE, force, stiffness, gear vibration angles and rates, phase)
+    /// for a train of the pair's shape (two bodies, one mesh): the pair's own on the pair
+    /// kernel, otherwise mesh 0 and bodies 0 and 1 of the train's view (the same values: the
+    /// view is the pair's state mapped); `None` for a train of another shape.
     pub fn pair_outputs(&self) -> Option<crate::sim::Outputs> {
-        self.pair_sim().map(Simulation::outputs)
+        if let Some(p) = self.pair_sim() {
+            return Some(p.outputs());
+        }
+        let s = &self.state;
+        if s.angle_rad.len() != 2 || s.mesh_phase.len() != 1 {
+            return None;
+        }
+        let m = self.mesh(0);
+        Some(crate::sim::Outputs {
+            time_s: s.time_s,
+            dte_m: m.dte_m,
+            dte_velocity_m_s: m.dte_velocity_m_s,
+            mesh_force_n: m.force_n,
+            mesh_stiffness_n_m: m.stiffness_n_m,
+            contact: m.contact,
+            theta1_rad: s.angle_rad[0],
+            theta2_rad: s.angle_rad[1],
+            omega1_rad_s: s.rate_rad_s[0],
+            omega2_rad_s: s.rate_rad_s[1],
+            mesh_phase: m.phase,
+        })
+    }
+
+    /// The pair's own state (DTE, rigid coordinate, their rates, phase, time) on the pair
+    /// kernel; `None` on the generic kernel.
+    pub fn pair_state(&self) -> Option<State> {
+        self.pair_sim().map(|p| *p.state())
+    }
+
+    /// On the pair kernel, replaces the pair's own state (as [`Simulation::set_state`]: finite,
+    /// the phase in [0, 1)); the train's view follows. On the generic kernel it is converted
+    /// to the bodies' angles (`Model::thetas`) and set as [`TrainSim::set_state`] sets a state.
+    /// A refused state changes nothing.
+    pub fn set_pair_state(&mut self, st: State) -> Result<(), SimError> {
+        if let Some(p) = self.pair.as_deref_mut() {
+            if !st.dte_m.is_finite() || st.dte_m.abs() >= DIVERGENCE_LIMIT_M {
+                return Err(SimError::BadInput {
+                    name: "state",
+                    value: st.dte_m,
+                    reason: "the DTE must be finite and below the divergence limit".into(),
+                });
+            }
+            p.set_state(st)?;
+            self.sync_pair();
+            return Ok(());
+        }
+        let Some(m) = self.model.pair.clone() else {
+            return Err(SimError::BadInput {
+                name: "state",
+                value: f64::NAN,
+                reason: "the train is not the paper's pair".into(),
+            });
+        };
+        let (t1, t2) = m.thetas(st.dte_m, st.rigid_kg_m);
+        let (w1, w2) = m.thetas(st.dte_velocity_m_s, st.rigid_rate_kg_m_s);
+        let state = TrainState {
+            time_s: st.time_s,
+            angle_rad: vec![t1, t2],
+            rate_rad_s: vec![w1, w2],
+            mesh_phase: vec![st.mesh_phase],
+            mesh_cycles: vec![st.mesh_cycles],
+            pair: None,
+            ..self.state.clone()
+        };
+        self.set_state(state)
+    }
+
+    /// Advances by `n` solver steps (bounded as [`TrainSim::advance_steps`]), handing `f` the
+    /// DTE of mesh 0 after each step and the stiffness it stepped with: on the pair kernel the
+    /// pair's sampled stepping ([`Simulation::sample_steps`]), otherwise step by step.
+    pub fn sample_steps(&mut self, n: u64, mut f: impl FnMut(f64, f64)) -> Result<(), SimError> {
+        self.check_advance_steps(n)?;
+        if let Some(p) = self.pair.as_deref_mut() {
+            let r = p.sample_steps(n, f);
+            if r.is_ok() {
+                self.state.nominal_angle_rad += self.speed * (n as f64 * self.step_s());
+            }
+            self.sync_pair();
+            return r;
+        }
+        for _ in 0..n {
+            let k = self.mesh_stiffness_n_m(0);
+            self.step()?;
+            f(self.dte_m(0), k);
+        }
+        Ok(())
     }
 
     /// Advances by `dt` as [`TrainSim::advance`] does, but on the pair kernel with the exact
