@@ -302,3 +302,50 @@ fn a_recentred_run_up_matches_the_generic_kernel() {
         pair.state().angle_rad
     );
 }
+
+/// Sampled stepping hands over the pair's own samples (reference: `Simulation::sample_steps`),
+/// bit for bit, under each solver; on the generic kernel each step's DTE. The pair's own state
+/// carries to another simulation and continues bit for bit.
+#[test]
+fn samples_and_the_pairs_own_state_are_the_pairs() {
+    for method in [Method::Rk5, Method::Exact, Method::Reference] {
+        let cfg = pair_cfg(method);
+        let mut pair = Simulation::new(&cfg).unwrap();
+        let model = Arc::new(TrainModel::from_pair(&cfg).unwrap());
+        let mut train = TrainSim::from_model(Arc::clone(&model));
+        assert_eq!(train.kernel(), Kernel::Pair);
+        pair.set_speed_rad_s(420.0).unwrap();
+        train.set_speed_rad_s(420.0).unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        pair.sample_steps(2500, |x, k| a.push((x, k))).unwrap();
+        train.sample_steps(2500, |x, k| b.push((x, k))).unwrap();
+        assert_eq!(a, b, "{method:?}");
+        assert_eq!(train.pair_outputs(), Some(pair.outputs()));
+
+        let mut other = TrainSim::from_model(model);
+        other.set_speed_rad_s(420.0).unwrap();
+        other.set_pair_state(train.pair_state().unwrap()).unwrap();
+        train.advance_steps(900).unwrap();
+        other.advance_steps(900).unwrap();
+        assert_eq!(train.pair_state(), other.pair_state(), "{method:?}");
+        // A state the pair refuses changes nothing.
+        let mut bad = other.pair_state().unwrap();
+        bad.mesh_phase = 1.5;
+        assert!(other.set_pair_state(bad).is_err());
+        assert_eq!(train.pair_state(), other.pair_state());
+    }
+    let cfg = pair_cfg(Method::Rk5);
+    let mut generic = TrainSim::generic(Arc::new(TrainModel::from_pair(&cfg).unwrap()));
+    generic.set_speed_rad_s(420.0).unwrap();
+    let mut xs = Vec::new();
+    generic.sample_steps(10, |x, _| xs.push(x)).unwrap();
+    let mut again = TrainSim::generic(Arc::new(TrainModel::from_pair(&cfg).unwrap()));
+    again.set_speed_rad_s(420.0).unwrap();
+    for x in xs {
+        again.step().unwrap();
+        assert_eq!(again.dte_m(0), x);
+    }
+    let o = generic.pair_outputs().unwrap();
+    assert_eq!(o.dte_m, generic.dte_m(0));
+    assert_eq!(o.theta1_rad, generic.state().angle_rad[0]);
+}
