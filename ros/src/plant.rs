@@ -1,7 +1,8 @@
-//! The gear pair as a live plant: the core [`Simulation`] stepped at its internal step, with
-//! validated commands that hold until replaced, every internal sample collected for
-//! `~/dte_batch`, joint states for `~/joint_states`, and recovery from divergence. No DDS here:
-//! the node feeds it commands and publishes what it returns.
+//! The gear pair as a live plant: the core's pair as a two-body train on the pair kernel
+//! ([`gearphase::train::TrainModel::from_pair`], the pair's own solvers) stepped at its
+//! internal step, with validated commands that hold until replaced, every internal sample
+//! collected for `~/dte_batch`, joint states for `~/joint_states`, and recovery from
+//! divergence. No DDS here: the node feeds it commands and publishes what it returns.
 
 use std::sync::Arc;
 

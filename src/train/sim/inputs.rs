@@ -10,9 +10,9 @@ use crate::error::SimError;
 use crate::params::Method;
 
 impl TrainSim {
-    /// Sets the input speed, rad/s (finite, |speed| <= [`crate::schema::MAX_SPEED_RAD_S`]). The deviations
-    /// carry over, so every body's actual speed jumps with its nominal one; the mesh phases
-    /// do not jump.
+    /// Sets the input speed, rad/s (finite, |speed| <= [`crate::schema::MAX_SPEED_RAD_S`]).
+    /// The deviations carry over, so every body's actual speed jumps with its nominal one; the
+    /// mesh phases do not jump.
     pub fn set_speed_rad_s(&mut self, speed: f64) -> Result<(), SimError> {
         crate::sim::check_speed(speed)?;
         if self.pair.is_some() {

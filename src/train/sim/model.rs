@@ -143,7 +143,8 @@ impl TrainModel {
     /// The paper's pair `cfg` as a train ([`TrainConfig::from_pair`]), validated by the pair's
     /// own rules ([`Config::validate`](crate::Config::validate), so that it takes exactly the
     /// configurations the pair takes and names their fields as the pair does) and compiled for
-    /// the pair kernel: a simulation of it steps the pair's solvers ([`Kernel::Pair`]).
+    /// the pair kernel: a simulation of it steps the pair's solvers
+    /// ([`Kernel::Pair`](super::Kernel::Pair)).
     pub fn from_pair(cfg: &crate::Config) -> Result<TrainModel, ConfigError> {
         let pair = Arc::new(crate::model::Model::new(cfg)?);
         let mut model = Self::compile(&TrainConfig::from_pair(cfg))?;
