@@ -10,17 +10,17 @@
 #include <stdint.h>
 
 /**
- * Version of the serialized state format (3: the coupling, the input angle and the plant of
- * the coupling mode; 4: a CRC-32 of the JSON after the version).
- */
-#define STATE_VERSION 4
-
-/**
  * Largest start, stop and current time of an instance, s (about 116 days): an f64 time
  * there still resolves 2e-9 s, so the communication points of the finest step stay exact to
  * 1e-4 of it. Past it the FMU's time would drift from the simulation's.
  */
 #define MAX_TIME_S 1.0e7
+
+/**
+ * Version of the serialized state format (3: the coupling, the input angle and the plant of
+ * the coupling mode; 4: a CRC-32 of the JSON after the version).
+ */
+#define STATE_VERSION 4
 
 /**
  * Longest train file a GearTrain.fmu reads, bytes.

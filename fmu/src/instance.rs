@@ -6,10 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use std::sync::Arc;
 
-use crate::plant::{Inputs, Plant, PlantState};
+pub use crate::saved::{Saved, SavedError, STATE_MAGIC, STATE_VERSION};
+
+use crate::plant::{Inputs, Plant};
 use crate::spec::Spec;
 use crate::vars::{Causality, Kind, Params, Role};
-use gearphase::schema::{Choice, MAX_SPEED_RAD_S, MAX_TORQUE_N_M};
+use gearphase::schema::Choice;
 use gearphase::train::coupling::CouplingMode;
 
 /// Status codes, as fmi2Status.
@@ -62,34 +64,10 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
 /// A log sink: (status, category, message).
 pub type LogFn = Box<dyn FnMut(Status, &str, &str)>;
 
-/// Magic and version at the start of a serialized FMU state.
-pub const STATE_MAGIC: &[u8; 8] = b"GEARPAIR";
-/// Version of the serialized state format (3: the coupling, the input angle and the plant of
-/// the coupling mode; 4: a CRC-32 of the JSON after the version).
-pub const STATE_VERSION: u32 = 4;
-
 /// Largest start, stop and current time of an instance, s (about 116 days): an f64 time
 /// there still resolves 2e-9 s, so the communication points of the finest step stay exact to
 /// 1e-4 of it. Past it the FMU's time would drift from the simulation's.
 pub const MAX_TIME_S: f64 = 1.0e7;
-
-/// Largest body rate in a restored state, rad/s (ten times the input speed bound).
-const MAX_STATE_RATE_RAD_S: f64 = 10.0 * MAX_SPEED_RAD_S;
-
-/// An FMU state: everything needed to continue, as owned data.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Saved {
-    phase: Phase,
-    params: Params,
-    inputs: Inputs,
-    /// A train FMU's torque inputs, per body (0 for a body without a torque law).
-    #[serde(default)]
-    torques: Vec<f64>,
-    angle_fresh: bool,
-    start_time: f64,
-    time: f64,
-    sim: Option<PlantState>,
-}
 
 /// One instance.
 pub struct Instance {
@@ -651,185 +629,8 @@ impl Instance {
     }
 }
 
-/// Why a serialized FMU state was refused.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SavedError {
-    /// Not this FMU's state format (the magic bytes).
-    BadMagic,
-    /// Another version of the format.
-    Version(u32),
-    /// Too short to hold its checksum.
-    NoChecksum,
-    /// The contents do not match their checksum.
-    Checksum,
-    /// The contents are not a state (the JSON reader's reason).
-    Json(String),
-    /// A part of the state does not fit this FMU or is out of range (which, and why).
-    Invalid(String),
-}
-
-impl std::fmt::Display for SavedError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SavedError::BadMagic => write!(f, "not a GearPair FMU state (bad magic)"),
-            SavedError::Version(v) => {
-                write!(
-                    f,
-                    "FMU state format version {v}, this FMU reads {STATE_VERSION}"
-                )
-            }
-            SavedError::NoChecksum => write!(f, "corrupt FMU state: no checksum"),
-            SavedError::Checksum => write!(
-                f,
-                "corrupt FMU state: its checksum does not match its contents"
-            ),
-            SavedError::Json(e) => write!(f, "corrupt FMU state: {e}"),
-            SavedError::Invalid(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-impl std::error::Error for SavedError {}
-
-impl Saved {
-    /// The serialized form: magic, version (u32 LE), CRC-32 (IEEE, u32 LE) of the JSON, JSON.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let json = serde_json::to_vec(self).unwrap_or_default();
-        let mut out = STATE_MAGIC.to_vec();
-        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
-        out.extend_from_slice(&crc32fast::hash(&json).to_le_bytes());
-        out.extend(json);
-        out
-    }
-
-    /// Parses and checks a serialized state of GearPair.fmu.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Saved, SavedError> {
-        Self::from_bytes_for(bytes, &crate::spec::PAIR)
-    }
-
-    /// Parses and checks a serialized state of the FMU `spec`.
-    pub fn from_bytes_for(bytes: &[u8], spec: &Spec) -> Result<Saved, SavedError> {
-        if bytes.len() < 12 || &bytes[..8] != STATE_MAGIC {
-            return Err(SavedError::BadMagic);
-        }
-        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-        if version != STATE_VERSION {
-            return Err(SavedError::Version(version));
-        }
-        if bytes.len() < 16 {
-            return Err(SavedError::NoChecksum);
-        }
-        let crc = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]);
-        if crc32fast::hash(&bytes[16..]) != crc {
-            return Err(SavedError::Checksum);
-        }
-        let saved: Saved =
-            serde_json::from_slice(&bytes[16..]).map_err(|e| SavedError::Json(e.to_string()))?;
-        saved.check(spec).map_err(SavedError::Invalid)?;
-        Ok(saved)
-    }
-
-    /// Checks every part of the state and builds the simulation it describes (`None` where
-    /// the phase has none).
-    fn check(&self, spec: &Spec) -> Result<Option<Plant>, String> {
-        if self.torques.len() != default_torques(spec).len()
-            || self
-                .torques
-                .iter()
-                .any(|x| !(x.is_finite() && x.abs() <= MAX_TORQUE_N_M))
-        {
-            return Err("the body torque inputs do not fit this FMU or are out of range".into());
-        }
-        if !self.params.well_formed() {
-            return Err("the sub-pair slots are malformed".into());
-        }
-        self.params
-            .config()
-            .map_err(|e| format!("invalid parameters: {e}"))?;
-        for (name, x, lim) in [
-            ("input_speed", self.inputs[0], MAX_SPEED_RAD_S),
-            ("input_torque", self.inputs[1], MAX_TORQUE_N_M),
-            ("load_torque", self.inputs[2], MAX_TORQUE_N_M),
-            (
-                "input_angle",
-                self.inputs[3],
-                gearphase::schema::MAX_ANGLE_RAD,
-            ),
-        ] {
-            if !(x.is_finite() && x.abs() <= lim) {
-                return Err(format!("{name} = {x}: allowed [{:e}, {lim:e}]", -lim));
-            }
-        }
-        let ok = |t: f64| t.is_finite() && t.abs() <= MAX_TIME_S;
-        if !(ok(self.start_time) && ok(self.time) && self.time >= self.start_time) {
-            return Err(format!(
-                "times: start {} and current {} must be finite, in [{:e}, {MAX_TIME_S:e}] s, \
-                 current not before start",
-                gearphase::schema::fmt_number(self.start_time),
-                gearphase::schema::fmt_number(self.time),
-                -MAX_TIME_S
-            ));
-        }
-        if let Some(st) = &self.sim {
-            // The simulation's own time is the FMU's since the start, to round-off.
-            // Beyond these no run of this FMU goes: a DTE of a metre, a DTE rate of 1e4 m/s
-            // (the pitch-line speed of a 0.1 m radius at the speed bound), body rates ten
-            // times the speed bound.
-            let (sim_t, beyond) = match st {
-                PlantState::Pair { state, .. } => (
-                    state.time_s,
-                    state
-                        .pair
-                        .iter()
-                        .flat_map(|p| [(p.dte_m, 1.0), (p.dte_velocity_m_s, 1e4)])
-                        .chain(state.rate_rad_s.iter().map(|x| (*x, MAX_STATE_RATE_RAD_S)))
-                        .find(|(x, lim)| x.abs() > *lim),
-                ),
-                PlantState::Stage { state, .. } | PlantState::Train { state, .. } => (
-                    state.time_s,
-                    state
-                        .rate_rad_s
-                        .iter()
-                        .map(|x| (*x, MAX_STATE_RATE_RAD_S))
-                        .find(|(x, lim)| x.abs() > *lim),
-                ),
-            };
-            if let Some((x, lim)) = beyond {
-                return Err(format!(
-                    "a value of the simulation state ({}) is beyond {lim:e}, more than any run \
-                     of this FMU reaches",
-                    gearphase::schema::fmt_number(x)
-                ));
-            }
-            // Both are sums of steps (the master's and the solver's), so they part by round-off
-            // that grows with the step count: 1e-6 of the time holds any run of fewer than some
-            // 1e10 steps, and still tells a state whose times do not belong together.
-            let want = self.time - self.start_time;
-            if (sim_t - want).abs() > 1e-6 * want.abs().max(1e-3) {
-                return Err(format!(
-                    "the simulation's time {} s is not the FMU's time since the start ({} s)",
-                    gearphase::schema::fmt_number(sim_t),
-                    gearphase::schema::fmt_number(want)
-                ));
-            }
-        }
-        let needs_sim = matches!(self.phase, Phase::StepComplete | Phase::Terminated);
-        match (&self.sim, needs_sim) {
-            (None, true) => Err(format!(
-                "phase {:?} needs a simulation state and the FMU state has none",
-                self.phase
-            )),
-            (None, false) => Ok(None),
-            (Some(st), _) => Ok(Some(
-                Plant::restore(spec, &self.params, self.inputs, &self.torques, st)
-                    .map_err(|e| e.to_string())?,
-            )),
-        }
-    }
-}
-
 /// A train FMU's default torque inputs: the file's constant torques (empty for GearPair).
-fn default_torques(spec: &Spec) -> Vec<f64> {
+pub(crate) fn default_torques(spec: &Spec) -> Vec<f64> {
     spec.train.as_ref().map_or_else(Vec::new, |(t, _)| {
         t.train
             .body
@@ -846,7 +647,7 @@ fn default_torques(spec: &Spec) -> Vec<f64> {
 }
 
 /// The default inputs of `params`: at rest under the configured torques, input angle 0.
-fn default_inputs(params: &Params) -> Inputs {
+pub(crate) fn default_inputs(params: &Params) -> Inputs {
     [
         0.0,
         params.cfg.load.input_torque_n_m,
@@ -856,211 +657,4 @@ fn default_inputs(params: &Params) -> Inputs {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn quiet() -> LogFn {
-        Box::new(|_, _, _| {})
-    }
-
-    /// The serialized state reproduces every float exactly (JSON with round-trip parsing) and
-    /// refuses wrong magic, wrong version, truncated or invalid content.
-    #[test]
-    fn serialized_state_round_trips_exactly() {
-        let mut i = Instance::new("t", quiet(), false);
-        assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
-        assert_eq!(i.enter_initialization(), Status::Ok);
-        assert_eq!(
-            i.set(&[1], Kind::Real, &[123.456_789_012_345_67]),
-            Status::Ok
-        );
-        assert_eq!(i.exit_initialization(), Status::Ok);
-        for k in 0..37 {
-            assert_eq!(i.do_step(k as f64 * 1.3e-4, 1.3e-4), Status::Ok);
-        }
-        let saved = i.save();
-        let bytes = saved.to_bytes();
-        assert_eq!(Saved::from_bytes(&bytes).unwrap(), saved);
-        let mut v = bytes.clone();
-        v[8] = 9;
-        assert_eq!(Saved::from_bytes(&v), Err(SavedError::Version(9)));
-        assert_eq!(
-            Saved::from_bytes(&bytes[..bytes.len() - 3]),
-            Err(SavedError::Checksum)
-        );
-        assert!(Saved::from_bytes(b"GEARPAIR").is_err());
-        // Any change of the contents fails the checksum: every single-bit flip of the JSON.
-        for k in 16..bytes.len() {
-            for bit in 0..8 {
-                let mut v = bytes.clone();
-                v[k] ^= 1 << bit;
-                let e = Saved::from_bytes(&v).unwrap_err();
-                assert_eq!(e, SavedError::Checksum, "byte {k} bit {bit}: {e}");
-            }
-        }
-        // With a right checksum, the contents are still checked field by field.
-        let text = String::from_utf8_lossy(&bytes[16..])
-            .replace("\"contact_ratio\":1.75", "\"contact_ratio\":7.5");
-        assert!(Saved::from_bytes(&framed(text.as_bytes()))
-            .unwrap_err()
-            .to_string()
-            .contains("contact_ratio"));
-    }
-
-    /// Magic, version and checksum before `json`, as `Saved::to_bytes` frames it.
-    fn framed(json: &[u8]) -> Vec<u8> {
-        let mut out = STATE_MAGIC.to_vec();
-        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
-        out.extend_from_slice(&crc32fast::hash(json).to_le_bytes());
-        out.extend_from_slice(json);
-        out
-    }
-
-    fn every_value(i: &mut Instance) -> Vec<f64> {
-        let mut out = Vec::new();
-        for v in crate::vars::VARIABLES.iter() {
-            let mut x = [f64::NAN];
-            let st = i.get(&[v.vr], v.kind, &mut x);
-            out.push(if st == Status::Ok { x[0] } else { -1e300 });
-        }
-        out
-    }
-
-    fn stepped() -> Instance {
-        let mut i = Instance::new("t", quiet(), false);
-        assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
-        assert_eq!(i.enter_initialization(), Status::Ok);
-        assert_eq!(i.set(&[1], Kind::Real, &[314.0]), Status::Ok);
-        assert_eq!(i.exit_initialization(), Status::Ok);
-        for k in 0..10 {
-            assert_eq!(i.do_step(k as f64 * 1e-4, 1e-4), Status::Ok);
-        }
-        i
-    }
-
-    /// One doStep does bounded work: a step of more than MAX_ADVANCE_STEPS solver steps is
-    /// refused at once with a logged reason, and the instance is exactly as before and usable.
-    #[test]
-    fn do_step_work_is_bounded() {
-        let log = std::rc::Rc::new(std::cell::RefCell::new(Vec::<String>::new()));
-        let l = log.clone();
-        let mut i = stepped();
-        i.log = Box::new(move |_, _, m| l.borrow_mut().push(m.to_string()));
-        let before = every_value(&mut i);
-        for h in [1e300, 1e6, 101.0] {
-            let t0 = std::time::Instant::now();
-            assert_eq!(i.do_step(i.time(), h), Status::Error);
-            assert!(t0.elapsed().as_secs_f64() < 1.0);
-            assert!(
-                log.borrow().last().unwrap().contains("refused"),
-                "{:?}",
-                log.borrow()
-            );
-            assert_eq!(every_value(&mut i), before);
-            assert_eq!(i.phase(), Phase::StepComplete);
-        }
-        assert_eq!(i.do_step(i.time(), 1e-4), Status::Ok);
-    }
-
-    /// A state that parses but is invalid anywhere (simulation part, inputs, phase without a
-    /// simulation) is refused whole: every variable reads the same before and after.
-    #[test]
-    fn refused_states_change_nothing() {
-        let mut i = stepped();
-        let good = i.save();
-        let mut other = stepped();
-        assert_eq!(other.do_step(other.time(), 1e-4), Status::Ok);
-        let json = |s: &Saved| serde_json::to_value(s).unwrap();
-        let mut cases = Vec::new();
-        let mut v = json(&good);
-        v["sim"]["Pair"]["state"]["mesh_phase"] = serde_json::json!([7.5]);
-        v["time"] = serde_json::json!(123.0);
-        v["params"]["cfg"]["mesh"]["contact_ratio"] = serde_json::json!(1.2);
-        cases.push(v);
-        let mut v = json(&good);
-        v["inputs"][0] = serde_json::json!(1e300);
-        cases.push(v);
-        let mut v = json(&good);
-        v["sim"] = serde_json::Value::Null;
-        cases.push(v);
-        let mut v = json(&good);
-        v["params"]["slots"] = serde_json::json!([]);
-        cases.push(v);
-        let mut v = json(&good);
-        v["time"] = serde_json::json!(-1.0);
-        cases.push(v);
-        // Times past the bound, a simulation time that is not the FMU's, a rate no run has.
-        let mut v = json(&good);
-        v["time"] = serde_json::json!(1e300);
-        cases.push(v);
-        let mut v = json(&good);
-        v["time"] = serde_json::json!(0.5);
-        cases.push(v);
-        let mut v = json(&good);
-        v["sim"]["Pair"]["state"]["pair"]["dte_velocity_m_s"] = serde_json::json!(1e300);
-        cases.push(v);
-        let mut v = json(&good);
-        v["sim"]["Pair"]["state"]["rate_rad_s"][1] = serde_json::json!(1e300);
-        cases.push(v);
-        // Sizes that are not the pair's.
-        let mut v = json(&good);
-        v["sim"]["Pair"]["state"]["angle_rad"] = serde_json::json!([0.0]);
-        cases.push(v);
-        for v in cases {
-            let saved: Saved = serde_json::from_value(v.clone()).unwrap();
-            let before = every_value(&mut i);
-            assert_eq!(i.restore(&saved), Status::Error, "{v}");
-            assert_eq!(every_value(&mut i), before, "{v}");
-            let bytes = framed(&serde_json::to_vec(&v).unwrap());
-            let e = Saved::from_bytes(&bytes).unwrap_err();
-            assert!(matches!(e, SavedError::Invalid(_)), "{e}");
-        }
-        // A good state from another instance is taken whole.
-        assert_eq!(i.restore(&other.save()), Status::Ok);
-        assert_eq!(every_value(&mut i), every_value(&mut other));
-    }
-
-    /// Times are bounded where an f64 still resolves the finest step: a start at 1e12 s (where
-    /// the FMU's time drifted from the simulation's) is refused, and so is a step past the
-    /// bound; a start just under it works.
-    #[test]
-    fn times_are_bounded() {
-        let mut i = Instance::new("t", quiet(), false);
-        for (start, stop) in [
-            (1e12, None),
-            (-1e12, None),
-            (0.0, Some(1e300)),
-            (f64::NAN, None),
-        ] {
-            assert_eq!(i.setup_experiment(start, stop), Status::Error, "{start}");
-        }
-        let start = MAX_TIME_S - 1e-3;
-        assert_eq!(i.setup_experiment(start, None), Status::Ok);
-        assert_eq!(i.enter_initialization(), Status::Ok);
-        assert_eq!(i.exit_initialization(), Status::Ok);
-        assert_eq!(i.do_step(start, 1e-4), Status::Ok);
-        assert_eq!(i.time(), start + 1e-4);
-        assert_eq!(i.do_step(i.time(), 1e-2), Status::Error);
-        assert_eq!(i.time(), start + 1e-4);
-    }
-
-    /// A state saved far from time zero restores: the FMU's time (the master's summed
-    /// communication points) and the simulation's (summed solver steps) part by round-off
-    /// only, which the check allows. Reference: 1e3 steps of 1 ms from a start of 1e6 s, where
-    /// each sum rounds by up to 6e-11 s a step.
-    #[test]
-    fn states_far_from_zero_restore() {
-        let mut i = Instance::new("t", quiet(), false);
-        assert_eq!(i.setup_experiment(1e6, None), Status::Ok);
-        assert_eq!(i.enter_initialization(), Status::Ok);
-        assert_eq!(i.exit_initialization(), Status::Ok);
-        let mut t = 1e6;
-        for _ in 0..1000 {
-            assert_eq!(i.do_step(t, 1e-3), Status::Ok);
-            t += 1e-3;
-        }
-        let saved = i.save();
-        assert_eq!(i.restore(&saved), Status::Ok);
-        assert!(Saved::from_bytes(&saved.to_bytes()).is_ok());
-    }
-}
+mod tests;

@@ -14,6 +14,7 @@ pub mod chain;
 pub mod ffi;
 pub mod instance;
 pub mod plant;
+pub mod saved;
 pub mod spec;
 pub mod vars;
 pub mod xml;
