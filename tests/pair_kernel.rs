@@ -349,3 +349,27 @@ fn samples_and_the_pairs_own_state_are_the_pairs() {
     assert_eq!(o.dte_m, generic.dte_m(0));
     assert_eq!(o.theta1_rad, generic.state().angle_rad[0]);
 }
+
+/// The pair's torques as the pair takes them (reference: `Simulation::set_torques`), bit for
+/// bit; a refused pair of torques (either one) changes neither.
+#[test]
+fn the_pairs_torques_are_set_whole() {
+    let cfg = pair_cfg(Method::Rk5);
+    let mut pair = Simulation::new(&cfg).unwrap();
+    let mut train = TrainSim::from_model(Arc::new(TrainModel::from_pair(&cfg).unwrap()));
+    pair.set_torques(210.0, 180.0).unwrap();
+    train.set_pair_torques(210.0, 180.0).unwrap();
+    for (ti, to) in [
+        (f64::NAN, 100.0),
+        (100.0, f64::INFINITY),
+        (2e9, 1.0),
+        (1.0, -2e9),
+    ] {
+        assert!(train.set_pair_torques(ti, to).is_err(), "{ti} {to}");
+    }
+    assert_eq!(train.boundary_torque_n_m(0), 210.0);
+    assert_eq!(train.boundary_torque_n_m(1), -180.0);
+    pair.advance_steps(500).unwrap();
+    train.advance_steps(500).unwrap();
+    assert_eq!(train.pair_outputs(), Some(pair.outputs()));
+}

@@ -126,11 +126,8 @@ pub enum PlantState {
 /// against it), all checked before any is set.
 fn set_pair_inputs(sim: &mut TrainSim, inputs: Inputs) -> Result<(), SimError> {
     gearphase::sim::check_speed(inputs[0])?;
-    sim.check_body_torque_n_m(0, inputs[1])?;
-    sim.check_body_torque_n_m(1, -inputs[2])?;
-    sim.set_speed_rad_s(inputs[0])?;
-    sim.set_body_torque_n_m(0, inputs[1])?;
-    sim.set_body_torque_n_m(1, -inputs[2])
+    sim.set_pair_torques(inputs[1], inputs[2])?;
+    sim.set_speed_rad_s(inputs[0])
 }
 
 /// A simulation of train `t` in static equilibrium turning rigidly at `inputs[0]`, its input

@@ -161,7 +161,7 @@ impl Plant {
         let c = self.commands;
         let load = self.load_of(&c);
         gearphase::sim::check_speed(c.speed_rad_s)?;
-        pair_torques(&mut self.sim, c.input_torque_n_m, load)?;
+        self.sim.set_pair_torques(c.input_torque_n_m, load)?;
         self.sim.set_speed_rad_s(c.speed_rad_s)
     }
 
@@ -236,12 +236,14 @@ impl Plant {
         kept: f64,
     ) -> Result<(), Rejected> {
         let load = self.load_of(next);
-        pair_torques(&mut self.sim, next.input_torque_n_m, load).map_err(|e| Rejected {
-            what,
-            value: v,
-            reason: e.to_string(),
-            kept,
-        })?;
+        self.sim
+            .set_pair_torques(next.input_torque_n_m, load)
+            .map_err(|e| Rejected {
+                what,
+                value: v,
+                reason: e.to_string(),
+                kept,
+            })?;
         self.commands = *next;
         Ok(())
     }
@@ -428,15 +430,6 @@ impl Plant {
     pub fn take_batch(&mut self) -> Vec<[f64; 2]> {
         std::mem::take(&mut self.batch)
     }
-}
-
-/// Sets the pair's input torque (the pinion's) and load torque (against the gear), both
-/// checked before either is set.
-fn pair_torques(sim: &mut TrainSim, input_n_m: f64, load_n_m: f64) -> Result<(), SimError> {
-    sim.check_body_torque_n_m(0, input_n_m)?;
-    sim.check_body_torque_n_m(1, -load_n_m)?;
-    sim.set_body_torque_n_m(0, input_n_m)?;
-    sim.set_body_torque_n_m(1, -load_n_m)
 }
 
 /// A fresh simulation of `sim`'s model (static equilibrium, speed 0, mesh phase 0) at time

@@ -419,6 +419,16 @@ impl TrainSim {
         self.set_state(state)
     }
 
+    /// Sets the pair's input torque Ti (the pinion's, body 0) and load torque To (against the
+    /// gear, body 1: its torque is `-To`), as [`Simulation::set_torques`] takes them; both are
+    /// checked before either is set.
+    pub fn set_pair_torques(&mut self, input_n_m: f64, load_n_m: f64) -> Result<(), SimError> {
+        self.check_body_torque_n_m(0, input_n_m)?;
+        self.check_body_torque_n_m(1, -load_n_m)?;
+        self.set_body_torque_n_m(0, input_n_m)?;
+        self.set_body_torque_n_m(1, -load_n_m)
+    }
+
     /// Advances by `n` solver steps (bounded as [`TrainSim::advance_steps`]), handing `f` the
     /// DTE of mesh 0 after each step and the stiffness it stepped with: on the pair kernel the
     /// pair's sampled stepping ([`Simulation::sample_steps`]), otherwise step by step.
