@@ -61,6 +61,7 @@ pub mod sim;
 pub mod spectrum;
 pub mod stiffness;
 pub mod sweep;
+pub mod teeth;
 pub mod tooth_contact;
 pub mod trace;
 pub mod train;

@@ -86,8 +86,10 @@ impl Model {
     /// Validates `cfg` and compiles it.
     pub fn new(cfg: &Config) -> Result<Model, ConfigError> {
         cfg.validate()?;
-        let stiffness = Arc::new(MeshStiffness::new(cfg));
-        let d = crate::params::Derived::with_table(cfg, Some(&stiffness));
+        let healthy = MeshStiffness::new(cfg);
+        let d = crate::params::Derived::with_table(cfg, Some(&healthy));
+        let stiffness = Arc::new(crate::teeth::table(cfg, healthy)?);
+        let uniform = stiffness.period_cycles() == 1;
         let g = &cfg.gear;
         Ok(Model {
             stiffness,
@@ -100,7 +102,8 @@ impl Model {
             j1: g.inertia_pinion_kg_m2 + g.inertia_driver_kg_m2,
             j2: g.inertia_gear_kg_m2 + g.inertia_load_kg_m2,
             teeth: f64::from(g.teeth_pinion),
-            staged_maps: cfg.mesh.stiffness_model == crate::params::StiffnessModel::ToothContact,
+            staged_maps: uniform
+                && cfg.mesh.stiffness_model == crate::params::StiffnessModel::ToothContact,
             derived: d,
             cfg: cfg.clone(),
         })
@@ -156,6 +159,26 @@ impl Model {
     /// Mesh force `k beta(x) + c x'` (the force of Eq. 3 on the teeth), N.
     pub fn mesh_force(&self, k: f64, x: f64, v: f64) -> f64 {
         k * self.beta(x) + self.damping_at(x) * v
+    }
+
+    /// Mesh force on stiffness segment `seg` at DTE `x` and its rate `v`: `k beta(x - e) +
+    /// c x'` with the segment's unloaded transmission error e, nothing while no pair is in
+    /// contact (a missing tooth's interval), N.
+    pub fn mesh_force_on(&self, seg: &crate::stiffness::Segment, x: f64, v: f64) -> f64 {
+        if seg.k_n_m == 0.0 {
+            return if self.damp_separated { self.c * v } else { 0.0 };
+        }
+        self.mesh_force(seg.k_n_m, x - seg.te_m, v)
+    }
+
+    /// Contact state on stiffness segment `seg` at DTE `x`: of `x - e`, separated while no
+    /// pair is in contact.
+    pub fn contact_on(&self, seg: &crate::stiffness::Segment, x: f64) -> Contact {
+        if seg.k_n_m == 0.0 {
+            Contact::Separated
+        } else {
+            self.contact(x - seg.te_m)
+        }
     }
 
     /// Static force F on the mesh line for torques Ti and To, N.

@@ -76,6 +76,9 @@ pub struct Segment {
     pub end: f64,
     /// Mesh stiffness on the interval, N/m.
     pub k_n_m: f64,
+    /// Unloaded transmission error on the interval, m: the mesh force acts on `x - te_m`
+    /// (0 with identical, error-free teeth; see [`crate::teeth`]).
+    pub te_m: f64,
 }
 
 const BUCKETS: usize = 512;
@@ -87,6 +90,14 @@ pub struct MeshStiffness {
     components: Vec<Component>,
     segments: Vec<Segment>,
     buckets: Vec<u32>,
+    /// Segments per mesh cycle (all of them with identical teeth).
+    per_cycle: usize,
+    /// The tooth period, mesh cycles: cycle c's segments are `c per_cycle ..`.
+    period: u64,
+    /// Per segment, the id of its (stiffness, error) value; empty: the segment's index.
+    ids: Vec<u32>,
+    /// Distinct values.
+    values: usize,
 }
 
 impl MeshStiffness {
@@ -138,24 +149,109 @@ impl MeshStiffness {
                     start: w[0],
                     end: w[1],
                     k_n_m: k,
+                    te_m: 0.0,
                 }),
             }
         }
-        let mut buckets = Vec::with_capacity(BUCKETS);
-        let mut j = 0usize;
-        for b in 0..BUCKETS {
-            let p = b as f64 / BUCKETS as f64;
-            while segments[j].end <= p {
-                j += 1;
-            }
-            buckets.push(j as u32);
-        }
+        let buckets = buckets_of(&segments);
         MeshStiffness {
             sawtooth,
             components,
+            per_cycle: segments.len(),
+            period: 1,
+            ids: Vec::new(),
+            values: segments.len(),
             segments,
             buckets,
         }
+    }
+
+    /// The table over a tooth period of `period` mesh cycles, each cut at `cuts` (ascending,
+    /// from 0 to 1), interval j of cycle c valued `values[c (cuts.len() - 1) + j]` (stiffness,
+    /// error); the components and s(t) stay this table's.
+    pub(crate) fn with_teeth(
+        &self,
+        cuts: &[f64],
+        period: u64,
+        values: &[(f64, f64)],
+    ) -> MeshStiffness {
+        let n = cuts.len() - 1;
+        let segments: Vec<Segment> = values
+            .iter()
+            .enumerate()
+            .map(|(i, &(k, te))| Segment {
+                start: cuts[i % n],
+                end: cuts[i % n + 1],
+                k_n_m: k,
+                te_m: te,
+            })
+            .collect();
+        let buckets = buckets_of(&segments[..n]);
+        let (ids, count) = crate::teeth::value_ids(values);
+        MeshStiffness {
+            sawtooth: self.sawtooth,
+            components: self.components.clone(),
+            segments,
+            buckets,
+            per_cycle: n,
+            period,
+            ids,
+            values: count,
+        }
+    }
+
+    /// The tooth period, mesh cycles: 1 when every tooth of each gear is alike.
+    pub fn period_cycles(&self) -> u64 {
+        self.period
+    }
+
+    /// Segments per mesh cycle.
+    pub fn segments_per_cycle(&self) -> usize {
+        self.per_cycle
+    }
+
+    /// The segment of mesh phase `phase` in [0, 1) of mesh cycle `cycles` (counted since the
+    /// start, any sign; only its remainder by the tooth period matters), starting the search
+    /// at `*hint` and leaving the index found there (O(1) for successive phases).
+    #[inline]
+    pub fn locate(&self, cycles: i64, phase: f64, hint: &mut usize) -> &Segment {
+        if self.period == 1 {
+            self.lookup(phase, hint);
+            return &self.segments[*hint];
+        }
+        let base = cycles.rem_euclid(self.period as i64) as usize * self.per_cycle;
+        if let Some(seg) = self.segments.get(*hint) {
+            if *hint >= base
+                && *hint < base + self.per_cycle
+                && phase >= seg.start
+                && phase < seg.end
+            {
+                return seg;
+            }
+        }
+        let b = ((phase * BUCKETS as f64) as usize).min(BUCKETS - 1);
+        let mut j = self.buckets[b] as usize;
+        let last = self.per_cycle - 1;
+        while j < last && phase >= self.segments[j].end {
+            j += 1;
+        }
+        *hint = base + j;
+        &self.segments[base + j]
+    }
+
+    /// The id of segment `index`'s (stiffness, error) value: segments of one value share it.
+    #[inline(always)]
+    pub fn value_id(&self, index: usize) -> usize {
+        if self.ids.is_empty() {
+            index
+        } else {
+            self.ids[index] as usize
+        }
+    }
+
+    /// How many distinct values the segments take (ids run below it).
+    pub fn value_count(&self) -> usize {
+        self.values
     }
 
     /// Stiffness at mesh phase `phase` (any real; only its fractional part matters), N/m.
@@ -164,7 +260,8 @@ impl MeshStiffness {
         self.lookup(phase - phase.floor(), &mut hint)
     }
 
-    /// Stiffness at `phase` in [0, 1), starting the search at segment `*hint` and leaving the
+    /// Stiffness at `phase` in [0, 1) (of the first mesh cycle of a tooth period: see
+    /// [`MeshStiffness::locate`]), starting the search at segment `*hint` and leaving the
     /// segment found there: O(1) when successive phases are close, as in a time step.
     #[inline]
     pub fn lookup(&self, phase: f64, hint: &mut usize) -> f64 {
@@ -175,7 +272,7 @@ impl MeshStiffness {
         }
         let b = ((phase * BUCKETS as f64) as usize).min(BUCKETS - 1);
         let mut j = self.buckets[b] as usize;
-        let last = self.segments.len() - 1;
+        let last = self.per_cycle - 1;
         while j < last && phase >= self.segments[j].end {
             j += 1;
         }
@@ -183,7 +280,8 @@ impl MeshStiffness {
         self.segments[j].k_n_m
     }
 
-    /// The constant-stiffness intervals of one mesh cycle, in order, covering [0, 1).
+    /// The constant-stiffness intervals of one mesh cycle, in order, covering [0, 1); over a
+    /// tooth period, [`MeshStiffness::segments_per_cycle`] per cycle, cycle after cycle.
     pub fn segments(&self) -> &[Segment] {
         &self.segments
     }
@@ -198,12 +296,18 @@ impl MeshStiffness {
         self.sawtooth
     }
 
-    /// Exact mean of k over a mesh cycle, N/m.
+    /// Exact mean of k over a mesh cycle (over the tooth period), N/m.
     pub fn cycle_mean(&self) -> f64 {
-        self.segments
+        let sum: f64 = self
+            .segments
             .iter()
             .map(|s| (s.end - s.start) * s.k_n_m)
-            .sum()
+            .sum();
+        if self.period == 1 {
+            sum
+        } else {
+            sum / self.period as f64
+        }
     }
 
     /// Smallest stiffness over a cycle, N/m.
@@ -232,6 +336,20 @@ impl MeshStiffness {
         }
         out
     }
+}
+
+/// Each bucket's first segment: the lookup of a phase starts there.
+fn buckets_of(segments: &[Segment]) -> Vec<u32> {
+    let mut buckets = Vec::with_capacity(BUCKETS);
+    let mut j = 0usize;
+    for b in 0..BUCKETS {
+        let p = b as f64 / BUCKETS as f64;
+        while segments[j].end <= p {
+            j += 1;
+        }
+        buckets.push(j as u32);
+    }
+    buckets
 }
 
 /// Eq. 1: the half-pitch phasing gear as the paper prints it, one function of s.

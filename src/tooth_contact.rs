@@ -351,7 +351,7 @@ impl ToothContact {
 
     /// The pair stiffness per unit width at `xi` in [0, g_alpha] from the table (four-point
     /// Lagrange interpolation), N/m per m.
-    fn pair_interpolated(&self, xi: f64) -> f64 {
+    pub(crate) fn pair_interpolated(&self, xi: f64) -> f64 {
         let n = PAIR_INTERVALS;
         let u = (xi / self.path_length_m * n as f64).clamp(0.0, n as f64);
         let i = (u.floor() as usize).clamp(1, n - 2);

@@ -240,7 +240,7 @@ fn the_ledger_and_ramps_hand_over_to_the_generic_kernel() {
         train.advance_steps(1500).unwrap();
         pair.set_speed_rad_s(350.0).unwrap();
         pair.advance_steps(1500).unwrap();
-        train.track_energy();
+        train.track_energy().unwrap();
         assert_eq!(train.kernel(), Kernel::Generic);
         let e0 = train.stored_energy_j();
         let mut worst: f64 = 0.0;

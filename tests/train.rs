@@ -230,7 +230,7 @@ fn imbalance(cfg: &TrainConfig) -> (f64, f64, f64) {
     let mut sim = TrainSim::new(cfg).unwrap();
     sim.set_speed_rad_s(300.0).unwrap();
     assert!(sim.ledger().is_none());
-    sim.track_energy();
+    sim.track_energy().unwrap();
     let (e0, l0) = (sim.stored_energy_j(), sim.ledger().unwrap());
     sim.advance_steps(5_000).unwrap();
     let l = sim.ledger().unwrap();
@@ -526,7 +526,7 @@ fn cached_steps_are_the_six_stage_steps() {
     fast.set_speed_rad_s(3000.0 * std::f64::consts::TAU / 60.0)
         .unwrap();
     let mut slow = fast.clone();
-    slow.track_energy();
+    slow.track_energy().unwrap();
     let region = |sim: &TrainSim, g: usize| {
         let (x, b) = (sim.dte_m(g), sim.model().half_backlash_m(g));
         (x > b) as i8 - (x < -b) as i8

@@ -346,6 +346,100 @@ impl Default for SweepParams {
     }
 }
 
+/// Which gear a seeded fault is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultGear {
+    /// No seeded fault: every tooth healthy.
+    #[default]
+    None,
+    /// A tooth of the pinion (gear 1).
+    Pinion,
+    /// A tooth of gear 2.
+    Gear,
+}
+
+/// What is wrong with the faulty tooth (`docs/MODEL.md`, "Every tooth its own").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultKind {
+    /// A root crack: the tooth's stiffness times `1 - severity` along its whole engagement.
+    #[default]
+    Crack,
+    /// A spall or pit: the contact width times `1 - severity` over the part
+    /// [`FaultParams::path_start`, `FaultParams::path_end`] of the path of contact.
+    Spall,
+    /// A chipped tip: the share `severity` of the path of contact at the tooth's tip end lost.
+    Chip,
+    /// No tooth at all (severity ignored): the limit of a crack of severity 1.
+    Missing,
+}
+
+/// Manufacturing errors of every tooth: pitch deviations and runout (`[teeth]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TeethParams {
+    /// ISO 1328-1 flank tolerance class of the pinion's single pitch deviations (0: none).
+    pub pitch_grade_pinion: u32,
+    /// ISO 1328-1 flank tolerance class of gear 2's single pitch deviations (0: none).
+    pub pitch_grade_gear: u32,
+    /// Seed of the random pitch deviations (the same seed gives the same teeth everywhere).
+    pub pitch_seed: u64,
+    /// Eccentricity of the pinion, m: the amplitude of its shaft-order transmission error.
+    pub runout_pinion_m: f64,
+    /// Eccentricity of gear 2, m.
+    pub runout_gear_m: f64,
+    /// Angle of the pinion's eccentricity from its tooth 1, deg.
+    pub runout_phase_pinion_deg: f64,
+    /// Angle of gear 2's eccentricity from its tooth 1, deg.
+    pub runout_phase_gear_deg: f64,
+}
+
+impl Default for TeethParams {
+    fn default() -> Self {
+        TeethParams {
+            pitch_grade_pinion: 0,
+            pitch_grade_gear: 0,
+            pitch_seed: 1,
+            runout_pinion_m: 0.0,
+            runout_gear_m: 0.0,
+            runout_phase_pinion_deg: 0.0,
+            runout_phase_gear_deg: 0.0,
+        }
+    }
+}
+
+/// One seeded tooth fault (`[fault]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultParams {
+    /// The gear the faulty tooth is on (`none`: no fault).
+    pub gear: FaultGear,
+    /// What is wrong with it.
+    pub kind: FaultKind,
+    /// The faulty tooth, counted from 1: tooth 1 of each gear meet in the first mesh cycle.
+    pub tooth: u32,
+    /// How bad, in [0, 1]: 0 is the healthy tooth.
+    pub severity: f64,
+    /// Where a spall starts on the path of contact, as a share of it from its start A.
+    pub path_start: f64,
+    /// Where a spall ends on the path of contact, as a share of it from A.
+    pub path_end: f64,
+}
+
+impl Default for FaultParams {
+    fn default() -> Self {
+        FaultParams {
+            gear: FaultGear::None,
+            kind: FaultKind::Crack,
+            tooth: 1,
+            severity: 0.0,
+            path_start: 0.4,
+            path_end: 0.6,
+        }
+    }
+}
+
 /// The whole configuration of a run: the paper's reference case by default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -360,6 +454,10 @@ pub struct Config {
     pub solver: SolverParams,
     /// Sweep sample counts.
     pub sweep: SweepParams,
+    /// Manufacturing errors of the teeth.
+    pub teeth: TeethParams,
+    /// A seeded tooth fault.
+    pub fault: FaultParams,
 }
 
 pub use crate::schema::{MAX_FOURIER_TERMS, MAX_SUB_PAIRS};
@@ -421,7 +519,8 @@ impl Config {
         }
         self.validate_sub_pairs()?;
         self.validate_geometry()?;
-        self.validate_step()
+        self.validate_step()?;
+        crate::teeth::check(self)
     }
 
     /// Checks what describes one gear stage: the `gear.*` and `mesh.*` rows and the sub-pair

@@ -19,8 +19,8 @@
 
 use crate::error::ConfigError;
 use crate::params::{
-    BacklashFrom, Config, DampingBasis, DampingWhen, GearKind, Method, StiffnessModel, SubPair,
-    ToothStiffnessBasis,
+    BacklashFrom, Config, DampingBasis, DampingWhen, FaultGear, FaultKind, GearKind, Method,
+    StiffnessModel, SubPair, ToothStiffnessBasis,
 };
 
 /// Largest input speed magnitude any face accepts, rad/s (about 955 000 rpm).
@@ -476,6 +476,16 @@ choice!(
         EqualToothStiffness = "equal-tooth-stiffness"
     ]
 );
+choice!(FaultGear, [None = "none", Pinion = "pinion", Gear = "gear"]);
+choice!(
+    FaultKind,
+    [
+        Crack = "crack",
+        Spall = "spall",
+        Chip = "chip",
+        Missing = "missing"
+    ]
+);
 choice!(
     Method,
     [Rk5 = "rk5", Reference = "reference", Exact = "exact"]
@@ -683,6 +693,34 @@ pub static FIELDS: &[Field<Config>] = &[
         "Samples discarded after each speed change of a sweep", u64, sweep.discard),
     integer!("sweep.average", "", [2, 100_000_000u64], Yes, Protocol,
         "Samples averaged at each speed of a sweep", u64, sweep.average),
+    integer!("teeth.pitch_grade_pinion", "A_1", [0, 11], Yes, Model,
+        "ISO 1328-1 flank tolerance class of the pinion's single pitch deviations, drawn at random within it (0: no pitch errors)", u32, teeth.pitch_grade_pinion),
+    integer!("teeth.pitch_grade_gear", "A_2", [0, 11], Yes, Model,
+        "ISO 1328-1 flank tolerance class of gear 2's single pitch deviations (0: no pitch errors)", u32, teeth.pitch_grade_gear),
+    integer!("teeth.pitch_seed", "", [0, 4_294_967_295u64], Yes, Model,
+        "Seed of the random pitch deviations: one seed, the same teeth on every face", u64, teeth.pitch_seed),
+    real!("teeth.runout_pinion_m", "e_1", "m", [0.0, 1e-3], Yes, Model,
+        "Eccentricity of the pinion: a transmission error of this amplitude at its shaft order", teeth.runout_pinion_m),
+    real!("teeth.runout_gear_m", "e_2", "m", [0.0, 1e-3], Yes, Model,
+        "Eccentricity of gear 2: a transmission error of this amplitude at its shaft order", teeth.runout_gear_m),
+    real!("teeth.runout_phase_pinion_deg", "", "deg", [-360.0, 360.0], Yes, Model,
+        "Angle of the pinion's eccentricity, from its tooth 1 in its direction of rotation", teeth.runout_phase_pinion_deg),
+    real!("teeth.runout_phase_gear_deg", "", "deg", [-360.0, 360.0], Yes, Model,
+        "Angle of gear 2's eccentricity, from its tooth 1 in its direction of rotation", teeth.runout_phase_gear_deg),
+    choice_field!("fault.gear", Yes,
+        "The gear with the seeded tooth fault (none: every tooth healthy)",
+        FaultGear, fault.gear),
+    choice_field!("fault.kind", Yes,
+        "The fault: a root crack (stiffness times 1 - severity), a spall (contact width times 1 - severity over fault.path_start..path_end), a chipped tip (that share of the path lost at the tip end), a missing tooth",
+        FaultKind, fault.kind),
+    integer!("fault.tooth", "", [1, 1000], Yes, Model,
+        "The faulty tooth, from 1 (tooth 1 of each gear meet in the first mesh cycle); at most the gear's teeth", u32, fault.tooth),
+    real!("fault.severity", "", "", [0.0, 1.0], Yes, Model,
+        "How bad the fault is: 0 the healthy tooth, 1 a crack or chip that takes the whole tooth", fault.severity),
+    real!("fault.path_start", "", "", [0.0, 1.0], Yes, Model,
+        "Start of a spall on the path of contact, share of the path from its start A", fault.path_start),
+    real!("fault.path_end", "", "", [0.0, 1.0], Yes, Model,
+        "End of a spall on the path of contact, share of the path from A (above fault.path_start)", fault.path_end),
 ];
 
 /// A real field of a [`SubPair`].

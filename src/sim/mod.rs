@@ -222,7 +222,13 @@ impl Simulation {
         sim.stepper = Stepper::new(sim.core.model.config().solver.method);
         sim.apply_inputs();
         let c = &mut sim.core;
-        c.state.dte_m = c.model.static_dte(c.force, c.model.stiffness().at(0.0));
+        let seg = *c.model.stiffness().locate(0, 0.0, &mut c.hint);
+        c.state.dte_m = if seg.k_n_m > 0.0 {
+            seg.te_m + c.model.static_dte(c.force, seg.k_n_m)
+        } else {
+            c.model
+                .static_dte(c.force, c.model.stiffness().cycle_mean())
+        };
         sim
     }
 
@@ -309,23 +315,30 @@ impl Simulation {
 
     /// Stiffness at the current mesh phase, N/m.
     pub fn mesh_stiffness(&self) -> f64 {
-        self.core.model.stiffness().at(self.core.state.mesh_phase)
+        self.core.current_segment().k_n_m
+    }
+
+    /// Unloaded transmission error of the pairs in contact now (pitch deviations, runout),
+    /// m: the mesh force acts on `dte - te` (0 with error-free teeth).
+    pub fn transmission_error_m(&self) -> f64 {
+        self.core.current_segment().te_m
     }
 
     /// Everything observable now.
     pub fn outputs(&self) -> Outputs {
         let s = &self.core.state;
         let m = &self.core.model;
-        let k = self.mesh_stiffness();
+        let seg = self.core.current_segment();
+        let k = seg.k_n_m;
         let (theta1, theta2) = m.thetas(s.dte_m, s.rigid_kg_m);
         let (omega1, omega2) = m.thetas(s.dte_velocity_m_s, s.rigid_rate_kg_m_s);
         Outputs {
             time_s: s.time_s,
             dte_m: s.dte_m,
             dte_velocity_m_s: s.dte_velocity_m_s,
-            mesh_force_n: m.mesh_force(k, s.dte_m, s.dte_velocity_m_s),
+            mesh_force_n: m.mesh_force_on(&seg, s.dte_m, s.dte_velocity_m_s),
             mesh_stiffness_n_m: k,
-            contact: m.contact(s.dte_m),
+            contact: m.contact_on(&seg, s.dte_m),
             theta1_rad: theta1,
             theta2_rad: theta2,
             omega1_rad_s: omega1,
@@ -507,7 +520,11 @@ impl Simulation {
             self.step()?;
             let c = &mut self.core;
             let mut hint = c.hint;
-            let k = c.model.stiffness().lookup(c.state.mesh_phase, &mut hint);
+            let k = c
+                .model
+                .stiffness()
+                .locate(c.state.mesh_cycles, c.state.mesh_phase, &mut hint)
+                .k_n_m;
             sink.emit(1, c.state.dte_m, k, |_| {});
         }
         Ok(())
@@ -579,12 +596,11 @@ impl Core {
 impl Core {
     /// The stiffness segment of the current mesh phase.
     pub(crate) fn current_segment(&self) -> crate::stiffness::Segment {
-        let segs = self.model.stiffness().segments();
         let mut hint = self.hint;
-        self.model
+        *self
+            .model
             .stiffness()
-            .lookup(self.state.mesh_phase, &mut hint);
-        segs[hint]
+            .locate(self.state.mesh_cycles, self.state.mesh_phase, &mut hint)
     }
 }
 

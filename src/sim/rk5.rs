@@ -23,6 +23,8 @@ struct DteRhs<'a> {
     inv_me: f64,
     force: f64,
     phase0: f64,
+    /// Mesh cycles at the step's start (the tooth period's cycle).
+    cycles0: i64,
     fm: f64,
     hint: &'a mut usize,
     /// The stiffness to use throughout the step instead of the table's (NaN: the table's). The
@@ -35,16 +37,22 @@ impl System<2> for DteRhs<'_> {
     #[inline(always)]
     fn rhs(&mut self, tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
         let mut p = self.phase0 + self.fm * tau;
+        let mut cycles = self.cycles0;
         if !(0.0..1.0).contains(&p) {
-            p -= p.floor();
+            let whole = p.floor();
+            p -= whole;
+            cycles += whole as i64;
         }
-        let k = if self.frozen_k.is_nan() {
-            self.stiffness.lookup(p, self.hint)
+        let seg = self.stiffness.locate(cycles, p, self.hint);
+        let (k, e) = if self.frozen_k.is_nan() {
+            (seg.k_n_m, seg.te_m)
         } else {
-            self.frozen_k
+            (self.frozen_k, seg.te_m)
         };
-        let (x, v) = (y[0], y[1]);
-        let (beta, c) = if x > self.b {
+        let (x, v) = (y[0] - e, y[1]);
+        let (beta, c) = if k == 0.0 {
+            (0.0, self.c_separated)
+        } else if x > self.b {
             (x - self.b, self.c_contact)
         } else if x < -self.b {
             (x + self.b, self.c_contact)
@@ -233,28 +241,34 @@ impl Rk5 {
         let phase0 = core.state.mesh_phase;
         let phase1 = phase0 + core.fm * h;
         let st = core.model.stiffness();
-        st.lookup(phase0, &mut core.hint);
-        let seg = st.segments()[core.hint];
+        let seg = *st.locate(core.state.mesh_cycles, phase0, &mut core.hint);
         if self.cache.h != h || self.cache.force != core.force {
             self.cache = StepCache {
                 h,
                 force: core.force,
-                maps: vec![None; 3 * st.segments().len()],
+                maps: vec![None; 3 * st.value_count()],
                 staged: Staged::new(),
             };
         }
         let (x, v) = (core.state.dte_m, core.state.dte_velocity_m_s);
         let b = core.model.b;
-        let r = (x > b) as usize + (x >= -b) as usize; // 0 back, 1 separated, 2 drive
+        // The region of x - e (0 back, 1 separated, 2 drive); no pair in contact, separated.
+        let e = seg.te_m;
+        let free = seg.k_n_m == 0.0;
+        let r = if free {
+            1
+        } else {
+            (x - e > b) as usize + (x - e >= -b) as usize
+        };
         let map = if phase1 >= seg.start && phase1 < seg.end {
-            let idx = 3 * core.hint + r;
+            let idx = 3 * st.value_id(core.hint) + r;
             match self.cache.maps[idx] {
                 Some(m) => m,
                 None => {
                     let m = &*core.model;
                     let (k, c, offset) = match r {
-                        2 => (seg.k_n_m, m.c, -b),
-                        0 => (seg.k_n_m, m.c, b),
+                        2 => (seg.k_n_m, m.c, -b - e),
+                        0 => (seg.k_n_m, m.c, b - e),
                         _ => (0.0, if m.damp_separated { m.c } else { 0.0 }, 0.0),
                     };
                     let map = AffineStep::new([k; 6], c, m.inv_me, offset, core.force, h);
@@ -275,11 +289,11 @@ impl Rk5 {
         };
         let mut inside = true;
         for sx in &map.stage_x {
-            let xs = sx[0] * x + sx[1] * v + sx[2];
+            let xs = sx[0] * x + sx[1] * v + sx[2] - e;
             inside &= match r {
                 2 => xs > b,
                 0 => xs < -b,
-                _ => xs.abs() <= b,
+                _ => free || xs.abs() <= b,
             };
         }
         if !inside {
@@ -498,6 +512,7 @@ impl Core {
             inv_me: m.inv_me,
             force: self.force,
             phase0: self.state.mesh_phase,
+            cycles0: self.state.mesh_cycles,
             fm: self.fm,
             hint: &mut self.hint,
             frozen_k,

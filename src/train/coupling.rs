@@ -131,6 +131,19 @@ impl Coupling {
                 ),
             ));
         }
+        let teeth = crate::teeth::Teeth::of(cfg);
+        if !teeth.uniform() {
+            return Err(ConfigError::out_of_range(
+                "coupling.mode",
+                format!("\"{}\"", crate::schema::Choice::name(self.mode)),
+                format!(
+                    "prescribed-speed with teeth that differ (a fault, pitch errors or runout; \
+                     the tooth period is {} mesh cycles): the stage's train models identical \
+                     teeth only",
+                    teeth.period
+                ),
+            ));
+        }
         let g = &cfg.gear;
         let body = |name: &str, inertia: f64, boundary: Option<Boundary>| Body {
             name: name.into(),

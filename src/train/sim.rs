@@ -228,11 +228,24 @@ impl TrainSim {
     /// Starts keeping the energy ledger, from zero now ([`TrainSim::ledger`]). Steps then take
     /// RK5's six stages with the two energy integrals (no cached affine maps): slower, the
     /// same motion to round-off.
-    pub fn track_energy(&mut self) {
+    ///
+    /// Refused for a pair whose teeth differ (faults, pitch errors, runout): the generic
+    /// kernel has identical teeth.
+    pub fn track_energy(&mut self) -> Result<(), SimError> {
+        if self.pair_teeth_differ() {
+            return Err(SimError::BadInput {
+                name: "energy ledger",
+                value: f64::NAN,
+                reason: "the energy ledger runs on the generic train kernel, which models \
+                         identical teeth only: this pair's teeth differ"
+                    .into(),
+            });
+        }
         // The pair's solvers keep no ledger: the generic kernel takes over from here.
         self.leave_pair();
         self.track_energy = true;
         self.state.ledger = Ledger::default();
+        Ok(())
     }
 
     /// Steps the exact solver finished by RK5 because they held more than

@@ -122,6 +122,14 @@ impl TrainSim {
                 ),
             });
         }
+        if slope != 0.0 && self.pair_teeth_differ() {
+            return Err(bad(
+                slope,
+                "a torque ramp hands the pair to the generic train kernel, which models \
+                 identical teeth only: this pair's teeth differ (hold the torque constant)"
+                    .into(),
+            ));
+        }
         if slope != 0.0 && self.model.cfg.solver.method == Method::Exact {
             return Err(bad(
                 slope,

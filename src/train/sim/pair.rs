@@ -84,6 +84,9 @@ pub(crate) fn pair_config(cfg: &TrainConfig) -> Option<Config> {
         },
         solver: cfg.solver.clone(),
         sweep: cfg.sweep.clone(),
+        // A train's meshes have identical, error-free teeth.
+        teeth: Default::default(),
+        fault: Default::default(),
     };
     let mut back = Train::from_pair(&pair);
     back.input = t.input.clone();
@@ -161,6 +164,15 @@ impl TrainSim {
             (*p, *c) = (st.mesh_phase, st.mesh_cycles);
         }
         s.pair = Some(st);
+    }
+
+    /// Whether this is a pair whose teeth differ (faults, errors): only the pair kernel runs
+    /// it, the generic kernel having identical teeth.
+    pub(super) fn pair_teeth_differ(&self) -> bool {
+        self.model
+            .pair
+            .as_ref()
+            .is_some_and(|p| p.stiffness().period_cycles() > 1)
     }
 
     /// Hands the run over to the generic kernel from where the pair kernel has brought it.

@@ -1,0 +1,588 @@
+//! Every tooth its own: which tooth of each gear is in each contact, the stiffness of each
+//! tooth (a seeded fault) and its unloaded transmission error (pitch deviations, runout), and
+//! the mesh table over the tooth period they give (`docs/MODEL.md`, "Every tooth its own").
+//!
+//! Bookkeeping. Every stiffness model is a sum of tracks (a sub-pair, or a slice of a helical
+//! face width), each a tooth pair's stiffness `w P(xi)` summed over the pairs in contact, xi
+//! the pair's roll position from the start A of the path of contact, in [0, g]. On a track
+//! with phase offset `o`, at mesh phase `phi` of mesh cycle `n` (counted from 0 since the
+//! start), the newest pair is `N = n + floor(phi + o)` at `xi = p_b frac(phi + o)`, and pair
+//! `N - m` is at `xi + m p_b` while that is on the path. Pair N is pinion tooth `N mod z1 + 1`
+//! and gear tooth `N mod z2 + 1`: tooth 1 of each meet in the first cycle.
+//!
+//! A pair's stiffness is `w P(xi)` times the factors of its two teeth (1 for a healthy tooth),
+//! and it touches at a DTE of `e_N(xi)`, the sum of its teeth's position deviations along the
+//! line of action and the eccentricities' transmission error. The mesh is one spring per
+//! interval of the table: its stiffness is the sum over the pairs in contact, and the mesh
+//! force is `k beta(x - e)` with `e` the stiffness-weighted mean of the pairs' `e_N`
+//! (`sum k_N e_N / sum k_N`, the force of parallel springs of offsets `e_N` while all of them
+//! are loaded). Each interval's stiffness is the healthy table's times the ratio of the
+//! faulty to the healthy sum over its pairs, so teeth without faults give the healthy table
+//! bit for bit.
+//!
+//! With teeth that differ the excitation repeats over the tooth period
+//! `H = lcm(P1, P2)` mesh cycles, `P_i = z_i` when gear i has a tooth unlike the others and 1
+//! otherwise (a 25/50 pair with one faulty pinion tooth: 25; a 23/57 pair with pitch errors
+//! on both gears: 1311, the hunting period).
+
+use std::collections::HashMap;
+
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::ConfigError;
+use crate::params::{Config, FaultGear, FaultKind, StiffnessModel};
+use crate::schema::Choice;
+use crate::stiffness::MeshStiffness;
+
+/// Most segments of a table over the tooth period (tooth period times segments per mesh
+/// cycle): 4 Mi segments, some 100 MB with the solver's caches.
+pub const MAX_TOOTH_TABLE_SEGMENTS: u64 = 1 << 22;
+
+/// Most pair evaluations building a table over the tooth period (about a second).
+pub const MAX_TOOTH_TABLE_WORK: f64 = 2.0e8;
+
+/// Gauss-Legendre nodes and weights on [-1, 1], four points: the mean of a pair's stiffness
+/// over an interval of the table.
+const GL4: [(f64, f64); 4] = [
+    (-0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+    (-0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+    (0.339_981_043_584_856_3, 0.652_145_154_862_546_1),
+    (0.861_136_311_594_052_6, 0.347_854_845_137_453_9),
+];
+
+/// A seeded fault on one tooth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fault {
+    /// What it is.
+    pub kind: FaultKind,
+    /// How bad, in [0, 1].
+    pub severity: f64,
+    /// The part of the path of contact a spall covers, shares of the path from A.
+    pub path: [f64; 2],
+    /// Whether the tooth is the pinion's (its tip meets the gear at the end E of the path;
+    /// gear 2's tip at the start A).
+    pub on_pinion: bool,
+}
+
+impl Fault {
+    /// The factor of the tooth's stiffness at share `u` of the path of contact from A.
+    pub fn factor(&self, u: f64) -> f64 {
+        let sev = self.severity;
+        match self.kind {
+            FaultKind::Crack => 1.0 - sev,
+            FaultKind::Missing => 0.0,
+            FaultKind::Spall if u >= self.path[0] && u < self.path[1] => 1.0 - sev,
+            FaultKind::Spall => 1.0,
+            FaultKind::Chip if self.on_pinion && u > 1.0 - sev => 0.0,
+            FaultKind::Chip if !self.on_pinion && u < sev => 0.0,
+            FaultKind::Chip => 1.0,
+        }
+    }
+
+    /// Shares of the path where the factor changes.
+    fn cuts(&self) -> Vec<f64> {
+        match self.kind {
+            FaultKind::Spall => self.path.to_vec(),
+            FaultKind::Chip if self.on_pinion => vec![1.0 - self.severity],
+            FaultKind::Chip => vec![self.severity],
+            FaultKind::Crack | FaultKind::Missing => Vec::new(),
+        }
+    }
+}
+
+/// The teeth of one gear.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GearTeeth {
+    /// Position deviation of each tooth along the line of action, m (index 0 is tooth 1):
+    /// positive meets the mate later (needs more DTE to touch).
+    pub position_m: Vec<f64>,
+    /// Single pitch deviations on the reference circle, m: `pitch_m[i]` is the pitch from
+    /// tooth i to tooth i + 1 minus the nominal one (they sum to zero).
+    pub pitch_m: Vec<f64>,
+    /// The faulty tooth (0-based) and its fault.
+    pub fault: Option<(usize, Fault)>,
+    /// Eccentricity, m, and its angle from tooth 1, rad.
+    pub runout: (f64, f64),
+}
+
+impl GearTeeth {
+    /// Whether this gear has a tooth unlike the others.
+    pub fn uniform(&self) -> bool {
+        self.fault.is_none() && self.runout.0 == 0.0 && self.position_m.iter().all(|&p| p == 0.0)
+    }
+
+    fn factor(&self, tooth: usize, u: f64) -> f64 {
+        match self.fault {
+            Some((t, f)) if t == tooth => f.factor(u),
+            _ => 1.0,
+        }
+    }
+}
+
+/// Every tooth of both gears.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Teeth {
+    /// The pinion's teeth.
+    pub pinion: GearTeeth,
+    /// Gear 2's teeth.
+    pub gear: GearTeeth,
+    /// The tooth period H, mesh cycles (1 when every tooth of each gear is alike).
+    pub period: u64,
+}
+
+/// ISO 1328-1:2013 tolerances of flank tolerance class `grade` for reference diameter `d_m`
+/// and normal module `mn_m`: (single pitch f_pT, cumulative pitch F_pT), m, by the
+/// standard's tolerance formulas `f_pT = (0.001 d + 0.4 m_n + 5) sqrt(2)^(A - 5)` and
+/// `F_pT = (0.002 d + 0.55 sqrt(d) + 0.7 m_n + 12) sqrt(2)^(A - 5)`, µm with d and m_n in mm,
+/// unrounded (the standard rounds its tables; `docs/MODEL.md` says where they are quoted
+/// from).
+pub fn iso1328_pitch_tolerances_m(grade: u32, d_m: f64, mn_m: f64) -> (f64, f64) {
+    let (d, mn) = (d_m * 1e3, mn_m * 1e3);
+    let scale = std::f64::consts::SQRT_2.powi(grade as i32 - 5);
+    let f_pt = (0.001 * d + 0.4 * mn + 5.0) * scale;
+    let f_p = (0.002 * d + 0.55 * d.sqrt() + 0.7 * mn + 12.0) * scale;
+    (f_pt * 1e-6, f_p * 1e-6)
+}
+
+/// Single pitch deviations of `z` teeth drawn within class `grade`, m: uniform in
+/// `[-f_pT, f_pT]` from ChaCha8 seeded by `seed` on stream `stream`, less their mean (they
+/// close the circle), scaled down if needed so that every one is within f_pT and the
+/// cumulative pitch deviation (the spread of the teeth's positions) within F_pT.
+pub fn draw_pitch_deviations_m(
+    z: usize,
+    grade: u32,
+    d_m: f64,
+    mn_m: f64,
+    seed: u64,
+    stream: u64,
+) -> Vec<f64> {
+    let (f_pt, f_p) = iso1328_pitch_tolerances_m(grade, d_m, mn_m);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    let mut v: Vec<f64> = (0..z)
+        .map(|_| {
+            let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+            f_pt * (2.0 * u - 1.0)
+        })
+        .collect();
+    let mean = v.iter().sum::<f64>() / z as f64;
+    v.iter_mut().for_each(|x| *x -= mean);
+    let single = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let positions = cumulative(&v);
+    let spread = positions.iter().fold(f64::NEG_INFINITY, |a, &x| a.max(x))
+        - positions.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+    let mut scale = 1.0f64;
+    if single > f_pt {
+        scale = scale.min(f_pt / single);
+    }
+    if spread > f_p {
+        scale = scale.min(f_p / spread);
+    }
+    v.iter_mut().for_each(|x| *x *= scale);
+    v
+}
+
+/// Tooth positions from single pitch deviations: tooth 1 at 0, tooth i + 1 at the sum of the
+/// first i pitches' deviations.
+fn cumulative(pitch: &[f64]) -> Vec<f64> {
+    let mut at = 0.0;
+    let mut out = Vec::with_capacity(pitch.len());
+    for p in pitch {
+        out.push(at);
+        at += p;
+    }
+    out
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+impl Teeth {
+    /// The teeth `cfg` describes (which should have been validated).
+    pub fn of(cfg: &Config) -> Teeth {
+        let geo = cfg.geometry();
+        let z = [cfg.gear.teeth_pinion as usize, cfg.gear.teeth_gear as usize];
+        let t = &cfg.teeth;
+        let grade = [t.pitch_grade_pinion, t.pitch_grade_gear];
+        let runout = [
+            (t.runout_pinion_m, t.runout_phase_pinion_deg.to_radians()),
+            (t.runout_gear_m, t.runout_phase_gear_deg.to_radians()),
+        ];
+        let f = &cfg.fault;
+        let active = f.severity > 0.0 || f.kind == FaultKind::Missing;
+        let gears = [0, 1].map(|i| {
+            let pitch_m = if grade[i] == 0 {
+                vec![0.0; z[i]]
+            } else {
+                draw_pitch_deviations_m(
+                    z[i],
+                    grade[i],
+                    2.0 * geo.reference_radius_m[i],
+                    geo.normal_module_m,
+                    t.pitch_seed,
+                    i as u64,
+                )
+            };
+            // Arc on the reference circle to the line of action: r_b / r = cos(alpha_t).
+            let to_line = geo.base_radius_m[i] / geo.reference_radius_m[i];
+            let mut position_m: Vec<f64> =
+                cumulative(&pitch_m).iter().map(|p| p * to_line).collect();
+            let mean = position_m.iter().sum::<f64>() / z[i] as f64;
+            position_m.iter_mut().for_each(|p| *p -= mean);
+            if grade[i] == 0 {
+                position_m.iter_mut().for_each(|p| *p = 0.0);
+            }
+            let on = match f.gear {
+                FaultGear::Pinion => i == 0,
+                FaultGear::Gear => i == 1,
+                FaultGear::None => false,
+            };
+            let fault = (on && active).then(|| {
+                (
+                    (f.tooth as usize).saturating_sub(1),
+                    Fault {
+                        kind: f.kind,
+                        severity: f.severity,
+                        path: [f.path_start, f.path_end],
+                        on_pinion: i == 0,
+                    },
+                )
+            });
+            GearTeeth {
+                position_m,
+                pitch_m,
+                fault,
+                runout: runout[i],
+            }
+        });
+        let [pinion, gear] = gears;
+        let p1 = if pinion.uniform() { 1 } else { z[0] as u64 };
+        let p2 = if gear.uniform() { 1 } else { z[1] as u64 };
+        Teeth {
+            period: p1 / gcd(p1, p2) * p2,
+            pinion,
+            gear,
+        }
+    }
+
+    /// Whether every tooth of each gear is alike (the healthy, error-free gears).
+    pub fn uniform(&self) -> bool {
+        self.period == 1
+    }
+
+    /// The field that makes gear `i`'s teeth differ, for messages.
+    fn cause(cfg: &Config) -> &'static str {
+        if cfg.fault.gear != FaultGear::None {
+            "fault.gear"
+        } else if cfg.teeth.pitch_grade_gear > 0 {
+            "teeth.pitch_grade_gear"
+        } else if cfg.teeth.pitch_grade_pinion > 0 {
+            "teeth.pitch_grade_pinion"
+        } else if cfg.teeth.runout_gear_m > 0.0 {
+            "teeth.runout_gear_m"
+        } else {
+            "teeth.runout_pinion_m"
+        }
+    }
+
+    /// The unloaded transmission error of pair `n` (pinion tooth `n mod z1`, gear tooth
+    /// `n mod z2`) at absolute mesh phase `phase` (cycles since the start), m.
+    fn error_m(&self, n: i64, phase: f64) -> f64 {
+        let z1 = self.pinion.position_m.len() as i64;
+        let z2 = self.gear.position_m.len() as i64;
+        let mut e = self.pinion.position_m[n.rem_euclid(z1) as usize]
+            + self.gear.position_m[n.rem_euclid(z2) as usize];
+        for (g, z) in [(&self.pinion, z1), (&self.gear, z2)] {
+            let (a, psi) = g.runout;
+            if a != 0.0 {
+                // The eccentric centre turns with the gear, tooth n at the contact point at
+                // mesh phase n: its projection on the line of action.
+                e += a * (std::f64::consts::TAU * phase / z as f64 + psi).sin();
+            }
+        }
+        e
+    }
+
+    fn factor(&self, n: i64, u: f64) -> f64 {
+        let z1 = self.pinion.position_m.len() as i64;
+        let z2 = self.gear.position_m.len() as i64;
+        self.pinion.factor(n.rem_euclid(z1) as usize, u)
+            * self.gear.factor(n.rem_euclid(z2) as usize, u)
+    }
+}
+
+/// What a track's tooth pair stiffness per unit weight is along the path.
+enum PairStiffness {
+    /// The rectangular models: one constant per pair.
+    Constant(f64),
+    /// The potential energy method, per unit face width.
+    Contact(crate::tooth_contact::ToothContact),
+}
+
+/// A sub-pair or a slice of one: tooth pairs of one phase offset.
+struct Track {
+    /// Phase offset, mesh cycles.
+    offset: f64,
+    /// Weight: 1, or the slice's width, m.
+    weight: f64,
+    /// Length of the path of contact, m.
+    path_m: f64,
+    /// Which pair stiffness (index into the table's list).
+    pair: usize,
+}
+
+fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
+    let pb = cfg.base_pitch_m();
+    let subs = cfg.effective_sub_pairs();
+    if cfg.mesh.stiffness_model == StiffnessModel::ToothContact {
+        let tc = cfg.tooth_contact();
+        let g = tc.path_length_m();
+        let b = cfg.gear.face_width_m;
+        let eps_beta = cfg.geometry().overlap_ratio;
+        let n = if eps_beta > 0.0 {
+            cfg.mesh.helix_slices.max(1) as usize
+        } else {
+            1
+        };
+        let mut out = Vec::new();
+        let mut at = 0.0;
+        for p in &subs {
+            for i in 0..n {
+                let w = at + p.width_share * (i as f64 + 0.5) / n as f64;
+                out.push(Track {
+                    offset: p.phase + w * eps_beta,
+                    weight: b * p.width_share / n as f64,
+                    path_m: g,
+                    pair: 0,
+                });
+            }
+            at += p.width_share;
+        }
+        (out, vec![PairStiffness::Contact(tc)])
+    } else {
+        let d = cfg.derived();
+        let comps = crate::stiffness::sub_pair_components(
+            &subs,
+            d.k0_n_m,
+            pb,
+            cfg.mesh.tooth_stiffness_basis,
+        );
+        let mut pairs = Vec::new();
+        let out = subs
+            .iter()
+            .zip(&comps)
+            .enumerate()
+            .map(|(i, (p, c))| {
+                pairs.push(PairStiffness::Constant(c.values[1]));
+                Track {
+                    offset: p.phase,
+                    weight: 1.0,
+                    path_m: p.contact_ratio * pb,
+                    pair: i,
+                }
+            })
+            .collect();
+        (out, pairs)
+    }
+}
+
+/// The sums over the pairs in contact at absolute mesh phase `phase`: (healthy stiffness,
+/// faulty stiffness, faulty stiffness times error).
+fn sums(teeth: &Teeth, tracks: &[Track], pairs: &[PairStiffness], pb: f64, phase: f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for t in tracks {
+        let u = phase + t.offset;
+        let newest = u.floor();
+        let mut xi = pb * (u - newest);
+        let mut n = newest as i64;
+        while xi <= t.path_m {
+            let k = t.weight
+                * match &pairs[t.pair] {
+                    PairStiffness::Constant(k) => *k,
+                    PairStiffness::Contact(tc) => tc.pair_interpolated(xi),
+                };
+            let kf = k * teeth.factor(n, xi / t.path_m);
+            out[0] += k;
+            out[1] += kf;
+            out[2] += kf * teeth.error_m(n, phase);
+            xi += pb;
+            n -= 1;
+        }
+    }
+    out
+}
+
+/// The mesh table of `cfg` over its tooth period, from the healthy table `healthy` of the
+/// same configuration; the healthy table itself when every tooth is alike. Refuses, naming
+/// the field, a period whose table would exceed [`MAX_TOOTH_TABLE_SEGMENTS`] or
+/// [`MAX_TOOTH_TABLE_WORK`].
+pub fn table(cfg: &Config, healthy: MeshStiffness) -> Result<MeshStiffness, ConfigError> {
+    let teeth = Teeth::of(cfg);
+    if teeth.uniform() {
+        return Ok(healthy);
+    }
+    let pb = cfg.base_pitch_m();
+    let (tracks, pairs) = tracks(cfg);
+    // The intervals of one cycle: the healthy table's, cut where a fault's factor changes.
+    let frac = |x: f64| x - x.floor();
+    let mut cuts: Vec<f64> = healthy.segments().iter().map(|s| s.start).collect();
+    cuts.push(1.0);
+    let fault_cuts: Vec<f64> = [&teeth.pinion, &teeth.gear]
+        .iter()
+        .filter_map(|g| g.fault.map(|(_, f)| f.cuts()))
+        .flatten()
+        .collect();
+    for t in &tracks {
+        for &u in &fault_cuts {
+            let mut s = u * t.path_m;
+            while s >= 0.0 {
+                if s < pb {
+                    cuts.push(frac(s / pb - t.offset));
+                }
+                s -= pb;
+            }
+        }
+    }
+    cuts.retain(|c| (0.0..=1.0).contains(c));
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-13);
+    if let Some(last) = cuts.last_mut() {
+        *last = 1.0;
+    }
+    let n = cuts.len() - 1;
+    let period = teeth.period;
+    let segments = period * n as u64;
+    let pairs_per_track = tracks
+        .iter()
+        .map(|t| (t.path_m / pb).floor() + 1.0)
+        .sum::<f64>();
+    let work = segments as f64 * GL4.len() as f64 * pairs_per_track;
+    if segments > MAX_TOOTH_TABLE_SEGMENTS || work > MAX_TOOTH_TABLE_WORK {
+        let field = Teeth::cause(cfg);
+        return Err(ConfigError::Geometry {
+            field: field.into(),
+            value: cfg.get(field).map_or(String::new(), |v| v.to_string()),
+            reason: format!(
+                "the teeth repeat every {period} mesh cycles of {n} stiffness intervals: a table of {segments} intervals and {work:.3e} pair evaluations is more than the {MAX_TOOTH_TABLE_SEGMENTS} and {MAX_TOOTH_TABLE_WORK:e} allowed (fewer teeth with a common factor, fewer helix slices or stiffness cells)"
+            ),
+        });
+    }
+    let mut values = Vec::with_capacity(segments as usize);
+    let mut hint = 0;
+    for c in 0..period {
+        for w in cuts.windows(2) {
+            let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+            let k_healthy = healthy.lookup(mid, &mut hint);
+            let mut acc = [0.0; 3];
+            for (x, wt) in GL4 {
+                let s = sums(&teeth, &tracks, &pairs, pb, c as f64 + mid + half * x);
+                for i in 0..3 {
+                    acc[i] += wt * s[i];
+                }
+            }
+            let ratio = if acc[0] > 0.0 { acc[1] / acc[0] } else { 1.0 };
+            let te = if acc[1] > 0.0 { acc[2] / acc[1] } else { 0.0 };
+            values.push((k_healthy * ratio, te));
+        }
+    }
+    Ok(healthy.with_teeth(&cuts, period, &values))
+}
+
+/// Builds the value ids of a table: equal (stiffness, error) pairs share one.
+pub(crate) fn value_ids(values: &[(f64, f64)]) -> (Vec<u32>, usize) {
+    let mut seen: HashMap<(u64, u64), u32> = HashMap::new();
+    let ids = values
+        .iter()
+        .map(|&(k, e)| {
+            let n = seen.len() as u32;
+            *seen.entry((k.to_bits(), e.to_bits())).or_insert(n)
+        })
+        .collect();
+    (ids, seen.len())
+}
+
+/// Why `cfg`'s teeth cannot be simulated, if they cannot: a fault on a tooth that does not
+/// exist, a spall that covers nothing, pitch deviations that would make teeth overlap, or a
+/// solver that models identical teeth only.
+pub fn check(cfg: &Config) -> Result<(), ConfigError> {
+    let f = &cfg.fault;
+    if f.gear != FaultGear::None {
+        let z = match f.gear {
+            FaultGear::Pinion => cfg.gear.teeth_pinion,
+            _ => cfg.gear.teeth_gear,
+        };
+        if f.tooth > z {
+            return Err(ConfigError::out_of_range(
+                "fault.tooth",
+                f.tooth,
+                format!("[1, {z}] (the teeth of the {} gear)", f.gear_name()),
+            ));
+        }
+        if f.kind == FaultKind::Spall && f.path_start >= f.path_end {
+            return Err(ConfigError::out_of_range(
+                "fault.path_end",
+                f.path_end,
+                format!(
+                    "({}, 1] (above fault.path_start: a spall covers part of the path)",
+                    f.path_start
+                ),
+            ));
+        }
+    }
+    let t = &cfg.teeth;
+    if t.pitch_grade_pinion == 0
+        && t.pitch_grade_gear == 0
+        && t.runout_pinion_m == 0.0
+        && t.runout_gear_m == 0.0
+        && (f.gear == FaultGear::None || (f.severity == 0.0 && f.kind != FaultKind::Missing))
+    {
+        return Ok(());
+    }
+    let teeth = Teeth::of(cfg);
+    let geo = cfg.geometry();
+    for (i, (g, field)) in [
+        (&teeth.pinion, "teeth.pitch_grade_pinion"),
+        (&teeth.gear, "teeth.pitch_grade_gear"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let pitch = std::f64::consts::TAU * geo.reference_radius_m[i] / g.pitch_m.len() as f64;
+        let worst = g.pitch_m.iter().fold(0.0f64, |a, p| a.max(p.abs()));
+        if worst >= 0.5 * pitch {
+            return Err(ConfigError::Geometry {
+                field: field.into(),
+                value: cfg.get(field).map_or(String::new(), |v| v.to_string()),
+                reason: format!("a single pitch deviation of {:.4e} m is half the pitch {pitch:.4e} m or more: the teeth would overlap", worst),
+            });
+        }
+    }
+    if cfg.solver.method != crate::params::Method::Rk5 {
+        return Err(ConfigError::Geometry {
+            field: "solver.method".into(),
+            value: cfg.solver.method.name().into(),
+            reason: format!(
+                "teeth that differ ({} is set) need rk5: the exact solver, the reference mode and periodic orbits model identical teeth only",
+                Teeth::cause(cfg)
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl crate::params::FaultParams {
+    /// The faulty gear's name in messages.
+    fn gear_name(&self) -> &'static str {
+        match self.gear {
+            FaultGear::Pinion => "pinion",
+            FaultGear::Gear => "second",
+            FaultGear::None => "no",
+        }
+    }
+}
