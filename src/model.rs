@@ -161,23 +161,57 @@ impl Model {
         k * self.beta(x) + self.damping_at(x) * v
     }
 
-    /// Mesh force on stiffness segment `seg` at DTE `x` and its rate `v`: `k beta(x - e) +
-    /// c x'` with the segment's unloaded transmission error e, nothing while no pair is in
-    /// contact (a missing tooth's interval), N.
-    pub fn mesh_force_on(&self, seg: &crate::stiffness::Segment, x: f64, v: f64) -> f64 {
-        if seg.k_n_m == 0.0 {
-            return if self.damp_separated { self.c * v } else { 0.0 };
+    /// Mesh force on stiffness segment `index` at DTE `x` and its rate `v`, N: `k beta(x) +
+    /// c x'` with identical teeth; with teeth that differ, the pairs in contact as parallel
+    /// springs, `sum_p k_p beta(x - e_p)`, damped while any pair touches.
+    pub fn mesh_force_at(&self, index: usize, x: f64, v: f64) -> f64 {
+        let st = &*self.stiffness;
+        let seg = &st.segments()[index];
+        match st.springs() {
+            None => self.mesh_force(seg.k_n_m, x, v),
+            Some(sp) => {
+                let (_, _, _, k, g) = sp.region(st.value_id(index), x);
+                let c = if k > 0.0 || self.damp_separated {
+                    self.c
+                } else {
+                    0.0
+                };
+                k * x - g + c * v
+            }
         }
-        self.mesh_force(seg.k_n_m, x - seg.te_m, v)
     }
 
-    /// Contact state on stiffness segment `seg` at DTE `x`: of `x - e`, separated while no
-    /// pair is in contact.
-    pub fn contact_on(&self, seg: &crate::stiffness::Segment, x: f64) -> Contact {
-        if seg.k_n_m == 0.0 {
-            Contact::Separated
-        } else {
-            self.contact(x - seg.te_m)
+    /// Contact state on stiffness segment `index` at DTE `x`: with teeth that differ,
+    /// separated while no pair touches, else the side of the pairs' mean error `e`.
+    pub fn contact_at(&self, index: usize, x: f64) -> Contact {
+        let st = &*self.stiffness;
+        let seg = &st.segments()[index];
+        match st.springs() {
+            None => self.contact(x),
+            Some(sp) => {
+                let (_, _, _, k, _) = sp.region(st.value_id(index), x);
+                if k == 0.0 {
+                    Contact::Separated
+                } else if x >= seg.te_m {
+                    Contact::DriveSide
+                } else {
+                    Contact::BackSide
+                }
+            }
+        }
+    }
+
+    /// Static equilibrium DTE on stiffness segment `index` under force F, m.
+    pub fn static_dte_at(&self, index: usize, force: f64) -> f64 {
+        let st = &*self.stiffness;
+        let seg = &st.segments()[index];
+        let fallback = || self.static_dte(force, st.cycle_mean()) + seg.te_m;
+        match st.springs() {
+            None => self.static_dte(force, seg.k_n_m),
+            Some(_) if force == 0.0 => seg.te_m,
+            Some(sp) => sp
+                .static_dte(st.value_id(index), force)
+                .unwrap_or_else(fallback),
         }
     }
 

@@ -98,6 +98,96 @@ pub struct MeshStiffness {
     ids: Vec<u32>,
     /// Distinct values.
     values: usize,
+    /// Per value, the pairs in contact as parallel springs (tables over a tooth period).
+    springs: Option<Springs>,
+}
+
+/// The mesh force of each distinct value of a table over a tooth period: the pairs in contact
+/// as parallel springs, pair p of stiffness k_p touching at `e_p +- b`, so that the spring
+/// force `sum_p k_p beta(x - e_p)` is `K_r x - G_r` in each region r between the sorted
+/// breakpoints `e_p +- b` (`docs/MODEL.md`, "Every tooth its own").
+#[derive(Debug, Clone, PartialEq)]
+pub struct Springs {
+    /// Per value id, where its breakpoints start in `breakpoints` (one more entry at the end).
+    start: Vec<u32>,
+    /// Sorted breakpoints of each value, m.
+    breakpoints: Vec<f64>,
+    /// (K_r, G_r) of each region of each value: value i's regions start at `start[i] + i`.
+    regions: Vec<(f64, f64)>,
+}
+
+impl Springs {
+    fn of(pairs: &[&[(f64, f64)]], b: f64) -> Springs {
+        let mut out = Springs {
+            start: vec![0],
+            breakpoints: Vec::new(),
+            regions: Vec::new(),
+        };
+        for springs in pairs {
+            let mut bp: Vec<f64> = springs.iter().flat_map(|&(_, e)| [e - b, e + b]).collect();
+            bp.sort_by(f64::total_cmp);
+            for r in 0..=bp.len() {
+                // A point inside region r: (bp[r-1], bp[r]].
+                let x = match (r.checked_sub(1).map(|i| bp[i]), bp.get(r)) {
+                    (None, Some(&hi)) => hi - 1.0,
+                    (Some(lo), None) => lo + 1.0,
+                    (Some(lo), Some(&hi)) => 0.5 * (lo + hi),
+                    (None, None) => 0.0,
+                };
+                let (mut k, mut g) = (0.0, 0.0);
+                for &(kp, e) in springs.iter() {
+                    if x > e + b {
+                        k += kp;
+                        g += kp * (e + b);
+                    } else if x < e - b {
+                        k += kp;
+                        g += kp * (e - b);
+                    }
+                }
+                out.regions.push((k, g));
+            }
+            out.breakpoints.extend(bp);
+            out.start.push(out.breakpoints.len() as u32);
+        }
+        out
+    }
+
+    /// The region of value `id` that DTE `x` lies in: its index into the regions (for a cache
+    /// of maps), its bounds (lo, hi] and its force `K x - G` as (K, G).
+    #[inline(always)]
+    pub fn region(&self, id: usize, x: f64) -> (usize, f64, f64, f64, f64) {
+        let (a, b) = (self.start[id] as usize, self.start[id + 1] as usize);
+        let bp = &self.breakpoints[a..b];
+        let r = bp.partition_point(|&t| t < x);
+        let lo = if r == 0 { f64::NEG_INFINITY } else { bp[r - 1] };
+        let hi = bp.get(r).copied().unwrap_or(f64::INFINITY);
+        let (k, g) = self.regions[a + id + r];
+        (a + id + r, lo, hi, k, g)
+    }
+
+    /// How many regions all values have together (the size of a cache indexed by them).
+    pub fn region_count(&self) -> usize {
+        self.regions.len()
+    }
+
+    /// The static DTE of value `id` under spring force `f`: the x with `K x - G = f` in its
+    /// region, m (`None` where no pair is in contact).
+    pub fn static_dte(&self, id: usize, f: f64) -> Option<f64> {
+        let (a, b) = (self.start[id] as usize, self.start[id + 1] as usize);
+        let bp = &self.breakpoints[a..b];
+        for r in 0..=bp.len() {
+            let (k, g) = self.regions[a + id + r];
+            if k > 0.0 {
+                let x = (f + g) / k;
+                let lo = if r == 0 { f64::NEG_INFINITY } else { bp[r - 1] };
+                let hi = bp.get(r).copied().unwrap_or(f64::INFINITY);
+                if x > lo && x <= hi {
+                    return Some(x);
+                }
+            }
+        }
+        None
+    }
 }
 
 impl MeshStiffness {
@@ -161,6 +251,7 @@ impl MeshStiffness {
             period: 1,
             ids: Vec::new(),
             values: segments.len(),
+            springs: None,
             segments,
             buckets,
         }
@@ -169,11 +260,14 @@ impl MeshStiffness {
     /// The table over a tooth period of `period` mesh cycles, each cut at `cuts` (ascending,
     /// from 0 to 1), interval j of cycle c valued `values[c (cuts.len() - 1) + j]` (stiffness,
     /// error); the components and s(t) stay this table's.
+    /// `springs[i]` are segment i's pairs in contact (stiffness, error), `b` the half backlash.
     pub(crate) fn with_teeth(
         &self,
         cuts: &[f64],
         period: u64,
         values: &[(f64, f64)],
+        springs: &[Vec<(f64, f64)>],
+        b: f64,
     ) -> MeshStiffness {
         let n = cuts.len() - 1;
         let segments: Vec<Segment> = values
@@ -187,7 +281,8 @@ impl MeshStiffness {
             })
             .collect();
         let buckets = buckets_of(&segments[..n]);
-        let (ids, count) = crate::teeth::value_ids(values);
+        let (ids, first) = crate::teeth::value_ids(values, springs);
+        let per_value: Vec<&[(f64, f64)]> = first.iter().map(|&i| springs[i].as_slice()).collect();
         MeshStiffness {
             sawtooth: self.sawtooth,
             components: self.components.clone(),
@@ -196,8 +291,16 @@ impl MeshStiffness {
             per_cycle: n,
             period,
             ids,
-            values: count,
+            values: first.len(),
+            springs: Some(Springs::of(&per_value, b)),
         }
+    }
+
+    /// The pairs as parallel springs, per value id (tables over a tooth period only: with
+    /// identical teeth the mesh is one spring, `k beta(x)`).
+    #[inline(always)]
+    pub fn springs(&self) -> Option<&Springs> {
+        self.springs.as_ref()
     }
 
     /// The tooth period, mesh cycles: 1 when every tooth of each gear is alike.

@@ -392,10 +392,18 @@ fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
     }
 }
 
-/// The sums over the pairs in contact at absolute mesh phase `phase`: (healthy stiffness,
-/// faulty stiffness, faulty stiffness times error).
-fn sums(teeth: &Teeth, tracks: &[Track], pairs: &[PairStiffness], pb: f64, phase: f64) -> [f64; 3] {
-    let mut out = [0.0; 3];
+/// Adds, weighted by `wt`, each pair in contact at absolute mesh phase `phase` to `out` (one
+/// entry per pair N over all tracks): (N, healthy stiffness, faulty stiffness, faulty
+/// stiffness times the pair's error).
+fn add_pairs(
+    teeth: &Teeth,
+    tracks: &[Track],
+    pairs: &[PairStiffness],
+    pb: f64,
+    phase: f64,
+    wt: f64,
+    out: &mut Vec<(i64, f64, f64, f64)>,
+) {
     for t in tracks {
         let u = phase + t.offset;
         let newest = u.floor();
@@ -408,14 +416,21 @@ fn sums(teeth: &Teeth, tracks: &[Track], pairs: &[PairStiffness], pb: f64, phase
                     PairStiffness::Contact(tc) => tc.pair_interpolated(xi),
                 };
             let kf = k * teeth.factor(n, xi / t.path_m);
-            out[0] += k;
-            out[1] += kf;
-            out[2] += kf * teeth.error_m(n, phase);
+            let e = teeth.error_m(n, phase);
+            let entry = match out.iter().position(|p| p.0 == n) {
+                Some(i) => &mut out[i],
+                None => {
+                    out.push((n, 0.0, 0.0, 0.0));
+                    out.last_mut().expect("just pushed")
+                }
+            };
+            entry.1 += wt * k;
+            entry.2 += wt * kf;
+            entry.3 += wt * kf * e;
             xi += pb;
             n -= 1;
         }
     }
-    out
 }
 
 /// The mesh table of `cfg` over its tooth period, from the healthy table `healthy` of the
@@ -474,37 +489,66 @@ pub fn table(cfg: &Config, healthy: MeshStiffness) -> Result<MeshStiffness, Conf
         });
     }
     let mut values = Vec::with_capacity(segments as usize);
+    let mut springs: Vec<Vec<(f64, f64)>> = Vec::with_capacity(segments as usize);
     let mut hint = 0;
+    let mut acc: Vec<(i64, f64, f64, f64)> = Vec::new();
     for c in 0..period {
         for w in cuts.windows(2) {
             let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
             let k_healthy = healthy.lookup(mid, &mut hint);
-            let mut acc = [0.0; 3];
+            acc.clear();
             for (x, wt) in GL4 {
-                let s = sums(&teeth, &tracks, &pairs, pb, c as f64 + mid + half * x);
-                for i in 0..3 {
-                    acc[i] += wt * s[i];
-                }
+                add_pairs(
+                    &teeth,
+                    &tracks,
+                    &pairs,
+                    pb,
+                    c as f64 + mid + half * x,
+                    wt,
+                    &mut acc,
+                );
             }
-            let ratio = if acc[0] > 0.0 { acc[1] / acc[0] } else { 1.0 };
-            let te = if acc[1] > 0.0 { acc[2] / acc[1] } else { 0.0 };
+            acc.sort_by_key(|p| std::cmp::Reverse(p.0));
+            let k0: f64 = acc.iter().map(|p| p.1).sum();
+            let kf: f64 = acc.iter().map(|p| p.2).sum();
+            let kfe: f64 = acc.iter().map(|p| p.3).sum();
+            let ratio = if k0 > 0.0 { kf / k0 } else { 1.0 };
+            let te = if kf > 0.0 { kfe / kf } else { 0.0 };
             values.push((k_healthy * ratio, te));
+            // The pairs as parallel springs: each its share of the stiffness and its own error.
+            let pair_springs: Vec<(f64, f64)> = acc
+                .iter()
+                .filter(|p| p.2 > 0.0 && k0 > 0.0)
+                .map(|p| (k_healthy * p.2 / k0, p.3 / p.2))
+                .collect();
+            springs.push(pair_springs);
         }
     }
-    Ok(healthy.with_teeth(&cuts, period, &values))
+    Ok(healthy.with_teeth(&cuts, period, &values, &springs, 0.5 * cfg.backlash_m()))
 }
 
-/// Builds the value ids of a table: equal (stiffness, error) pairs share one.
-pub(crate) fn value_ids(values: &[(f64, f64)]) -> (Vec<u32>, usize) {
-    let mut seen: HashMap<(u64, u64), u32> = HashMap::new();
+/// Builds the value ids of a table: segments of equal stiffness, error and springs share one.
+pub(crate) fn value_ids(
+    values: &[(f64, f64)],
+    springs: &[Vec<(f64, f64)>],
+) -> (Vec<u32>, Vec<usize>) {
+    let mut seen: HashMap<Vec<u64>, u32> = HashMap::new();
+    let mut first = Vec::new();
     let ids = values
         .iter()
-        .map(|&(k, e)| {
+        .zip(springs)
+        .enumerate()
+        .map(|(i, (&(k, e), sp))| {
+            let mut key = vec![k.to_bits(), e.to_bits()];
+            key.extend(sp.iter().flat_map(|&(k, e)| [k.to_bits(), e.to_bits()]));
             let n = seen.len() as u32;
-            *seen.entry((k.to_bits(), e.to_bits())).or_insert(n)
+            *seen.entry(key).or_insert_with(|| {
+                first.push(i);
+                n
+            })
         })
         .collect();
-    (ids, seen.len())
+    (ids, first)
 }
 
 /// Why `cfg`'s teeth cannot be simulated, if they cannot: a fault on a tooth that does not

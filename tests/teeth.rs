@@ -338,48 +338,76 @@ fn pitch_errors_give_shaft_order_lines_and_runout_a_shaft_order_modulation() {
     }
 }
 
+/// The rectangular pair's spring force at absolute mesh phase `u` from the teeth directly
+/// (independent of the table): pairs N = floor(u) and, while frac(u) < CR - 1, N - 1, each of
+/// stiffness k0 / CR, touching at their teeth's position deviations plus the runout.
+fn pair_force(c: &Config, teeth: &Teeth, u: f64, x: f64) -> (f64, bool) {
+    let kmin = c.mesh.mean_stiffness_n_m / c.mesh.contact_ratio;
+    let b = c.gear.backlash_m / 2.0;
+    let (z1, z2) = (
+        teeth.pinion.position_m.len() as i64,
+        teeth.gear.position_m.len() as i64,
+    );
+    let n = u.floor() as i64;
+    let mut pairs = vec![n];
+    if u - u.floor() < c.mesh.contact_ratio - 1.0 {
+        pairs.push(n - 1);
+    }
+    let mut f = 0.0;
+    let mut touching = false;
+    for p in pairs {
+        let mut e = teeth.pinion.position_m[p.rem_euclid(z1) as usize]
+            + teeth.gear.position_m[p.rem_euclid(z2) as usize];
+        for (g, z) in [(&teeth.pinion, z1), (&teeth.gear, z2)] {
+            e += g.runout.0 * (std::f64::consts::TAU * u / z as f64 + g.runout.1).sin();
+        }
+        let y = x - e;
+        if y > b {
+            f += kmin * (y - b);
+            touching = true;
+        } else if y < -b {
+            f += kmin * (y + b);
+            touching = true;
+        }
+    }
+    (f, touching)
+}
+
 #[test]
-fn the_error_enters_the_force_as_an_offset_of_the_dte() {
+fn each_pair_touches_at_its_own_error() {
     // Independent solver: classical RK4 at a tenth of the step on m_e x'' + c x' +
-    // k(t) beta(x - e(t)) = F with the table's k and e (pitch errors of class 3 on both gears
-    // and 2 µm of pinion runout under 500 N m), started as `dte_at` starts. At a step of
-    // 1e-6 s (1004 a mesh cycle) RK5, by its cached affine maps, agrees with it to 1e-2 of
-    // the DTE's peak-to-peak over 0.05 s, with the errors as for the healthy pair (which
-    // agrees to 3.6e-3: both fixed-step integrators are first order across a stiffness
-    // switch). Leaving the errors out of the force would miss by about their size.
+    // sum_p k_p beta(x - e_p) = F, the pairs and their errors taken from the teeth directly
+    // (pitch errors of class 8 on both gears, 3 µm of pinion runout, under 150 N m: errors
+    // larger than the mesh deflection, so that single pairs unload and the teeth rattle). At
+    // a step of 1e-6 s (1004 a mesh cycle) RK5, by its cached maps of the parallel springs,
+    // agrees with it to 1e-2 of the DTE's peak-to-peak over 0.05 s, as the healthy pair does
+    // (3.7e-3, the errors 5.8e-3: both fixed-step integrators are first order across a
+    // stiffness switch). The
+    // damping ratio is 0.2: at the paper's 0.07 this rattling is so sensitive that any two
+    // integrators part ways within the record (RK5 at h and h/2 stay within 0.2 % of each
+    // other without runout, but a piecewise-constant and a continuous runout do not).
     for errors in [false, true] {
         let mut c = pair(25, 50);
-        c.load.input_torque_n_m = 500.0;
-        if errors {
-            c.teeth.pitch_grade_pinion = 3;
-            c.teeth.pitch_grade_gear = 3;
-            c.teeth.runout_pinion_m = 2e-6;
-        }
         c.solver.step_s = 1e-6;
-        let model = Model::new(&c).unwrap();
-        let st = model.stiffness().clone();
+        c.mesh.damping_ratio = 0.2;
+        if errors {
+            c.teeth.pitch_grade_pinion = 8;
+            c.teeth.pitch_grade_gear = 8;
+            c.teeth.runout_pinion_m = 3e-6;
+        }
+        let teeth = Teeth::of(&c);
         let x_rk5 = dte_at(&c, 1004.0, 0, 50_000);
         let d = c.derived();
         let me = d.equivalent_mass_kg;
         let cdamp = d.damping_n_s_m;
-        let b = model.half_backlash_m();
         let sim = Simulation::new(&c).unwrap();
+        let model = sim.model();
         let force = model.static_force(sim.inputs().input_torque_n_m, sim.inputs().load_torque_n_m);
         let fm = 1.0 / 1004e-6;
+        // Damping acts always (Eq. 3 as printed, the default).
         let rhs = |t: f64, y: [f64; 2]| -> [f64; 2] {
-            let u = 0.3 + fm * t;
-            let (k, e) = at(&st, u.floor() as i64, u - u.floor());
-            let x = y[0] - e;
-            let beta = if x > b {
-                x - b
-            } else if x < -b {
-                x + b
-            } else {
-                0.0
-            };
-            // Damping acts always (Eq. 3 as printed, the default).
-            let damp = cdamp;
-            [y[1], (force - k * beta - damp * y[1]) / me]
+            let (f, _) = pair_force(&c, &teeth, 0.3 + fm * t, y[0]);
+            [y[1], (force - f - cdamp * y[1]) / me]
         };
         let mut y = [sim.state().dte_m, 0.0];
         let h = 1e-7;
@@ -405,8 +433,60 @@ fn the_error_enters_the_force_as_an_offset_of_the_dte() {
         }
         let pp = peak_to_peak(&x_rk5);
         let diff = max_diff(&x_rk5, &x_rk4);
+        eprintln!("errors {errors}: {:.2e} of the peak-to-peak", diff / pp);
         assert!(diff < 1e-2 * pp, "errors {errors}: {diff} of {pp}");
     }
+}
+
+#[test]
+fn a_late_pair_carries_nothing_until_the_mesh_deflects_to_it() {
+    // Closed form: two pairs of stiffness k touching at e1 < e2 carry F at
+    // x = b + e1 + F / k while F / k <= e2 - e1 (the late pair unloaded), else at
+    // x = b + (e1 + e2 + F / k) / 2. The model's static DTE (from its springs) and its spring
+    // force at that DTE are checked on every double-contact interval of a tooth period, to
+    // 1e-12 relative.
+    let mut c = pair(25, 50);
+    c.teeth.pitch_grade_pinion = 7;
+    c.teeth.pitch_grade_gear = 7;
+    let model = Model::new(&c).unwrap();
+    let teeth = Teeth::of(&c);
+    let st = model.stiffness();
+    let kmin = c.mesh.mean_stiffness_n_m / c.mesh.contact_ratio;
+    let b = model.half_backlash_m();
+    let mut unloaded = 0;
+    for force in [100.0, 2000.0, 20_000.0] {
+        for cycle in 0..50i64 {
+            let u = cycle as f64 + 0.3; // two pairs in contact
+            let e = |n: i64| {
+                teeth.pinion.position_m[n.rem_euclid(25) as usize]
+                    + teeth.gear.position_m[n.rem_euclid(50) as usize]
+            };
+            let (e1, e2) = {
+                let (a, b) = (e(cycle), e(cycle - 1));
+                (a.min(b), a.max(b))
+            };
+            let expect = if force / kmin <= e2 - e1 {
+                unloaded += 1;
+                b + e1 + force / kmin
+            } else {
+                b + 0.5 * (e1 + e2 + force / kmin)
+            };
+            let mut hint = 0;
+            st.locate(cycle, 0.3, &mut hint);
+            let x = model.static_dte_at(hint, force);
+            assert!(
+                (x - expect).abs() < 1e-12 * expect.abs(),
+                "cycle {cycle}, F {force}: {x} vs {expect}"
+            );
+            let (f, touching) = pair_force(&c, &teeth, u, x);
+            assert!(touching && (f - force).abs() < 1e-9 * force);
+            assert!((model.mesh_force_at(hint, x, 0.0) - force).abs() < 1e-9 * force);
+        }
+    }
+    assert!(
+        unloaded > 0,
+        "no interval with an unloaded pair: the check would not bite"
+    );
 }
 
 #[test]
@@ -492,4 +572,18 @@ fn bad_teeth_are_refused_naming_the_field_and_its_range() {
         coupling.stage(&faulty).unwrap_err().field(),
         Some("coupling.mode")
     );
+}
+
+#[test]
+fn the_shipped_fault_example_is_valid() {
+    // examples/faults/cracked-pinion.toml: the paper's 50/50 pair, a cracked pinion tooth and
+    // pitch errors on both gears repeat every 50 mesh cycles.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/faults/cracked-pinion.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let c = Config::from_toml_str(&text, path).unwrap();
+    assert_eq!(table(&c).period_cycles(), 50);
+    assert_eq!(c.fault.gear, FaultGear::Pinion);
 }

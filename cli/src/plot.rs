@@ -437,6 +437,74 @@ pub fn trace_figure<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Rows of (label, trace): the DTE over the last `cycles` mesh cycles and its amplitude
+/// spectrum in dB re the row's largest line, up to 3 mesh orders (a faulty gear's beside the
+/// healthy one: shaft-order sidebands show as lines between the mesh orders).
+pub fn teeth_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    rows: &[(String, gearphase::trace::Trace)],
+    cycles: f64,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(err)?;
+    let root = root.titled(title, (FONT, 20)).map_err(err)?;
+    let areas = root.split_evenly((rows.len(), 2));
+    // One DTE scale for every row, so that the rows compare.
+    let span = |tr: &gearphase::trace::Trace| {
+        let end = tr.samples.last().map_or(0.0, |s| s.t_s);
+        let from = end - cycles / tr.mesh_frequency_hz;
+        tr.samples.iter().filter(move |s| s.t_s >= from)
+    };
+    let (y0, y1) = range_of(
+        rows.iter()
+            .flat_map(|(_, tr)| span(tr).map(|s| s.dte_m * 1e6)),
+    );
+    for (i, (label, tr)) in rows.iter().enumerate() {
+        let end = tr.samples.last().map_or(0.0, |s| s.t_s);
+        let pts: Vec<(f64, f64)> = span(tr)
+            .map(|s| ((s.t_s - end) * tr.mesh_frequency_hz, s.dte_m * 1e6))
+            .collect();
+        let caption = format!("{label}: DTE, the last {cycles} mesh cycles");
+        let mut c = frame(
+            &areas[2 * i],
+            &Frame {
+                caption: Some((&caption, 15)),
+                x_desc: "time (mesh cycles before the end)",
+                y_desc: "DTE x (µm)",
+                ..Frame::default()
+            },
+            -cycles..0.0,
+            y0..y1,
+        )?;
+        c.draw_series(LineSeries::new(pts, color(i).stroke_width(1)))
+            .map_err(err)?;
+        let sp = tr.spectrum(Window::Hann);
+        let orders = sp.mesh_orders(tr.mesh_frequency_hz);
+        let top = sp.amplitude.iter().copied().fold(0.0, f64::max).max(1e-300);
+        let floor = -100.0;
+        let lines: Vec<(f64, f64)> = orders
+            .iter()
+            .zip(&sp.amplitude)
+            .filter(|(o, _)| **o <= 3.0)
+            .map(|(o, a)| (*o, (20.0 * (a / top).log10()).max(floor)))
+            .collect();
+        let mut c = frame(
+            &areas[2 * i + 1],
+            &Frame {
+                caption: Some(("amplitude spectrum (Hann window)", 15)),
+                x_desc: "frequency / tooth mesh frequency (mesh order)",
+                y_desc: "dB re largest line",
+                ..Frame::default()
+            },
+            0.0..3.0,
+            floor..0.0,
+        )?;
+        c.draw_series(LineSeries::new(lines, color(i).stroke_width(1)))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
 /// The colour bar of the waterfall maps: 0 to -80 dB re peak, viridis.
 fn db_colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> anyhow::Result<()> {
     let mut bar = colour_bar(area, "dB re peak", 45, -80.0..0.0)?;

@@ -222,13 +222,8 @@ impl Simulation {
         sim.stepper = Stepper::new(sim.core.model.config().solver.method);
         sim.apply_inputs();
         let c = &mut sim.core;
-        let seg = *c.model.stiffness().locate(0, 0.0, &mut c.hint);
-        c.state.dte_m = if seg.k_n_m > 0.0 {
-            seg.te_m + c.model.static_dte(c.force, seg.k_n_m)
-        } else {
-            c.model
-                .static_dte(c.force, c.model.stiffness().cycle_mean())
-        };
+        c.model.stiffness().locate(0, 0.0, &mut c.hint);
+        c.state.dte_m = c.model.static_dte_at(c.hint, c.force);
         sim
     }
 
@@ -328,7 +323,7 @@ impl Simulation {
     pub fn outputs(&self) -> Outputs {
         let s = &self.core.state;
         let m = &self.core.model;
-        let seg = self.core.current_segment();
+        let (index, seg) = self.core.current();
         let k = seg.k_n_m;
         let (theta1, theta2) = m.thetas(s.dte_m, s.rigid_kg_m);
         let (omega1, omega2) = m.thetas(s.dte_velocity_m_s, s.rigid_rate_kg_m_s);
@@ -336,9 +331,9 @@ impl Simulation {
             time_s: s.time_s,
             dte_m: s.dte_m,
             dte_velocity_m_s: s.dte_velocity_m_s,
-            mesh_force_n: m.mesh_force_on(&seg, s.dte_m, s.dte_velocity_m_s),
+            mesh_force_n: m.mesh_force_at(index, s.dte_m, s.dte_velocity_m_s),
             mesh_stiffness_n_m: k,
-            contact: m.contact_on(&seg, s.dte_m),
+            contact: m.contact_at(index, s.dte_m),
             theta1_rad: theta1,
             theta2_rad: theta2,
             omega1_rad_s: omega1,
@@ -596,11 +591,18 @@ impl Core {
 impl Core {
     /// The stiffness segment of the current mesh phase.
     pub(crate) fn current_segment(&self) -> crate::stiffness::Segment {
+        self.current().1
+    }
+
+    /// The index of the stiffness segment of the current mesh phase, and the segment.
+    pub(crate) fn current(&self) -> (usize, crate::stiffness::Segment) {
         let mut hint = self.hint;
-        *self
-            .model
-            .stiffness()
-            .locate(self.state.mesh_cycles, self.state.mesh_phase, &mut hint)
+        let seg = *self.model.stiffness().locate(
+            self.state.mesh_cycles,
+            self.state.mesh_phase,
+            &mut hint,
+        );
+        (hint, seg)
     }
 }
 

@@ -44,6 +44,18 @@ impl System<2> for DteRhs<'_> {
             cycles += whole as i64;
         }
         let seg = self.stiffness.locate(cycles, p, self.hint);
+        if let Some(sp) = self.stiffness.springs() {
+            // Teeth that differ: the pairs in contact as parallel springs.
+            let (_, _, _, k, g) = sp.region(self.stiffness.value_id(*self.hint), y[0]);
+            let c = if k > 0.0 {
+                self.c_contact
+            } else {
+                self.c_separated
+            };
+            dy[0] = y[1];
+            dy[1] = (self.force - (k * y[0] - g) - c * y[1]) * self.inv_me;
+            return;
+        }
         let (k, e) = if self.frozen_k.is_nan() {
             (seg.k_n_m, seg.te_m)
         } else {
@@ -141,6 +153,10 @@ pub(super) struct StepCache {
     force: f64,
     maps: Vec<Option<AffineStep>>,
     staged: Staged,
+    /// With teeth that differ: per spring region (see [`crate::stiffness::Springs`]), the
+    /// index of its map in `spring_store` (u32::MAX: not built yet).
+    spring_maps: Vec<u32>,
+    spring_store: Vec<AffineStep>,
 }
 
 /// The maps of steps whose stages fall in different stiffness segments, for one mesh
@@ -229,6 +245,8 @@ impl Rk5 {
                 force: f64::NAN,
                 maps: Vec::new(),
                 staged: Staged::new(),
+                spring_maps: Vec::new(),
+                spring_store: Vec::new(),
             },
         }
     }
@@ -246,9 +264,55 @@ impl Rk5 {
             self.cache = StepCache {
                 h,
                 force: core.force,
-                maps: vec![None; 3 * st.value_count()],
+                maps: vec![
+                    None;
+                    if st.springs().is_some() {
+                        0
+                    } else {
+                        3 * st.value_count()
+                    }
+                ],
                 staged: Staged::new(),
+                spring_maps: vec![u32::MAX; st.springs().map_or(0, |sp| sp.region_count())],
+                spring_store: Vec::new(),
             };
+        }
+        if let Some(sp) = st.springs() {
+            if !(phase1 >= seg.start && phase1 < seg.end) {
+                return false;
+            }
+            let (x, v) = (core.state.dte_m, core.state.dte_velocity_m_s);
+            let (slot, lo, hi, k, g) = sp.region(st.value_id(core.hint), x);
+            let map = match self.cache.spring_maps[slot] {
+                u32::MAX => {
+                    if self.cache.spring_store.len() >= MAX_STAGED_MAPS {
+                        return false;
+                    }
+                    let m = &*core.model;
+                    let (k, c, offset) = if k > 0.0 {
+                        (k, m.c, -g / k)
+                    } else {
+                        (0.0, if m.damp_separated { m.c } else { 0.0 }, 0.0)
+                    };
+                    let map = AffineStep::new([k; 6], c, m.inv_me, offset, core.force, h);
+                    self.cache.spring_maps[slot] = self.cache.spring_store.len() as u32;
+                    self.cache.spring_store.push(map);
+                    map
+                }
+                i => self.cache.spring_store[i as usize],
+            };
+            for sx in &map.stage_x {
+                let xs = sx[0] * x + sx[1] * v + sx[2];
+                if !(xs > lo && xs <= hi) {
+                    return false;
+                }
+            }
+            let y = [
+                map.m[0][0] * x + map.m[0][1] * v + map.g[0],
+                map.m[1][0] * x + map.m[1][1] * v + map.g[1],
+            ];
+            core.finish_substep(y, h, phase1);
+            return true;
         }
         let (x, v) = (core.state.dte_m, core.state.dte_velocity_m_s);
         let b = core.model.b;

@@ -60,6 +60,11 @@ pub struct Args {
     /// Also write the amplitude spectrum (CSV) to this file (the pair's).
     #[arg(long, value_name = "FILE", conflicts_with = "train")]
     spectrum: Option<PathBuf>,
+    /// Also draw the trace (FILE.png and FILE.svg): the DTE over the last mesh cycles and its
+    /// spectrum in dB, and, when the teeth differ (a [fault], pitch errors or runout), the
+    /// same pair with healthy, error-free teeth beside it (the pair's).
+    #[arg(long, value_name = "FILE.png", conflicts_with = "train")]
+    plot: Option<PathBuf>,
     /// Gear train file (TOML): trace it instead of the pair.
     #[arg(long, value_name = "FILE")]
     train: Option<PathBuf>,
@@ -119,11 +124,11 @@ fn run_pair(a: Args) -> anyhow::Result<()> {
         return Err(ConfigError::out_of_range("--samples", n, "2..=1e8").into());
     }
     let n = n as usize;
-    if a.spectrum.is_some() && rpm <= 0.0 {
+    if (a.spectrum.is_some() || a.plot.is_some()) && rpm <= 0.0 {
         return Err(ConfigError::out_of_range(
             "--rpm",
             rpm,
-            "a speed > 0 with --spectrum (its mesh-order axis divides by the mesh frequency)",
+            "a speed > 0 with --spectrum or --plot (their mesh-order axis divides by the mesh frequency)",
         )
         .into());
     }
@@ -179,6 +184,9 @@ fn run_pair(a: Args) -> anyhow::Result<()> {
         Ok(())
     })();
     sink.finish(res)?;
+    if let Some(p) = &a.plot {
+        plot_traces(p, &cfg, &tr, rpm, &approach, n, a.study.common.quiet)?;
+    }
     if let Some(mut sink) = spectrum_sink {
         let sp = tr.spectrum(Window::Hann);
         let orders = sp.mesh_orders(tr.mesh_frequency_hz);
@@ -192,6 +200,50 @@ fn run_pair(a: Args) -> anyhow::Result<()> {
             Ok(())
         })();
         sink.finish(res)?;
+    }
+    Ok(())
+}
+
+/// Draws `tr` (and, when `cfg`'s teeth differ, the same run with healthy teeth) to `path`'s
+/// stem as PNG and SVG.
+fn plot_traces(
+    path: &std::path::Path,
+    cfg: &gearphase::Config,
+    tr: &gearphase::trace::Trace,
+    rpm: f64,
+    approach: &Approach,
+    n: usize,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let period = gearphase::teeth::Teeth::of(cfg).period;
+    let mut rows: Vec<(String, gearphase::trace::Trace)> = Vec::new();
+    if period > 1 {
+        let mut healthy = cfg.clone();
+        healthy.teeth = Default::default();
+        healthy.fault = Default::default();
+        if !quiet && std::io::stderr().is_terminal() {
+            eprintln!("gearphase: tracing {rpm} rpm with healthy teeth ...");
+        }
+        rows.push((
+            "healthy, error-free teeth".into(),
+            trace(&healthy, rpm, approach, n)?,
+        ));
+    }
+    let label = if period > 1 {
+        format!("as configured (the teeth repeat every {period} mesh cycles)")
+    } else {
+        "identical teeth".to_string()
+    };
+    rows.push((label, tr.clone()));
+    crate::plot::init_fonts()?;
+    let stem = crate::branch::stem_of(path);
+    let title = format!("DTE at {rpm} rpm");
+    let cycles = (period as f64).clamp(12.0, 100.0);
+    crate::render!(&stem, (1500, 440 * rows.len() as u32), |root| {
+        crate::plot::teeth_figure(&root, &title, &rows, cycles)
+    })?;
+    if !quiet {
+        eprintln!("gearphase: wrote {}", stem.with_extension("png").display());
     }
     Ok(())
 }
