@@ -59,6 +59,7 @@ pub mod scenario;
 pub mod schema;
 pub mod sim;
 pub mod spectrum;
+pub mod ste;
 pub mod stiffness;
 pub mod sweep;
 pub mod teeth;

@@ -89,7 +89,7 @@ impl Model {
         let healthy = MeshStiffness::new(cfg);
         let d = crate::params::Derived::with_table(cfg, Some(&healthy));
         let stiffness = Arc::new(crate::teeth::table(cfg, healthy)?);
-        let uniform = stiffness.period_cycles() == 1;
+        let uniform = stiffness.springs().is_none();
         let g = &cfg.gear;
         Ok(Model {
             stiffness,

@@ -120,6 +120,86 @@ impl GearTeeth {
     }
 }
 
+/// Profile modifications of every tooth: tip and root relief, uniform wear.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Profile {
+    /// Tip relief (amount m, share of the path from the tip end) of the pinion and gear 2.
+    pub tip: [(f64, f64); 2],
+    /// Root relief (amount m, share of the path from the root end) of the pinion and gear 2.
+    pub root: [(f64, f64); 2],
+    /// Exponent of the relief's growth: 1 linear, 2 parabolic.
+    pub power: i32,
+    /// Uniform wear depth of the pinion and gear 2, m.
+    pub wear: [f64; 2],
+    /// The pitch point's share of the path from A (no wear there).
+    pub pitch_point: f64,
+}
+
+impl Profile {
+    /// Whether any tooth is modified.
+    pub fn any(&self) -> bool {
+        self.tip.iter().chain(&self.root).any(|r| r.0 > 0.0) || self.wear.iter().any(|&w| w > 0.0)
+    }
+
+    /// The unloaded transmission error a pair's modifications add at share `u` of the path
+    /// from A, m: material removed from either flank delays the contact. The pinion's tip and
+    /// gear 2's root meet at E (u = 1), gear 2's tip and the pinion's root at A (u = 0).
+    pub fn error_m(&self, u: f64) -> f64 {
+        let grow = |amount: f64, extent: f64, into: f64| {
+            if amount > 0.0 && extent > 0.0 && into < extent {
+                amount * ((extent - into) / extent).powi(self.power)
+            } else {
+                0.0
+            }
+        };
+        let from_e = 1.0 - u;
+        let mut e = grow(self.tip[0].0, self.tip[0].1, from_e)
+            + grow(self.root[1].0, self.root[1].1, from_e)
+            + grow(self.tip[1].0, self.tip[1].1, u)
+            + grow(self.root[0].0, self.root[0].1, u);
+        let far = self.pitch_point.max(1.0 - self.pitch_point);
+        for w in self.wear {
+            if w > 0.0 && far > 0.0 {
+                e += w * ((u - self.pitch_point) / far).powi(2);
+            }
+        }
+        e
+    }
+
+    /// Shares of the path where a modification's cells are cut (16 cells over each relief,
+    /// 32 over the path with wear), so that the table's means follow its shape.
+    fn cuts(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        let mut cells = |from: f64, to: f64, n: usize| {
+            for i in 0..=n {
+                out.push(from + (to - from) * i as f64 / n as f64);
+            }
+        };
+        for (i, &(amount, extent)) in self.tip.iter().enumerate() {
+            if amount > 0.0 {
+                if i == 0 {
+                    cells(1.0 - extent, 1.0, 16)
+                } else {
+                    cells(0.0, extent, 16)
+                }
+            }
+        }
+        for (i, &(amount, extent)) in self.root.iter().enumerate() {
+            if amount > 0.0 {
+                if i == 0 {
+                    cells(0.0, extent, 16)
+                } else {
+                    cells(1.0 - extent, 1.0, 16)
+                }
+            }
+        }
+        if self.wear.iter().any(|&w| w > 0.0) {
+            cells(0.0, 1.0, 32);
+        }
+        out
+    }
+}
+
 /// Every tooth of both gears.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Teeth {
@@ -129,6 +209,8 @@ pub struct Teeth {
     pub gear: GearTeeth,
     /// The tooth period H, mesh cycles (1 when every tooth of each gear is alike).
     pub period: u64,
+    /// The profile modifications every tooth shares.
+    pub profile: Profile,
 }
 
 /// ISO 1328-1:2013 tolerances of flank tolerance class `grade` for reference diameter `d_m`
@@ -264,20 +346,45 @@ impl Teeth {
         let [pinion, gear] = gears;
         let p1 = if pinion.uniform() { 1 } else { z[0] as u64 };
         let p2 = if gear.uniform() { 1 } else { z[1] as u64 };
+        let power = match t.relief_shape {
+            crate::params::ReliefShape::Linear => 1,
+            crate::params::ReliefShape::Parabolic => 2,
+        };
+        let path = geo.path_m;
+        let pitch_point = if geo.path_length_m > 0.0 {
+            ((path[2] - path[0]) / geo.path_length_m).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
         Teeth {
             period: p1 / gcd(p1, p2) * p2,
             pinion,
             gear,
+            profile: Profile {
+                tip: [
+                    (t.tip_relief_pinion_m, t.tip_relief_extent_pinion),
+                    (t.tip_relief_gear_m, t.tip_relief_extent_gear),
+                ],
+                root: [
+                    (t.root_relief_pinion_m, t.root_relief_extent_pinion),
+                    (t.root_relief_gear_m, t.root_relief_extent_gear),
+                ],
+                power,
+                wear: [t.wear_pinion_m, t.wear_gear_m],
+                pitch_point,
+            },
         }
     }
 
-    /// Whether every tooth of each gear is alike (the healthy, error-free gears).
+    /// Whether every tooth of each gear is alike and unmodified (the paper's gears): the mesh
+    /// is then one spring and the healthy table serves.
     pub fn uniform(&self) -> bool {
-        self.period == 1
+        self.period == 1 && !self.profile.any()
     }
 
     /// The field that makes gear `i`'s teeth differ, for messages.
     fn cause(cfg: &Config) -> &'static str {
+        let t = &cfg.teeth;
         if cfg.fault.gear != FaultGear::None {
             "fault.gear"
         } else if cfg.teeth.pitch_grade_gear > 0 {
@@ -286,8 +393,20 @@ impl Teeth {
             "teeth.pitch_grade_pinion"
         } else if cfg.teeth.runout_gear_m > 0.0 {
             "teeth.runout_gear_m"
-        } else {
+        } else if t.runout_pinion_m > 0.0 {
             "teeth.runout_pinion_m"
+        } else if t.tip_relief_pinion_m > 0.0 {
+            "teeth.tip_relief_pinion_m"
+        } else if t.tip_relief_gear_m > 0.0 {
+            "teeth.tip_relief_gear_m"
+        } else if t.root_relief_pinion_m > 0.0 {
+            "teeth.root_relief_pinion_m"
+        } else if t.root_relief_gear_m > 0.0 {
+            "teeth.root_relief_gear_m"
+        } else if t.wear_pinion_m > 0.0 {
+            "teeth.wear_pinion_m"
+        } else {
+            "teeth.wear_gear_m"
         }
     }
 
@@ -415,8 +534,9 @@ fn add_pairs(
                     PairStiffness::Constant(k) => *k,
                     PairStiffness::Contact(tc) => tc.pair_interpolated(xi),
                 };
-            let kf = k * teeth.factor(n, xi / t.path_m);
-            let e = teeth.error_m(n, phase);
+            let u = xi / t.path_m;
+            let kf = k * teeth.factor(n, u);
+            let e = teeth.error_m(n, phase) + teeth.profile.error_m(u);
             let entry = match out.iter().position(|p| p.0 == n) {
                 Some(i) => &mut out[i],
                 None => {
@@ -448,11 +568,12 @@ pub fn table(cfg: &Config, healthy: MeshStiffness) -> Result<MeshStiffness, Conf
     let frac = |x: f64| x - x.floor();
     let mut cuts: Vec<f64> = healthy.segments().iter().map(|s| s.start).collect();
     cuts.push(1.0);
-    let fault_cuts: Vec<f64> = [&teeth.pinion, &teeth.gear]
+    let mut fault_cuts: Vec<f64> = [&teeth.pinion, &teeth.gear]
         .iter()
         .filter_map(|g| g.fault.map(|(_, f)| f.cuts()))
         .flatten()
         .collect();
+    fault_cuts.extend(teeth.profile.cuts());
     for t in &tracks {
         for &u in &fault_cuts {
             let mut s = u * t.path_m;
@@ -580,10 +701,58 @@ pub fn check(cfg: &Config) -> Result<(), ConfigError> {
         }
     }
     let t = &cfg.teeth;
+    let depth_limit = 0.05 * cfg.gear.module_m;
+    for (field, v) in [
+        ("teeth.tip_relief_pinion_m", t.tip_relief_pinion_m),
+        ("teeth.tip_relief_gear_m", t.tip_relief_gear_m),
+        ("teeth.root_relief_pinion_m", t.root_relief_pinion_m),
+        ("teeth.root_relief_gear_m", t.root_relief_gear_m),
+        ("teeth.wear_pinion_m", t.wear_pinion_m),
+        ("teeth.wear_gear_m", t.wear_gear_m),
+    ] {
+        if v > depth_limit {
+            return Err(ConfigError::out_of_range(
+                field,
+                v,
+                format!("[0, {depth_limit:e}] m (at most 5 % of the module gear.module_m)"),
+            ));
+        }
+    }
+    for (gear, tip, root) in [
+        (
+            "pinion",
+            t.tip_relief_extent_pinion,
+            t.root_relief_extent_pinion,
+        ),
+        ("gear", t.tip_relief_extent_gear, t.root_relief_extent_gear),
+    ] {
+        let (tip_amount, root_amount) = if gear == "pinion" {
+            (t.tip_relief_pinion_m, t.root_relief_pinion_m)
+        } else {
+            (t.tip_relief_gear_m, t.root_relief_gear_m)
+        };
+        if tip_amount > 0.0 && root_amount > 0.0 && tip + root > 1.0 {
+            return Err(ConfigError::out_of_range(
+                format!("teeth.root_relief_extent_{gear}"),
+                root,
+                format!("[0, {}] (with the tip relief's {tip} of the path, at most the whole active profile)", 1.0 - tip),
+            ));
+        }
+    }
     if t.pitch_grade_pinion == 0
         && t.pitch_grade_gear == 0
         && t.runout_pinion_m == 0.0
         && t.runout_gear_m == 0.0
+        && [
+            t.tip_relief_pinion_m,
+            t.tip_relief_gear_m,
+            t.root_relief_pinion_m,
+            t.root_relief_gear_m,
+            t.wear_pinion_m,
+            t.wear_gear_m,
+        ]
+        .iter()
+        .all(|&v| v == 0.0)
         && (f.gear == FaultGear::None || (f.severity == 0.0 && f.kind != FaultKind::Missing))
     {
         return Ok(());
@@ -612,7 +781,7 @@ pub fn check(cfg: &Config) -> Result<(), ConfigError> {
             field: "solver.method".into(),
             value: cfg.solver.method.name().into(),
             reason: format!(
-                "teeth that differ ({} is set) need rk5: the exact solver, the reference mode and periodic orbits model identical teeth only",
+                "teeth that differ or are modified ({} is set) need rk5: the exact solver, the reference mode and periodic orbits model identical, unmodified teeth only",
                 Teeth::cause(cfg)
             ),
         });

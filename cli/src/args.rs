@@ -204,7 +204,7 @@ pub enum StiffnessModelFlag {
 #[derive(Debug, Clone, Args)]
 #[command(next_help_heading = "Model (defaults: the paper's reference case)")]
 pub struct ModelArgs {
-    /// TOML file with any of the tables [gear] [mesh] [load] [solver] [sweep] (SI units;
+    /// TOML file with any of the tables [gear] [mesh] [load] [solver] [sweep] [teeth] [fault] (SI units;
     /// `gearphase params --format toml` prints a complete one). Flags override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,

@@ -375,7 +375,19 @@ pub enum FaultKind {
     Missing,
 }
 
-/// Manufacturing errors of every tooth: pitch deviations and runout (`[teeth]`).
+/// The shape of a profile relief along its extent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReliefShape {
+    /// Growing linearly from the relief's start to its amount at the tip (or root).
+    #[default]
+    Linear,
+    /// Growing with the square of the distance from the relief's start.
+    Parabolic,
+}
+
+/// Manufacturing errors and profile modifications of every tooth: pitch deviations, runout,
+/// tip and root relief, uniform wear (`[teeth]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TeethParams {
@@ -393,6 +405,29 @@ pub struct TeethParams {
     pub runout_phase_pinion_deg: f64,
     /// Angle of gear 2's eccentricity from its tooth 1, deg.
     pub runout_phase_gear_deg: f64,
+    /// Tip relief of every pinion tooth at its tip, m (along the line of action).
+    pub tip_relief_pinion_m: f64,
+    /// Tip relief of every tooth of gear 2, m.
+    pub tip_relief_gear_m: f64,
+    /// Share of the path of contact the pinion's tip relief covers, from its tip end.
+    pub tip_relief_extent_pinion: f64,
+    /// Share of the path of contact gear 2's tip relief covers, from its tip end.
+    pub tip_relief_extent_gear: f64,
+    /// Root relief of every pinion tooth at its root end of the path, m.
+    pub root_relief_pinion_m: f64,
+    /// Root relief of every tooth of gear 2, m.
+    pub root_relief_gear_m: f64,
+    /// Share of the path the pinion's root relief covers, from its root end.
+    pub root_relief_extent_pinion: f64,
+    /// Share of the path gear 2's root relief covers, from its root end.
+    pub root_relief_extent_gear: f64,
+    /// How every relief grows along its extent.
+    pub relief_shape: ReliefShape,
+    /// Uniform wear of every pinion tooth: the depth at the end of the path farthest from the
+    /// pitch point, m (none at the pitch point, growing with the square of the distance).
+    pub wear_pinion_m: f64,
+    /// Uniform wear of every tooth of gear 2, m.
+    pub wear_gear_m: f64,
 }
 
 impl Default for TeethParams {
@@ -405,6 +440,17 @@ impl Default for TeethParams {
             runout_gear_m: 0.0,
             runout_phase_pinion_deg: 0.0,
             runout_phase_gear_deg: 0.0,
+            tip_relief_pinion_m: 0.0,
+            tip_relief_gear_m: 0.0,
+            tip_relief_extent_pinion: 0.25,
+            tip_relief_extent_gear: 0.25,
+            root_relief_pinion_m: 0.0,
+            root_relief_gear_m: 0.0,
+            root_relief_extent_pinion: 0.2,
+            root_relief_extent_gear: 0.2,
+            relief_shape: ReliefShape::Linear,
+            wear_pinion_m: 0.0,
+            wear_gear_m: 0.0,
         }
     }
 }

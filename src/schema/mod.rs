@@ -20,7 +20,7 @@
 use crate::error::ConfigError;
 use crate::params::{
     BacklashFrom, Config, DampingBasis, DampingWhen, FaultGear, FaultKind, GearKind, Method,
-    StiffnessModel, SubPair, ToothStiffnessBasis,
+    ReliefShape, StiffnessModel, SubPair, ToothStiffnessBasis,
 };
 
 /// Largest input speed magnitude any face accepts, rad/s (about 955 000 rpm).
@@ -476,6 +476,7 @@ choice!(
         EqualToothStiffness = "equal-tooth-stiffness"
     ]
 );
+choice!(ReliefShape, [Linear = "linear", Parabolic = "parabolic"]);
 choice!(FaultGear, [None = "none", Pinion = "pinion", Gear = "gear"]);
 choice!(
     FaultKind,
@@ -707,6 +708,29 @@ pub static FIELDS: &[Field<Config>] = &[
         "Angle of the pinion's eccentricity, from its tooth 1 in its direction of rotation", teeth.runout_phase_pinion_deg),
     real!("teeth.runout_phase_gear_deg", "", "deg", [-360.0, 360.0], Yes, Model,
         "Angle of gear 2's eccentricity, from its tooth 1 in its direction of rotation", teeth.runout_phase_gear_deg),
+    real!("teeth.tip_relief_pinion_m", "C_a1", "m", [0.0, 1e-3], Yes, Model,
+        "Tip relief of every pinion tooth at its tip, along the line of action (at most 5 % of the module)", teeth.tip_relief_pinion_m),
+    real!("teeth.tip_relief_gear_m", "C_a2", "m", [0.0, 1e-3], Yes, Model,
+        "Tip relief of every tooth of gear 2 at its tip (at most 5 % of the module)", teeth.tip_relief_gear_m),
+    real!("teeth.tip_relief_extent_pinion", "L_a1", "", [0.0, 1.0], Yes, Model,
+        "Share of the path of contact the pinion's tip relief covers, from its tip end (E)", teeth.tip_relief_extent_pinion),
+    real!("teeth.tip_relief_extent_gear", "L_a2", "", [0.0, 1.0], Yes, Model,
+        "Share of the path of contact gear 2's tip relief covers, from its tip end (A)", teeth.tip_relief_extent_gear),
+    real!("teeth.root_relief_pinion_m", "C_f1", "m", [0.0, 1e-3], Yes, Model,
+        "Root relief of every pinion tooth at its root end of the path (A) (at most 5 % of the module)", teeth.root_relief_pinion_m),
+    real!("teeth.root_relief_gear_m", "C_f2", "m", [0.0, 1e-3], Yes, Model,
+        "Root relief of every tooth of gear 2 at its root end of the path (E) (at most 5 % of the module)", teeth.root_relief_gear_m),
+    real!("teeth.root_relief_extent_pinion", "L_f1", "", [0.0, 1.0], Yes, Model,
+        "Share of the path the pinion's root relief covers, from its root end (with its tip relief at most the whole path)", teeth.root_relief_extent_pinion),
+    real!("teeth.root_relief_extent_gear", "L_f2", "", [0.0, 1.0], Yes, Model,
+        "Share of the path gear 2's root relief covers, from its root end (with its tip relief at most the whole path)", teeth.root_relief_extent_gear),
+    choice_field!("teeth.relief_shape", Yes,
+        "How every relief grows over its extent: linearly or with the square of the distance from its start",
+        ReliefShape, teeth.relief_shape),
+    real!("teeth.wear_pinion_m", "", "m", [0.0, 1e-3], Yes, Model,
+        "Uniform wear of every pinion tooth: its depth at the end of the path farthest from the pitch point, none at the pitch point, growing with the square of the distance (at most 5 % of the module)", teeth.wear_pinion_m),
+    real!("teeth.wear_gear_m", "", "m", [0.0, 1e-3], Yes, Model,
+        "Uniform wear of every tooth of gear 2 (at most 5 % of the module)", teeth.wear_gear_m),
     choice_field!("fault.gear", Yes,
         "The gear with the seeded tooth fault (none: every tooth healthy)",
         FaultGear, fault.gear),

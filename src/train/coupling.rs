@@ -137,9 +137,9 @@ impl Coupling {
                 "coupling.mode",
                 format!("\"{}\"", crate::schema::Choice::name(self.mode)),
                 format!(
-                    "prescribed-speed with teeth that differ (a fault, pitch errors or runout; \
-                     the tooth period is {} mesh cycles): the stage's train models identical \
-                     teeth only",
+                    "prescribed-speed with teeth that differ or are modified (a fault, pitch \
+                     errors, runout, relief or wear; the tooth period is {} mesh cycles): the \
+                     stage's train models identical, unmodified teeth only",
                     teeth.period
                 ),
             ));

@@ -13,6 +13,7 @@ pub mod paper;
 pub mod params;
 pub mod scenario;
 pub mod stability;
+pub mod ste;
 pub mod sweep;
 pub mod trace;
 

@@ -10,6 +10,7 @@ use gearphase::spectrum::Window;
 use gearphase::sweep::SpeedGrid;
 use gearphase::trace::{trace, Approach, TRACE_COLUMNS};
 use gearphase::ConfigError;
+use plotters::prelude::IntoDrawingArea;
 
 /// Record the DTE time series at one speed (phase plane x, x'), with its amplitude spectrum
 /// on a mesh-order axis; or, with --train, every mesh's, shaft's and body's time series of a

@@ -172,7 +172,7 @@ impl TrainSim {
         self.model
             .pair
             .as_ref()
-            .is_some_and(|p| p.stiffness().period_cycles() > 1)
+            .is_some_and(|p| p.stiffness().springs().is_some())
     }
 
     /// Hands the run over to the generic kernel from where the pair kernel has brought it.
