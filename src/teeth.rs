@@ -11,14 +11,13 @@
 //! and gear tooth `N mod z2 + 1`: tooth 1 of each meet in the first cycle.
 //!
 //! A pair's stiffness is `w P(xi)` times the factors of its two teeth (1 for a healthy tooth),
-//! and it touches at a DTE of `e_N(xi)`, the sum of its teeth's position deviations along the
-//! line of action and the eccentricities' transmission error. The mesh is one spring per
-//! interval of the table: its stiffness is the sum over the pairs in contact, and the mesh
-//! force is `k beta(x - e)` with `e` the stiffness-weighted mean of the pairs' `e_N`
-//! (`sum k_N e_N / sum k_N`, the force of parallel springs of offsets `e_N` while all of them
-//! are loaded). Each interval's stiffness is the healthy table's times the ratio of the
-//! faulty to the healthy sum over its pairs, so teeth without faults give the healthy table
-//! bit for bit.
+//! and it touches at a DTE of `e_N(xi)`: its teeth's position deviations along the line of
+//! action, the eccentricities' transmission error and the profile modifications at its roll
+//! position. The pairs in contact are parallel springs, each with the backlash about its own
+//! error: the mesh force is `sum_N k_N beta(x - e_N)`, so a late pair carries nothing until
+//! the mesh deflects to it ([`crate::stiffness::Springs`]). Each interval's stiffness is the
+//! healthy table's times the ratio of the faulty to the healthy sum over its pairs, so teeth
+//! without stiffness faults keep the healthy stiffness bit for bit.
 //!
 //! With teeth that differ the excitation repeats over the tooth period
 //! `H = lcm(P1, P2)` mesh cycles, `P_i = z_i` when gear i has a tooth unlike the others and 1

@@ -698,7 +698,7 @@ pub static FIELDS: &[Field<Config>] = &[
         "ISO 1328-1 flank tolerance class of the pinion's single pitch deviations, drawn at random within it (0: no pitch errors)", u32, teeth.pitch_grade_pinion),
     integer!("teeth.pitch_grade_gear", "A_2", [0, 11], Yes, Model,
         "ISO 1328-1 flank tolerance class of gear 2's single pitch deviations (0: no pitch errors)", u32, teeth.pitch_grade_gear),
-    integer!("teeth.pitch_seed", "", [0, 2_147_483_647u64], Yes, Model,
+    integer!("teeth.pitch_seed", "", [0, 1_000_000_000u64], Yes, Model,
         "Seed of the random pitch deviations: one seed, the same teeth on every face", u64, teeth.pitch_seed),
     real!("teeth.runout_pinion_m", "e_1", "m", [0.0, 1e-3], Yes, Model,
         "Eccentricity of the pinion: a transmission error of this amplitude at its shaft order", teeth.runout_pinion_m),

@@ -525,6 +525,15 @@ impl Simulation {
         Ok(())
     }
 
+    /// RK5 step maps cached now (single-segment, staged and spring-region maps; 0 for the
+    /// other solvers): a diagnostic of the cache's size.
+    pub fn cached_step_maps(&self) -> usize {
+        match &self.stepper {
+            Stepper::Rk5(r) => r.maps_held(),
+            _ => 0,
+        }
+    }
+
     /// Mesh cycles skipped so far by the exact solver's steady-state skip (a diagnostic).
     pub fn skipped_cycles(&self) -> u64 {
         match &self.stepper {

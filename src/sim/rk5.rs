@@ -373,6 +373,12 @@ impl Rk5 {
 }
 
 impl Rk5 {
+    /// Maps held: single-segment, staged and spring-region ones.
+    pub(super) fn maps_held(&self) -> usize {
+        let c = &self.cache;
+        c.maps.iter().filter(|m| m.is_some()).count() + c.staged.maps.len() + c.spring_store.len()
+    }
+
     /// Staged maps held (for tests: that the staged path is taken).
     #[cfg(test)]
     pub(super) fn staged_maps_held(&self) -> usize {

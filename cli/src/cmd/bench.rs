@@ -34,6 +34,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let points = grid.rpm().len() as f64;
     let steps = points * (cfg.sweep.discard + cfg.sweep.average) as f64;
     let mut best = f64::INFINITY;
+    let mut maps = 0;
     let mut stdout = std::io::stdout();
     for i in 0..a.repeat.max(1) {
         let mut sim = Simulation::new(&cfg)?;
@@ -52,6 +53,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .context("benchmark sweep")?;
         let s = t.elapsed().as_secs_f64();
         best = best.min(s);
+        maps = sim.cached_step_maps();
         writeln!(
             stdout,
             "run {}: {:.3} s for {} points ({:.3e} steps, last {:.0} rpm) = {:.1} ns/step",
@@ -69,6 +71,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         best / steps * 1e9,
         steps / best,
         crate::output::peak_rss().unwrap_or_else(|| "unknown".into())
+    )?;
+    let st = Simulation::new(&cfg)?.model_arc();
+    let st = st.stiffness();
+    writeln!(
+        stdout,
+        "table: {} segments ({} a mesh cycle over a tooth period of {} cycles), {} distinct values, {} spring regions; RK5 maps cached at the end: {maps}",
+        st.segments().len(),
+        st.segments_per_cycle(),
+        st.period_cycles(),
+        st.value_count(),
+        st.springs().map_or(0, |sp| sp.region_count()),
     )?;
     Ok(())
 }
