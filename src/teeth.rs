@@ -440,7 +440,7 @@ enum PairStiffness {
     /// The rectangular models: one constant per pair.
     Constant(f64),
     /// The potential energy method, per unit face width.
-    Contact(crate::tooth_contact::ToothContact),
+    Contact(Box<crate::tooth_contact::ToothContact>),
 }
 
 /// A sub-pair or a slice of one: tooth pairs of one phase offset.
@@ -482,7 +482,7 @@ fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
             }
             at += p.width_share;
         }
-        (out, vec![PairStiffness::Contact(tc)])
+        (out, vec![PairStiffness::Contact(Box::new(tc))])
     } else {
         let d = cfg.derived();
         let comps = crate::stiffness::sub_pair_components(

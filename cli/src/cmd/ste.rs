@@ -62,7 +62,7 @@ fn torques(text: &str) -> Result<Vec<f64>, ConfigError> {
             return Err(bad("FROM:TO:STEP, N m"));
         }
         let (from, to, step) = (num(parts[0])?, num(parts[1])?, num(parts[2])?);
-        if !(step > 0.0) || to < from {
+        if step <= 0.0 || to < from {
             return Err(bad("FROM <= TO and STEP > 0"));
         }
         let n = ((to - from) / step + 1e-9).floor() + 1.0;
