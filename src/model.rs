@@ -63,6 +63,8 @@ pub struct Model {
     cfg: Config,
     derived: Derived,
     stiffness: Arc<MeshStiffness>,
+    /// With a fault that appears later: its onset time, s, and the table before it.
+    before_onset: Option<(f64, Arc<MeshStiffness>)>,
     /// Half backlash b, m.
     pub(crate) b: f64,
     /// Damping coefficient c, N s/m.
@@ -76,6 +78,9 @@ pub struct Model {
     pub(crate) j1: f64,
     pub(crate) j2: f64,
     pub(crate) teeth: f64,
+    /// Whether the teeth differ, are modified or change at a fault's onset: the solvers then
+    /// take the per-tooth paths (the table in force, its springs); otherwise the paper's.
+    pub(crate) per_tooth: bool,
     /// Whether RK5 caches maps of steps whose stages fall in different stiffness segments (the
     /// tabulated `tooth-contact` stiffness, finer than a step); the other models keep the
     /// single-segment cache only, so their results stay bit for bit.
@@ -88,6 +93,17 @@ impl Model {
         cfg.validate()?;
         let healthy = MeshStiffness::new(cfg);
         let d = crate::params::Derived::with_table(cfg, Some(&healthy));
+        let before_onset = if cfg.fault.onset_s > 0.0 && !crate::teeth::Teeth::of(cfg).fault_free()
+        {
+            let mut no_fault = cfg.clone();
+            no_fault.fault = Default::default();
+            Some((
+                cfg.fault.onset_s,
+                Arc::new(crate::teeth::table(&no_fault, healthy.clone())?),
+            ))
+        } else {
+            None
+        };
         let stiffness = Arc::new(crate::teeth::table(cfg, healthy)?);
         let uniform = stiffness.springs().is_none();
         let g = &cfg.gear;
@@ -105,8 +121,30 @@ impl Model {
             staged_maps: uniform
                 && cfg.mesh.stiffness_model == crate::params::StiffnessModel::ToothContact,
             derived: d,
+            per_tooth: !uniform || before_onset.is_some(),
+            before_onset,
             cfg: cfg.clone(),
         })
+    }
+
+    /// The mesh table in force at time `time_s`: the configured one, or the one without the
+    /// fault before `fault.onset_s`.
+    #[inline(always)]
+    pub fn table_at(&self, time_s: f64) -> &MeshStiffness {
+        match &self.before_onset {
+            Some((onset, before)) if time_s < *onset => before,
+            _ => &self.stiffness,
+        }
+    }
+
+    /// Which table is in force at `time_s`: 0 before the fault's onset, 1 from it (always 1
+    /// without one).
+    #[inline(always)]
+    pub fn table_index(&self, time_s: f64) -> u8 {
+        match &self.before_onset {
+            Some((onset, _)) if time_s < *onset => 0,
+            _ => 1,
+        }
     }
 
     /// The configuration this model was built from.
@@ -165,7 +203,11 @@ impl Model {
     /// c x'` with identical teeth; with teeth that differ, the pairs in contact as parallel
     /// springs, `sum_p k_p beta(x - e_p)`, damped while any pair touches.
     pub fn mesh_force_at(&self, index: usize, x: f64, v: f64) -> f64 {
-        let st = &*self.stiffness;
+        self.mesh_force_in(&self.stiffness, index, x, v)
+    }
+
+    /// [`Model::mesh_force_at`] on table `st` (one of this model's, [`Model::table_at`]).
+    pub fn mesh_force_in(&self, st: &MeshStiffness, index: usize, x: f64, v: f64) -> f64 {
         let seg = &st.segments()[index];
         match st.springs() {
             None => self.mesh_force(seg.k_n_m, x, v),
@@ -184,7 +226,11 @@ impl Model {
     /// Contact state on stiffness segment `index` at DTE `x`: with teeth that differ,
     /// separated while no pair touches, else the side of the pairs' mean error `e`.
     pub fn contact_at(&self, index: usize, x: f64) -> Contact {
-        let st = &*self.stiffness;
+        self.contact_in(&self.stiffness, index, x)
+    }
+
+    /// [`Model::contact_at`] on table `st`.
+    pub fn contact_in(&self, st: &MeshStiffness, index: usize, x: f64) -> Contact {
         let seg = &st.segments()[index];
         match st.springs() {
             None => self.contact(x),
@@ -203,12 +249,16 @@ impl Model {
 
     /// Static equilibrium DTE on stiffness segment `index` under force F, m.
     pub fn static_dte_at(&self, index: usize, force: f64) -> f64 {
-        let st = &*self.stiffness;
+        self.static_dte_in(&self.stiffness, index, force)
+    }
+
+    /// [`Model::static_dte_at`] on table `st`.
+    pub fn static_dte_in(&self, st: &MeshStiffness, index: usize, force: f64) -> f64 {
         let seg = &st.segments()[index];
         let fallback = || self.static_dte(force, st.cycle_mean()) + seg.te_m;
         match st.springs() {
             None => self.static_dte(force, seg.k_n_m),
-            Some(_) if force == 0.0 => seg.te_m,
+            Some(sp) if force == 0.0 => sp.free_point(st.value_id(index)).unwrap_or(seg.te_m),
             Some(sp) => sp
                 .static_dte(st.value_id(index), force)
                 .unwrap_or_else(fallback),

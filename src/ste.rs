@@ -13,8 +13,8 @@ use crate::schema::MAX_TORQUE_N_M;
 /// Most loads of one study.
 pub const MAX_LOADS: usize = 1000;
 
-/// Most positions times loads of one study (a few seconds of work at most).
-pub const MAX_STE_POINTS: u64 = 50_000_000;
+/// Most positions times loads of one study (some 50 MB of CSV at most).
+pub const MAX_STE_POINTS: u64 = 1_000_000;
 
 /// The static transmission error at one load.
 #[derive(Debug, Clone, PartialEq, Serialize)]

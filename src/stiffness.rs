@@ -165,6 +165,16 @@ impl Springs {
         (a + id + r, lo, hi, k, g)
     }
 
+    /// A DTE of value `id` at which no pair touches (the middle of a region without contact),
+    /// if there is one: the rest state without load.
+    pub fn free_point(&self, id: usize) -> Option<f64> {
+        let (a, b) = (self.start[id] as usize, self.start[id + 1] as usize);
+        let bp = &self.breakpoints[a..b];
+        (1..bp.len())
+            .find(|&r| self.regions[a + id + r].0 == 0.0)
+            .map(|r| 0.5 * (bp[r - 1] + bp[r]))
+    }
+
     /// How many regions all values have together (the size of a cache indexed by them).
     pub fn region_count(&self) -> usize {
         self.regions.len()
@@ -505,7 +515,7 @@ pub fn sub_pair_components(
 
 /// Appends to `cuts` every phase in [0, 1) where `s(phi + offset)` crosses a threshold of `c`
 /// (and, for the exact sawtooth, the reset of s at each cycle start).
-fn crossings(saw: &Sawtooth, c: &Component, cuts: &mut Vec<f64>) {
+pub(crate) fn crossings(saw: &Sawtooth, c: &Component, cuts: &mut Vec<f64>) {
     let frac = |x: f64| x - x.floor();
     if saw.terms == 0 {
         cuts.push(frac(-c.phase_offset));

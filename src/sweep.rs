@@ -357,6 +357,31 @@ fn simulate_point(
     let x_before = sim.state().dte_m;
     let (mut sum_k, mut sum_kc) = (0.0, 0.0);
     let (mut n_sep, mut n_back) = (0usize, 0usize);
+    if sim.model().stiffness().springs().is_some() {
+        // Teeth that differ: contact is the pairs' (each about its own error), not |x| <= b.
+        for _ in 0..average {
+            sim.step()?;
+            let (k, contact) = sim.mesh_contact();
+            let sep = usize::from(contact == crate::model::Contact::Separated);
+            sum_k += k;
+            sum_kc += k * (1 - sep) as f64;
+            n_sep += sep;
+            n_back += usize::from(contact == crate::model::Contact::BackSide);
+            samples.push(sim.state().dte_m);
+        }
+        return Ok(RawPoint {
+            direction,
+            rpm,
+            fm: sim.mesh_frequency_hz(),
+            h,
+            x_before,
+            sum_k,
+            sum_kc,
+            n_sep,
+            n_back,
+            samples,
+        });
+    }
     sim.sample_into(average, &mut samples, |xs, k| {
         let (mut sep, mut back) = (0usize, 0usize);
         for &x in xs {

@@ -35,8 +35,8 @@ use crate::schema::Choice;
 use crate::stiffness::MeshStiffness;
 
 /// Most segments of a table over the tooth period (tooth period times segments per mesh
-/// cycle): 4 Mi segments, some 100 MB with the solver's caches.
-pub const MAX_TOOTH_TABLE_SEGMENTS: u64 = 1 << 22;
+/// cycle): 512 Ki segments, some 200 MB while it is built with its springs and caches.
+pub const MAX_TOOTH_TABLE_SEGMENTS: u64 = 1 << 19;
 
 /// Most pair evaluations building a table over the tooth period (about a second).
 pub const MAX_TOOTH_TABLE_WORK: f64 = 2.0e8;
@@ -137,7 +137,11 @@ pub struct Profile {
 impl Profile {
     /// Whether any tooth is modified.
     pub fn any(&self) -> bool {
-        self.tip.iter().chain(&self.root).any(|r| r.0 > 0.0) || self.wear.iter().any(|&w| w > 0.0)
+        self.tip
+            .iter()
+            .chain(&self.root)
+            .any(|r| r.0 > 0.0 && r.1 > 0.0)
+            || self.wear.iter().any(|&w| w > 0.0)
     }
 
     /// The unloaded transmission error a pair's modifications add at share `u` of the path
@@ -375,6 +379,11 @@ impl Teeth {
         }
     }
 
+    /// Whether no tooth has a seeded fault.
+    pub fn fault_free(&self) -> bool {
+        self.pinion.fault.is_none() && self.gear.fault.is_none()
+    }
+
     /// Whether every tooth of each gear is alike and unmodified (the paper's gears): the mesh
     /// is then one spring and the healthy table serves.
     pub fn uniform(&self) -> bool {
@@ -384,7 +393,8 @@ impl Teeth {
     /// The field that makes gear `i`'s teeth differ, for messages.
     fn cause(cfg: &Config) -> &'static str {
         let t = &cfg.teeth;
-        if cfg.fault.gear != FaultGear::None {
+        let f = &cfg.fault;
+        if f.gear != FaultGear::None && (f.severity > 0.0 || f.kind == FaultKind::Missing) {
             "fault.gear"
         } else if cfg.teeth.pitch_grade_gear > 0 {
             "teeth.pitch_grade_gear"
@@ -510,23 +520,29 @@ fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
     }
 }
 
-/// Adds, weighted by `wt`, each pair in contact at absolute mesh phase `phase` to `out` (one
-/// entry per pair N over all tracks): (N, healthy stiffness, faulty stiffness, faulty
-/// stiffness times the pair's error).
+/// Adds, weighted by `wt`, each pair in contact at mesh phase `phase` of cycle `cycle` to
+/// `out` (one entry per pair N over all tracks): (N, healthy stiffness, faulty stiffness,
+/// faulty stiffness times the pair's error). The newest pair's roll position is the table's
+/// own s(t) (`saw`), so that the pairs counted are those the healthy table counts, also where
+/// a truncated Fourier s(t) rings.
+#[allow(clippy::too_many_arguments)]
 fn add_pairs(
     teeth: &Teeth,
     tracks: &[Track],
     pairs: &[PairStiffness],
-    pb: f64,
+    saw: &crate::stiffness::Sawtooth,
+    cycle: u64,
     phase: f64,
     wt: f64,
     out: &mut Vec<(i64, f64, f64, f64)>,
 ) {
+    let pb = saw.base_pitch_m;
+    let absolute = cycle as f64 + phase;
     for t in tracks {
         let u = phase + t.offset;
         let newest = u.floor();
-        let mut xi = pb * (u - newest);
-        let mut n = newest as i64;
+        let mut xi = saw.s(u);
+        let mut n = cycle as i64 + newest as i64;
         while xi <= t.path_m {
             let k = t.weight
                 * match &pairs[t.pair] {
@@ -535,7 +551,7 @@ fn add_pairs(
                 };
             let u = xi / t.path_m;
             let kf = k * teeth.factor(n, u);
-            let e = teeth.error_m(n, phase) + teeth.profile.error_m(u);
+            let e = teeth.error_m(n, absolute) + teeth.profile.error_m(u);
             let entry = match out.iter().position(|p| p.0 == n) {
                 Some(i) => &mut out[i],
                 None => {
@@ -562,27 +578,61 @@ pub fn table(cfg: &Config, healthy: MeshStiffness) -> Result<MeshStiffness, Conf
         return Ok(healthy);
     }
     let pb = cfg.base_pitch_m();
+    let saw = healthy.sawtooth();
+    let (z1, z2) = (cfg.gear.teeth_pinion, cfg.gear.teeth_gear);
     let (tracks, pairs) = tracks(cfg);
     // The intervals of one cycle: the healthy table's, cut where a fault's factor changes.
     let frac = |x: f64| x - x.floor();
     let mut cuts: Vec<f64> = healthy.segments().iter().map(|s| s.start).collect();
     cuts.push(1.0);
-    let mut fault_cuts: Vec<f64> = [&teeth.pinion, &teeth.gear]
-        .iter()
-        .filter_map(|g| g.fault.map(|(_, f)| f.cuts()))
-        .flatten()
-        .collect();
+    // Every pair's entry (u = 0) and exit (u = 1): the healthy table merges intervals of equal
+    // stiffness, where a pair may come or go.
+    let mut fault_cuts: Vec<f64> = vec![0.0, 1.0];
+    fault_cuts.extend(
+        [&teeth.pinion, &teeth.gear]
+            .iter()
+            .filter_map(|g| g.fault.map(|(_, f)| f.cuts()))
+            .flatten(),
+    );
     fault_cuts.extend(teeth.profile.cuts());
+    // Where each track's s(t) meets the contact positions of those shares (pairs m pitches
+    // older at s + m p_b), found as the healthy table finds its switches: closed form for the
+    // exact sawtooth, sampling and bisection for the ringing series.
     for t in &tracks {
+        let mut thresholds = Vec::new();
         for &u in &fault_cuts {
             let mut s = u * t.path_m;
             while s >= 0.0 {
-                if s < pb {
-                    cuts.push(frac(s / pb - t.offset));
+                if s > 0.0 && s < pb {
+                    thresholds.push(s);
                 }
                 s -= pb;
             }
         }
+        // A pair enters where the track's cycle begins (s wraps and the newest pair's index
+        // steps on), also where the healthy stiffness does not change.
+        cuts.push(frac(-t.offset));
+        thresholds.sort_by(f64::total_cmp);
+        thresholds.dedup();
+        let probe = crate::stiffness::Component {
+            phase_offset: t.offset,
+            values: vec![0.0; thresholds.len() + 1],
+            thresholds,
+        };
+        crate::stiffness::crossings(&saw, &probe, &mut cuts);
+    }
+    // Runout is smooth in time: cells of each cycle short enough that its mean steps by at
+    // most 1 % of its amplitude from one to the next (2 pi / (z cells) <= 0.01).
+    let z_runout = [(&teeth.pinion, z1), (&teeth.gear, z2)]
+        .iter()
+        .filter(|(g, _)| g.runout.0 > 0.0)
+        .map(|(_, z)| *z)
+        .min();
+    if let Some(z) = z_runout {
+        let cells = (200.0 * std::f64::consts::PI / z as f64)
+            .ceil()
+            .clamp(1.0, 256.0) as usize;
+        cuts.extend((0..cells).map(|i| i as f64 / cells as f64));
     }
     cuts.retain(|c| (0.0..=1.0).contains(c));
     cuts.sort_by(f64::total_cmp);
@@ -604,7 +654,8 @@ pub fn table(cfg: &Config, healthy: MeshStiffness) -> Result<MeshStiffness, Conf
             field: field.into(),
             value: cfg.get(field).map_or(String::new(), |v| v.to_string()),
             reason: format!(
-                "the teeth repeat every {period} mesh cycles of {n} stiffness intervals: a table of {segments} intervals and {work:.3e} pair evaluations is more than the {MAX_TOOTH_TABLE_SEGMENTS} and {MAX_TOOTH_TABLE_WORK:e} allowed (fewer teeth with a common factor, fewer helix slices or stiffness cells)"
+                "the teeth repeat every {period} mesh cycles of {n} stiffness intervals: a table of {segments} intervals and {work:.3e} pair evaluations, where at most {MAX_TOOTH_TABLE_SEGMENTS} intervals ({} mesh cycles of these) and {MAX_TOOTH_TABLE_WORK:e} evaluations are allowed (tooth counts with a common factor, fewer helix slices or stiffness cells)",
+                MAX_TOOTH_TABLE_SEGMENTS / n as u64
             ),
         });
     }
@@ -622,8 +673,9 @@ pub fn table(cfg: &Config, healthy: MeshStiffness) -> Result<MeshStiffness, Conf
                     &teeth,
                     &tracks,
                     &pairs,
-                    pb,
-                    c as f64 + mid + half * x,
+                    &saw,
+                    c,
+                    mid + half * x,
                     wt,
                     &mut acc,
                 );
@@ -671,6 +723,39 @@ pub(crate) fn value_ids(
     (ids, first)
 }
 
+/// Refuses teeth that differ or are modified for `what`, a study over one mesh cycle of
+/// identical teeth (periodic orbits, stability charts), naming the field that makes them so.
+pub fn require_identical(cfg: &Config, what: &str) -> Result<(), ConfigError> {
+    let teeth = Teeth::of(cfg);
+    if teeth.uniform() {
+        return Ok(());
+    }
+    let field = Teeth::cause(cfg);
+    Err(ConfigError::Geometry {
+        field: field.into(),
+        value: cfg.get(field).map_or(String::new(), |v| v.to_string()),
+        reason: format!(
+            "{what} take one mesh cycle of identical, unmodified teeth (these repeat every {} mesh cycles or are modified): leave the teeth and the fault at their defaults",
+            teeth.period
+        ),
+    })
+}
+
+/// Refuses a fault whose onset `fault.onset_s` lies beyond a run of `run_s` seconds (it
+/// would never appear), naming the field and the run's length.
+pub fn check_onset(cfg: &Config, run_s: f64) -> Result<(), ConfigError> {
+    let f = &cfg.fault;
+    let active = f.gear != FaultGear::None && (f.severity > 0.0 || f.kind == FaultKind::Missing);
+    if active && f.onset_s > run_s {
+        return Err(ConfigError::out_of_range(
+            "fault.onset_s",
+            f.onset_s,
+            format!("[0, {run_s}] s (within the run, which lasts {run_s} s)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Why `cfg`'s teeth cannot be simulated, if they cannot: a fault on a tooth that does not
 /// exist, a spall that covers nothing, pitch deviations that would make teeth overlap, or a
 /// solver that models identical teeth only.
@@ -693,7 +778,7 @@ pub fn check(cfg: &Config) -> Result<(), ConfigError> {
                 "fault.path_end",
                 f.path_end,
                 format!(
-                    "({}, 1] (above fault.path_start: a spall covers part of the path)",
+                    "({}, 1] (above fault.path_start: a spall covers part of the path, so fault.path_start is below 1)",
                     f.path_start
                 ),
             ));

@@ -97,9 +97,21 @@ pub fn trace(
         sweep_with(&mut sim, &g, dir, |_| Ok::<(), SimError>(()))?;
     }
     check_step_for_speed(cfg, target.max_rpm())?;
+    let before = grid_points(approach, rpm) as f64 * (cfg.sweep.discard + cfg.sweep.average) as f64;
+    let run_s = (before + (cfg.sweep.discard + samples as u64) as f64) * cfg.solver.step_s;
+    crate::teeth::check_onset(cfg, run_s)?;
     sim.set_speed_rad_s(rpm_to_rad_s(rpm))?;
     sim.advance_steps(cfg.sweep.discard)?;
     record(&mut sim, rpm, samples)
+}
+
+/// How many speeds `approach` visits before `rpm`.
+fn grid_points(approach: &Approach, rpm: f64) -> usize {
+    match approach {
+        Approach::Direct => 0,
+        Approach::Up(g) => g.rpm().iter().filter(|&&r| r < rpm).count(),
+        Approach::Down(g) => g.rpm().iter().filter(|&&r| r > rpm).count(),
+    }
 }
 
 /// Records `samples` samples from `sim` as it is.

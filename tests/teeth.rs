@@ -307,7 +307,7 @@ fn a_faulty_tooth_gives_sidebands_of_its_own_shafts_orders_only() {
 }
 
 #[test]
-fn pitch_errors_give_shaft_order_lines_and_runout_a_shaft_order_modulation() {
+fn pitch_errors_give_shaft_order_lines_and_runout_its_shaft_order_line() {
     // Pitch errors on the pinion only (class 3): lines at its shaft orders (bins 40, 80) and
     // sidebands of the mesh line (960, 1040), above 1e-3 of the mesh line, and none at the
     // gear's odd orders (20, 980), below 1e-9 of it.
@@ -325,8 +325,11 @@ fn pitch_errors_give_shaft_order_lines_and_runout_a_shaft_order_modulation() {
     // Runout of gear 2 (5 µm): far below the mesh resonance (about 2.7 kHz) the DTE follows
     // the error quasi-statically, so its line at the gear's shaft order is the eccentricity
     // to 1 % (closed form e_r; the dynamic amplification at 20 Hz is 1 + O((20 / 2700)^2)),
-    // with no second order (below 1e-3 of it), and the stiffness variation turns it into
-    // sidebands of the mesh line.
+    // with no second order (below 1e-3 of it). In this torsional model the error adds to the
+    // DTE rather than modulating the mesh (y = x - e(t) obeys the healthy equation, forced by
+    // m_e e'' + c e'), so its sidebands of the mesh line stay below 1e-3 of that line (what
+    // is left comes from the error's piecewise-constant cells); a real eccentric gear also
+    // moves its centre distance, which is not modelled.
     let mut c = pair(25, 50);
     c.load.input_torque_n_m = 500.0;
     c.teeth.runout_gear_m = 5e-6;
@@ -334,7 +337,7 @@ fn pitch_errors_give_shaft_order_lines_and_runout_a_shaft_order_modulation() {
     assert!((s[20] / 5e-6 - 1.0).abs() < 0.01, "bin 20: {}", s[20]);
     assert!(s[40] < 1e-3 * s[20]);
     for bin in [980, 1020] {
-        assert!(s[bin] > 1e-3 * s[1000], "bin {bin}: {}", s[bin]);
+        assert!(s[bin] < 1e-3 * s[1000], "bin {bin}: {}", s[bin]);
     }
 }
 
@@ -713,4 +716,115 @@ fn bad_relief_is_refused_naming_the_field() {
         let e = gearphase::ste::static_transmission_error(&Config::default(), &bad).unwrap_err();
         assert_eq!(e.field(), Some("--torque"));
     }
+}
+
+#[test]
+fn a_fault_appears_at_its_onset() {
+    // Reference: the healthy pair before the onset (bit for bit, the same table and cache),
+    // and after it the faulty pair continued from the same state (to 1e-9 of the DTE's
+    // peak-to-peak: the two caches build their maps in another order, a cached step being the
+    // six-stage step to round-off).
+    let mut healthy = pair(25, 50);
+    healthy.load.input_torque_n_m = 500.0;
+    let mut late = with_fault(healthy.clone(), FaultGear::Pinion, FaultKind::Crack, 3, 0.5);
+    late.fault.onset_s = 0.05;
+    let mut faulty = late.clone();
+    faulty.fault.onset_s = 0.0;
+    let w = std::f64::consts::TAU * 1000.0 / 25.0;
+    let run = |c: &Config, n: u64| {
+        let mut sim = Simulation::new(c).unwrap();
+        sim.set_speed_rad_s(w).unwrap();
+        let mut x = Vec::new();
+        sim.sample_steps(n, |v, _| x.push(v)).unwrap();
+        (x, sim)
+    };
+    let (x_late, _) = run(&late, 10_000);
+    let (x_healthy, _) = run(&healthy, 10_000);
+    assert!(x_late[..4999]
+        .iter()
+        .zip(&x_healthy)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    let pp = peak_to_peak(&x_healthy);
+    assert!(max_diff(&x_late[5001..], &x_healthy[5001..]) > 1e-2 * pp);
+    let (_, mut late_sim) = run(&late, 6000);
+    let mut from = Simulation::new(&faulty).unwrap();
+    from.set_speed_rad_s(w).unwrap();
+    from.set_state(*late_sim.state()).unwrap();
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    late_sim.sample_steps(4000, |v, _| a.push(v)).unwrap();
+    from.sample_steps(4000, |v, _| b.push(v)).unwrap();
+    assert!(max_diff(&a, &b) < 1e-9 * pp, "{}", max_diff(&a, &b));
+    // A fault that would appear after the run is refused, naming the field.
+    let mut never = late.clone();
+    never.fault.onset_s = 100.0;
+    let e = gearphase::trace::trace(&never, 1200.0, &gearphase::trace::Approach::Direct, 1000)
+        .unwrap_err();
+    assert!(e.to_string().contains("fault.onset_s"), "{e}");
+}
+
+#[test]
+fn a_pair_that_comes_and_goes_where_the_healthy_stiffness_is_flat_still_counts() {
+    // The phasing gear of contact ratio 1.5 has a constant healthy stiffness k0 (one segment a
+    // cycle), yet its pairs enter and leave every half cycle. Closed form with pinion tooth 3
+    // (pair 2) missing, each half-width pair k0 / 3: cycle 2 has k0 / 3 throughout, cycle 3
+    // and the second half of cycle 1 have 2 k0 / 3, cycle 5 k0; for the exact sawtooth to
+    // 1e-12 and for the paper's 30-term s(t), away from its ringing at the cycle starts, to
+    // 1e-9 (relative).
+    for terms in [0, 30] {
+        let mut c = with_fault(pair(25, 50), FaultGear::Pinion, FaultKind::Missing, 3, 0.0);
+        c.mesh.gear = gearphase::params::GearKind::Phasing;
+        c.mesh.contact_ratio = 1.5;
+        c.mesh.fourier_terms = terms;
+        let st = table(&c);
+        let k0 = c.mesh.mean_stiffness_n_m;
+        let tol = if terms == 0 { 1e-12 } else { 1e-9 };
+        for (cycle, phase, share) in [
+            (2, 0.25, 1.0 / 3.0),
+            (2, 0.75, 1.0 / 3.0),
+            (3, 0.25, 2.0 / 3.0),
+            (1, 0.75, 2.0 / 3.0),
+            (5, 0.3, 1.0),
+        ] {
+            let k = at(&st, cycle, phase).0;
+            assert!(
+                (k / k0 - share).abs() < tol,
+                "L {terms}, cycle {cycle} phase {phase}: {}",
+                k / k0
+            );
+        }
+    }
+}
+
+#[test]
+fn contact_is_the_pairs_and_studies_over_one_cycle_refuse_teeth_that_differ() {
+    // A gear turning 0.3 mm off centre under 500 N m stays in drive contact while its DTE
+    // swings by +-0.3 mm, more than the half backlash: the sweep counts no back-side or
+    // separated samples.
+    let mut c = pair(25, 50);
+    c.load.input_torque_n_m = 500.0;
+    c.teeth.runout_gear_m = 0.3e-3;
+    c.sweep.discard = 20_000;
+    c.sweep.average = 20_000;
+    let grid = gearphase::sweep::SpeedGrid::from_points(vec![1000.0]).unwrap();
+    let p = &gearphase::sweep::sweep(&c, &grid, gearphase::sweep::Direction::Up).unwrap()[0];
+    assert_eq!((p.separated_fraction, p.back_side_fraction), (0.0, 0.0));
+    assert!(p.dte_rms_ac_m > 0.1e-3, "{}", p.dte_rms_ac_m);
+    // Stability charts and periodic orbits take one mesh cycle of identical teeth.
+    let e = gearphase::periodic::linear_multipliers(&c, 3000.0).unwrap_err();
+    assert_eq!(e.field(), Some("teeth.runout_gear_m"));
+    let e = gearphase::periodic::Shooter::new(&c).err().unwrap();
+    assert_eq!(e.field(), Some("teeth.runout_gear_m"));
+    // Without load, the start is at rest: no pair pressed, even with pitch errors wider than
+    // the backlash.
+    let mut c = pair(25, 50);
+    c.gear.backlash_m = 2e-6;
+    c.load.input_torque_n_m = 0.0;
+    c.teeth.pitch_grade_pinion = 9;
+    let sim = Simulation::new(&c).unwrap();
+    assert_eq!(sim.outputs().mesh_force_n, 0.0);
+    // A relief of no extent modifies nothing: the paper's table.
+    let mut c = pair(25, 50);
+    c.teeth.tip_relief_pinion_m = 20e-6;
+    c.teeth.tip_relief_extent_pinion = 0.0;
+    assert!(table(&c).springs().is_none());
 }

@@ -471,6 +471,8 @@ pub struct FaultParams {
     pub path_start: f64,
     /// Where a spall ends on the path of contact, as a share of it from A.
     pub path_end: f64,
+    /// When the fault appears, s (0: from the start); the tooth is healthy before.
+    pub onset_s: f64,
 }
 
 impl Default for FaultParams {
@@ -482,6 +484,7 @@ impl Default for FaultParams {
             severity: 0.0,
             path_start: 0.4,
             path_end: 0.6,
+            onset_s: 0.0,
         }
     }
 }

@@ -8,6 +8,7 @@ use super::*;
 /// `rpm`: the product of the closed-form propagators of the stiffness segments over one mesh
 /// period. Its spectral radius above 1 means parametric instability.
 pub fn linear_multipliers(cfg: &Config, rpm: f64) -> Result<[Multiplier; 2], ConfigError> {
+    crate::teeth::require_identical(cfg, "stability charts")?;
     let model = crate::Model::new(cfg)?;
     Ok(linear_multipliers_of(&model, rpm))
 }

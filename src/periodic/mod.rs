@@ -165,6 +165,7 @@ pub struct Shooter {
 impl Shooter {
     /// A shooter for `cfg` (the solver method is forced to exact).
     pub fn new(cfg: &Config) -> Result<Shooter, ConfigError> {
+        crate::teeth::require_identical(cfg, "periodic orbits")?;
         let mut cfg = cfg.clone();
         cfg.solver.method = Method::Exact;
         let sim = Simulation::new(&cfg)?;

@@ -745,6 +745,8 @@ pub static FIELDS: &[Field<Config>] = &[
         "Start of a spall on the path of contact, share of the path from its start A", fault.path_start),
     real!("fault.path_end", "", "", [0.0, 1.0], Yes, Model,
         "End of a spall on the path of contact, share of the path from A (above fault.path_start)", fault.path_end),
+    real!("fault.onset_s", "", "s", [0.0, 1e9], Yes, Model,
+        "When the fault appears (0: from the start): the tooth is healthy before, faulty from the first solver step that starts at or after it", fault.onset_s),
 ];
 
 /// A real field of a [`SubPair`].

@@ -136,6 +136,9 @@ pub(crate) struct Core {
     fm: f64,
     /// Stiffness segment of the last lookup (a hint for the next one).
     hint: usize,
+    /// The mesh cycle `hint` was found for (tables over a tooth period): while the state stays
+    /// in it, a hint that holds the phase needs no search.
+    hint_cycles: i64,
 }
 
 /// The solver of a simulation, with its caches.
@@ -213,6 +216,7 @@ impl Simulation {
                 rigid_acc: 0.0,
                 fm: 0.0,
                 hint: 0,
+                hint_cycles: i64::MIN,
                 inputs,
                 model,
             },
@@ -222,8 +226,9 @@ impl Simulation {
         sim.stepper = Stepper::new(sim.core.model.config().solver.method);
         sim.apply_inputs();
         let c = &mut sim.core;
-        c.model.stiffness().locate(0, 0.0, &mut c.hint);
-        c.state.dte_m = c.model.static_dte_at(c.hint, c.force);
+        let st = c.model.table_at(0.0);
+        st.locate(0, 0.0, &mut c.hint);
+        c.state.dte_m = c.model.static_dte_in(st, c.hint, c.force);
         sim
     }
 
@@ -265,6 +270,7 @@ impl Simulation {
             });
         }
         self.core.state = state;
+        self.core.hint_cycles = i64::MIN;
         Ok(())
     }
 
@@ -319,6 +325,17 @@ impl Simulation {
         self.core.current_segment().te_m
     }
 
+    /// The mesh stiffness and contact state now (of the pairs, each about its own error, with
+    /// teeth that differ): what a sweep counts per sample.
+    pub fn mesh_contact(&self) -> (f64, crate::model::Contact) {
+        let (index, seg) = self.core.current();
+        let st = self.core.table();
+        (
+            seg.k_n_m,
+            self.core.model.contact_in(st, index, self.core.state.dte_m),
+        )
+    }
+
     /// Everything observable now.
     pub fn outputs(&self) -> Outputs {
         let s = &self.core.state;
@@ -331,9 +348,9 @@ impl Simulation {
             time_s: s.time_s,
             dte_m: s.dte_m,
             dte_velocity_m_s: s.dte_velocity_m_s,
-            mesh_force_n: m.mesh_force_at(index, s.dte_m, s.dte_velocity_m_s),
+            mesh_force_n: m.mesh_force_in(self.core.table(), index, s.dte_m, s.dte_velocity_m_s),
             mesh_stiffness_n_m: k,
-            contact: m.contact_at(index, s.dte_m),
+            contact: m.contact_in(self.core.table(), index, s.dte_m),
             theta1_rad: theta1,
             theta2_rad: theta2,
             omega1_rad_s: omega1,
@@ -515,11 +532,13 @@ impl Simulation {
             self.step()?;
             let c = &mut self.core;
             let mut hint = c.hint;
-            let k = c
-                .model
-                .stiffness()
-                .locate(c.state.mesh_cycles, c.state.mesh_phase, &mut hint)
-                .k_n_m;
+            let k = if c.model.per_tooth {
+                c.table()
+                    .locate(c.state.mesh_cycles, c.state.mesh_phase, &mut hint)
+                    .k_n_m
+            } else {
+                c.model.stiffness().lookup(c.state.mesh_phase, &mut hint)
+            };
             sink.emit(1, c.state.dte_m, k, |_| {});
         }
         Ok(())
@@ -606,12 +625,16 @@ impl Core {
     /// The index of the stiffness segment of the current mesh phase, and the segment.
     pub(crate) fn current(&self) -> (usize, crate::stiffness::Segment) {
         let mut hint = self.hint;
-        let seg = *self.model.stiffness().locate(
-            self.state.mesh_cycles,
-            self.state.mesh_phase,
-            &mut hint,
-        );
+        let seg = *self
+            .table()
+            .locate(self.state.mesh_cycles, self.state.mesh_phase, &mut hint);
         (hint, seg)
+    }
+
+    /// The mesh table in force now ([`Model::table_at`]).
+    #[inline(always)]
+    pub(crate) fn table(&self) -> &crate::stiffness::MeshStiffness {
+        self.model.table_at(self.state.time_s)
     }
 }
 

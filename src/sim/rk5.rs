@@ -15,7 +15,7 @@ use crate::stiffness::MeshStiffness;
 
 /// The right-hand side of the DTE equation over one step, for the RK5 stepper. The model's
 /// constants are copied in so the hot loop reads them from registers.
-struct DteRhs<'a> {
+struct DteRhs<'a, const TEETH: bool> {
     stiffness: &'a MeshStiffness,
     b: f64,
     c_contact: f64,
@@ -33,9 +33,39 @@ struct DteRhs<'a> {
     frozen_k: f64,
 }
 
-impl System<2> for DteRhs<'_> {
+impl<const TEETH: bool> System<2> for DteRhs<'_, TEETH> {
     #[inline(always)]
     fn rhs(&mut self, tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+        if TEETH {
+            self.rhs_teeth(tau, y, dy);
+            return;
+        }
+        let mut p = self.phase0 + self.fm * tau;
+        if !(0.0..1.0).contains(&p) {
+            p -= p.floor();
+        }
+        let k = if self.frozen_k.is_nan() {
+            self.stiffness.lookup(p, self.hint)
+        } else {
+            self.frozen_k
+        };
+        let (x, v) = (y[0], y[1]);
+        let (beta, c) = if x > self.b {
+            (x - self.b, self.c_contact)
+        } else if x < -self.b {
+            (x + self.b, self.c_contact)
+        } else {
+            (0.0, self.c_separated)
+        };
+        dy[0] = v;
+        dy[1] = (self.force - k * beta - c * v) * self.inv_me;
+    }
+}
+
+impl<const TEETH: bool> DteRhs<'_, TEETH> {
+    /// The right-hand side on a table over a tooth period (the pairs as parallel springs).
+    #[inline(always)]
+    fn rhs_teeth(&mut self, tau: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
         let mut p = self.phase0 + self.fm * tau;
         let mut cycles = self.cycles0;
         if !(0.0..1.0).contains(&p) {
@@ -151,11 +181,15 @@ impl AffineStep {
 pub(super) struct StepCache {
     h: f64,
     force: f64,
+    /// The table the maps are of ([`crate::Model::table_index`]).
+    table: u8,
     maps: Vec<Option<AffineStep>>,
     staged: Staged,
     /// With teeth that differ: per spring region (see [`crate::stiffness::Springs`]), the
-    /// index of its map in `spring_store` (u32::MAX: not built yet).
-    spring_maps: Vec<u32>,
+    /// generation it was built in and the index of its map in `spring_store` (older
+    /// generations: not built yet, so a new force or step keeps the allocation).
+    spring_maps: Vec<(u32, u32)>,
+    spring_generation: u32,
     spring_store: Vec<AffineStep>,
 }
 
@@ -243,9 +277,11 @@ impl Rk5 {
             cache: StepCache {
                 h: f64::NAN,
                 force: f64::NAN,
+                table: 1,
                 maps: Vec::new(),
                 staged: Staged::new(),
                 spring_maps: Vec::new(),
+                spring_generation: 1,
                 spring_store: Vec::new(),
             },
         }
@@ -256,14 +292,117 @@ impl Rk5 {
     /// inside the step). Returns false, changing nothing, when it does not apply.
     #[inline(always)]
     pub(super) fn affine_step(&mut self, core: &mut Core, h: f64) -> bool {
+        if core.model.per_tooth {
+            return self.affine_step_teeth(core, h);
+        }
         let phase0 = core.state.mesh_phase;
         let phase1 = phase0 + core.fm * h;
         let st = core.model.stiffness();
-        let seg = *st.locate(core.state.mesh_cycles, phase0, &mut core.hint);
+        st.lookup(phase0, &mut core.hint);
+        let seg = st.segments()[core.hint];
         if self.cache.h != h || self.cache.force != core.force {
             self.cache = StepCache {
                 h,
                 force: core.force,
+                table: 1,
+                maps: vec![None; 3 * st.segments().len()],
+                staged: Staged::new(),
+                spring_maps: Vec::new(),
+                spring_generation: 1,
+                spring_store: Vec::new(),
+            };
+        }
+        let (x, v) = (core.state.dte_m, core.state.dte_velocity_m_s);
+        let b = core.model.b;
+        let r = (x > b) as usize + (x >= -b) as usize; // 0 back, 1 separated, 2 drive
+        let map = if phase1 >= seg.start && phase1 < seg.end {
+            let idx = 3 * core.hint + r;
+            match self.cache.maps[idx] {
+                Some(m) => m,
+                None => {
+                    let m = &*core.model;
+                    let (k, c, offset) = match r {
+                        2 => (seg.k_n_m, m.c, -b),
+                        0 => (seg.k_n_m, m.c, b),
+                        _ => (0.0, if m.damp_separated { m.c } else { 0.0 }, 0.0),
+                    };
+                    let map = AffineStep::new([k; 6], c, m.inv_me, offset, core.force, h);
+                    self.cache.maps[idx] = Some(map);
+                    map
+                }
+            }
+        } else if core.model.staged_maps {
+            match self.staged_map(core, h, r) {
+                Some((i, end)) => {
+                    core.hint = end;
+                    self.cache.staged.maps[i]
+                }
+                None => return false,
+            }
+        } else {
+            return false;
+        };
+        let mut inside = true;
+        for sx in &map.stage_x {
+            let xs = sx[0] * x + sx[1] * v + sx[2];
+            inside &= match r {
+                2 => xs > b,
+                0 => xs < -b,
+                _ => xs.abs() <= b,
+            };
+        }
+        if !inside {
+            return false;
+        }
+        let y = [
+            map.m[0][0] * x + map.m[0][1] * v + map.g[0],
+            map.m[1][0] * x + map.m[1][1] * v + map.g[1],
+        ];
+        core.finish_substep(y, h, phase1);
+        true
+    }
+
+    /// [`Rk5::affine_step`] for a model whose teeth differ or change at a fault's onset:
+    /// the table in force now, its spring regions, the cache keyed by the table too.
+    #[inline]
+    fn affine_step_teeth(&mut self, core: &mut Core, h: f64) -> bool {
+        let phase0 = core.state.mesh_phase;
+        let phase1 = phase0 + core.fm * h;
+        let table = core.model.table_index(core.state.time_s);
+        let st = core.model.table_at(core.state.time_s);
+        if self.cache.table != table {
+            // Another table (at the fault's onset): the hint indexes the old one.
+            core.hint_cycles = i64::MIN;
+        }
+        let seg = match st.segments().get(core.hint) {
+            Some(s)
+                if core.hint_cycles == core.state.mesh_cycles
+                    && phase0 >= s.start
+                    && phase0 < s.end =>
+            {
+                *s
+            }
+            _ => {
+                let s = *st.locate(core.state.mesh_cycles, phase0, &mut core.hint);
+                core.hint_cycles = core.state.mesh_cycles;
+                s
+            }
+        };
+        if self.cache.h != h || self.cache.force != core.force || self.cache.table != table {
+            // The spring maps keep their allocation: a new generation marks them unbuilt.
+            let regions = st.springs().map_or(0, |sp| sp.region_count());
+            let mut spring_maps = std::mem::take(&mut self.cache.spring_maps);
+            let mut generation = self.cache.spring_generation.wrapping_add(1);
+            if spring_maps.len() != regions || generation == 0 {
+                spring_maps = vec![(0, u32::MAX); regions];
+                generation = 1;
+            }
+            let mut spring_store = std::mem::take(&mut self.cache.spring_store);
+            spring_store.clear();
+            self.cache = StepCache {
+                h,
+                force: core.force,
+                table,
                 maps: vec![
                     None;
                     if st.springs().is_some() {
@@ -273,8 +412,9 @@ impl Rk5 {
                     }
                 ],
                 staged: Staged::new(),
-                spring_maps: vec![u32::MAX; st.springs().map_or(0, |sp| sp.region_count())],
-                spring_store: Vec::new(),
+                spring_maps,
+                spring_generation: generation,
+                spring_store,
             };
         }
         if let Some(sp) = st.springs() {
@@ -283,8 +423,12 @@ impl Rk5 {
             }
             let (x, v) = (core.state.dte_m, core.state.dte_velocity_m_s);
             let (slot, lo, hi, k, g) = sp.region(st.value_id(core.hint), x);
-            let map = match self.cache.spring_maps[slot] {
-                u32::MAX => {
+            let (built, index) = self.cache.spring_maps[slot];
+            let map = match index {
+                i if built == self.cache.spring_generation && i != u32::MAX => {
+                    self.cache.spring_store[i as usize]
+                }
+                _ => {
                     if self.cache.spring_store.len() >= MAX_STAGED_MAPS {
                         return false;
                     }
@@ -295,11 +439,13 @@ impl Rk5 {
                         (0.0, if m.damp_separated { m.c } else { 0.0 }, 0.0)
                     };
                     let map = AffineStep::new([k; 6], c, m.inv_me, offset, core.force, h);
-                    self.cache.spring_maps[slot] = self.cache.spring_store.len() as u32;
+                    self.cache.spring_maps[slot] = (
+                        self.cache.spring_generation,
+                        self.cache.spring_store.len() as u32,
+                    );
                     self.cache.spring_store.push(map);
                     map
                 }
-                i => self.cache.spring_store[i as usize],
             };
             for sx in &map.stage_x {
                 let xs = sx[0] * x + sx[1] * v + sx[2];
@@ -574,20 +720,29 @@ impl Core {
     fn rk5_substep_with(&mut self, h: f64, phase_end: f64, frozen_k: f64) {
         let mut y = [self.state.dte_m, self.state.dte_velocity_m_s];
         let m = &*self.model;
-        let mut rhs = DteRhs {
-            stiffness: m.stiffness(),
-            b: m.b,
-            c_contact: m.c,
-            c_separated: if m.damp_separated { m.c } else { 0.0 },
-            inv_me: m.inv_me,
-            force: self.force,
-            phase0: self.state.mesh_phase,
-            cycles0: self.state.mesh_cycles,
-            fm: self.fm,
-            hint: &mut self.hint,
-            frozen_k,
-        };
-        dp5_step(&mut rhs, &mut y, h);
+        macro_rules! run {
+            ($teeth:literal) => {{
+                let mut rhs = DteRhs::<$teeth> {
+                    stiffness: m.table_at(self.state.time_s),
+                    b: m.b,
+                    c_contact: m.c,
+                    c_separated: if m.damp_separated { m.c } else { 0.0 },
+                    inv_me: m.inv_me,
+                    force: self.force,
+                    phase0: self.state.mesh_phase,
+                    cycles0: self.state.mesh_cycles,
+                    fm: self.fm,
+                    hint: &mut self.hint,
+                    frozen_k,
+                };
+                dp5_step(&mut rhs, &mut y, h);
+            }};
+        }
+        if m.per_tooth {
+            run!(true);
+        } else {
+            run!(false);
+        }
         self.finish_substep(y, h, phase_end);
     }
 }

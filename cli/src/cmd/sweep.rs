@@ -81,6 +81,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let cfg = a.study.model.config()?;
     gearphase::sweep::check_step_for_speed(&cfg, grid.max_rpm())?;
     let total = grid.schedule(direction).len() as u64;
+    let run_s = total as f64 * (cfg.sweep.discard + cfg.sweep.average) as f64 * cfg.solver.step_s;
+    gearphase::teeth::check_onset(&cfg, run_s)?;
     let pb = crate::progress(total, quiet);
     let mut sim = Simulation::new(&cfg)?;
     let mut sink = Output::create(a.out.as_deref())?;

@@ -216,9 +216,11 @@ fn plot_traces(
     n: usize,
     quiet: bool,
 ) -> anyhow::Result<()> {
-    let period = gearphase::teeth::Teeth::of(cfg).period;
+    let teeth = gearphase::teeth::Teeth::of(cfg);
+    let period = teeth.period;
+    let modified = !teeth.uniform();
     let mut rows: Vec<(String, gearphase::trace::Trace)> = Vec::new();
-    if period > 1 {
+    if modified {
         let mut healthy = cfg.clone();
         healthy.teeth = Default::default();
         healthy.fault = Default::default();
@@ -232,6 +234,8 @@ fn plot_traces(
     }
     let label = if period > 1 {
         format!("as configured (the teeth repeat every {period} mesh cycles)")
+    } else if modified {
+        "as configured (modified teeth, every one alike)".to_string()
     } else {
         "identical teeth".to_string()
     };
