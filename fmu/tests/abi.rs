@@ -231,6 +231,68 @@ fn steps_match_the_core_simulator() {
     fmu.free(c);
 }
 
+/// A seeded tooth fault and pitch errors reach GearPair.fmu as its parameters (enumerations
+/// from 1, integers, reals), and its outputs are the core simulator's of the same
+/// configuration, bit for bit (reference: `gearphase::Simulation`), and not the healthy ones.
+#[test]
+fn a_faulty_pair_steps_as_the_core_does() {
+    use gearphase_fmu::vars::VARIABLES;
+    let fmu = Fmu::load();
+    let seti: Symbol<SetInt> = fmu.sym("fmi2SetInteger");
+    let vr = |name: &str| VARIABLES.iter().find(|v| v.name == name).unwrap().vr;
+    let c = fmu.instantiate();
+    for (name, x) in [
+        ("fault.gear", 2), // pinion: the second of none, pinion, gear
+        ("fault.kind", 1), // crack
+        ("fault.tooth", 7),
+        ("teeth.pitch_grade_gear", 5),
+    ] {
+        assert_eq!(
+            // SAFETY: one value for one value reference.
+            unsafe { seti(c, [vr(name)].as_ptr(), 1, [x].as_ptr()) },
+            OK,
+            "{name}"
+        );
+    }
+    assert_eq!(fmu.set(c, &[vr("fault.severity")], &[0.6]), OK);
+    fmu.init(c);
+    let omega = 3000.0 * std::f64::consts::TAU / 60.0;
+    assert_eq!(fmu.set(c, &[SPEED], &[omega]), OK);
+    let mut cfg = gearphase::Config::default();
+    cfg.fault.gear = gearphase::params::FaultGear::Pinion;
+    cfg.fault.tooth = 7;
+    cfg.fault.severity = 0.6;
+    cfg.teeth.pitch_grade_gear = 5;
+    let mut sim = gearphase::Simulation::new(&cfg).unwrap();
+    sim.set_speed_rad_s(omega).unwrap();
+    let mut healthy = gearphase::Simulation::new(&gearphase::Config::default()).unwrap();
+    healthy.set_speed_rad_s(omega).unwrap();
+    let mut t = 0.0;
+    let mut apart = 0.0f64;
+    for _ in 0..200 {
+        assert_eq!(fmu.step(c, t, 1e-3), OK);
+        sim.advance(1e-3).unwrap();
+        healthy.advance(1e-3).unwrap();
+        t += 1e-3;
+        let (s, v) = fmu.get(c, &OUTPUTS[..4]);
+        assert_eq!(s, OK);
+        let o = sim.outputs();
+        assert_eq!(
+            v,
+            [
+                o.dte_m,
+                o.dte_velocity_m_s,
+                o.mesh_force_n,
+                o.mesh_stiffness_n_m
+            ]
+        );
+        apart = apart.max((o.dte_m - healthy.outputs().dte_m).abs());
+    }
+    assert!(apart > 1e-7, "the fault changed nothing: {apart}");
+    assert_eq!(fmu.call("fmi2Terminate", c), OK);
+    fmu.free(c);
+}
+
 /// Get/Set FMU state and the serialized form continue bit-identically, in the same instance and
 /// in a fresh one; corrupt bytes are refused with fmi2Error.
 #[test]
