@@ -384,7 +384,7 @@ fn each_pair_touches_at_its_own_error() {
     // larger than the mesh deflection, so that single pairs unload and the teeth rattle). At
     // a step of 1e-6 s (1004 a mesh cycle) RK5, by its cached maps of the parallel springs,
     // agrees with it to 1e-2 of the DTE's peak-to-peak over 0.05 s, as the healthy pair does
-    // (3.7e-3, the errors 5.8e-3: both fixed-step integrators are first order across a
+    // (3.7e-3, the errors 1.1e-3: both fixed-step integrators are first order across a
     // stiffness switch). The
     // damping ratio is 0.2: at the paper's 0.07 this rattling is so sensitive that any two
     // integrators part ways within the record (RK5 at h and h/2 stay within 0.2 % of each
