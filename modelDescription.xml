@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{dccdd79e-2079-65ea-6e84-9fd0f6a4d9b5}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="GearPair" guid="{a74a07b4-654d-463e-3165-730dadaf3b65}" description="Torsional spur gear pair with time-varying mesh stiffness, backlash and mesh damping (gearphase 0.1.0); optional half-pitch phasing gear" generationTool="gearphase" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="GearPair" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -476,382 +476,390 @@
       <Real unit="m" min="0.0" max="0.001" start="0.0"/>
     </ScalarVariable>
     <!-- 85 -->
-    <ScalarVariable name="fault.gear" valueReference="167" causality="parameter" variability="fixed" initial="exact" description="The gear with the seeded tooth fault (none: every tooth healthy) (none, pinion, gear)">
-      <Enumeration declaredType="FaultGear" min="1" max="3" start="1"/>
+    <ScalarVariable name="teeth.crowning_pinion_m" valueReference="167" causality="parameter" variability="fixed" initial="exact" description="Lead crowning of every pinion tooth: removed at each end of the face width, growing with the square of the distance from its middle (tooth-contact, over mesh.helix_slices slices; at most 5 % of the module) (C_b1)">
+      <Real unit="m" min="0.0" max="0.001" start="0.0"/>
     </ScalarVariable>
     <!-- 86 -->
-    <ScalarVariable name="fault.kind" valueReference="168" causality="parameter" variability="fixed" initial="exact" description="The fault: a root crack (stiffness times 1 - severity), a spall (contact width times 1 - severity over fault.path_start..path_end), a chipped tip (that share of the path lost at the tip end), a missing tooth (crack, spall, chip, missing)">
-      <Enumeration declaredType="FaultKind" min="1" max="4" start="1"/>
+    <ScalarVariable name="teeth.crowning_gear_m" valueReference="168" causality="parameter" variability="fixed" initial="exact" description="Lead crowning of every tooth of gear 2 (tooth-contact; at most 5 % of the module) (C_b2)">
+      <Real unit="m" min="0.0" max="0.001" start="0.0"/>
     </ScalarVariable>
     <!-- 87 -->
-    <ScalarVariable name="fault.tooth" valueReference="169" causality="parameter" variability="fixed" initial="exact" description="The faulty tooth, from 1 (tooth 1 of each gear meet in the first mesh cycle); at most the gear's teeth">
-      <Integer min="1" max="1000" start="1"/>
+    <ScalarVariable name="fault.gear" valueReference="169" causality="parameter" variability="fixed" initial="exact" description="The gear with the seeded tooth fault (none: every tooth healthy) (none, pinion, gear)">
+      <Enumeration declaredType="FaultGear" min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- 88 -->
-    <ScalarVariable name="fault.severity" valueReference="170" causality="parameter" variability="fixed" initial="exact" description="How bad the fault is: 0 the healthy tooth, 1 a crack or chip that takes the whole tooth">
-      <Real min="0.0" max="1.0" start="0.0"/>
+    <ScalarVariable name="fault.kind" valueReference="170" causality="parameter" variability="fixed" initial="exact" description="The fault: a root crack (stiffness times 1 - severity), a spall (contact width times 1 - severity over fault.path_start..path_end), a chipped tip (that share of the path lost at the tip end), a missing tooth (crack, spall, chip, missing)">
+      <Enumeration declaredType="FaultKind" min="1" max="4" start="1"/>
     </ScalarVariable>
     <!-- 89 -->
-    <ScalarVariable name="fault.path_start" valueReference="171" causality="parameter" variability="fixed" initial="exact" description="Start of a spall on the path of contact, share of the path from its start A">
-      <Real min="0.0" max="1.0" start="0.4"/>
+    <ScalarVariable name="fault.tooth" valueReference="171" causality="parameter" variability="fixed" initial="exact" description="The faulty tooth, from 1 (tooth 1 of each gear meet in the first mesh cycle); at most the gear's teeth">
+      <Integer min="1" max="1000" start="1"/>
     </ScalarVariable>
     <!-- 90 -->
-    <ScalarVariable name="fault.path_end" valueReference="172" causality="parameter" variability="fixed" initial="exact" description="End of a spall on the path of contact, share of the path from A (above fault.path_start)">
-      <Real min="0.0" max="1.0" start="0.6"/>
+    <ScalarVariable name="fault.severity" valueReference="172" causality="parameter" variability="fixed" initial="exact" description="How bad the fault is: 0 the healthy tooth, 1 a crack or chip that takes the whole tooth">
+      <Real min="0.0" max="1.0" start="0.0"/>
     </ScalarVariable>
     <!-- 91 -->
-    <ScalarVariable name="fault.onset_s" valueReference="173" causality="parameter" variability="fixed" initial="exact" description="When the fault appears (0: from the start): the tooth is healthy before, faulty from the first solver step that starts at or after it">
-      <Real unit="s" min="0.0" max="1000000000.0" start="0.0"/>
+    <ScalarVariable name="fault.path_start" valueReference="173" causality="parameter" variability="fixed" initial="exact" description="Start of a spall on the path of contact, share of the path from its start A">
+      <Real min="0.0" max="1.0" start="0.4"/>
     </ScalarVariable>
     <!-- 92 -->
+    <ScalarVariable name="fault.path_end" valueReference="174" causality="parameter" variability="fixed" initial="exact" description="End of a spall on the path of contact, share of the path from A (above fault.path_start)">
+      <Real min="0.0" max="1.0" start="0.6"/>
+    </ScalarVariable>
+    <!-- 93 -->
+    <ScalarVariable name="fault.onset_s" valueReference="175" causality="parameter" variability="fixed" initial="exact" description="When the fault appears (0: from the start): the tooth is healthy before, faulty from the first solver step that starts at or after it">
+      <Real unit="s" min="0.0" max="1000000000.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 94 -->
     <ScalarVariable name="coupling.mode" valueReference="500" causality="parameter" variability="fixed" initial="exact" description="How the stage couples: prescribed-speed (the paper: input speed commanded, torques in), flange (input flange kinematic through an input shaft, output flange torque-driven) or torque-driven (torque in at both flanges) (prescribed-speed, flange, torque-driven)">
       <Enumeration declaredType="CouplingMode" min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 95 -->
     <ScalarVariable name="coupling.shaft_stiffness_n_m_rad" valueReference="501" causality="parameter" variability="fixed" initial="exact" description="Torsional stiffness of the input shaft between the input flange and the pinion (flange mode)">
       <Real unit="N.m/rad" min="1e-6" max="1000000000000.0" start="100000.0"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 96 -->
     <ScalarVariable name="coupling.shaft_damping_n_m_s_rad" valueReference="502" causality="parameter" variability="fixed" initial="exact" description="Damping of the input shaft between the input flange and the pinion (flange mode)">
       <Real unit="N.m.s/rad" min="0.0" max="1000000000.0" start="5.0"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 97 -->
     <ScalarVariable name="coupling.torque_extrapolation" valueReference="503" causality="parameter" variability="fixed" initial="exact" description="How torque inputs vary within a communication step (flange and torque-driven modes): hold (FMI's convention) or linear (extrapolated from the last two communication points: second-order coupling for chains) (hold, linear)">
       <Enumeration declaredType="CouplingTorqueExtrapolation" min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 98 -->
     <ScalarVariable name="mesh.sub_pair_count" valueReference="200" causality="parameter" variability="fixed" initial="exact" description="Number of sub-pairs used from the slots mesh.sub_pairs[1..16] (mesh.gear = sub-pairs)">
       <Integer min="0" max="16" start="0"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 99 -->
     <ScalarVariable name="mesh.sub_pairs[1].width_share" valueReference="300" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 100 -->
     <ScalarVariable name="mesh.sub_pairs[1].contact_ratio" valueReference="301" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 101 -->
     <ScalarVariable name="mesh.sub_pairs[1].phase" valueReference="302" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 102 -->
     <ScalarVariable name="mesh.sub_pairs[2].width_share" valueReference="310" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 103 -->
     <ScalarVariable name="mesh.sub_pairs[2].contact_ratio" valueReference="311" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 104 -->
     <ScalarVariable name="mesh.sub_pairs[2].phase" valueReference="312" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 105 -->
     <ScalarVariable name="mesh.sub_pairs[3].width_share" valueReference="320" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 106 -->
     <ScalarVariable name="mesh.sub_pairs[3].contact_ratio" valueReference="321" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 107 -->
     <ScalarVariable name="mesh.sub_pairs[3].phase" valueReference="322" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 108 -->
     <ScalarVariable name="mesh.sub_pairs[4].width_share" valueReference="330" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 109 -->
     <ScalarVariable name="mesh.sub_pairs[4].contact_ratio" valueReference="331" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 110 -->
     <ScalarVariable name="mesh.sub_pairs[4].phase" valueReference="332" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 111 -->
     <ScalarVariable name="mesh.sub_pairs[5].width_share" valueReference="340" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 112 -->
     <ScalarVariable name="mesh.sub_pairs[5].contact_ratio" valueReference="341" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 113 -->
     <ScalarVariable name="mesh.sub_pairs[5].phase" valueReference="342" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 114 -->
     <ScalarVariable name="mesh.sub_pairs[6].width_share" valueReference="350" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 115 -->
     <ScalarVariable name="mesh.sub_pairs[6].contact_ratio" valueReference="351" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 114 -->
+    <!-- 116 -->
     <ScalarVariable name="mesh.sub_pairs[6].phase" valueReference="352" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 115 -->
+    <!-- 117 -->
     <ScalarVariable name="mesh.sub_pairs[7].width_share" valueReference="360" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 116 -->
+    <!-- 118 -->
     <ScalarVariable name="mesh.sub_pairs[7].contact_ratio" valueReference="361" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 117 -->
+    <!-- 119 -->
     <ScalarVariable name="mesh.sub_pairs[7].phase" valueReference="362" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 118 -->
+    <!-- 120 -->
     <ScalarVariable name="mesh.sub_pairs[8].width_share" valueReference="370" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 119 -->
+    <!-- 121 -->
     <ScalarVariable name="mesh.sub_pairs[8].contact_ratio" valueReference="371" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 120 -->
+    <!-- 122 -->
     <ScalarVariable name="mesh.sub_pairs[8].phase" valueReference="372" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 121 -->
+    <!-- 123 -->
     <ScalarVariable name="mesh.sub_pairs[9].width_share" valueReference="380" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 122 -->
+    <!-- 124 -->
     <ScalarVariable name="mesh.sub_pairs[9].contact_ratio" valueReference="381" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 123 -->
+    <!-- 125 -->
     <ScalarVariable name="mesh.sub_pairs[9].phase" valueReference="382" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 124 -->
+    <!-- 126 -->
     <ScalarVariable name="mesh.sub_pairs[10].width_share" valueReference="390" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 125 -->
+    <!-- 127 -->
     <ScalarVariable name="mesh.sub_pairs[10].contact_ratio" valueReference="391" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 126 -->
+    <!-- 128 -->
     <ScalarVariable name="mesh.sub_pairs[10].phase" valueReference="392" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 127 -->
+    <!-- 129 -->
     <ScalarVariable name="mesh.sub_pairs[11].width_share" valueReference="400" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 128 -->
+    <!-- 130 -->
     <ScalarVariable name="mesh.sub_pairs[11].contact_ratio" valueReference="401" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 129 -->
+    <!-- 131 -->
     <ScalarVariable name="mesh.sub_pairs[11].phase" valueReference="402" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 130 -->
+    <!-- 132 -->
     <ScalarVariable name="mesh.sub_pairs[12].width_share" valueReference="410" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 131 -->
+    <!-- 133 -->
     <ScalarVariable name="mesh.sub_pairs[12].contact_ratio" valueReference="411" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 132 -->
+    <!-- 134 -->
     <ScalarVariable name="mesh.sub_pairs[12].phase" valueReference="412" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 133 -->
+    <!-- 135 -->
     <ScalarVariable name="mesh.sub_pairs[13].width_share" valueReference="420" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 134 -->
+    <!-- 136 -->
     <ScalarVariable name="mesh.sub_pairs[13].contact_ratio" valueReference="421" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 135 -->
+    <!-- 137 -->
     <ScalarVariable name="mesh.sub_pairs[13].phase" valueReference="422" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 136 -->
+    <!-- 138 -->
     <ScalarVariable name="mesh.sub_pairs[14].width_share" valueReference="430" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 137 -->
+    <!-- 139 -->
     <ScalarVariable name="mesh.sub_pairs[14].contact_ratio" valueReference="431" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 138 -->
+    <!-- 140 -->
     <ScalarVariable name="mesh.sub_pairs[14].phase" valueReference="432" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 139 -->
+    <!-- 141 -->
     <ScalarVariable name="mesh.sub_pairs[15].width_share" valueReference="440" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 140 -->
+    <!-- 142 -->
     <ScalarVariable name="mesh.sub_pairs[15].contact_ratio" valueReference="441" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 141 -->
+    <!-- 143 -->
     <ScalarVariable name="mesh.sub_pairs[15].phase" valueReference="442" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 142 -->
+    <!-- 144 -->
     <ScalarVariable name="mesh.sub_pairs[16].width_share" valueReference="450" causality="parameter" variability="fixed" initial="exact" description="Share of the total face width (the shares sum to 1)">
       <Real min="1e-6" max="1.0" start="1.0"/>
     </ScalarVariable>
-    <!-- 143 -->
+    <!-- 145 -->
     <ScalarVariable name="mesh.sub_pairs[16].contact_ratio" valueReference="451" causality="parameter" variability="fixed" initial="exact" description="Contact ratio of this sub-pair">
       <Real min="1.0" max="2.0" start="1.5"/>
     </ScalarVariable>
-    <!-- 144 -->
+    <!-- 146 -->
     <ScalarVariable name="mesh.sub_pairs[16].phase" valueReference="452" causality="parameter" variability="fixed" initial="exact" description="Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)">
       <Real min="-1000000.0" max="1000000.0" start="0.0"/>
     </ScalarVariable>
-    <!-- 145 -->
+    <!-- 147 -->
     <ScalarVariable name="gear.backlash_from_code" valueReference="1129" causality="parameter" variability="fixed" initial="exact" description="gear.backlash_from as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Where the backlash comes from: gear.backlash_m as given, or the geometry, from the centre distance and the tooth thickness allowances (iso6336, tooth-contact) (given, geometry)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 146 -->
+    <!-- 148 -->
     <ScalarVariable name="mesh.gear_code" valueReference="1130" causality="parameter" variability="fixed" initial="exact" description="mesh.gear as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Mesh stiffness function: one full-width pair, the half-pitch phasing gear (Eq. 1), or general sub-pairs (normal, phasing, sub-pairs)">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 147 -->
+    <!-- 149 -->
     <ScalarVariable name="mesh.stiffness_model_code" valueReference="1131" causality="parameter" variability="fixed" initial="exact" description="mesh.stiffness_model as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Where the mesh stiffness comes from: k0 and CR as given (rectangular), the geometry by ISO 6336-1 method B (iso6336), or tooth pairs along the path of contact by the potential energy method (tooth-contact) (rectangular, iso6336, tooth-contact)">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 148 -->
+    <!-- 150 -->
     <ScalarVariable name="mesh.damping_basis_code" valueReference="1136" causality="parameter" variability="fixed" initial="exact" description="mesh.damping_basis as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Inertias Eq. 5 uses to turn the damping ratio into a coefficient (gear-inertias, system-inertias)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 149 -->
+    <!-- 151 -->
     <ScalarVariable name="mesh.damping_when_code" valueReference="1137" causality="parameter" variability="fixed" initial="exact" description="mesh.damping_when as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: When the mesh damping force acts (always, in-contact)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 150 -->
+    <!-- 152 -->
     <ScalarVariable name="mesh.tooth_stiffness_basis_code" valueReference="1141" causality="parameter" variability="fixed" initial="exact" description="mesh.tooth_stiffness_basis as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How each sub-pair's single-tooth stiffness is set (sub-pairs only) (mean-per-sub-pair, equal-tooth-stiffness)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 151 -->
+    <!-- 153 -->
     <ScalarVariable name="solver.method_code" valueReference="1144" causality="parameter" variability="fixed" initial="exact" description="solver.method as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: Time integration: the paper's fixed-step RK5, a reference mode cut at every event, or the exact event-driven solver (rk5, reference, exact)">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
-    <!-- 152 -->
+    <!-- 154 -->
     <ScalarVariable name="teeth.relief_shape_code" valueReference="1164" causality="parameter" variability="fixed" initial="exact" description="teeth.relief_shape as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How every relief grows over its extent: linearly or with the square of the distance from its start (linear, parabolic)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 153 -->
-    <ScalarVariable name="fault.gear_code" valueReference="1167" causality="parameter" variability="fixed" initial="exact" description="fault.gear as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: The gear with the seeded tooth fault (none: every tooth healthy) (none, pinion, gear)">
-      <Integer min="1" max="3" start="1"/>
-    </ScalarVariable>
-    <!-- 154 -->
-    <ScalarVariable name="fault.kind_code" valueReference="1168" causality="parameter" variability="fixed" initial="exact" description="fault.kind as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: The fault: a root crack (stiffness times 1 - severity), a spall (contact width times 1 - severity over fault.path_start..path_end), a chipped tip (that share of the path lost at the tip end), a missing tooth (crack, spall, chip, missing)">
-      <Integer min="1" max="4" start="1"/>
-    </ScalarVariable>
     <!-- 155 -->
-    <ScalarVariable name="coupling.mode_code" valueReference="1500" causality="parameter" variability="fixed" initial="exact" description="coupling.mode as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How the stage couples: prescribed-speed (the paper: input speed commanded, torques in), flange (input flange kinematic through an input shaft, output flange torque-driven) or torque-driven (torque in at both flanges) (prescribed-speed, flange, torque-driven)">
+    <ScalarVariable name="fault.gear_code" valueReference="1169" causality="parameter" variability="fixed" initial="exact" description="fault.gear as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: The gear with the seeded tooth fault (none: every tooth healthy) (none, pinion, gear)">
       <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <!-- 156 -->
+    <ScalarVariable name="fault.kind_code" valueReference="1170" causality="parameter" variability="fixed" initial="exact" description="fault.kind as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: The fault: a root crack (stiffness times 1 - severity), a spall (contact width times 1 - severity over fault.path_start..path_end), a chipped tip (that share of the path lost at the tip end), a missing tooth (crack, spall, chip, missing)">
+      <Integer min="1" max="4" start="1"/>
+    </ScalarVariable>
+    <!-- 157 -->
+    <ScalarVariable name="coupling.mode_code" valueReference="1500" causality="parameter" variability="fixed" initial="exact" description="coupling.mode as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How the stage couples: prescribed-speed (the paper: input speed commanded, torques in), flange (input flange kinematic through an input shaft, output flange torque-driven) or torque-driven (torque in at both flanges) (prescribed-speed, flange, torque-driven)">
+      <Integer min="1" max="3" start="1"/>
+    </ScalarVariable>
+    <!-- 158 -->
     <ScalarVariable name="coupling.torque_extrapolation_code" valueReference="1503" causality="parameter" variability="fixed" initial="exact" description="coupling.torque_extrapolation as an Integer (items numbered from 1 in the order listed), for masters without FMI Enumerations: How torque inputs vary within a communication step (flange and torque-driven modes): hold (FMI's convention) or linear (extrapolated from the last two communication points: second-order coupling for chains) (hold, linear)">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- 157 -->
+    <!-- 159 -->
     <ScalarVariable name="derived.reference_radius_pinion_m" valueReference="700" causality="calculatedParameter" variability="fixed" initial="calculated" description="Reference (pitch) radius of the pinion, z m_t / 2">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 158 -->
+    <!-- 160 -->
     <ScalarVariable name="derived.reference_radius_gear_m" valueReference="701" causality="calculatedParameter" variability="fixed" initial="calculated" description="Reference (pitch) radius of gear 2">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 159 -->
+    <!-- 161 -->
     <ScalarVariable name="derived.base_radius_pinion_m" valueReference="702" causality="calculatedParameter" variability="fixed" initial="calculated" description="Base radius of the pinion by the geometry, r cos(alpha_t)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 160 -->
+    <!-- 162 -->
     <ScalarVariable name="derived.base_radius_gear_m" valueReference="703" causality="calculatedParameter" variability="fixed" initial="calculated" description="Base radius of gear 2 by the geometry">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 161 -->
+    <!-- 163 -->
     <ScalarVariable name="derived.tip_radius_pinion_m" valueReference="704" causality="calculatedParameter" variability="fixed" initial="calculated" description="Tip radius of the pinion (the given tip diameter's half, or the basic rack's)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 162 -->
+    <!-- 164 -->
     <ScalarVariable name="derived.tip_radius_gear_m" valueReference="705" causality="calculatedParameter" variability="fixed" initial="calculated" description="Tip radius of gear 2">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 163 -->
+    <!-- 165 -->
     <ScalarVariable name="derived.root_radius_pinion_m" valueReference="706" causality="calculatedParameter" variability="fixed" initial="calculated" description="Root radius of the pinion, r - m_n (h_fP* - x)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 164 -->
+    <!-- 166 -->
     <ScalarVariable name="derived.root_radius_gear_m" valueReference="707" causality="calculatedParameter" variability="fixed" initial="calculated" description="Root radius of gear 2">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 165 -->
+    <!-- 167 -->
     <ScalarVariable name="derived.working_pressure_angle_rad" valueReference="708" causality="calculatedParameter" variability="fixed" initial="calculated" description="Working transverse pressure angle alpha_wt">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- 166 -->
+    <!-- 168 -->
     <ScalarVariable name="derived.centre_distance_m" valueReference="709" causality="calculatedParameter" variability="fixed" initial="calculated" description="Working centre distance a_w (given, or the zero-backlash one of the shifts)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 167 -->
+    <!-- 169 -->
     <ScalarVariable name="derived.base_pitch_m" valueReference="710" causality="calculatedParameter" variability="fixed" initial="calculated" description="Transverse base pitch p_bt = pi m_t cos(alpha_t)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 168 -->
+    <!-- 170 -->
     <ScalarVariable name="derived.path_a_m" valueReference="711" causality="calculatedParameter" variability="fixed" initial="calculated" description="Path of contact: A (contact starts, gear 2's tip) from T1 along the line of action">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 169 -->
+    <!-- 171 -->
     <ScalarVariable name="derived.path_b_m" valueReference="712" causality="calculatedParameter" variability="fixed" initial="calculated" description="Path of contact: B (single pair contact starts) from T1">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 170 -->
+    <!-- 172 -->
     <ScalarVariable name="derived.path_c_m" valueReference="713" causality="calculatedParameter" variability="fixed" initial="calculated" description="Path of contact: C (pitch point) from T1">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 171 -->
+    <!-- 173 -->
     <ScalarVariable name="derived.path_d_m" valueReference="714" causality="calculatedParameter" variability="fixed" initial="calculated" description="Path of contact: D (single pair contact ends) from T1">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 172 -->
+    <!-- 174 -->
     <ScalarVariable name="derived.path_e_m" valueReference="715" causality="calculatedParameter" variability="fixed" initial="calculated" description="Path of contact: E (contact ends, the pinion's tip) from T1">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 173 -->
+    <!-- 175 -->
     <ScalarVariable name="derived.transverse_contact_ratio" valueReference="716" causality="calculatedParameter" variability="fixed" initial="calculated" description="Transverse contact ratio eps_alpha">
       <Real/>
     </ScalarVariable>
-    <!-- 174 -->
+    <!-- 176 -->
     <ScalarVariable name="derived.overlap_ratio" valueReference="717" causality="calculatedParameter" variability="fixed" initial="calculated" description="Overlap ratio eps_beta = b sin(beta) / (pi m_n)">
       <Real/>
     </ScalarVariable>
-    <!-- 175 -->
+    <!-- 177 -->
     <ScalarVariable name="derived.total_contact_ratio" valueReference="718" causality="calculatedParameter" variability="fixed" initial="calculated" description="Total contact ratio eps_gamma = eps_alpha + eps_beta">
       <Real/>
     </ScalarVariable>
-    <!-- 176 -->
+    <!-- 178 -->
     <ScalarVariable name="derived.tangential_force_n" valueReference="719" causality="calculatedParameter" variability="fixed" initial="calculated" description="Nominal tangential force at the pinion's reference circle F_t = Ti / r (the start value of the input torque)">
       <Real unit="N"/>
     </ScalarVariable>
-    <!-- 177 -->
+    <!-- 179 -->
     <ScalarVariable name="derived.backlash_geometry_m" valueReference="720" causality="calculatedParameter" variability="fixed" initial="calculated" description="Transverse backlash along the line of action the centre distance and the thickness allowances leave (the model's 2b with gear.backlash_from = geometry)">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 178 -->
+    <!-- 180 -->
     <ScalarVariable name="derived.backlash_m" valueReference="721" causality="calculatedParameter" variability="fixed" initial="calculated" description="Total backlash 2b the model uses">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- 179 -->
+    <!-- 181 -->
     <ScalarVariable name="derived.mean_stiffness_n_m" valueReference="722" causality="calculatedParameter" variability="fixed" initial="calculated" description="Mean mesh stiffness k0 the model uses (as given, ISO 6336-1's, or the tooth-contact table's mean)">
       <Real unit="N/m"/>
     </ScalarVariable>
@@ -892,8 +900,6 @@
       <Unknown index="19"/>
       <Unknown index="20"/>
       <Unknown index="21"/>
-      <Unknown index="157"/>
-      <Unknown index="158"/>
       <Unknown index="159"/>
       <Unknown index="160"/>
       <Unknown index="161"/>
@@ -915,6 +921,8 @@
       <Unknown index="177"/>
       <Unknown index="178"/>
       <Unknown index="179"/>
+      <Unknown index="180"/>
+      <Unknown index="181"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

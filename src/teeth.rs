@@ -132,6 +132,8 @@ pub struct Profile {
     pub wear: [f64; 2],
     /// The pitch point's share of the path from A (no wear there).
     pub pitch_point: f64,
+    /// Lead crowning of the pinion and gear 2 together, m: removed at each end of the face.
+    pub crowning: f64,
 }
 
 impl Profile {
@@ -142,6 +144,7 @@ impl Profile {
             .chain(&self.root)
             .any(|r| r.0 > 0.0 && r.1 > 0.0)
             || self.wear.iter().any(|&w| w > 0.0)
+            || self.crowning > 0.0
     }
 
     /// The unloaded transmission error a pair's modifications add at share `u` of the path
@@ -375,6 +378,7 @@ impl Teeth {
                 power,
                 wear: [t.wear_pinion_m, t.wear_gear_m],
                 pitch_point,
+                crowning: t.crowning_pinion_m + t.crowning_gear_m,
             },
         }
     }
@@ -414,8 +418,12 @@ impl Teeth {
             "teeth.root_relief_gear_m"
         } else if t.wear_pinion_m > 0.0 {
             "teeth.wear_pinion_m"
-        } else {
+        } else if t.wear_gear_m > 0.0 {
             "teeth.wear_gear_m"
+        } else if t.crowning_pinion_m > 0.0 {
+            "teeth.crowning_pinion_m"
+        } else {
+            "teeth.crowning_gear_m"
         }
     }
 
@@ -463,6 +471,8 @@ struct Track {
     path_m: f64,
     /// Which pair stiffness (index into the table's list).
     pair: usize,
+    /// The lead crowning's error on this track (its slice's place across the face), m.
+    crowning_m: f64,
 }
 
 fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
@@ -473,7 +483,9 @@ fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
         let g = tc.path_length_m();
         let b = cfg.gear.face_width_m;
         let eps_beta = cfg.geometry().overlap_ratio;
-        let n = if eps_beta > 0.0 {
+        let crowning = cfg.teeth.crowning_pinion_m + cfg.teeth.crowning_gear_m;
+        // A crowned face is cut into slices even when spur, so that each carries its own error.
+        let n = if eps_beta > 0.0 || crowning > 0.0 {
             cfg.mesh.helix_slices.max(1) as usize
         } else {
             1
@@ -488,6 +500,7 @@ fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
                     weight: b * p.width_share / n as f64,
                     path_m: g,
                     pair: 0,
+                    crowning_m: crowning * (2.0 * w - 1.0).powi(2),
                 });
             }
             at += p.width_share;
@@ -513,6 +526,7 @@ fn tracks(cfg: &Config) -> (Vec<Track>, Vec<PairStiffness>) {
                     weight: 1.0,
                     path_m: p.contact_ratio * pb,
                     pair: i,
+                    crowning_m: 0.0,
                 }
             })
             .collect();
@@ -538,7 +552,10 @@ fn add_pairs(
 ) {
     let pb = saw.base_pitch_m;
     let absolute = cycle as f64 + phase;
-    for t in tracks {
+    // With crowning each slice's pair is its own spring (its error differs across the face).
+    let per_track = tracks.iter().any(|t| t.crowning_m != 0.0);
+    let count = tracks.len() as i64;
+    for (index, t) in tracks.iter().enumerate() {
         let u = phase + t.offset;
         let newest = u.floor();
         let mut xi = saw.s(u);
@@ -551,11 +568,16 @@ fn add_pairs(
                 };
             let u = xi / t.path_m;
             let kf = k * teeth.factor(n, u);
-            let e = teeth.error_m(n, absolute) + teeth.profile.error_m(u);
-            let entry = match out.iter().position(|p| p.0 == n) {
+            let e = teeth.error_m(n, absolute) + teeth.profile.error_m(u) + t.crowning_m;
+            let key = if per_track {
+                n * count + index as i64
+            } else {
+                n
+            };
+            let entry = match out.iter().position(|p| p.0 == key) {
                 Some(i) => &mut out[i],
                 None => {
-                    out.push((n, 0.0, 0.0, 0.0));
+                    out.push((key, 0.0, 0.0, 0.0));
                     out.last_mut().expect("just pushed")
                 }
             };
@@ -793,6 +815,8 @@ pub fn check(cfg: &Config) -> Result<(), ConfigError> {
         ("teeth.root_relief_gear_m", t.root_relief_gear_m),
         ("teeth.wear_pinion_m", t.wear_pinion_m),
         ("teeth.wear_gear_m", t.wear_gear_m),
+        ("teeth.crowning_pinion_m", t.crowning_pinion_m),
+        ("teeth.crowning_gear_m", t.crowning_gear_m),
     ] {
         if v > depth_limit {
             return Err(ConfigError::out_of_range(
@@ -823,6 +847,20 @@ pub fn check(cfg: &Config) -> Result<(), ConfigError> {
             ));
         }
     }
+    if (t.crowning_pinion_m > 0.0 || t.crowning_gear_m > 0.0)
+        && cfg.mesh.stiffness_model != StiffnessModel::ToothContact
+    {
+        let field = if t.crowning_pinion_m > 0.0 {
+            "teeth.crowning_pinion_m"
+        } else {
+            "teeth.crowning_gear_m"
+        };
+        return Err(ConfigError::Geometry {
+            field: field.into(),
+            value: cfg.get(field).map_or(String::new(), |v| v.to_string()),
+            reason: "lead crowning acts across the face width: it needs mesh.stiffness_model = \"tooth-contact\" (slices of the face, mesh.helix_slices)".into(),
+        });
+    }
     if t.pitch_grade_pinion == 0
         && t.pitch_grade_gear == 0
         && t.runout_pinion_m == 0.0
@@ -834,6 +872,8 @@ pub fn check(cfg: &Config) -> Result<(), ConfigError> {
             t.root_relief_gear_m,
             t.wear_pinion_m,
             t.wear_gear_m,
+            t.crowning_pinion_m,
+            t.crowning_gear_m,
         ]
         .iter()
         .all(|&v| v == 0.0)

@@ -828,3 +828,36 @@ fn contact_is_the_pairs_and_studies_over_one_cycle_refuse_teeth_that_differ() {
     c.teeth.tip_relief_extent_pinion = 0.0;
     assert!(table(&c).springs().is_none());
 }
+
+#[test]
+fn lead_crowning_lifts_the_ste_by_its_mean_over_the_face_and_refuses_the_rectangle() {
+    // Closed form (tooth-contact spur pair, the face in n = 16 equal slices, slice s at
+    // w_s = (s + 1/2) / n crowned by C (2 w_s - 1)^2): under a load that presses every slice,
+    // each slice carries 1/n of the stiffness, so the STE is the uncrowned one plus the mean
+    // crown C (1/3 - 1/(3 n^2)), on average over the cycle to 1e-9 relative; under a
+    // vanishing load only the two middle slices touch, at C / n^2 (to 1e-3 of it).
+    let mut c = Config::default();
+    c.mesh.stiffness_model = gearphase::params::StiffnessModel::ToothContact;
+    c.mesh.helix_slices = 16;
+    let plain = gearphase::ste::static_transmission_error(&c, &[500.0]).unwrap();
+    let crown = 5e-6;
+    c.teeth.crowning_pinion_m = crown;
+    let n = 16.0;
+    let crowned = gearphase::ste::static_transmission_error(&c, &[500.0, 1e-6]).unwrap();
+    let shift = crown * (1.0 / 3.0 - 1.0 / (3.0 * n * n));
+    assert!(
+        (crowned[0].mean_m - plain[0].mean_m - shift).abs() < 1e-9 * plain[0].mean_m,
+        "{} vs {shift}",
+        crowned[0].mean_m - plain[0].mean_m
+    );
+    let light = crowned[1]
+        .ste_m
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    assert!((light / (crown / (n * n)) - 1.0).abs() < 1e-3, "{light}");
+    // The rectangular models have no face to crown.
+    let mut c = Config::default();
+    c.teeth.crowning_gear_m = 5e-6;
+    assert_eq!(refused(&c).field(), Some("teeth.crowning_gear_m"));
+}

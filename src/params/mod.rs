@@ -428,6 +428,11 @@ pub struct TeethParams {
     pub wear_pinion_m: f64,
     /// Uniform wear of every tooth of gear 2, m.
     pub wear_gear_m: f64,
+    /// Lead crowning of every pinion tooth: material removed at each end of the face width,
+    /// m, growing with the square of the distance from the middle (`tooth-contact`).
+    pub crowning_pinion_m: f64,
+    /// Lead crowning of every tooth of gear 2, m.
+    pub crowning_gear_m: f64,
 }
 
 impl Default for TeethParams {
@@ -451,6 +456,8 @@ impl Default for TeethParams {
             relief_shape: ReliefShape::Linear,
             wear_pinion_m: 0.0,
             wear_gear_m: 0.0,
+            crowning_pinion_m: 0.0,
+            crowning_gear_m: 0.0,
         }
     }
 }
