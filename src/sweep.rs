@@ -369,30 +369,19 @@ fn simulate_point(
             n_back += usize::from(contact == crate::model::Contact::BackSide);
             samples.push(sim.state().dte_m);
         }
-        return Ok(RawPoint {
-            direction,
-            rpm,
-            fm: sim.mesh_frequency_hz(),
-            h,
-            x_before,
-            sum_k,
-            sum_kc,
-            n_sep,
-            n_back,
-            samples,
-        });
+    } else {
+        sim.sample_into(average, &mut samples, |xs, k| {
+            let (mut sep, mut back) = (0usize, 0usize);
+            for &x in xs {
+                sep += usize::from(x.abs() <= b);
+                back += usize::from(x < -b);
+            }
+            sum_k += k * xs.len() as f64;
+            sum_kc += k * (xs.len() - sep) as f64;
+            n_sep += sep;
+            n_back += back;
+        })?;
     }
-    sim.sample_into(average, &mut samples, |xs, k| {
-        let (mut sep, mut back) = (0usize, 0usize);
-        for &x in xs {
-            sep += usize::from(x.abs() <= b);
-            back += usize::from(x < -b);
-        }
-        sum_k += k * xs.len() as f64;
-        sum_kc += k * (xs.len() - sep) as f64;
-        n_sep += sep;
-        n_back += back;
-    })?;
     Ok(RawPoint {
         direction,
         rpm,

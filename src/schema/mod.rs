@@ -753,104 +753,14 @@ pub static FIELDS: &[Field<Config>] = &[
         "When the fault appears (0: from the start): the tooth is healthy before, faulty from the first solver step that starts at or after it", fault.onset_s),
 ];
 
-/// A real field of a [`SubPair`].
-macro_rules! sub_real {
-    ($name:literal, [$min:expr, $max:expr], $desc:literal, $f:ident) => {
-        Field {
-            name: $name,
-            symbol: "",
-            unit: "",
-            kind: Kind::Real,
-            min: $min,
-            max: $max,
-            description: $desc,
-            live: Live::Yes,
-            scope: Scope::Model,
-            get: |p: &SubPair| Value::Real(p.$f),
-            set: |p: &mut SubPair, v| p.$f = real(v),
-        }
-    };
-}
+mod sub_pairs;
+pub use sub_pairs::SUB_PAIRS;
 
-/// The sub-pairs of a `sub-pairs` gear (`mesh.sub_pairs[i].*`).
-pub static SUB_PAIRS: List<SubPair> = List {
-    name: "mesh.sub_pairs",
-    max_len: MAX_SUB_PAIRS,
-    description: "Sub-pairs of a generalised phasing gear (mesh.gear = sub-pairs)",
-    fields: &[
-        sub_real!(
-            "width_share",
-            [1e-6, 1.0],
-            "Share of the total face width (the shares sum to 1)",
-            width_share
-        ),
-        sub_real!(
-            "contact_ratio",
-            [1.0, 2.0],
-            "Contact ratio of this sub-pair",
-            contact_ratio
-        ),
-        sub_real!(
-            "phase",
-            [-1e6, 1e6],
-            "Phase offset, fraction of the base pitch (half-pitch phasing is 0 and 0.5)",
-            phase
-        ),
-    ],
-    live: Live::Yes,
-    items: |c| &c.mesh.sub_pairs,
-    items_mut: |c| &mut c.mesh.sub_pairs,
-    new_item: || SubPair {
-        width_share: 1.0,
-        contact_ratio: 1.5,
-        phase: 0.0,
-    },
-};
+mod pairs;
+pub(crate) use pairs::exact_pairs;
+pub use pairs::Two;
 
 pub mod train;
 
 #[cfg(test)]
 mod tests;
-
-/// A pair of numbers in a file (`[t, value]`, a window, a band): exactly two, so that a third
-/// is refused rather than dropped (serde's fixed-size arrays ignore extra elements).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Two(pub [f64; 2]);
-
-impl<'de> serde::Deserialize<'de> for Two {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Two, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = Two;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("an array of exactly two numbers")
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<Two, A::Error> {
-                use serde::de::Error;
-                let x: f64 = a
-                    .next_element()?
-                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
-                let y: f64 = a
-                    .next_element()?
-                    .ok_or_else(|| A::Error::invalid_length(1, &self))?;
-                let mut n = 2;
-                while a.next_element::<serde::de::IgnoredAny>()?.is_some() {
-                    n += 1;
-                }
-                if n > 2 {
-                    return Err(A::Error::invalid_length(n, &self));
-                }
-                Ok(Two([x, y]))
-            }
-        }
-        d.deserialize_seq(V)
-    }
-}
-
-/// `deserialize_with` for a list of [`Two`]s kept as arrays.
-pub(crate) fn exact_pairs<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<Vec<[f64; 2]>, D::Error> {
-    let v: Vec<Two> = serde::Deserialize::deserialize(d)?;
-    Ok(v.into_iter().map(|t| t.0).collect())
-}
